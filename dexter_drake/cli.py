@@ -1,0 +1,75 @@
+"""The ``dexter-drake`` command line.
+
+Every command prints its results; bad input (a missing or malformed scenario or model, a value out
+of range) is one line on stderr naming the problem and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from dexter_drake.scenario import Scenario, ScenarioError, load_scenario
+from dexter_drake.station import ModelError
+
+EXIT_BAD_INPUT = 2
+
+
+class CommandError(Exception):
+    """Bad command-line input, reported as one line and exit code 2."""
+
+
+def _scenario(args) -> Scenario:
+    return load_scenario(args.scenario) if args.scenario else Scenario()
+
+
+def cmd_hold(args) -> None:
+    from dexter_drake.experiments.hold import hold_posture
+
+    if not args.duration > 0:
+        raise CommandError(f"--duration must be positive, got {args.duration}")
+    report = hold_posture(_scenario(args), duration=args.duration)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+        return
+    print("Dexter model")
+    print(f"  {'model instance':28s} {'positions':>9s} {'actuators':>9s} {'mass kg':>8s}")
+    for m in report.models:
+        print(f"  {m.name:28s} {m.positions:9d} {m.actuators:9d} {m.mass_kg:8.3f}")
+    print(f"Held the posture for {report.duration_s:.1f} s simulated "
+          f"({report.realtime_factor:.2f}x real time)")
+    for side in ("left", "right"):
+        print(f"  {side:5s} arm: flange drift {1e3 * report.flange_drift_m[side]:.4f} mm, "
+              f"kappa_m = sqrt(det(J J^T)) = {report.manipulability[side]:.5f}")
+    if report.box_drift_m is not None:
+        print(f"  box on the table moved {1e3 * report.box_drift_m:.4f} mm")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dexter-drake",
+        description="Hart & Grupen's conditioning-based control of Dexter, simulated in Drake.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    hold = sub.add_parser("hold", help="build Dexter, hold a posture, print the model and kappa_m")
+    hold.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: built-in)")
+    hold.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
+    hold.add_argument("--json", action="store_true", help="print the report as JSON")
+    hold.set_defaults(func=cmd_hold)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.func(args)
+    except (CommandError, ScenarioError, ModelError) as e:
+        print(f"dexter-drake {args.command}: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

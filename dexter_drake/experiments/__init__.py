@@ -1,0 +1,1 @@
+"""The paper's experiments as functions returning plain data (dicts and dataclasses)."""

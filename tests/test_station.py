@@ -1,0 +1,61 @@
+"""The station in closed loop: joint control holds a posture, tracks velocities, the box rests."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.experiments.hold import arm_kinematics
+from dexter_drake.robot import HANDS, find_model_instance
+
+
+def _simulate(station, duration, velocity=None, hands=None):
+    context = station.create_context()
+    station.diagram.GetInputPort("joint_velocity_command").FixValue(
+        context, np.zeros(16) if velocity is None else velocity)
+    station.diagram.GetInputPort("hand_position_command").FixValue(
+        context, np.zeros(8) if hands is None else hands)
+    plant_context = station.plant.GetMyContextFromRoot(context)
+    chains = {s: arm_kinematics(station, s) for s in ("left", "right")}
+    start = {s: c.point(plant_context).copy() for s, c in chains.items()}
+    box_0 = station.plant.EvalBodyPoseInWorld(plant_context, station.box).translation().copy()
+    simulator = Simulator(station.diagram, context)
+    simulator.AdvanceTo(duration)
+    end = {s: c.point(plant_context).copy() for s, c in chains.items()}
+    box_1 = station.plant.EvalBodyPoseInWorld(plant_context, station.box).translation().copy()
+    return context, start, end, box_1 - box_0
+
+
+def test_posture_holds_and_box_stays_put(station):
+    _, start, end, box_motion = _simulate(station, 2.0)
+    for side in start:
+        assert np.linalg.norm(end[side] - start[side]) < 1e-3
+    assert np.linalg.norm(box_motion) < 1e-3
+
+
+def test_commanded_velocity_is_tracked(station):
+    """A constant joint-velocity command moves each joint by v·t (within the PD's lag)."""
+    v = np.zeros(16)
+    v[[0, 3, 8, 15]] = [0.2, -0.1, 0.15, 0.1]
+    context, *_ = _simulate(station, 1.0, velocity=v)
+    plant_context = station.plant.GetMyContextFromRoot(context)
+    q = station.plant.GetPositions(plant_context)[station.indices.commanded_q]
+    q0 = station.initial_commanded_positions()
+    np.testing.assert_allclose(q - q0, v * 1.0, atol=5e-3)
+
+
+def test_hand_couplings_hold_closing_on_nothing(station):
+    """Closing on nothing: distal = proximal / 3 within 1e-3 rad, f2 spread follows f1."""
+    command = np.tile([0.6, 1.2, 1.2, 1.2], 2)
+    context, *_ = _simulate(station, 1.0, hands=command)
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    for hand in HANDS:
+        instance = find_model_instance(plant, hand)
+        angle = {n: plant.GetJointByName(n, instance).get_angle(plant_context)
+                 for n in ("f1_spread", "f2_spread", "f1_proximal", "f1_distal", "f2_proximal",
+                           "f2_distal", "f3_proximal", "f3_distal")}
+        assert abs(angle["f2_spread"] - angle["f1_spread"]) < 1e-3
+        for f in (1, 2, 3):
+            assert abs(angle[f"f{f}_distal"] - angle[f"f{f}_proximal"] / 3) < 1e-3
+            assert abs(angle[f"f{f}_proximal"] - 1.2) < 0.05
