@@ -1,0 +1,101 @@
+"""The control-basis primitive: a LeafSystem that publishes a (Jacobian, error) pair.
+
+DESIGN.md §1: every controller φ_i is a task (J_i, e_i) over the robot's commanded joints —
+J_i (m_i × n) is the Jacobian of its objective w.r.t. those joints, e_i (m_i) the desired rate of
+the objective. A scalar potential c(q) is the 1 × n task J = ∇c(q)ᵀ, e = ±α‖∇c‖², so that
+J⁺e = ±α∇c is plain gradient ascent (+) or descent (−). The `NullspaceComposer` stacks tasks by
+priority and never special-cases a field.
+
+Ports: input ``state`` (the plant's [q; v]); outputs ``jacobian`` (abstract, m × n ndarray) and
+``error`` (abstract, m ndarray). Each primitive keeps a private plant context for its kinematics
+and never writes into the diagram's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Context, LeafSystem
+
+from dexter_drake.robot import DexterIndices
+
+
+@dataclass(frozen=True)
+class Task:
+    """One level of a prioritized stack: J (m × n) and the desired objective rate e (m)."""
+
+    jacobian: np.ndarray
+    error: np.ndarray
+    value: float = float("nan")  # the objective's current value, for logs (κ_m, MoL, c_rom, …)
+
+
+def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float) -> Task:
+    """The 1 × n task of a potential field c(q): J = ∇cᵀ, e = ±gain·‖∇c‖² (DESIGN.md §1)."""
+    rate = gain * float(gradient @ gradient)
+    return Task(gradient[None, :], np.array([rate if ascend else -rate]), value)
+
+
+class Primitive(LeafSystem):
+    """Base class: subclasses implement `compute_task(plant_context) -> Task`.
+
+    The controlled joints are Dexter's 16 velocity-commanded joints (left arm j1..j7, right arm
+    j1..j7, head pan, tilt) — the columns of every J.
+    """
+
+    def __init__(self, plant: MultibodyPlant, name: str):
+        super().__init__()
+        self.set_name(name)
+        self.plant = plant
+        self.indices = DexterIndices.from_plant(plant)
+        self.plant_context = plant.CreateDefaultContext()
+        self.num_joints = len(self.indices.commanded_v)
+        self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
+        n = self.num_joints
+        self.DeclareAbstractOutputPort(
+            "jacobian", lambda: AbstractValue.Make(np.zeros((0, n))), self._calc_jacobian
+        )
+        self.DeclareAbstractOutputPort(
+            "error", lambda: AbstractValue.Make(np.zeros(0)), self._calc_error
+        )
+        self.DeclareVectorOutputPort("value", 1, self._calc_value)
+        self._memo_key: bytes | None = None
+        self._memo: Task | None = None
+
+    # Subclasses -------------------------------------------------------------------------------
+    def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def commanded_columns(self, J_full: np.ndarray) -> np.ndarray:
+        """Columns of a plant-velocity Jacobian (… × nv) for the 16 commanded joints."""
+        return J_full[..., self.indices.commanded_v]
+
+    # Evaluation -------------------------------------------------------------------------------
+    def task(self, context: Context) -> Task:
+        """The task at the context's state; computed once per distinct input (ports share it)."""
+        x = self._state_port.Eval(context)
+        key = self._extra_key(context) + x.tobytes()
+        if key != self._memo_key:
+            self.plant.SetPositionsAndVelocities(self.plant_context, x)
+            self.prepare(context)
+            self._memo = self.compute_task(self.plant_context)
+            self._memo_key = key
+        return self._memo
+
+    def prepare(self, context: Context) -> None:
+        """Read this primitive's other input ports (references, contacts) before compute_task."""
+
+    def _extra_key(self, context: Context) -> bytes:
+        """Bytes of the other inputs that the task depends on (for the memo)."""
+        return b""
+
+    def _calc_jacobian(self, context, output) -> None:
+        output.set_value(self.task(context).jacobian)
+
+    def _calc_error(self, context, output) -> None:
+        output.set_value(self.task(context).error)
+
+    def _calc_value(self, context, output) -> None:
+        output.SetAtIndex(0, self.task(context).value)
