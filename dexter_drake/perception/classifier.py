@@ -192,7 +192,7 @@ def classify_barcode(
     )
     n_bars = sum(is_bar for is_bar, _ in perceived)
     fewest = min(sum(is_bar for is_bar, _ in p.intervals) for p in candidates)
-    if n_bars < 0.5 * fewest or n_bars < 2 and fewest >= 2:
+    if n_bars < max(2.0, 0.5 * fewest):
         return unreadable("too_few_transitions", perceived=perceived)
     mse = {p.name: interval_mse(perceived, p) for p in candidates}
     ranked = sorted(mse, key=mse.get)
