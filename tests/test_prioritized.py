@@ -1,0 +1,177 @@
+"""Strict-priority composition (DESIGN.md §2): property tests over random task stacks."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dexter_drake.controllers import prioritized_solve, prioritized_velocity
+
+RANK_TOL = 1e-10  # prioritized_solve's default
+EPS = np.finfo(float).eps
+KINDS = ("full", "duplicate_rows", "zero_row", "zero", "rank_one", "conflict")
+
+
+@st.composite
+def task_stacks(draw, min_tasks=2, max_tasks=5, exponents=(-6, 6)):
+    """2-5 tasks on n ∈ [3, 16] joints, full-rank or deliberately rank-deficient, superior first.
+
+    "conflict" repeats rows of a superior task with other rates; scales span 10^±6 by default.
+    """
+    n = draw(st.integers(3, 16))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    tasks = []
+    for _ in range(draw(st.integers(min_tasks, max_tasks))):
+        m = draw(st.integers(1, min(n, 6)))
+        kind = draw(st.sampled_from(KINDS))
+        J = rng.normal(size=(m, n))
+        if kind == "duplicate_rows" and m > 1:
+            J[-1] = J[0]
+        elif kind == "zero_row":
+            J[rng.integers(m)] = 0.0
+        elif kind == "zero":
+            J[:] = 0.0
+        elif kind == "rank_one":
+            J = np.outer(rng.normal(size=m), rng.normal(size=n))
+        elif kind == "conflict" and tasks:
+            superior = tasks[rng.integers(len(tasks))][0]
+            J = superior[rng.integers(superior.shape[0], size=m)] * rng.normal()
+        J_scale, e_scale = (10.0 ** draw(st.integers(*exponents)) for _ in range(2))
+        tasks.append((J * J_scale, rng.normal(size=m) * e_scale))
+    return tasks
+
+
+@settings(deadline=None, max_examples=300)
+@given(task_stacks())
+def test_subordinate_tasks_do_not_disturb_superior_ones(tasks):
+    n = tasks[0][0].shape[1]
+    dq_all = prioritized_velocity(tasks)
+    for k in range(len(tasks) - 1):
+        dq_superior = prioritized_velocity(tasks[: k + 1])
+        delta = dq_all - dq_superior  # what the subordinates k+1… added
+        for J_j, _ in tasks[: k + 1]:
+            # Subordinates move only along directions in which each superior J_j has a singular
+            # value ≤ rank_tol·‖J_j‖_F (those are counted as free); the rest is rounding in the
+            # accumulated Δq and in the orthonormal nullspace basis, a few n·ε relative.
+            tol = np.linalg.norm(J_j) * (
+                RANK_TOL * np.linalg.norm(delta)
+                + 100 * n * EPS * (np.linalg.norm(delta) + np.linalg.norm(dq_superior))
+            )
+            assert np.linalg.norm(J_j @ delta) <= tol
+
+
+@settings(deadline=None, max_examples=300)
+@given(
+    task_stacks(min_tasks=1, exponents=(-150, 150)),
+    st.one_of(st.floats(1e-3, 1e3), st.integers(0, 2**32 - 1)),
+)
+def test_command_is_finite_and_within_limits(tasks, limit):
+    n = tasks[0][0].shape[1]
+    if isinstance(limit, int):  # a per-joint limit, some joints unlimited
+        rng = np.random.default_rng(limit)
+        limit = np.where(rng.random(n) < 0.2, np.inf, 10.0 ** rng.uniform(-3, 3, size=n))
+    result = prioritized_solve(tasks, v_max=limit)
+    assert np.all(np.isfinite(result.velocity))
+    assert np.all(np.abs(result.velocity) <= limit)
+    assert 0.0 < result.saturation <= 1.0
+    assert np.all(np.isfinite(prioritized_velocity(tasks)))  # unlimited: clamped to float range
+
+
+@pytest.mark.parametrize(
+    ("J_scale", "e_scale"), [(1e300, 1e300), (1e-300, 1e300), (1e300, 1e-300), (5e-324, 1.0)]
+)
+def test_extreme_magnitudes_stay_finite(J_scale, e_scale):
+    rng = np.random.default_rng(0)
+    tasks = [(rng.normal(size=(3, 7)) * J_scale, rng.normal(size=3) * e_scale) for _ in range(3)]
+    assert np.all(np.isfinite(prioritized_velocity(tasks)))
+    assert np.all(np.abs(prioritized_velocity(tasks, v_max=2.0)) <= 2.0)
+
+
+@st.composite
+def well_conditioned_task(draw):
+    """One m × n task with singular values in [0.1, 10]·scale, m ≤ n."""
+    n = draw(st.integers(3, 16))
+    m = draw(st.integers(1, n))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    U = np.linalg.qr(rng.normal(size=(m, m)))[0]
+    V = np.linalg.qr(rng.normal(size=(n, m)))[0]
+    scale = 10.0 ** draw(st.integers(-8, 8))
+    J = scale * (U * rng.uniform(0.1, 10.0, size=m)) @ V.T
+    return J, rng.normal(size=m) * 10.0 ** draw(st.integers(-8, 8))
+
+
+@settings(deadline=None, max_examples=200)
+@given(well_conditioned_task())
+def test_single_feasible_task_is_solved_exactly(task):
+    J, e = task
+    result = prioritized_solve([task])
+    # σ_min ≥ 0.1·scale lies above ε = damping·‖J‖_F ≤ 1e-3·√16·10·scale: no damping acts, and the
+    # least-squares solve of a matrix with condition ≤ 100 is accurate to ~100 ε.
+    np.testing.assert_allclose(J @ result.velocity, e, rtol=0, atol=1e-11 * np.linalg.norm(e))
+    assert result.ranks[0] == J.shape[0]
+    assert result.saturation == 1.0
+    # The minimum-norm solution: Δq lies in the row space of J.
+    np.testing.assert_allclose(result.velocity, np.linalg.pinv(J) @ e, rtol=1e-9, atol=0)
+
+
+@settings(deadline=None, max_examples=100)
+@given(task_stacks(), st.floats(1e-6, 1e6))
+def test_scaling_a_task_changes_nothing(tasks, c):
+    k = len(tasks) // 2
+    scaled = list(tasks)
+    scaled[k] = (c * tasks[k][0], c * tasks[k][1])
+    np.testing.assert_allclose(
+        prioritized_velocity(scaled), prioritized_velocity(tasks), rtol=1e-6, atol=0
+    )
+
+
+def test_saturation_scales_uniformly():
+    rng = np.random.default_rng(1)
+    tasks = [
+        (rng.normal(size=(2, 6)), 100 * rng.normal(size=2)),
+        (rng.normal(size=(3, 6)), np.ones(3)),
+    ]
+    free = prioritized_velocity(tasks)
+    limited = prioritized_solve(tasks, v_max=0.5)
+    assert np.max(np.abs(limited.velocity)) == pytest.approx(0.5)
+    np.testing.assert_allclose(limited.velocity, limited.saturation * free, rtol=1e-12)
+
+
+def test_diagnostics_report_rank_left_to_each_task():
+    rng = np.random.default_rng(2)
+    J1 = rng.normal(size=(3, 7))
+    J1[2] = J1[0]  # rank 2
+    J2 = rng.normal(size=(2, 7))
+    J3 = np.vstack([J1[1], J2[0]])  # wholly inside the superior tasks' row space
+    J4 = rng.normal(size=(6, 7))  # 3 directions left to it
+    tasks = [(J1, np.array([1.0, 2.0, 1.0])), (J2, np.ones(2)), (J3, np.ones(2)), (J4, np.ones(6))]
+    result = prioritized_solve(tasks)
+    np.testing.assert_array_equal(result.ranks, [2, 2, 0, 3])
+    assert result.residuals[0] == pytest.approx(0.0, abs=1e-12)  # consistent, feasible
+    assert result.residuals[1] == pytest.approx(0.0, abs=1e-12)
+    assert result.residuals[2] > 0.1  # a conflicting task is not served
+
+
+def test_damping_bounds_the_command_near_a_singularity():
+    J = np.array([[1.0, 0.0, 0.0], [0.0, 1e-9, 0.0]])
+    dq = prioritized_velocity([(J, np.array([0.0, 1.0]))], damping=1e-3)
+    # σ = 1e-9 lies below ε = 1e-3·‖J‖: gain σ/ε² instead of 1/σ.
+    assert np.linalg.norm(dq) <= 1e-9 / (1e-3) ** 2 * 1.01
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+@pytest.mark.parametrize("which", ["J", "e"])
+def test_non_finite_input_names_the_task(bad, which):
+    tasks = [(np.eye(3), np.ones(3)), (np.ones((1, 3)), np.ones(1)), (np.eye(3), np.ones(3))]
+    J, e = (a.copy() for a in tasks[1])
+    (J if which == "J" else e)[0, ...] = bad
+    tasks[1] = (J, e)
+    with pytest.raises(ValueError, match="task 1"):
+        prioritized_velocity(tasks)
+
+
+def test_invalid_limits_are_rejected():
+    tasks = [(np.eye(3), np.ones(3))]
+    for v_max in (0.0, -1.0, np.nan, np.array([1.0, np.nan, 1.0]), np.ones(4)):
+        with pytest.raises(ValueError):
+            prioritized_velocity(tasks, v_max=v_max)
