@@ -91,7 +91,10 @@ class Station:
         return context
 
     def reset_integrator(self, context: Context) -> None:
-        """Make the commanded positions equal the plant's current ones (no jump on the next step)."""
+        """Make the commanded positions equal the plant's current ones (no jump on the next step).
+
+        `context` is the root context of any diagram that contains this station.
+        """
         plant_context = self.plant.GetMyContextFromRoot(context)
         q = self.plant.GetPositions(plant_context)[self.indices.commanded_q]
         self.integrator.set_integral_value(

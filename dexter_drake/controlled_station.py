@@ -1,0 +1,119 @@
+"""The station under a control law: primitives, composers, a law switch and a zero-order hold.
+
+One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc); a `PortSwitch`
+selects the active law's composer, a `ZeroOrderHold` samples its command at the control rate
+(200 Hz by default — the Python primitives are evaluated only then), and the station integrates
+the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
+Each primitive's objective value (κ_m, MoL, c_rom, …) is logged by a `VectorLogSink`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue, Value
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPortIndex
+from pydrake.systems.primitives import (
+    ConstantValueSource,
+    LogVectorOutput,
+    PortSwitch,
+    VectorLogSink,
+    ZeroOrderHold,
+)
+
+from dexter_drake.controllers.composer import NullspaceComposer
+from dexter_drake.controllers.law import Law, add_law, connect_primitive
+from dexter_drake.controllers.primitive import Primitive
+from dexter_drake.robot import commanded_velocity_limits
+from dexter_drake.scenario import Scenario
+from dexter_drake.station import Station, build_station
+
+PrimitiveFactory = Callable[[str, Station], Primitive]
+
+
+@dataclass
+class ControlledStation:
+    diagram: Diagram
+    station: Station
+    station_system: Diagram
+    primitives: dict[str, Primitive]
+    composers: dict[str, NullspaceComposer]
+    switch: PortSwitch
+    law_names: list[str]
+    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+
+    @property
+    def plant(self):
+        return self.station.plant
+
+    def create_context(self) -> Context:
+        context = self.diagram.CreateDefaultContext()
+        self.station.reset_integrator(context)
+        self.select(context, self.law_names[0])
+        self.diagram.GetInputPort("hand_position_command").FixValue(context, np.zeros(8))
+        return context
+
+    def select(self, context: Context, law_name: str) -> None:
+        """Make `law_name` the active law from now on."""
+        # The switch's input port 0 is the selector; law k is on port k + 1.
+        k = self.law_names.index(law_name) + 1
+        self.switch.get_port_selector_input_port().FixValue(
+            self.switch.GetMyMutableContextFromRoot(context), Value[InputPortIndex](InputPortIndex(k)))
+
+    def plant_context(self, context: Context) -> Context:
+        return self.plant.GetMyContextFromRoot(context)
+
+    def log(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(times, values) logged for primitive `name`'s objective value."""
+        log = self.loggers[name].FindLog(context)
+        return log.sample_times().copy(), log.data()[0].copy()
+
+
+def build_controlled_station(
+    laws: Mapping[str, Law],
+    make_primitive: PrimitiveFactory,
+    scenario: Scenario | None = None,
+    control_period: float = 0.005,
+    meshcat: Meshcat | None = None,
+    references: Mapping[str, object] | None = None,
+) -> ControlledStation:
+    """Build the station with `laws` (name → Law); `make_primitive(name, station)` builds each
+    primitive the laws use. `references` gives constant values for primitives' extra abstract
+    inputs, keyed "primitive.port" (e.g. {"pos.reference": [X_WT_left, X_WT_right]})."""
+    builder = DiagramBuilder()
+    station = build_station(scenario, meshcat=meshcat)
+    station_system = builder.AddNamedSystem("station", station.diagram)
+    names = sorted({n for law in laws.values() for n in law.names})
+    primitives = {}
+    for n in names:
+        primitive = builder.AddSystem(make_primitive(n, station))
+        connect_primitive(builder, station_system, primitive)
+        primitives[n] = primitive
+    for key, value in (references or {}).items():
+        prim, port = key.split(".")
+        source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(value)))
+        builder.Connect(source.get_output_port(), primitives[prim].GetInputPort(port))
+    v_max = commanded_velocity_limits(station.plant)
+    n_cmd = len(station.indices.commanded_v)
+    switch = builder.AddNamedSystem("law_switch", PortSwitch(n_cmd))
+    composers = {}
+    for law_name, law in laws.items():
+        composer = add_law(builder, law, primitives, v_max=v_max, name=f"composer[{law_name}]")
+        builder.Connect(composer.GetOutputPort("velocity"), switch.DeclareInputPort(law_name))
+        composers[law_name] = composer
+    hold = builder.AddNamedSystem("control_rate_hold", ZeroOrderHold(control_period, n_cmd))
+    builder.Connect(switch.get_output_port(), hold.get_input_port())
+    builder.Connect(hold.get_output_port(), station_system.GetInputPort("joint_velocity_command"))
+    builder.ExportInput(station_system.GetInputPort("hand_position_command"), "hand_position_command")
+    for name in ("state", "contact_results", "query_object", "body_poses"):
+        builder.ExportOutput(station_system.GetOutputPort(name), name)
+    loggers = {n: LogVectorOutput(p.GetOutputPort("value"), builder, control_period)
+               for n, p in primitives.items()}
+    loggers["state"] = LogVectorOutput(station_system.GetOutputPort("state"), builder, control_period)
+    diagram = builder.Build()
+    diagram.set_name("dexter_controlled")
+    return ControlledStation(diagram, station, station_system, primitives, composers, switch,
+                             list(laws), loggers)

@@ -1,0 +1,72 @@
+"""φ_vc, the visual conditioning controller: ascend the measure of localizability (Eqs. 3, 5).
+
+MoL is read as DESIGN.md §4 reads it: the conditioning of the map G = ∂γ/∂r from the feature's
+Cartesian position to the four image angles of the stereo pair, MoL = sqrt(det(Gᵀ G)) (it rises as
+the feature comes closer, as Table I and Fig. 6 report). MoL is invariant to moving cameras and
+feature together, so it is evaluated with the feature expressed in the head's camera bar frame H,
+where the camera poses X_HC are constant: then
+
+    ∂MoL/∂q = ∇_p MoL(p_HF) · J_HF,
+
+with J_HF the Jacobian of the feature point F measured and expressed in H over the commanded
+joints: the arm joints move F (the feature moves with the hand that holds it), the head joints
+move H (the cameras move with the head). The paper's φ_vc is "dexterous": any subset of arm and
+head joints may ascend the field (`joints`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from dexter_drake.conditioning import localizability_3d, localizability_3d_gradient
+from dexter_drake.controllers.primitive import Primitive, Task, potential_task
+
+
+class VisualConditioningController(Primitive):
+    """φ_vc: a 1 × 16 potential task ascending the MoL of a feature point F fixed in a frame B.
+
+    feature_frame/p_BF: the feature (e.g. the barcode centre expressed in the palm frame of the
+    hand holding the box). joints: boolean mask or indices over the 16 commanded joints
+    (default all 16).
+    """
+
+    def __init__(self, plant: MultibodyPlant, feature_frame, p_BF, joints=None,
+                 gain: float = 0.1, name: str = "vc"):
+        super().__init__(plant, name)
+        head = self.indices.head
+        self.H = plant.GetBodyByName("tilt_link", head).body_frame()
+        context = plant.CreateDefaultContext()
+        self.camera_poses = []
+        for camera in ("left_camera", "right_camera"):
+            X_HC = plant.CalcRelativeTransform(context, self.H, plant.GetFrameByName(camera, head))
+            self.camera_poses.append((X_HC.rotation().matrix(), X_HC.translation()))
+        self.set_feature(feature_frame, p_BF)
+        mask = np.zeros(self.num_joints, dtype=bool)
+        mask[np.arange(self.num_joints) if joints is None else np.asarray(joints)] = True
+        self.mask = mask
+        self.gain = gain
+
+    def set_feature(self, feature_frame, p_BF) -> None:
+        """Attach the feature to another frame (e.g. when the hand grasps the object)."""
+        self.feature_frame = feature_frame
+        self.p_BF = np.asarray(p_BF, dtype=float).copy()
+        self._memo_key = None
+
+    def feature_in_head(self, plant_context) -> np.ndarray:
+        return self.plant.CalcPointsPositions(plant_context, self.feature_frame,
+                                              self.p_BF[:, None], self.H)[:, 0]
+
+    def localizability(self, plant_context) -> float:
+        return localizability_3d(self.feature_in_head(plant_context), self.camera_poses)
+
+    def compute_task(self, plant_context) -> Task:
+        p_HF = self.feature_in_head(plant_context)
+        J_HF = self.commanded_columns(self.plant.CalcJacobianTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, self.feature_frame, self.p_BF[:, None],
+            self.H, self.H))
+        gradient = localizability_3d_gradient(p_HF, self.camera_poses) @ J_HF
+        gradient[~self.mask] = 0.0
+        return potential_task(gradient, self.gain, ascend=True,
+                              value=localizability_3d(p_HF, self.camera_poses))

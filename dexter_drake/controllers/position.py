@@ -1,0 +1,92 @@
+"""φ_pos, operational-space position control of points (Craig, paper ref [20]; Sec. V-C-1).
+
+Each target drives a point P fixed in a frame E toward a reference position p_WT (and optionally
+E's orientation toward R_WT): the task rows are J = [J_ω; J_v] of P over the 16 commanded joints
+and e = [k_r·θ·a; k_p·(p_WT − p_WP)], θ·a the angle-axis of R_WT·R_WEᵀ, with the linear rate
+clipped to `max_speed` so that far targets are approached at a bounded speed.
+
+The references arrive on the abstract input port ``reference``: a list of `RigidTransform` X_WT,
+one per target (the source is pluggable: constants, the stereo estimate of the box, a planner).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from dexter_drake.controllers.primitive import Primitive, Task
+
+
+@dataclass(frozen=True)
+class PointTarget:
+    """A point P of frame `frame` (in model instance `instance_suffix`) to bring to a reference."""
+
+    instance_suffix: str  # e.g. "left_hand"
+    frame: str  # e.g. "grasp_point"
+    p_EP: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    orientation: bool = False  # also track the reference's rotation
+
+
+def orientation_error(R_WT: RotationMatrix, R_WE: RotationMatrix) -> np.ndarray:
+    """θ·a (3, in W) with R_WT = Rot(a, θ)·R_WE: the rotation that takes E onto T."""
+    aa = (R_WT @ R_WE.inverse()).ToAngleAxis()
+    return aa.angle() * aa.axis()
+
+
+class PositionController(Primitive):
+    """φ_pos for one or several points (bimanual reach: both hands at once)."""
+
+    def __init__(self, plant: MultibodyPlant, targets: list[PointTarget], kp: float = 2.0,
+                 kr: float = 1.5, max_speed: float = 0.25, name: str = "pos"):
+        super().__init__(plant, name)
+        from dexter_drake.robot import find_model_instance
+
+        self.targets = list(targets)
+        self.frames = [plant.GetFrameByName(t.frame, find_model_instance(plant, t.instance_suffix))
+                       for t in self.targets]
+        self.kp, self.kr, self.max_speed = kp, kr, max_speed
+        default = [RigidTransform() for _ in self.targets]
+        self._reference_port = self.DeclareAbstractInputPort(
+            "reference", AbstractValue.Make(default))
+        self._reference: list[RigidTransform] = default
+
+    def prepare(self, context) -> None:
+        self._reference = self._reference_port.Eval(context)
+        if len(self._reference) != len(self.targets):
+            raise ValueError(f"{self.get_name()}: reference has {len(self._reference)} poses for "
+                             f"{len(self.targets)} targets")
+
+    def _extra_key(self, context) -> bytes:
+        return b"".join(X.GetAsMatrix34().tobytes() for X in self._reference_port.Eval(context))
+
+    def point_positions(self, plant_context) -> list[np.ndarray]:
+        W = self.plant.world_frame()
+        return [self.plant.CalcPointsPositions(plant_context, frame, np.array(t.p_EP)[:, None],
+                                               W)[:, 0]
+                for t, frame in zip(self.targets, self.frames, strict=True)]
+
+    def compute_task(self, plant_context) -> Task:
+        W = self.plant.world_frame()
+        rows, errors, distance = [], [], 0.0
+        for t, frame, X_WT in zip(self.targets, self.frames, self._reference, strict=True):
+            J = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
+                plant_context, JacobianWrtVariable.kV, frame, np.array(t.p_EP), W, W))
+            X_WE = self.plant.CalcRelativeTransform(plant_context, W, frame)
+            p_WP = X_WE @ np.array(t.p_EP)
+            dp = X_WT.translation() - p_WP
+            distance = max(distance, float(np.linalg.norm(dp)))
+            v = self.kp * dp
+            speed = np.linalg.norm(v)
+            if speed > self.max_speed:
+                v *= self.max_speed / speed
+            if t.orientation:
+                rows.append(J[:3])
+                errors.append(self.kr * orientation_error(X_WT.rotation(), X_WE.rotation()))
+            rows.append(J[3:])
+            errors.append(v)
+        return Task(np.vstack(rows), np.concatenate(errors), value=distance)

@@ -1,0 +1,39 @@
+"""Control-law strings and the ◁ operator."""
+
+from __future__ import annotations
+
+import pytest
+
+from dexter_drake.controllers.law import CG, R1, R2, R3, LawError, parse_law
+
+
+def test_paper_laws():
+    assert R1.names == ("rom", "kc", "pos", "obs")
+    assert R1.priority_order == ("obs", "pos", "kc", "rom")  # rightmost is most superior
+    assert R2.names == ("rom", "kc", "obs")
+    assert R3.names == ("rom", "kc", "vc", "obs")
+    assert CG.priority_order[0] == "wc"  # φ_cg = φ_R2 ◁ φ_wc: φ_wc above all of R2
+
+
+def test_python_operator_matches_string():
+    rom, kc, pos, obs = (parse_law(n) for n in ("rom", "kc", "pos", "obs"))
+    assert rom << kc << pos << obs == R1
+    assert parse_law("rom ◁ kc ◁ pos ◁ obs") == R1
+    assert str(R1) == "rom <| kc <| pos <| obs"
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "empty control law"),
+        ("   ", "empty control law"),
+        ("rom <| foo", "unknown controller 'foo'"),
+        ("rom <| <| kc", "missing controller"),
+        ("rom <|", "missing controller"),
+        ("rom <| k-c", "bad token 'k-c'"),
+        ("kc <| kc", "repeated"),
+    ],
+)
+def test_bad_laws_name_the_problem(text, message):
+    with pytest.raises(LawError, match=message):
+        parse_law(text)
