@@ -59,8 +59,9 @@ def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
     With the SVD A = U diag(σ) Vᵀ, W = U diag(Π_{j≠l} σ_j) Vᵀ, which stays finite at rank-deficient
     A; this form is used whenever the cheap inverse is not certified accurate. Where A loses rank κ
     is not differentiable (it behaves like |σ_min|): the value returned there is the derivative of
-    Π σ_l along the SVD's singular vectors — finite, and zero when two or more σ vanish. A tall A
-    (m > k) has κ ≡ 0 and a zero gradient.
+    Π σ_l along the singular vectors the SVD picks (not unique there) — one finite element of the
+    generalized gradient, and zero when two or more σ vanish. A tall A (m > k) has κ ≡ 0 and a zero
+    gradient.
     """
     A = np.asarray(A, dtype=float)
     dA = np.asarray(dA, dtype=float)
@@ -69,13 +70,12 @@ def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
     if m > k:
         return np.zeros(n)
     M = A @ A.T
-    W = None
     try:
         M_inv = np.linalg.inv(M)
     except np.linalg.LinAlgError:
         M_inv = None
     # trace(M)·trace(M⁻¹) ≥ cond(M) for SPD M: the explicit inverse is then accurate to ~1e-8.
-    if M_inv is not None and M.trace() * M_inv.trace() < _FAST_PATH_COND:
+    if M_inv is not None and 0.0 < M.trace() * M_inv.trace() < _FAST_PATH_COND:
         W = np.sqrt(np.linalg.det(M)) * (M_inv @ A)
     else:
         U, s, Vh = np.linalg.svd(A, full_matrices=False)

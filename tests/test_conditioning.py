@@ -199,3 +199,17 @@ def test_rom_potential_is_minimal_at_the_range_centre(rng):
         # −dc/dq (Eq. 8) points toward the centre on every joint.
         step = -cond.rom_gradient(q, WAM_Q_MIN, WAM_Q_MAX)
         assert np.all(step * (centre - q) >= 0)
+
+
+@pytest.mark.parametrize("sigma_min", [1e-1, 1e-3, 1e-5, 1e-7, 1e-10])
+def test_kappa_gradient_across_conditioning(rng, sigma_min):
+    """Whichever path kappa_gradient takes (explicit inverse when well conditioned, SVD otherwise)
+    it equals Σ_ab W_ab B_ab with W = U diag(Π_{j≠l} σ_j) Vᵀ, evaluated here from its definition."""
+    U = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+    V = np.linalg.qr(rng.normal(size=(7, 6)))[0]
+    sigma = np.append(np.geomspace(1.0, 0.1, 5), sigma_min)
+    B = rng.normal(size=(5, 6, 7))
+    others = np.array([np.prod(np.delete(sigma, l)) for l in range(6)])
+    expected = np.einsum("ab,iab->i", (U * others) @ V.T, B)
+    g = cond.kappa_gradient((U * sigma) @ V.T, B)
+    np.testing.assert_allclose(g, expected, rtol=1e-6, atol=1e-12 * np.linalg.norm(expected))
