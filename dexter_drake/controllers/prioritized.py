@@ -70,28 +70,24 @@ def prioritized_solve(
     beyond the float range is clamped to it. A NaN or inf in any input raises ValueError
     naming the task.
     """
-    J, e, starts, n = _stacked(tasks)
+    jacobians, errors, n = _validated(tasks)
     v_limit = _validated_limit(v_max, n)
-    K = len(starts)
-    counts = np.diff([*starts, J.shape[0]])
+    K = len(jacobians)
 
     # Normalise task k by 2^-a_k (max|J_k| < 1) and every error by a common 2^-b (|ê| ≤ 1): exact
     # in floating point, and it keeps every intermediate far from overflow.
-    j_max = np.maximum.reduceat(np.abs(J).max(axis=1), starts)
-    e_max = np.maximum.reduceat(np.abs(e), starts)
-    if not (np.isfinite(j_max).all() and np.isfinite(e_max).all()):  # max propagates NaN
-        bad = np.flatnonzero(~(np.isfinite(j_max) & np.isfinite(e_max)))[0]
-        raise ValueError(f"task {bad}: J or e contains NaN or inf")
-    a = np.frexp(j_max)[1]
-    active = (j_max > 0) & (e_max > 0)  # a task with J_k = 0 must not set the others' scale
-    if not active.any():
-        return _result(np.zeros(n), J, e, starts, np.zeros(K, dtype=int), 1.0)
-    b = int(np.max(np.frexp(e_max[active])[1] - a[active]))
-    row_exponents = np.repeat(-a, counts)
-    J_hat = np.ldexp(J, row_exponents[:, None])
-    with np.errstate(over="ignore"):  # only in rows of tasks with J_k = 0, which are skipped
-        e_hat = np.ldexp(e, row_exponents - b)
-    sizes = np.sqrt(np.add.reduceat((J_hat * J_hat).sum(axis=1), starts)).tolist()  # ≥ 1/2
+    j_max = [float(np.abs(J_k).max()) for J_k in jacobians]
+    e_max = [float(np.abs(e_k).max()) for e_k in errors]
+    for k in range(K):
+        if not (math.isfinite(j_max[k]) and math.isfinite(e_max[k])):  # max propagates NaN
+            raise ValueError(f"task {k}: J or e contains NaN or inf")
+    a = [math.frexp(x)[1] for x in j_max]
+    b = max(  # a task with J_k = 0 can do nothing and must not set the others' scale
+        (math.frexp(e_max[k])[1] - a[k] for k in range(K) if j_max[k] > 0 and e_max[k] > 0),
+        default=None,
+    )
+    if b is None:
+        return _result(np.zeros(n), jacobians, errors, np.zeros(K, dtype=int), 1.0)
     inv_eps2 = 1.0 / (damping * damping) if damping > 0 else math.inf
 
     # N_{k-1} = Z Zᵀ, Z an orthonormal basis of the superior tasks' nullspace. Z only shrinks, by
@@ -100,21 +96,22 @@ def prioritized_solve(
     Z = np.eye(n)
     dq = np.zeros(n)  # 2^-b Δq
     ranks = [0] * K
-    for k, (start, count, size) in enumerate(zip(starts, counts.tolist(), sizes, strict=True)):
-        if size == 0.0 or Z.shape[1] == 0:  # J_k = 0, or the superior tasks fill the joint space
+    for k in range(K):
+        if j_max[k] == 0.0 or Z.shape[1] == 0:  # J_k = 0, or the superior tasks fill the joints
             continue
-        J_k = J_hat[start : start + count]
-        residual = e_hat[start : start + count] - J_k @ dq
+        J_k = np.ldexp(jacobians[k], -a[k])
+        size = math.sqrt(np.vdot(J_k, J_k))  # ‖Ĵ_k‖_F ≥ 1/2; the thresholds are relative to it
+        residual = np.ldexp(errors[k], -a[k] - b) - J_k @ dq
         A = J_k @ Z
-        if count == 1:  # a scalar task (a potential field): its SVD in closed form
+        if A.shape[0] == 1:  # a scalar task (a potential field): its SVD in closed form
             s = math.sqrt(A[0] @ A[0])
             if s <= rank_tol * size:
                 continue
             ranks[k] = 1
-            v = A[0] / s
-            dq += Z @ (v * (_damped_gain(s / size, inv_eps2) / size * residual[0]))
+            Zv = Z @ (A[0] / s)
+            dq += Zv * (_damped_gain(s / size, inv_eps2) / size * float(residual[0]))
             if k < K - 1:
-                Z = _householder_complement(Z, v)
+                Z = _householder_complement(Z, Zv, A[0] / s)
             continue
         U, s, Vh = np.linalg.svd(A, full_matrices=True)
         rank = int(np.count_nonzero(s > rank_tol * size))
@@ -127,18 +124,18 @@ def prioritized_solve(
         Z = ZV[:, rank:]
 
     velocity, saturation = _saturate(dq, b, v_limit)
-    return _result(velocity, J, e, starts, np.array(ranks), saturation)
+    return _result(velocity, jacobians, errors, np.array(ranks), saturation)
 
 
-def _householder_complement(Z: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Z times an orthonormal basis of v's orthogonal complement (v a unit vector).
+def _householder_complement(Z: np.ndarray, Zv: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Z times an orthonormal basis of the orthogonal complement of the unit vector v (Zv = Z v).
 
     The Householder reflection H = I − 2wwᵀ/wᵀw, w = v + sign(v_0)e_0, maps v to ∓e_0, so its
-    columns 1… span v^⊥.
+    columns 1… span v^⊥; wᵀw = 2(1 + |v_0|) and w_{1…} = v_{1…}.
     """
-    w = v.copy()
-    w[0] += math.copysign(1.0, v[0])
-    return Z[:, 1:] - np.outer(Z @ w * (2.0 / (w @ w)), w[1:])
+    sign = math.copysign(1.0, v[0])
+    Zw = Zv + sign * Z[:, 0]
+    return Z[:, 1:] - np.outer(Zw / (1.0 + sign * v[0]), v[1:])
 
 
 def _damped_gain(s, inv_eps2: float):
@@ -149,13 +146,12 @@ def _damped_gain(s, inv_eps2: float):
     return np.minimum(1.0 / s, s * inv_eps2)
 
 
-def _stacked(tasks) -> tuple[np.ndarray, np.ndarray, list[int], int]:
-    """All J_k stacked into one matrix and e_k into one vector, with each task's first row."""
-    jacobians, errors, starts, n, rows = [], [], [], None, 0
+def _validated(tasks) -> tuple[list[np.ndarray], list[np.ndarray], int]:
+    jacobians, errors, n = [], [], None
     for k, (J_k, e_k) in enumerate(tasks):
         J_k = np.asarray(J_k, dtype=float)
         J_k = J_k[None, :] if J_k.ndim == 1 else J_k
-        e_k = np.atleast_1d(np.asarray(e_k, dtype=float))
+        e_k = np.asarray(e_k, dtype=float).reshape(-1)
         if J_k.ndim != 2 or e_k.shape != (J_k.shape[0],) or J_k.shape[0] == 0:
             raise ValueError(f"task {k}: J {J_k.shape} and e {e_k.shape} do not match")
         n = J_k.shape[1] if n is None else n
@@ -163,11 +159,9 @@ def _stacked(tasks) -> tuple[np.ndarray, np.ndarray, list[int], int]:
             raise ValueError(f"task {k}: J has {J_k.shape[1]} columns, task 0 has {n}")
         jacobians.append(J_k)
         errors.append(e_k)
-        starts.append(rows)
-        rows += J_k.shape[0]
     if n is None:
         raise ValueError("no tasks")
-    return np.concatenate(jacobians), np.concatenate(errors), starts, n
+    return jacobians, errors, n
 
 
 def _validated_limit(v_max, n: int) -> float | np.ndarray | None:
@@ -210,8 +204,8 @@ def _saturate(
     return velocity, math.exp(log_f)
 
 
-def _result(velocity, J, e, starts, ranks, saturation) -> PrioritizedResult:
+def _result(velocity, jacobians, errors, ranks, saturation) -> PrioritizedResult:
     with np.errstate(over="ignore", invalid="ignore"):
-        r = e - J @ velocity
-        residuals = np.sqrt(np.add.reduceat(r * r, starts))
+        r = [e - J @ velocity for J, e in zip(jacobians, errors, strict=True)]
+        residuals = np.sqrt([r_k @ r_k for r_k in r])
     return PrioritizedResult(velocity, residuals, ranks, saturation)
