@@ -73,7 +73,7 @@ def test_command_is_finite_and_within_limits(tasks, limit):
     result = prioritized_solve(tasks, v_max=limit)
     assert np.all(np.isfinite(result.velocity))
     assert np.all(np.abs(result.velocity) <= limit)
-    assert 0.0 < result.saturation <= 1.0
+    assert 0.0 <= result.saturation <= 1.0
     assert np.all(np.isfinite(prioritized_velocity(tasks)))  # unlimited: clamped to float range
 
 
@@ -125,16 +125,26 @@ def test_scaling_a_task_changes_nothing(tasks, c):
     )
 
 
-def test_saturation_scales_uniformly():
+def test_a_single_saturated_level_is_scaled_uniformly():
     rng = np.random.default_rng(1)
-    tasks = [
-        (rng.normal(size=(2, 6)), 100 * rng.normal(size=2)),
-        (rng.normal(size=(3, 6)), np.ones(3)),
-    ]
+    tasks = [(rng.normal(size=(3, 6)), 100 * rng.normal(size=3))]
     free = prioritized_velocity(tasks)
     limited = prioritized_solve(tasks, v_max=0.5)
     assert np.max(np.abs(limited.velocity)) == pytest.approx(0.5)
     np.testing.assert_allclose(limited.velocity, limited.saturation * free, rtol=1e-12)
+
+
+def test_saturation_gives_superior_levels_the_speed_budget_first():
+    """A high-gain subordinate cannot slow a superior task that fits within the limit."""
+    rng = np.random.default_rng(1)
+    J1, e1 = rng.normal(size=(3, 7)), 0.05 * rng.normal(size=3)
+    J2, e2 = rng.normal(size=(2, 7)), 1e3 * rng.normal(size=2)
+    alone = prioritized_velocity([(J1, e1)], v_max=0.5)
+    both = prioritized_solve([(J1, e1), (J2, e2)], v_max=0.5)
+    assert np.max(np.abs(alone)) < 0.5  # the superior task alone is not saturated
+    np.testing.assert_allclose(J1 @ both.velocity, e1, atol=1e-12)  # ... and is not slowed
+    assert np.max(np.abs(both.velocity)) == pytest.approx(0.5)  # the subordinate uses the rest
+    assert 0.0 < both.saturation < 1.0
 
 
 def test_diagnostics_report_rank_left_to_each_task():

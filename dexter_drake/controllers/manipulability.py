@@ -29,7 +29,7 @@ class ManipulabilityController(Primitive):
     arms: "left", "right" or "both". gain α sets e = α‖∇κ‖² (so J⁺e = α∇κ).
     """
 
-    def __init__(self, plant: MultibodyPlant, arms: str = "both", gain: float = 20.0,
+    def __init__(self, plant: MultibodyPlant, arms: str = "both", gain: float = 5.0,
                  name: str = "kc"):
         super().__init__(plant, name)
         sides = {"both": ("left", "right"), "left": ("left",), "right": ("right",)}

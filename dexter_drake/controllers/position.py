@@ -41,7 +41,7 @@ def orientation_error(R_WT: RotationMatrix, R_WE: RotationMatrix) -> np.ndarray:
 class PositionController(Primitive):
     """φ_pos for one or several points (bimanual reach: both hands at once)."""
 
-    def __init__(self, plant: MultibodyPlant, targets: list[PointTarget], kp: float = 2.0,
+    def __init__(self, plant: MultibodyPlant, targets: list[PointTarget], kp: float = 4.0,
                  kr: float = 1.5, max_speed: float = 0.25, name: str = "pos"):
         super().__init__(plant, name)
         from dexter_drake.robot import find_model_instance

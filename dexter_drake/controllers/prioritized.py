@@ -23,8 +23,8 @@ class PrioritizedResult:
     """Commanded joint velocity and, per task (most superior first), its diagnostics.
 
     residuals[k] = ‖e_k − J_k Δq‖ for the commanded (saturated) Δq; ranks[k] = rank of
-    J_k N_{k-1}, the directions task k could still use; saturation is the uniform factor in (0, 1]
-    the command was scaled by to respect v_max (1.0 when unsaturated).
+    J_k N_{k-1}, the directions task k could still use; saturation is the smallest factor in
+    [0, 1] any level's contribution was scaled by to respect v_max (1.0 when unsaturated).
     """
 
     velocity: np.ndarray
@@ -62,8 +62,12 @@ def prioritized_solve(
     Thresholds are relative to each task's size, so scaling a task (J_k, e_k) → (cJ_k, ce_k) leaves
     Δq unchanged.
 
-    v_max: joint speed limit, scalar or (n,), > 0 (inf allowed). If any |Δq_j| exceeds it the
-    whole command is scaled down uniformly, which keeps its direction and so the priorities.
+    v_max: joint speed limit, scalar or (n,), > 0 (inf allowed). Saturation respects priority:
+    the levels' contributions δ_k (Δq = Σ δ_k) are admitted most superior first, each scaled by
+    the largest α_k ∈ [0, 1] that keeps Σ_{i≤k} α_i δ_i within the limit. Scaling keeps each
+    level's direction, so superior tasks stay undisturbed (every δ_k lies in the nullspace of the
+    tasks above it) and get the speed budget first: a high-gain subordinate can never slow them.
+    A single level is thereby scaled uniformly (the command keeps its direction).
 
     Δq is finite for every finite input: each task is normalised by a power of two before solving
     (exact, so it changes no bit of the result short of over/underflow). Without v_max a command
@@ -95,6 +99,7 @@ def prioritized_solve(
     # rounding; subtracting outer products from a projector instead leaks ε/σ at small σ.
     Z = np.eye(n)
     dq = np.zeros(n)  # 2^-b Δq
+    parts = []  # each level's contribution δ_k to dq
     ranks = [0] * K
     for k in range(K):
         if j_max[k] == 0.0 or Z.shape[1] == 0:  # J_k = 0, or the superior tasks fill the joints
@@ -109,7 +114,8 @@ def prioritized_solve(
                 continue
             ranks[k] = 1
             Zv = Z @ (A[0] / s)
-            dq += Zv * (_damped_gain(s / size, inv_eps2) / size * float(residual[0]))
+            parts.append(Zv * (_damped_gain(s / size, inv_eps2) / size * float(residual[0])))
+            dq += parts[-1]
             if k < K - 1:
                 Z = _householder_complement(Z, Zv, A[0] / s)
             continue
@@ -120,10 +126,14 @@ def prioritized_solve(
         ranks[k] = rank
         ZV = Z @ Vh.T
         gain = _damped_gain(s[:rank] / size, inv_eps2) / size
-        dq += ZV[:, :rank] @ (gain * (U[:, :rank].T @ residual))
+        parts.append(ZV[:, :rank] @ (gain * (U[:, :rank].T @ residual)))
+        dq += parts[-1]
         Z = ZV[:, rank:]
 
-    velocity, saturation = _saturate(dq, b, v_limit)
+    if v_limit is not None and len(parts) > 1:
+        velocity, saturation = _saturate_by_priority(parts, b, v_limit, n)
+    else:
+        velocity, saturation = _saturate(dq, b, v_limit)
     return _result(velocity, jacobians, errors, np.array(ranks), saturation)
 
 
@@ -176,6 +186,27 @@ def _validated_limit(v_max, n: int) -> float | np.ndarray | None:
     if not np.all(v > 0):  # also rejects NaN
         raise ValueError(f"v_max must be positive, got {v_max}")
     return v
+
+
+def _saturate_by_priority(
+    parts: list[np.ndarray], b: int, v_limit: float | np.ndarray, n: int
+) -> tuple[np.ndarray, float]:
+    """Admit the levels' contributions (in 2^-b units) most superior first, each scaled by the
+    largest α ∈ [0, 1] that keeps the running sum within the limit; returns (Δq, min α)."""
+    with np.errstate(over="ignore", under="ignore"):
+        limit = np.ldexp(np.broadcast_to(np.asarray(v_limit, dtype=float), (n,)), -b)
+    total = np.zeros(n)
+    smallest = 1.0
+    for delta in parts:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(delta > 0, (limit - total) / delta,
+                            np.where(delta < 0, (-limit - total) / delta, np.inf))
+        alpha = float(np.clip(np.nanmin(room), 0.0, 1.0))
+        total += alpha * delta
+        smallest = min(smallest, alpha)
+    with np.errstate(over="ignore"):
+        velocity = np.ldexp(total, b)
+    return np.clip(velocity, -v_limit, v_limit), smallest  # clip: a rounding ulp
 
 
 def _saturate(

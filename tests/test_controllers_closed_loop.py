@@ -1,0 +1,92 @@
+"""The primitives in closed loop in the station (simulated): each does what the paper says."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.controlled_station import build_controlled_station
+from dexter_drake.controllers.law import parse_law
+from dexter_drake.controllers.localizability import VisualConditioningController
+from dexter_drake.controllers.manipulability import ManipulabilityController
+from dexter_drake.controllers.position import PointTarget, PositionController
+from dexter_drake.controllers.range_of_motion import RangeOfMotionController
+from dexter_drake.robot import find_model_instance
+
+TARGET = RigidTransform([0.55, 0.35, 1.0])  # reachable by the left flange
+
+
+def make_primitive(name, station):
+    plant = station.plant
+    if name == "kc":
+        return ManipulabilityController(plant, "left")
+    if name == "rom":
+        return RangeOfMotionController(plant)
+    if name == "pos":
+        return PositionController(plant, [PointTarget("left_arm", "flange")])
+    if name == "vc":
+        frame = plant.GetFrameByName("grasp_point", find_model_instance(plant, "left_hand"))
+        return VisualConditioningController(plant, frame, [0, 0, 0])
+    raise KeyError(name)
+
+
+@pytest.fixture(scope="module")
+def controlled():
+    laws = {n: parse_law(n) for n in ("kc", "rom", "pos", "vc")}
+    laws["kc_pos"] = parse_law("kc <| pos")
+    return build_controlled_station(laws, make_primitive, references={"pos.reference": [TARGET]})
+
+
+def run(controlled, law, duration):
+    context = controlled.create_context()
+    controlled.select(context, law)
+    Simulator(controlled.diagram, context).AdvanceTo(duration)
+    return context
+
+
+def test_kc_alone_raises_manipulability_monotonically(controlled):
+    context = run(controlled, "kc", 6.0)
+    t, kappa = controlled.log(context, "kc")
+    assert np.all(np.diff(kappa) > -1e-9)  # monotone up to numerical noise
+    assert kappa[-1] > 5 * kappa[0]
+    # converging: the last second gains far less than the first
+    assert kappa[-1] - kappa[t > 5.0][0] < 0.1 * (kappa[t > 1.0][0] - kappa[0])
+
+
+def test_rom_alone_converges_to_the_range_centre(controlled):
+    context = run(controlled, "rom", 6.0)
+    plant = controlled.plant
+    q = plant.GetPositions(controlled.plant_context(context))
+    for arm in ("left_arm", "right_arm"):
+        instance = find_model_instance(plant, arm)
+        assert plant.GetJointByName("j4", instance).get_angle(
+            controlled.plant_context(context)) == pytest.approx(1.1, abs=5e-3)
+        assert plant.GetJointByName("j5", instance).get_angle(
+            controlled.plant_context(context)) == pytest.approx(-1.76, abs=5e-3)
+    assert np.isfinite(q).all()
+
+
+def test_pos_alone_and_kc_subject_to_pos(controlled):
+    """φ_pos reaches the target within 1 mm; φ_kc ◁ φ_pos reaches it too, with a higher κ_m."""
+    context = run(controlled, "pos", 4.0)
+    pos, kc = controlled.primitives["pos"], controlled.primitives["kc"]
+    p = pos.point_positions(controlled.plant_context(context))[0]
+    assert np.linalg.norm(p - TARGET.translation()) < 1e-3
+    kappa_pos_alone = kc.arm_manipulability(controlled.plant_context(context))[0]
+
+    context = run(controlled, "kc_pos", 6.0)
+    t, distance = controlled.log(context, "pos")
+    _, kappa = controlled.log(context, "kc")
+    settled = t > 3.0
+    assert distance[settled].max() < 1e-3  # the point stays within 1 mm while κ_m is optimised
+    assert kappa[-1] > kappa_pos_alone + 0.02
+    assert np.all(np.diff(kappa[settled]) > -1e-4)
+
+
+def test_vc_alone_raises_the_localizability_of_a_hand_held_point(controlled):
+    context = run(controlled, "vc", 3.0)
+    _, mol = controlled.log(context, "vc")
+    assert mol[-1] > 1.5 * mol[0]
+    assert np.all(np.diff(mol) > -1e-9)
