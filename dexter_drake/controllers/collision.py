@@ -1,0 +1,195 @@
+"""φ_obs: self-collision and table avoidance from the scene graph's signed distances.
+
+Hart & Grupen, Sec. V-B: the most superior primitive of every control law, R1 = φ_rom ◁ φ_kc ◁
+φ_pos ◁ φ_obs, keeps the robot off itself and off the table with a potential field on the
+distances to obstacles (Latombe, "Robot Motion Planning", ref. [19]; Khatib's FIRST-order
+repulsive potential). For every monitored pair k (geometries A, B) at signed distance d_k,
+
+    U_k = ½ η (1/d_k − 1/d0)²   for d_k < d0,   0 beyond  (d0: the field's range, 0.10 m),
+    ∂d_k/∂q = nhat_BA_Wᵀ (J_WCa − J_WCb),        ∇U = Σ_k (∂U_k/∂d_k) ∂d_k/∂q,
+
+where Ca, Cb are the witness points (fixed on bodies A and B at their current places), J_WCa their
+translational Jacobians over the 16 commanded joints and nhat_BA_W the unit normal from B to A
+(Drake's ``SignedDistancePair``: d = nhat_BA_W · (p_WCa − p_WCb)). Below d_floor (1 mm, and
+through penetration) U continues as its tangent line, so ∇U stays finite and points outward.
+
+**The task (a design choice; DESIGN.md §2 makes this level an equality constraint).** A single
+descent row on ΣU would block only one direction: a subordinate φ_pos could still push a hand into
+the table along any direction orthogonal to ∇U. So φ_obs publishes one row per pair inside the
+clearance shell d_k < ``clearance`` (3 cm):
+
+    J_k = ∂d_k/∂q (1 × 16),   e_k = gain · (clearance + release − d_k) > 0.
+
+Inside the shell no subordinate can change d_k (strict priority), and the pair separates at a rate
+of at least gain·release, so it leaves the shell in finite time; outside it φ_obs is silent and
+subordinates move freely. With no pair in the shell the task is one zero row with zero error (the
+composer skips J = 0). The field ΣU is the task's ``value`` (for logs) and :meth:`potential` /
+:meth:`potential_gradient` expose it.
+
+Limits. (1) Equality rows are a stand-in for the inequalities ḋ_k ≥ −ξ(d_k − d_s) of a QP: inside
+the shell a pair moves apart even if the subordinates would have moved it apart faster or not at
+all, and a subordinate that keeps pushing inward makes the pair chatter at the shell with an
+amplitude of about (its normal speed + gain·release) × control period plus the joint tracking lag.
+(2) Rows of nearby pairs on one body are nearly parallel; the composer's damped inversion and
+rank threshold handle that, at the price of separating those pairs at an averaged rate. (3) The
+rows use the distance's gradient, which jumps where the closest features switch (an edge to a
+face); the field is only piecewise smooth there. (4) Pairs involving ``ignored_bodies`` (by default
+the box and the small object, which the hands must touch to grasp) are not obstacles at all.
+
+Ports: ``state`` (from `Primitive`), ``query_object`` (abstract, the station's ``query_object``,
+whose geometry poses are the configuration of ``state``); outputs ``jacobian``/``error``/``value``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable, RigidBody
+from pydrake.systems.framework import Context
+
+from dexter_drake.controllers.primitive import Primitive, Task
+
+
+def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = 1e-3):
+    """Latombe's first-order repulsive potential U(d) = ½η(1/d − 1/d0)² and dU/dd, elementwise.
+
+    Zero for d ≥ d0; for d < d_floor the tangent line at d_floor (finite through penetration).
+    Units: η in J·m² if U is read as an energy; d, d0 in m.
+    """
+    d = np.asarray(d, dtype=float)
+    dc = np.maximum(d, d_floor)
+    s = np.where(dc < d0, 1.0 / dc - 1.0 / d0, 0.0)
+    U = 0.5 * eta * s * s
+    dU = -eta * s / (dc * dc)
+    U = U + np.where(d < d_floor, dU * (d - d_floor), 0.0)
+    return U, dU
+
+
+@dataclass(frozen=True)
+class MonitoredPair:
+    """One pair within range: names (body/geometry), signed distance d (m), ∂d/∂q (16,)."""
+
+    name_A: str
+    name_B: str
+    distance: float
+    gradient: np.ndarray
+
+
+class CollisionAvoidance(Primitive):
+    """φ_obs (Sec. V-B, ref. [19]): per-pair separation rows inside a clearance shell.
+
+    plant: the station's plant (finalized, with its scene graph's collision filters applied —
+    filtered pairs are never reported); d0: range of the potential and of the distance query (m);
+    clearance: the shell inside which a pair gets a task row (m, < d0); release: how far beyond the
+    shell a row aims, so a pair leaves it in finite time (m); gain: 1/s; eta: the potential's
+    scale; ignored_bodies: bodies that are not obstacles (default: the plant's ``box`` and
+    ``small_object`` bodies, if present).
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        name: str = "obs",
+        d0: float = 0.10,
+        clearance: float = 0.03,
+        release: float = 0.005,
+        gain: float = 5.0,
+        eta: float = 1e-4,
+        ignored_bodies: Iterable[RigidBody] | None = None,
+    ):
+        super().__init__(plant, name)
+        if not 0 < clearance < d0:
+            raise ValueError(f"need 0 < clearance ({clearance}) < d0 ({d0})")
+        self.d0, self.clearance, self.release, self.gain, self.eta = d0, clearance, release, gain, eta
+        if ignored_bodies is None:
+            ignored_bodies = [
+                plant.GetBodyByName(n) for n in ("box", "small_object") if plant.HasBodyNamed(n)
+            ]
+        self.ignored_bodies = {b.index() for b in ignored_bodies}
+        self._query_port = self.DeclareAbstractInputPort(
+            "query_object", AbstractValue.Make(QueryObject())
+        )
+        self._query: QueryObject | None = None
+        self._geometries: dict = {}
+
+    # Signed distances --------------------------------------------------------------------------
+    def monitored_pairs(self, plant_context: Context, query: QueryObject) -> list[MonitoredPair]:
+        """Non-ignored pairs with d < d0, with ∂d/∂q over the 16 commanded joints.
+
+        plant_context must hold the configuration whose geometry poses `query` reports.
+        """
+        inspector = query.inspector()
+        world = self.plant.world_frame()
+        pairs = []
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=self.d0):
+            body_A, X_BG_A, name_A = self._geometry(inspector, pair.id_A)
+            body_B, X_BG_B, name_B = self._geometry(inspector, pair.id_B)
+            if body_A.index() in self.ignored_bodies or body_B.index() in self.ignored_bodies:
+                continue
+            # Witness points in their bodies' frames (p_ACa is in geometry A's frame G).
+            J_WCa = self.plant.CalcJacobianTranslationalVelocity(
+                plant_context, JacobianWrtVariable.kV, body_A.body_frame(), X_BG_A @ pair.p_ACa,
+                world, world,
+            )
+            J_WCb = self.plant.CalcJacobianTranslationalVelocity(
+                plant_context, JacobianWrtVariable.kV, body_B.body_frame(), X_BG_B @ pair.p_BCb,
+                world, world,
+            )
+            gradient = pair.nhat_BA_W @ self.commanded_columns(J_WCa - J_WCb)
+            if not gradient.any():  # neither body moves with the commanded joints
+                continue
+            pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), gradient))
+        return pairs
+
+    def _geometry(self, inspector, geometry_id) -> tuple[RigidBody, RigidTransform, str]:
+        """(body, X_BG, "body/geometry" name) of a geometry; fixed for the plant's lifetime."""
+        found = self._geometries.get(geometry_id)
+        if found is None:
+            body = self.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
+            name = f"{body.scoped_name()}/{inspector.GetName(geometry_id).split('::')[-1]}"
+            found = self._geometries[geometry_id] = (body, inspector.GetPoseInFrame(geometry_id), name)
+        return found
+
+    def distances(self, context: Context) -> list[tuple[str, str, float]]:
+        """Diagnostic: (name_A, name_B, d) of every monitored pair within d0 at `context`."""
+        query = self._query_port.Eval(context)
+        self.plant.SetPositionsAndVelocities(self.plant_context, self._state_port.Eval(context))
+        return [(p.name_A, p.name_B, p.distance) for p in self.monitored_pairs(self.plant_context, query)]
+
+    # The field ---------------------------------------------------------------------------------
+    def potential(self, plant_context: Context, query: QueryObject) -> float:
+        """ΣU over the monitored pairs (Latombe's repulsive potential, see the module docstring)."""
+        pairs = self.monitored_pairs(plant_context, query)
+        U, _ = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
+        return float(np.sum(U))
+
+    def potential_gradient(self, plant_context: Context, query: QueryObject) -> np.ndarray:
+        """∇(ΣU) w.r.t. the 16 commanded joints: Σ_k (dU/dd)(d_k) ∂d_k/∂q."""
+        return self._field(self.monitored_pairs(plant_context, query))[1]
+
+    def _field(self, pairs: list[MonitoredPair]) -> tuple[float, np.ndarray]:
+        if not pairs:
+            return 0.0, np.zeros(self.num_joints)
+        U, dU = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
+        return float(np.sum(U)), dU @ np.array([p.gradient for p in pairs])
+
+    # The task ----------------------------------------------------------------------------------
+    def prepare(self, context: Context) -> None:
+        self._query = self._query_port.Eval(context)
+
+    def compute_task(self, plant_context: Context) -> Task:
+        pairs = self.monitored_pairs(plant_context, self._query)
+        self._query = None
+        value, _ = self._field(pairs)
+        inside = [p for p in pairs if p.distance < self.clearance]
+        if not inside:
+            return Task(np.zeros((1, self.num_joints)), np.zeros(1), value)
+        J = np.array([p.gradient for p in inside])
+        e = self.gain * (self.clearance + self.release - np.array([p.distance for p in inside]))
+        return Task(J, e, value)
