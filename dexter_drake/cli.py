@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+from pathlib import Path
 
+from dexter_drake.controllers.law import LawError
 from dexter_drake.scenario import Scenario, ScenarioError, load_scenario
 from dexter_drake.station import ModelError
 
@@ -46,6 +49,28 @@ def cmd_hold(args) -> None:
         print(f"  box on the table moved {1e3 * report.box_drift_m:.4f} mm")
 
 
+def _output_dir(path: str) -> Path:
+    """An existing or creatable, writable directory for --out, or CommandError."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CommandError(f"cannot create --out directory {out}: {e.strerror}") from None
+    if not os.access(out, os.W_OK):
+        raise CommandError(f"--out directory {out} is not writable")
+    return out
+
+
+def cmd_diagram(args) -> None:
+    from dexter_drake.controllers.law import LAWS, parse_law
+    from dexter_drake.diagrams import write_law_diagram
+
+    law = LAWS[args.law] if args.law in LAWS else parse_law(args.law)
+    out = _output_dir(args.out)
+    for path in write_law_diagram(law, out, args.name):
+        print(path)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -57,6 +82,13 @@ def build_parser() -> argparse.ArgumentParser:
     hold.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     hold.add_argument("--json", action="store_true", help="print the report as JSON")
     hold.set_defaults(func=cmd_hold)
+
+    diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
+    diagram.add_argument("--law", required=True,
+                         help='a law such as "rom <| kc <| pos <| obs", or R1, R2, R3, cg')
+    diagram.add_argument("--out", default="diagrams", metavar="DIR", help="output directory")
+    diagram.add_argument("--name", help="file stem (default: the law's controller names)")
+    diagram.set_defaults(func=cmd_diagram)
     return parser
 
 
@@ -65,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         args.func(args)
-    except (CommandError, ScenarioError, ModelError) as e:
+    except (CommandError, ScenarioError, ModelError, LawError) as e:
         print(f"dexter-drake {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return 0
