@@ -1,0 +1,72 @@
+"""Batch experiments: seeded trials run in parallel through a `concurrent.futures.Executor`.
+
+By default trials run in a local process pool (``--jobs N``); with ``--scheduler ADDRESS`` they run
+on a dask.distributed cluster through its `Client.get_executor()`, for users who outgrow one
+machine (``pip install "dexter_drake[dask]"``). Results come back in the order of the inputs, so
+a batch's report depends only on its seeds, never on which worker finished first.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from typing import Any
+
+
+class SchedulerError(RuntimeError):
+    """The dask scheduler cannot be reached or dask is not installed."""
+
+
+@contextlib.contextmanager
+def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float = 10.0) -> Iterator[Executor]:
+    """A process pool of `jobs` workers, or the executor of the dask cluster at `scheduler`."""
+    if scheduler is None:
+        with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+            yield pool
+        return
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise SchedulerError("--scheduler needs dask.distributed: pip install 'dexter_drake[dask]'") from None
+    try:
+        client = Client(scheduler, timeout=timeout_s)
+    except OSError as e:
+        raise SchedulerError(f"cannot reach the dask scheduler at {scheduler}: {e}") from None
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+
+
+def run_batch(function: Callable[[Any], Any], inputs: Sequence[Any], executor: Executor | None,
+              label: str = "trials", progress: bool = True) -> list[Any]:
+    """`function(x)` for every x in `inputs` (in `executor`, or here when None), in input order.
+
+    Shows a progress bar on stderr while it runs (tqdm) when `progress` and stderr is a terminal
+    or `progress` is forced with the string "always".
+    """
+    show = progress == "always" or (progress and sys.stderr.isatty())
+    bar = _progress_bar(len(inputs), label) if show else None
+    results: list[Any] = [None] * len(inputs)
+    if executor is None:
+        for i, x in enumerate(inputs):
+            results[i] = function(x)
+            if bar:
+                bar.update(1)
+    else:
+        futures = {executor.submit(function, x): i for i, x in enumerate(inputs)}
+        for future in as_completed(futures):
+            results[futures[future]] = future.result()
+            if bar:
+                bar.update(1)
+    if bar:
+        bar.close()
+    return results
+
+
+def _progress_bar(total: int, label: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=label, unit="trial", file=sys.stderr, leave=False)
