@@ -5,7 +5,7 @@ RussTedrake/manipulation), so a new experiment is a new YAML file, not a new cod
 
     time_step: 0.001
     seed: 3
-    box_position: [0.65, 0.02, 0.78]
+    box_position: [0.65, 0.02, 0.80]
     box_yaw: 0.1
     barcode: ROBOT
 """
@@ -19,6 +19,7 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load_typed
 
 from dexter_drake.dh import WAM_Q_MAX, WAM_Q_MIN
+from dexter_drake.perception.barcodes import label_pattern
 
 # The paper's start posture is the one φ_rom converges to: the centre of every joint's range
 # (DESIGN.md §5 reads Eq. 7's centre as (q_max + q_min) / 2).
@@ -27,12 +28,14 @@ ROM_CENTRE = [float(x) for x in (WAM_Q_MIN + WAM_Q_MAX) / 2]
 # start posture pitches both shoulders forward (j2 = 0.8 rad): the hands wait above the table's
 # front corners, outside the cameras' view of the middle of the table.
 READY = [ROM_CENTRE[0], 0.8, *ROM_CENTRE[2:]]
-# Head aimed at the middle of the table (box centre at (0.65, 0, 0.78) m).
+# Head aimed at the middle of the table (box centre at (0.65, 0, 0.80) m).
 HEAD_ON_TABLE = [0.0, 0.82]
 
 TABLE_TOP_Z = 0.70
 TABLE_CENTRE_XY = (0.75, 0.0)
-BOX_SIZE = (0.12, 0.16, 0.16)  # x (depth), y (width), z (height), m
+# x (depth), y (width), z (height), m; the robot-facing side is widened to carry the barcode labels
+# at Table I's periods (README "Deviations from the paper", models/sdf/box.sdf).
+BOX_SIZE = (0.12, 0.20, 0.20)
 
 
 class ScenarioError(ValueError):
@@ -56,6 +59,8 @@ class Scenario:
         default_factory=lambda: [0.65, 0.0, TABLE_TOP_Z + BOX_SIZE[2] / 2]
     )
     box_yaw: float = 0.0
+    # The label on the box's robot-facing side: one of Fig. 9's nine names (LOW-1 … LOW-3, A, B, C,
+    # ROBOT, DEXTER, AMHERST) or any Code 39 text (1 mm module; barcodes.label_pattern).
     barcode: str = "ROBOT"
     small_object: bool = False
     small_object_position: list[float] = field(default_factory=lambda: [0.60, 0.25, 0.735])
@@ -81,6 +86,10 @@ class Scenario:
             if len(getattr(self, name)) != n:
                 raise ScenarioError(f"scenario field '{name}' needs {n} numbers, "
                                     f"got {len(getattr(self, name))}")
+        try:
+            label_pattern(self.barcode)
+        except ValueError as e:
+            raise ScenarioError(f"barcode {self.barcode!r}: {e}") from None
         for name in ("left_arm_q", "right_arm_q"):
             for i, (q, lo, hi) in enumerate(zip(getattr(self, name), WAM_Q_MIN, WAM_Q_MAX,
                                                 strict=True)):

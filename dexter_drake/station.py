@@ -14,12 +14,16 @@ pattern of RussTedrake/manipulation). Inside:
 Exported input ports: ``joint_velocity_command`` (16: left arm j1..j7, right arm j1..j7, head pan,
 tilt; rad/s), ``hand_position_command`` (8: left then right hand, each f1_spread, f1_proximal,
 f2_proximal, f3_proximal; rad). Output ports: ``state`` (the plant's full state), ``desired_positions``
-(the integrated command, 16), ``contact_results``, ``query_object``, ``body_poses``.
+(the integrated command, 16), ``contact_results``, ``query_object``, ``body_poses``; with
+``scenario.cameras`` also ``left_camera_rgb`` and ``right_camera_rgb`` (ImageRgba8U, 640×480, rendered
+on demand by `RgbdSensor`s on the head's camera frames, dexter_drake/cameras.py).
+
+The box carries the scenario's ``barcode`` on its robot-facing side (dexter_drake/labelled_box.py).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import (
@@ -48,7 +52,10 @@ from pydrake.systems.primitives import (
     PassThrough,
 )
 
+from dexter_drake.cameras import CAMERA_NAMES, add_camera
+from dexter_drake.labelled_box import add_labelled_box
 from dexter_drake.models import add_package
+from dexter_drake.perception.barcodes import Pattern, label_pattern
 from dexter_drake.robot import (
     ARMS,
     COMMANDED_JOINT_COUNT,
@@ -75,6 +82,9 @@ class Station:
     small_object: RigidBody | None
     # InverseDynamics keeps only a pointer to its robot-only plant: the station must own it.
     control_plant: MultibodyPlant
+    # The RgbdSensors by camera frame name ("left_camera", "right_camera"); empty without cameras.
+    cameras: dict = field(default_factory=dict)
+    label: Pattern | None = None  # the barcode on the box
 
     def initial_commanded_positions(self) -> np.ndarray:
         s = self.scenario
@@ -136,7 +146,7 @@ def _add_objects(plant: MultibodyPlant, scenario: Scenario) -> tuple[RigidBody |
     )
     box = small = None
     if scenario.box:
-        instance = parser.AddModels(url="package://dexter_models/box.sdf")[0]
+        instance = add_labelled_box(parser, label_pattern(scenario.barcode))
         box = plant.GetBodyByName("box", instance)
         plant.SetDefaultFloatingBaseBodyPose(
             box, RigidTransform(RotationMatrix.MakeZRotation(scenario.box_yaw),
@@ -283,6 +293,8 @@ def build_station(scenario: Scenario | None = None, meshcat: Meshcat | None = No
     builder.Connect(gravity.get_output_port_generalized_force(), to_actuation.get_input_port())
     builder.Connect(to_actuation.get_output_port(), plant.get_actuation_input_port())
 
+    cameras = _add_cameras(builder, plant, scene_graph, idx) if scenario.cameras else {}
+
     if meshcat is not None:
         MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
 
@@ -293,9 +305,25 @@ def build_station(scenario: Scenario | None = None, meshcat: Meshcat | None = No
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    for name, sensor in cameras.items():
+        builder.ExportOutput(sensor.color_image_output_port(), f"{name}_rgb")
     diagram = builder.Build()
     diagram.set_name("dexter_station")
-    return Station(diagram, plant, scene_graph, idx, scenario, integrator, box, small, control_plant)
+    label = label_pattern(scenario.barcode) if box is not None else None
+    return Station(diagram, plant, scene_graph, idx, scenario, integrator, box, small, control_plant,
+                   cameras, label)
+
+
+def _add_cameras(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
+                 idx: DexterIndices) -> dict:
+    """An RgbdSensor on each of the head's camera frames (X_PC: the frame's pose on its body)."""
+    cameras = {}
+    for name in CAMERA_NAMES:
+        frame = plant.GetFrameByName(name, idx.head)
+        parent = plant.GetBodyFrameIdOrThrow(frame.body().index())
+        cameras[name] = add_camera(builder, scene_graph, parent,
+                                   frame.GetFixedPoseInBodyFrame(), name)
+    return cameras
 
 
 __all__ = ["ARMS", "ModelError", "Station", "build_station", "add_dexter"]

@@ -44,7 +44,7 @@ def test_module_counts_and_the_paper_square():
             code39_pattern(text, module_mm=1.0, size_mm=100.0)
     with pytest.raises(ValueError, match="does not fit"):
         candidates("high", size_mm=100.0)
-    assert class_square_mm("high") == 170.0 and class_square_mm("medium") == 210.0
+    assert class_square_mm("high") == 170.0 and class_square_mm("medium") == 180.0
 
 
 def test_classes_keep_table_one_periods_and_fit_their_square():

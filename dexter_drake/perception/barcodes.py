@@ -10,14 +10,18 @@ one space of the narrowest width):
 Code 39 module strings come from python-barcode (narrow = 1 module, wide = 3 modules, one narrow
 inter-character gap, start/stop ``*``, no checksum); nothing here re-encodes Code 39 by hand.
 
-**Where the paper does not add up.** The paper says every pattern is 10 cm square. With the spec's
-quiet zone of 10 modules on each side, "ROBOT" needs 131 mm, "DEXTER" 147 mm and "AMHERST" 163 mm at
-a 1 mm module, and "A" needs 201 mm at a 3 mm module (47 modules + 20 quiet): no legal Code 39
-(wide:narrow 2..3) of these texts fits 100 mm at Table I's periods. We keep T, the quantity the
-experiment is about (pixels per period, Table I, decides Fig. 10), and let the square of a class
-grow to the smallest multiple of 10 mm that holds its longest text (medium 210 mm, high 170 mm, low
-100 mm): see `candidates`. ``code39_pattern(text, size_mm=100)`` gives the other reading (module
-shrunk to fit 100 mm), and asking for a module that does not fit raises ``ValueError``.
+**Where the paper does not add up (a deviation, README "Deviations from the paper").** The paper
+says every pattern is 10 cm square. With the spec's quiet zone of 10 modules on each side, "ROBOT"
+needs 131 mm, "DEXTER" 147 mm and "AMHERST" 163 mm at a 1 mm module, and "A" needs 201 mm at a 3 mm
+module (47 modules + 20 quiet): no legal Code 39 (wide:narrow 2..3) of these texts fits 100 mm at
+Table I's periods. We keep T, the quantity the experiment is about (pixels per period, Table I,
+decides Fig. 10), and widen the label instead, up to `MAX_LABEL_MM` = 180 mm square so that it fits
+the box's 0.20 m × 0.20 m robot-facing side (models/sdf/box.sdf): high 170 mm with the standard
+10-module quiet zone, medium 180 mm with a reduced `MEDIUM_QUIET_MODULES` = 6-module quiet zone
+(the plain box face around the label continues it: 29.5 mm ≈ 10 modules of white-to-box margin on
+each side of "A"), low 100 mm (the paper's square). See `candidates`.
+``code39_pattern(text, size_mm=100)`` gives the other reading (module shrunk to fit 100 mm), and
+asking for a module that does not fit raises ``ValueError``.
 
 A pattern is centred on its square; bars are black on white and span the middle
 `BAR_HEIGHT_FRACTION` of the square's height.
@@ -42,6 +46,9 @@ LOW_NAMES = ("LOW-1", "LOW-2", "LOW-3")
 LOW_CLASS_SEED = 2006
 PAPER_SQUARE_MM = 100.0  # "Each pattern is 10 cm square" (Fig. 9)
 CODE39_QUIET_MODULES = 10  # ISO/IEC 16388 minimum quiet zone, in narrow modules (FACTS §4)
+MAX_LABEL_MM = 180.0  # the largest label the box's 200 mm robot-facing side carries
+MEDIUM_QUIET_MODULES = 6  # reduced so that "A" at a 3 mm module fits MAX_LABEL_MM
+CUSTOM_MODULE_MM = 1.0  # a custom text's default module: the high class's
 LOW_QUIET_MM = 5.0
 LOW_GRID_MM = 5.0  # random widths are multiples of this, so textures stay pixel-exact
 BAR_HEIGHT_FRACTION = 0.8
@@ -194,13 +201,19 @@ def _low_class(seed: int = LOW_CLASS_SEED) -> tuple[Pattern, ...]:
     return tuple(patterns)
 
 
+def class_quiet_modules(frequency_class: str) -> int:
+    """Quiet zone (narrow modules) of a Code 39 class: the standard 10, medium's reduced 6."""
+    return MEDIUM_QUIET_MODULES if frequency_class == "medium" else CODE39_QUIET_MODULES
+
+
 def class_square_mm(frequency_class: str) -> float:
-    """Smallest multiple of 10 mm (≥ 100 mm) holding every text of a class at Table I's period."""
+    """Side of a class's label: the smallest multiple of 10 mm (≥ 100 mm) holding every text of the
+    class at Table I's period with the class's quiet zone (low 100, medium 180, high 170 mm)."""
     if frequency_class == "low":
         return PAPER_SQUARE_MM
     module = PAPER_PERIOD_MM[frequency_class] / 2
     longest = max(len(code39_modules(t)) for t in PAPER_TEXTS[frequency_class])
-    needed = (longest + 2 * CODE39_QUIET_MODULES) * module
+    needed = (longest + 2 * class_quiet_modules(frequency_class)) * module
     return max(PAPER_SQUARE_MM, 10.0 * math.ceil(needed / 10.0 - 1e-9))
 
 
@@ -219,7 +232,8 @@ def candidates(frequency_class: str, size_mm: float | None = None) -> tuple[Patt
     size = class_square_mm(frequency_class) if size_mm is None else size_mm
     module = PAPER_PERIOD_MM[frequency_class] / 2
     return tuple(
-        code39_pattern(text, module, size, frequency_class=frequency_class)
+        code39_pattern(text, module, size, frequency_class=frequency_class,
+                       quiet_modules=class_quiet_modules(frequency_class))
         for text in PAPER_TEXTS[frequency_class]
     )
 
@@ -236,6 +250,23 @@ def pattern_by_name(name: str) -> Pattern:
             if pattern.name == name.upper():
                 return pattern
     raise ValueError(f"no pattern named {name!r}; expected one of {pattern_names()}")
+
+
+def label_pattern(text: str) -> Pattern:
+    """The pattern a scenario's ``barcode`` names: one of Fig. 9's nine, else Code 39 of `text`.
+
+    A custom text gets the high class's 1 mm module (T = 2 mm) with the standard quiet zone on the
+    smallest 10 mm multiple of square that holds it; a text too long for `MAX_LABEL_MM` at 1 mm gets
+    the largest module (a multiple of 0.05 mm) that fits. Raises ValueError naming a character that
+    Code 39 cannot encode.
+    """
+    if text.upper() in pattern_names():
+        return pattern_by_name(text)
+    n = len(code39_modules(text)) + 2 * CODE39_QUIET_MODULES
+    size = max(PAPER_SQUARE_MM, 10.0 * math.ceil(n * CUSTOM_MODULE_MM / 10.0 - 1e-9))
+    if size <= MAX_LABEL_MM:
+        return code39_pattern(text, CUSTOM_MODULE_MM, size)
+    return code39_pattern(text, None, MAX_LABEL_MM)
 
 
 def _exact_px(length_mm: float, px_per_mm: float, what: str) -> int:
@@ -268,7 +299,7 @@ def write_texture_png(
     """Write `texture_image` to a PNG; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), texture_image(pattern, px_per_mm)):
+    if not cv2.imwrite(str(path), texture_image(pattern, px_per_mm), [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise OSError(f"could not write {path}")
     return path
 

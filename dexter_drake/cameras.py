@@ -1,0 +1,95 @@
+"""Dexter's stereo cameras as Drake `RgbdSensor`s (Sec. VI: 640×480 images, focal length 837 px).
+
+Intrinsics are the paper's (DESIGN.md §6 reads "837 mm" as 837 pixels): f = 837 px, principal point
+(319.5, 239.5). The sensors hang on the head's ``left_camera`` / ``right_camera`` frames (Drake's
+camera convention: +z forward, +x right, +y down; baseline 0.24 m, models/sdf/head.sdf) and render
+with RenderEngineVtk.
+
+Why `RgbdSensor` and not `CameraConfig`/`ApplyCameraConfig`: ApplyCameraConfig builds a *sampled*
+sensor (`RgbdSensorDiscrete`, a zero-order hold at `fps`) and an LCM image publisher. Its image at
+t = 0 is the hold's empty initial value, and the experiments here evaluate a view on demand in the
+context they are inspecting (a posture, not a time). A plain `RgbdSensor` renders when its port is
+evaluated and caches the image until the scene moves, which is exactly that. The intrinsics and
+the renderer are the same ones a CameraConfig would hold.
+
+Lighting: RenderEngineVtk's default is one camera-frame headlight. We keep a dimmed headlight and
+add a world-frame directional light from above and in front of the robot, so that the label on the
+box's vertical robot-facing side is lit evenly and its white stays below saturation (a white of
+≈ 200 DN, bars ≈ 0 DN) while the table top and box top read as different surfaces.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import (
+    ClippingRange,
+    ColorRenderCamera,
+    DepthRange,
+    DepthRenderCamera,
+    LightParameter,
+    MakeRenderEngineVtk,
+    RenderCameraCore,
+    RenderEngineVtkParams,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
+
+RENDERER = "vtk"
+WIDTH_PX, HEIGHT_PX = 640, 480
+FOCAL_PX = 837.0
+CENTER_PX = (319.5, 239.5)
+CAMERA_NAMES = ("left_camera", "right_camera")
+CLEAR_COLOR = (0.55, 0.6, 0.65)  # the lab beyond the table: a mid grey-blue
+
+
+def camera_info() -> CameraInfo:
+    """The paper's camera: 640×480, f = 837 px, centre (319.5, 239.5)."""
+    return CameraInfo(width=WIDTH_PX, height=HEIGHT_PX, focal_x=FOCAL_PX, focal_y=FOCAL_PX,
+                      center_x=CENTER_PX[0], center_y=CENTER_PX[1])
+
+
+def intrinsics() -> np.ndarray:
+    """K (3 × 3, px) of `camera_info` (equals perception.stereo.DEXTER_K)."""
+    return camera_info().intrinsic_matrix()
+
+
+def render_engine_params() -> RenderEngineVtkParams:
+    """VTK parameters: a dimmed headlight plus a light from above-front (module docstring)."""
+    headlight = LightParameter(type="directional", frame="camera", intensity=0.55,
+                               direction=[0.0, 0.0, 1.0])
+    overhead = LightParameter(type="directional", frame="world", intensity=0.6,
+                              direction=[0.6, 0.0, -0.8])
+    return RenderEngineVtkParams(lights=[headlight, overhead],
+                                 default_clear_color=list(CLEAR_COLOR))
+
+
+def add_renderer(scene_graph: SceneGraph) -> None:
+    """Add the VTK renderer named `RENDERER` to `scene_graph` (once)."""
+    if not scene_graph.HasRenderer(RENDERER):
+        scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_engine_params()))
+
+
+def add_camera(
+    builder: DiagramBuilder,
+    scene_graph: SceneGraph,
+    parent_frame_id,
+    X_PC: RigidTransform,
+    name: str,
+) -> RgbdSensor:
+    """An `RgbdSensor` named `name` at X_PC on the geometry frame `parent_frame_id`.
+
+    Its ``color_image`` port is an ImageRgba8U rendered on demand (the depth and label ports
+    exist too and render only when evaluated; depth range 0.1 … 10 m). The query-object input is
+    connected to `scene_graph`.
+    """
+    add_renderer(scene_graph)
+    core = RenderCameraCore(RENDERER, camera_info(), ClippingRange(0.01, 10.0), RigidTransform())
+    color = ColorRenderCamera(core, show_window=False)
+    depth_camera = DepthRenderCamera(core, DepthRange(0.1, 10.0))
+    sensor = builder.AddNamedSystem(
+        name, RgbdSensor(parent_frame_id, X_PC, color, depth_camera)
+    )
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    return sensor
