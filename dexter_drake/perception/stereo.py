@@ -32,15 +32,26 @@ def foreground_mask(
     return mask.astype(bool)
 
 
-def blob_centroid(mask: np.ndarray) -> np.ndarray | None:
-    """Centroid (u, v) in px of the largest 8-connected component of `mask`; None if empty."""
-    count, _, stats, centroids = cv2.connectedComponentsWithStats(
+def blob_centroid(mask: np.ndarray, convex: bool = False) -> np.ndarray | None:
+    """Centroid (u, v) in px of the largest 8-connected component of `mask`; None if empty.
+
+    With `convex` the component's convex hull is filled first: for a convex object (the box) its
+    silhouette is convex, and pixels inside it that happen to match the background (a grey bar of
+    the label against a grey table) are restored.
+    """
+    labels_count, labels, stats, centroids = cv2.connectedComponentsWithStats(
         np.asarray(mask, dtype=np.uint8), connectivity=8
     )
-    if count < 2:
+    if labels_count < 2:
         return None
     largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    return centroids[largest].astype(float)
+    if not convex:
+        return centroids[largest].astype(float)
+    points = cv2.findNonZero((labels == largest).astype(np.uint8))
+    filled = np.zeros(labels.shape, np.uint8)
+    cv2.fillConvexPoly(filled, cv2.convexHull(points), 1)
+    moments = cv2.moments(filled, binaryImage=True)
+    return np.array([moments["m10"], moments["m01"]]) / moments["m00"]
 
 
 def projection_matrix(K: np.ndarray, X_WC: np.ndarray) -> np.ndarray:
@@ -91,13 +102,15 @@ def localize(
     X_WL: np.ndarray,
     X_WR: np.ndarray,
     threshold: float = 25.0,
+    convex: bool = False,
 ) -> StereoFix:
     """Background-subtract both views, take each foreground blob's centroid and triangulate it.
 
-    Raises ValueError when either view has no foreground.
+    `convex`: the object is convex, fill each blob's convex hull (`blob_centroid`). Raises
+    ValueError when either view has no foreground.
     """
-    pixel_L = blob_centroid(foreground_mask(image_L, background_L, threshold))
-    pixel_R = blob_centroid(foreground_mask(image_R, background_R, threshold))
+    pixel_L = blob_centroid(foreground_mask(image_L, background_L, threshold), convex)
+    pixel_R = blob_centroid(foreground_mask(image_R, background_R, threshold), convex)
     missing = [name for name, px in (("left", pixel_L), ("right", pixel_R)) if px is None]
     if missing:
         views = " and ".join(missing)

@@ -1,0 +1,202 @@
+"""What Dexter's cameras see in the station: stereo images, the barcode's scanline, the box's position.
+
+The glue between the station's rendered ports (dexter_drake/cameras.py) and the image-side
+perception (dexter_drake/perception/): Sec. VI-A (localizing the box by background subtraction and
+stereo triangulation) and Sec. VI-C (the scanline across the barcode that the classifier reads).
+
+- `capture_stereo` renders both cameras and applies the NTSC camera model (blur, noise, 8 bits;
+  `render_is_area_sampled=False`: VTK point-samples each pixel, so the model adds the whole pixel
+  aperture).
+- `barcode_scanline` projects the label's corners — known from the box's pose and the label's
+  geometry (labelled_box.py) — into a camera; `classify_label` reads the label through
+  `classify_barcode`, "unreadable" / "out_of_view" when it is not wholly in the image. Occlusion
+  (a hand in front of the label) is not modelled here: the classifier then sees it in the profile.
+- `localize_box` is Sec. VI-A on rendered images, with the silhouette correction below.
+
+**From the blob centroid to the box centre.** The centroid of each view's foreground blob is the
+centroid of the box's *silhouette*, and the two silhouettes' centroids are images of no single
+point: triangulated, they land near the visible surface (the front and top faces), not at the
+centre. The box is the known inspected box (models/sdf/box.sdf), resting upright with its
+robot-facing side toward the robot (yaw 0). For a hypothesised centre c we project its 8 corners
+into both cameras, take the area centroids of the two convex silhouettes and triangulate them:
+s(c). The offset δ(c) = s(c) − c varies slowly with c, so c ← p̂ − δ(c) from c = p̂ converges in a
+few iterations (p̂: the triangulated blob centroids). The estimate is then as good as the masks;
+a yawed box leaves an error that grows with the yaw.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context
+
+from dexter_drake.cameras import CAMERA_NAMES, HEIGHT_PX, WIDTH_PX, intrinsics
+from dexter_drake.labelled_box import label_corners_W
+from dexter_drake.perception.barcodes import Pattern, candidates
+from dexter_drake.perception.camera_model import CameraModel, apply_camera_model
+from dexter_drake.perception.classifier import (
+    UNREADABLE,
+    Classification,
+    classify_barcode,
+    scanline_from_corners,
+)
+from dexter_drake.perception.stereo import localize, project, triangulate
+from dexter_drake.scenario import BOX_SIZE, Scenario
+from dexter_drake.station import Station, build_station
+
+# Drake's VTK render point-samples: the camera model adds the pixel aperture too.
+DEXTER_CAMERA = CameraModel(render_is_area_sampled=False)
+SILHOUETTE_ITERATIONS = 5
+
+
+def camera_pose(station: Station, context: Context, camera: str) -> RigidTransform:
+    """X_WC of the head's camera frame `camera` ("left_camera" or "right_camera")."""
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    frame = plant.GetFrameByName(camera, station.indices.head)
+    return plant.CalcRelativeTransform(plant_context, plant.world_frame(), frame)
+
+
+def render(station: Station, context: Context, camera: str) -> np.ndarray:
+    """The ideal (rendered) RGB image of `camera`, H × W × 3 uint8."""
+    if camera not in station.cameras:
+        raise ValueError(f"station has no camera {camera!r} (scenario.cameras is {station.scenario.cameras})")
+    image = station.diagram.GetOutputPort(f"{camera}_rgb").Eval(context)
+    return np.array(image.data[..., :3])
+
+
+def capture_stereo(
+    station: Station,
+    context: Context,
+    camera_model: CameraModel = DEXTER_CAMERA,
+    rng: np.random.Generator | int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(rgb_L, rgb_R): both cameras rendered and passed through `camera_model` (uint8, H × W × 3).
+
+    `rng` seeds the sensor noise; None uses the scenario's seed (same scenario, same images).
+    """
+    rng = np.random.default_rng(station.scenario.seed if rng is None else rng)
+    return tuple(
+        apply_camera_model(render(station, context, name), camera_model, rng) for name in CAMERA_NAMES
+    )
+
+
+@dataclass(frozen=True)
+class LabelView:
+    """Where the barcode label lands in one camera's image (u right, v down, px)."""
+
+    corners_px: np.ndarray  # 4 × 2: top-left, top-right, bottom-right, bottom-left (seen from the robot)
+    start_px: np.ndarray  # the square's left edge at mid-height
+    end_px: np.ndarray  # its right edge at mid-height
+    in_view: bool  # all four corners in front of the camera and inside the image
+    depth_m: float  # distance along the optical axis to the label's centre
+
+
+def barcode_scanline(station: Station, context: Context, camera: str = "left_camera") -> LabelView:
+    """Project the box's label into `camera`: the scanline for `classify_barcode` and whether the
+    label is wholly in view."""
+    if station.box is None or station.label is None:
+        raise ValueError("the station has no box")
+    plant = station.plant
+    X_WB = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.box)
+    X_WC = camera_pose(station, context, camera)
+    p_WCorners = label_corners_W(X_WB, station.label)
+    X_CW = X_WC.inverse()
+    p_CCorners = np.array([X_CW.multiply(p) for p in p_WCorners])
+    in_front = bool(np.all(p_CCorners[:, 2] > 1e-3))
+    if in_front:
+        corners = np.array([project(intrinsics(), X_WC.GetAsMatrix4(), p) for p in p_WCorners])
+    else:
+        corners = np.full((4, 2), -1.0)  # behind the camera: nowhere in the image
+    inside = bool(np.all((corners >= 0) & (corners <= [WIDTH_PX - 1, HEIGHT_PX - 1])))
+    start, end = scanline_from_corners(corners)
+    return LabelView(corners, start, end, in_front and inside, float(np.mean(p_CCorners[:, 2])))
+
+
+def classify_label(
+    station: Station, context: Context, image: np.ndarray, camera: str = "left_camera",
+    frequency_class: str | None = None,
+) -> Classification:
+    """Classify the label in `image` (from `camera`) among the candidates of its (known) class.
+
+    The class is the label's own unless given; a custom label is read against itself alone.
+    Not wholly in view: "unreadable" with reason "out_of_view", never a guess.
+    """
+    view = barcode_scanline(station, context, camera)
+    label: Pattern = station.label
+    cls = frequency_class or label.frequency_class
+    pool = candidates(cls) if cls in ("low", "medium", "high") else (label,)
+    if not view.in_view:
+        return Classification(UNREADABLE, False, "out_of_view", float("nan"))
+    return classify_barcode(image, pool, view.start_px, view.end_px)
+
+
+def _silhouette_centroid(K: np.ndarray, X_WC: np.ndarray, p_WCorners: np.ndarray) -> np.ndarray:
+    """Area centroid (u, v) of the convex image of a box's corners."""
+    pixels = np.array([project(K, X_WC, p) for p in p_WCorners], dtype=np.float32)
+    hull = cv2.convexHull(pixels).reshape(-1, 2).astype(float)
+    x, y = hull[:, 0], hull[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = 0.5 * cross.sum()
+    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+
+
+def box_corners_W(p_WBo: np.ndarray, size=BOX_SIZE) -> np.ndarray:
+    """The 8 corners of an upright, unyawed box of `size` centred at p_WBo."""
+    half = 0.5 * np.asarray(size, dtype=float)
+    return np.array([p_WBo + half * s for s in itertools.product((-1, 1), repeat=3)])
+
+
+def silhouette_offset(p_WBo: np.ndarray, K: np.ndarray, X_WL: np.ndarray, X_WR: np.ndarray) -> np.ndarray:
+    """δ = s(c) − c: where the triangulated silhouette centroids of a box centred at c land."""
+    corners = box_corners_W(p_WBo)
+    s = triangulate(_silhouette_centroid(K, X_WL, corners), _silhouette_centroid(K, X_WR, corners),
+                    K, X_WL, X_WR)
+    return s - p_WBo
+
+
+@dataclass(frozen=True)
+class BoxFix:
+    """The box's estimated centre and what it came from (Sec. VI-A)."""
+
+    p_WBo_estimate: np.ndarray  # after the silhouette correction
+    p_WBo_surface: np.ndarray  # the triangulated blob centroids, before it
+    p_WBo_true: np.ndarray
+    error_m: float  # |estimate − true|
+    images: dict  # "left", "right", "background_left", "background_right": uint8 H × W × 3
+    pixel_L: np.ndarray
+    pixel_R: np.ndarray
+
+
+def localize_box(scenario: Scenario | None = None) -> BoxFix:
+    """Localize the box on the table from rendered stereo images (Sec. VI-A).
+
+    Background: the same scene (same posture, same lights) built without the box — the images a
+    robot takes of the empty table before the box is put there — with its own noise draw. Then
+    background subtraction, the largest blob's centroid in each view, triangulation, and the
+    silhouette correction of the module docstring.
+    """
+    scenario = Scenario(**{**vars(scenario or Scenario()), "cameras": True})
+    empty = Scenario(**{**vars(scenario), "box": False})
+    rng = np.random.default_rng(scenario.seed)
+    station, background_station = build_station(scenario), build_station(empty)
+    context, background_context = station.create_context(), background_station.create_context()
+    left, right = capture_stereo(station, context, rng=rng)
+    background_left, background_right = capture_stereo(background_station, background_context, rng=rng)
+    K = intrinsics()
+    X_WL, X_WR = (camera_pose(station, context, n).GetAsMatrix4() for n in CAMERA_NAMES)
+    fix = localize(left, right, background_left, background_right, K, X_WL, X_WR, convex=True)
+    estimate = fix.p_WP.copy()
+    for _ in range(SILHOUETTE_ITERATIONS):
+        estimate = fix.p_WP - silhouette_offset(estimate, K, X_WL, X_WR)
+    plant = station.plant
+    p_true = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.box).translation()
+    images = {"left": left, "right": right, "background_left": background_left,
+              "background_right": background_right}
+    return BoxFix(estimate, fix.p_WP, p_true.copy(), float(np.linalg.norm(estimate - p_true)),
+                  images, fix.pixel_L, fix.pixel_R)
