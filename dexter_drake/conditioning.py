@@ -1,0 +1,310 @@
+"""Conditioning measures and their gradients (Hart & Grupen, Sec. III and V), pure numpy.
+
+κ(A) of Eq. 1 and its gradient serve every measure here: manipulability (Eq. 2, 4), localizability
+(Eq. 3, 5; read as DESIGN.md §4) and the range-of-motion field (Eqs. 6-8, DESIGN.md §5).
+
+Gradient conventions: a derivative tensor dA of an m × k matrix A(x) has shape (n, m, k) with
+dA[i] = ∂A/∂x_i. Every ``*_gradient`` returns the gradient of the measure itself (ascent direction
+for κ_m and the MoL; the ROM field c_rom is *descended*, see :func:`rom_gradient`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+# kappa_gradient inverts A Aᵀ explicitly (fast) only below this bound on its condition number;
+# the relative error of the inverse is then ≲ 1e-8. Beyond it, the SVD form is used.
+_FAST_PATH_COND = 1e8
+
+
+def kappa(A: np.ndarray) -> float:
+    """Conditioning κ(A) = sqrt(det(A Aᵀ)) of an m × k matrix (Eq. 1).
+
+    Computed as the product of the singular values, so it is exact for well-conditioned A and
+    exactly 0.0 (never NaN) for a numerically rank-deficient A — a singular value below
+    max(m, k)·ε·σ_max — and for a tall A (m > k), where A Aᵀ is singular.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    m, k = A.shape
+    if m > k:
+        return 0.0
+    s = np.linalg.svd(A, compute_uv=False)
+    if s[-1] <= max(m, k) * np.finfo(float).eps * s[0]:
+        return 0.0
+    return float(np.prod(s))
+
+
+def ellipsoid(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Conditioning ellipsoid of y = A x for ‖x‖ ≤ 1 (Fig. 1).
+
+    Returns (semi_axes, directions): semi_axes (m,) are the singular values of A in descending order
+    (zero-padded when A is tall), directions (m × m) holds the unit axis of each in its columns
+    (the left singular vectors, equivalently the eigenvectors of A Aᵀ).
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    U, s, _ = np.linalg.svd(A, full_matrices=True)
+    semi_axes = np.zeros(A.shape[0])
+    semi_axes[: s.size] = s
+    return semi_axes, U
+
+
+def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
+    """Gradient of κ(A(x)) = sqrt(det(A Aᵀ)) (Eq. 1) given dA[i] = ∂A/∂x_i, shape (n, m, k).
+
+    ∂κ/∂x_i = ½κ·trace((A Aᵀ)⁻¹ ∂(A Aᵀ)/∂x_i) = κ·trace((A Aᵀ)⁻¹ A ∂Aᵀ/∂x_i)
+            = Σ_ab W_ab (∂A/∂x_i)_ab,   W = κ (A Aᵀ)⁻¹ A.
+
+    With the SVD A = U diag(σ) Vᵀ, W = U diag(Π_{j≠l} σ_j) Vᵀ, which stays finite at rank-deficient
+    A; this form is used whenever the cheap inverse is not certified accurate. Where A loses rank κ
+    is not differentiable (it behaves like |σ_min|): the value returned there is the derivative of
+    Π σ_l along the singular vectors the SVD picks (not unique there) — one finite element of the
+    generalized gradient, and zero when two or more σ vanish. A tall A (m > k) has κ ≡ 0 and a zero
+    gradient.
+    """
+    A = np.asarray(A, dtype=float)
+    dA = np.asarray(dA, dtype=float)
+    m, k = A.shape
+    n = dA.shape[0]
+    if m > k:
+        return np.zeros(n)
+    M = A @ A.T
+    try:
+        M_inv = np.linalg.inv(M)
+    except np.linalg.LinAlgError:
+        M_inv = None
+    # trace(M)·trace(M⁻¹) ≥ cond(M) for SPD M: the explicit inverse is then accurate to ~1e-8.
+    if M_inv is not None and 0.0 < M.trace() * M_inv.trace() < _FAST_PATH_COND:
+        W = np.sqrt(np.linalg.det(M)) * (M_inv @ A)
+    else:
+        U, s, Vh = np.linalg.svd(A, full_matrices=False)
+        W = (U * _products_of_others(s)) @ Vh
+    return dA.reshape(n, m * k) @ W.ravel()
+
+
+def _products_of_others(s: np.ndarray) -> np.ndarray:
+    """c_l = Π_{j≠l} s_j without dividing, so it stays finite when some s_j = 0."""
+    return np.where(np.eye(s.size, dtype=bool), 1.0, s).prod(axis=1)
+
+
+# --- Measure of manipulability (Sec. III-A, V-A) -------------------------------------------------
+
+
+def manipulability(J: np.ndarray) -> float:
+    """Yoshikawa's measure of manipulability κ_m = sqrt(det(J Jᵀ)) of a 6 × n Jacobian (Eq. 2)."""
+    return kappa(J)
+
+
+def manipulability_gradient(J: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """∂κ_m/∂q (n,), the gradient that φ_kc ascends; p_kc of Eq. 4 is its negative.
+
+    H is the kinematic Hessian, shape (n, 6, n), H[i] = ∂J/∂q_i, i.e. H[i, a, j] = ∂J_aj/∂q_i
+    (see :func:`revolute_chain_hessian`). ∂κ_m/∂q_i = κ_m·trace((J Jᵀ)⁻¹ J H[i]ᵀ), evaluated by
+    :func:`kappa_gradient` (finite at singular J).
+    """
+    return kappa_gradient(J, H)
+
+
+def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:
+    """Kinematic Hessian H[i] = ∂J/∂q_i (shape (n, 6, n)) of a serial chain of revolute joints.
+
+    J = [ω; v] is the 6 × n geometric Jacobian of a point E, angular rows first, expressed in the
+    world frame W, columns in chain order (base to tip). Column j is [ω_j; ω_j × p_JjE]: joint i
+    rotates everything outboard of it, and moves E with velocity v_i, so (Haviland & Corke 2022,
+    "Manipulator Differential Kinematics Part II", Eq. 10)
+
+        j ≥ i:  ∂J_j/∂q_i = [ω_i × ω_j ; ω_i × v_j]
+        j < i:  ∂J_j/∂q_i = [0         ; ω_j × v_i].
+
+    Columns of joints not in the chain are zero and yield zero slices. Prismatic joints are not
+    covered. This is what lets a controller get κ_m's gradient from a Drake J_WE without AutoDiff.
+    """
+    J = np.asarray(J, dtype=float)
+    n = J.shape[1]
+    w, v = J[:3], J[3:]
+    S_w, S_v = _skew(w.T), _skew(v.T)  # S_w[i] x = ω_i × x
+    outboard = np.triu(np.ones((n, n), dtype=bool))[:, None, :]  # [i, :, j]: j ≥ i
+    H = np.empty((n, 6, n))
+    H[:, :3, :] = np.where(outboard, S_w @ w, 0.0)  # ω_i × ω_j
+    H[:, 3:, :] = np.where(outboard, S_w @ v, -(S_v @ w))  # ω_i × v_j, or ω_j × v_i = −v_i × ω_j
+    return H
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """Cross-product matrices [a_i]× of the rows of a (n × 3) → (n, 3, 3)."""
+    S = np.zeros((a.shape[0], 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = a[:, 2], -a[:, 1], a[:, 0]
+    return S
+
+
+# --- Measure of localizability (Sec. III-B, V-B; DESIGN.md §4) ------------------------------------
+#
+# Reading (DESIGN.md §4): the MoL is the conditioning of the inverse map G = ∂γ/∂r (Cartesian
+# feature position → oculomotor angles), MoL = sqrt(det(Gᵀ G)) = κ(Gᵀ), which equals
+# 1/sqrt(det(J_v J_vᵀ)) of Eq. 3 when J_v = G⁻¹ is square. It rises as the feature comes closer,
+# as Table I and Fig. 6 report, and φ_vc ascends it.
+
+
+def _atan2_derivatives(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and second derivatives of γ = atan2(a, b) w.r.t. (a, b), broadcast over inputs.
+
+    ∇γ = (b, −a)/ρ²,  ∇²γ = [[−2ab, a² − b²], [a² − b², 2ab]]/ρ⁴,  ρ² = a² + b².
+    Returns gradient (..., 2) and Hessian (..., 2, 2).
+    """
+    rho2 = a * a + b * b
+    grad = np.stack((b, -a), axis=-1) / rho2[..., None]
+    off = (a * a - b * b) / rho2**2
+    diag = 2.0 * a * b / rho2**2
+    hess = np.stack((np.stack((-diag, off), -1), np.stack((off, diag), -1)), -2)
+    return grad, hess
+
+
+def bearing_angles_2d(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarray:
+    """Bearing γ_k = atan2(x − x_k, z − z_k) of feature p = (x, z) from each camera (K,).
+
+    2-D coordinates are the head's pan plane: x lateral (right), z forward, the cameras' common
+    forward axis — the top view of Drake's camera frame. Angles are positive to the right.
+    """
+    d = np.asarray(p, dtype=float) - np.asarray(camera_positions, dtype=float)
+    return np.arctan2(d[:, 0], d[:, 1])
+
+
+def _bearing_derivatives_2d(p, camera_positions) -> tuple[np.ndarray, np.ndarray]:
+    """G = ∂γ/∂p (K × 2) and dG (2, K, 2), dG[j] = ∂G/∂p_j."""
+    d = np.asarray(p, dtype=float) - np.asarray(camera_positions, dtype=float)
+    G, hess = _atan2_derivatives(d[:, 0], d[:, 1])
+    return G, hess.transpose(1, 0, 2)
+
+
+def bearing_jacobian_2d(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarray:
+    """G = ∂γ/∂p (K × 2): Cartesian → bearing angles, the inverse of Eq. 3's J_v."""
+    return _bearing_derivatives_2d(p, camera_positions)[0]
+
+
+def localizability_2d(p: np.ndarray, camera_positions: np.ndarray) -> float:
+    """Measure of localizability in the pan plane, MoL = sqrt(det(Gᵀ G)) (Eq. 3, DESIGN.md §4).
+
+    p = (x, z) is the feature, camera_positions (K × 2) the cameras (K = 2: MoL = |det G|). For
+    two cameras a baseline b apart and a feature straight ahead at depth d,
+    MoL = b d/(d² + b²/4)² ≈ b/d³ (see :func:`mol_2d_ahead`). Units rad²/m² for K = 2.
+    """
+    return kappa(bearing_jacobian_2d(p, camera_positions).T)
+
+
+def localizability_2d_gradient(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarray:
+    """∂MoL/∂p (2,), exact, from the bearings' analytic second derivatives (ascent for φ_vc)."""
+    G, dG = _bearing_derivatives_2d(p, camera_positions)
+    return kappa_gradient(G.T, dG.transpose(0, 2, 1))
+
+
+def localization_covariance_2d(
+    p: np.ndarray, camera_positions: np.ndarray, angle_std: float = 1.0
+) -> np.ndarray:
+    """Cartesian error covariance σ_γ² J_v J_vᵀ, J_v = G⁺ (2 × 2; Fig. 2's ellipses).
+
+    ``ellipsoid(angle_std * np.linalg.pinv(bearing_jacobian_2d(p, cams)))`` gives the ellipse's
+    semi-axes and directions.
+    """
+    J_v = np.linalg.pinv(bearing_jacobian_2d(p, camera_positions))
+    return angle_std**2 * (J_v @ J_v.T)
+
+
+def mol_2d_ahead(depth: float, baseline: float) -> float:
+    """2-D MoL of a feature straight ahead at `depth` (m) from cameras `baseline` (m) apart.
+
+    Exactly b d/(d² + b²/4)², ≈ b/d³ for d ≫ b: the value Table I tabulates against depth.
+    """
+    d, b = float(depth), float(baseline)
+    return b * d / (d * d + b * b / 4.0) ** 2
+
+
+def _image_angle_derivatives_3d(p_W, camera_poses) -> tuple[np.ndarray, np.ndarray]:
+    """G = ∂(u, v)/∂p_W (2K × 3) and dG (3, 2K, 3), dG[j] = ∂G/∂p_W,j."""
+    p_W = np.asarray(p_W, dtype=float)
+    G_rows, dG_rows = [], []
+    for R_WC, p_WC in camera_poses:
+        R_WC = np.asarray(R_WC, dtype=float)
+        x, y, z = R_WC.T @ (p_W - np.asarray(p_WC, dtype=float))  # p_CF expressed in C
+        g, h = _atan2_derivatives(np.array([x, y]), np.array([z, z]))
+        for row, axis in enumerate((0, 1)):  # u uses (x, z), v uses (y, z)
+            idx = [axis, 2]
+            grad_C = np.zeros(3)
+            grad_C[idx] = g[row]
+            hess_C = np.zeros((3, 3))
+            hess_C[np.ix_(idx, idx)] = h[row]
+            G_rows.append(R_WC @ grad_C)
+            dG_rows.append(R_WC @ hess_C @ R_WC.T)
+    return np.array(G_rows), np.array(dG_rows).transpose(1, 0, 2)
+
+
+def image_angles(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
+    """(u_1, v_1, u_2, v_2, …): u = atan2(x_C, z_C), v = atan2(y_C, z_C) of p_W in each camera.
+
+    camera_poses is a sequence of (R_WC, p_WC) pairs in Drake's camera convention: +z forward
+    (optical axis), +x right, +y down.
+    """
+    p_W = np.asarray(p_W, dtype=float)
+    angles = []
+    for R_WC, p_WC in camera_poses:
+        x, y, z = np.asarray(R_WC, dtype=float).T @ (p_W - np.asarray(p_WC, dtype=float))
+        angles += [np.arctan2(x, z), np.arctan2(y, z)]
+    return np.array(angles)
+
+
+def image_angle_jacobian(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
+    """G = ∂(u_k, v_k)/∂p_W (2K × 3), the inverse of Eq. 3's oculomotor Jacobian J_v."""
+    return _image_angle_derivatives_3d(p_W, camera_poses)[0]
+
+
+def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
+    """Measure of localizability MoL = sqrt(det(Gᵀ G)) for a stereo head (Eq. 3, DESIGN.md §4).
+
+    G = ∂(u_L, v_L, u_R, v_R)/∂p_W is 4 × 3 for two cameras; see :func:`image_angles`. Like the 2-D
+    measure it falls with the feature's depth (roughly as b/d⁴ for baseline b, depth d).
+    """
+    return kappa(image_angle_jacobian(p_W, camera_poses).T)
+
+
+def localizability_3d_gradient(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
+    """∂MoL/∂p_W (3,), exact, from the image angles' analytic second derivatives."""
+    G, dG = _image_angle_derivatives_3d(p_W, camera_poses)
+    return kappa_gradient(G.T, dG.transpose(0, 2, 1))
+
+
+def localization_covariance_3d(
+    p_W: np.ndarray, camera_poses: Sequence, angle_std: float = 1.0
+) -> np.ndarray:
+    """Cartesian error covariance σ² J_v J_vᵀ of stereo triangulation, J_v = G⁺ (3 × 3)."""
+    J_v = np.linalg.pinv(image_angle_jacobian(p_W, camera_poses))
+    return angle_std**2 * (J_v @ J_v.T)
+
+
+# --- Range-of-motion field (Sec. V-C; DESIGN.md §5) ----------------------------------------------
+
+
+def _rom_phase(q, q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
+    """r_i(q_i) of Eq. 7 with q̄ = (q_max + q_min)/2 (DESIGN.md §5), and dr_i/dq_i."""
+    q, q_min, q_max = (np.asarray(a, dtype=float) for a in (q, q_min, q_max))
+    scale = np.pi / (q_max - q_min)
+    return (q - 0.5 * (q_max + q_min)) * scale, scale
+
+
+def rom_potential(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> float:
+    """c_rom(q) = −Σ_i cos(π (q_i − q̄_i)/(q_max,i − q_min,i)) (Eqs. 6-7), minimal (−n) at q̄.
+
+    q̄ = (q_max + q_min)/2 — the range's centre, as the text says; Eq. 7 misprints a difference.
+    """
+    r, _ = _rom_phase(q, q_min, q_max)
+    return float(-np.sum(np.cos(r)))
+
+
+def rom_gradient(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> np.ndarray:
+    """dc_rom/dq (n,): π/(q_max − q_min) · sin(r(q)).
+
+    Eq. 8's potential is p_rom = −dc_rom/dq; φ_rom follows p_rom, i.e. *descends* c_rom, toward
+    the centre of each joint's range.
+    """
+    r, scale = _rom_phase(q, q_min, q_max)
+    return scale * np.sin(r)
