@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from dexter_drake.scenario import Scenario, ScenarioError, load_scenario
 from dexter_drake.station import ModelError
@@ -46,6 +47,50 @@ def cmd_hold(args) -> None:
         print(f"  box on the table moved {1e3 * report.box_drift_m:.4f} mm")
 
 
+def cmd_table1(args) -> None:
+    from dexter_drake.experiments.table1 import table1
+
+    report = table1()
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return
+    print("Table I: pixels per period (f = 837 px), measured on rendered images vs f*T/Z vs the paper")
+    print(f"  {'T mm':>5s} {'depth m':>7s} {'pattern':>8s} {'measured':>9s} {'f*T/Z':>7s} {'paper':>6s} "
+          f"{'meas/pinhole':>12s}")
+    for r in report["rows"]:
+        ratio = r["px_per_period_measured"] / r["px_per_period_pinhole"] - 1
+        print(f"  {r['period_mm']:5g} {r['depth_m']:7.2f} {r['pattern']:>8s} "
+              f"{r['px_per_period_measured']:9.2f} {r['px_per_period_pinhole']:7.2f} "
+              f"{r['px_per_period_paper']:6.2f} {100 * ratio:+11.2f}%")
+    print("MoL (2-D, sqrt(det(G^T G)), baseline 0.24 m; 'ours' = relative to 1.00 m x the paper's 1.05)")
+    print(f"  {'depth m':>7s} {'ours':>6s} {'relative':>8s} {'rad^2/m^2':>9s} {'paper':>6s}")
+    for m in report["mol"]:
+        print(f"  {m['depth_m']:7.2f} {m['mol']:6.2f} {m['mol_relative']:8.2f} "
+              f"{m['mol_rad2_per_m2']:9.3f} {m['mol_paper']:6.2f}")
+    print("Where the paper departs from its own pinhole model (its 75 cm column is inconsistent):")
+    for note in report["differences"]:
+        print(f"  {note}")
+
+
+def cmd_fig2(args) -> None:
+    from dexter_drake.experiments.fig2 import fig2
+
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CommandError(f"cannot create --out {out}: {e.strerror or e}") from None
+    from dexter_drake.figures import fig2_figure, save_atomically
+
+    data = fig2()
+    try:
+        path = save_atomically(fig2_figure(data), out / "fig2.png")
+    except OSError as e:
+        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    print(f"wrote {path} (2-D MoL field, baseline {data['baseline_m']} m, "
+          f"{len(data['ellipses'])} J_v J_v^T ellipses)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -57,6 +102,12 @@ def build_parser() -> argparse.ArgumentParser:
     hold.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     hold.add_argument("--json", action="store_true", help="print the report as JSON")
     hold.set_defaults(func=cmd_hold)
+    table = sub.add_parser("table1", help="Table I: pixels per period on rendered images and the MoL")
+    table.add_argument("--json", action="store_true", help="print the table as JSON")
+    table.set_defaults(func=cmd_table1)
+    figure = sub.add_parser("fig2", help="Fig. 2: the 2-D localizability field with error ellipses (PNG)")
+    figure.add_argument("--out", metavar="DIR", required=True, help="folder for fig2.png")
+    figure.set_defaults(func=cmd_fig2)
     return parser
 
 
