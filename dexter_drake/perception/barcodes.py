@@ -29,6 +29,7 @@ A pattern is centred on its square; bars are black on white and span the middle
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -188,8 +189,10 @@ def random_bar_pattern(
     )
 
 
+@functools.lru_cache(maxsize=None)
 def _low_class(seed: int = LOW_CLASS_SEED) -> tuple[Pattern, ...]:
-    """Three distinct random patterns drawn in turn from one seeded generator."""
+    """Three distinct random patterns drawn in turn from one seeded generator (cached: they are
+    immutable, and drawing them costs ~15 ms)."""
     rng = np.random.default_rng(seed)
     grid = np.linspace(0.0, 1.0, 1000)
     patterns: list[Pattern] = []
@@ -217,6 +220,7 @@ def class_square_mm(frequency_class: str) -> float:
     return max(PAPER_SQUARE_MM, 10.0 * math.ceil(needed / 10.0 - 1e-9))
 
 
+@functools.lru_cache(maxsize=None)
 def candidates(frequency_class: str, size_mm: float | None = None) -> tuple[Pattern, ...]:
     """The three patterns of a class (Fig. 9) at Table I's period T.
 
