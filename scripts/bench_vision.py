@@ -60,7 +60,8 @@ def main() -> None:
         labelled_context = labelled.create_context()
         left, _ = capture_stereo(labelled, labelled_context)
         result = classify_label(labelled, labelled_context, left)
-        ms = median_ms(lambda _: classify_label(labelled, labelled_context, left), args.frames)
+        ms = median_ms(lambda _, s=labelled, c=labelled_context, im=left: classify_label(s, c, im),
+                       args.frames)
         outcome = result.classified_as + (f" ({result.reason})" if result.reason else "")
         print(f"classifier, {name:6s} on the table:       {ms:7.2f} ms  -> {outcome}, "
               f"{result.px_per_period:.2f} px/period")

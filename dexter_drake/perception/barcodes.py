@@ -189,7 +189,7 @@ def random_bar_pattern(
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _low_class(seed: int = LOW_CLASS_SEED) -> tuple[Pattern, ...]:
     """Three distinct random patterns drawn in turn from one seeded generator (cached: they are
     immutable, and drawing them costs ~15 ms)."""
@@ -220,7 +220,7 @@ def class_square_mm(frequency_class: str) -> float:
     return max(PAPER_SQUARE_MM, 10.0 * math.ceil(needed / 10.0 - 1e-9))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def candidates(frequency_class: str, size_mm: float | None = None) -> tuple[Pattern, ...]:
     """The three patterns of a class (Fig. 9) at Table I's period T.
 
