@@ -26,6 +26,7 @@ a yawed box leaves an error that grows with the yaw.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass
 
@@ -181,8 +182,8 @@ def localize_box(scenario: Scenario | None = None) -> BoxFix:
     background subtraction, the largest blob's centroid in each view, triangulation, and the
     silhouette correction of the module docstring.
     """
-    scenario = Scenario(**{**vars(scenario or Scenario()), "cameras": True})
-    empty = Scenario(**{**vars(scenario), "box": False})
+    scenario = dataclasses.replace(scenario or Scenario(), cameras=True)
+    empty = dataclasses.replace(scenario, box=False)
     rng = np.random.default_rng(scenario.seed)
     station, background_station = build_station(scenario), build_station(empty)
     context, background_context = station.create_context(), background_station.create_context()
