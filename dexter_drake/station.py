@@ -85,6 +85,7 @@ class Station:
     # The RgbdSensors by camera frame name ("left_camera", "right_camera"); empty without cameras.
     cameras: dict = field(default_factory=dict)
     label: Pattern | None = None  # the barcode on the box
+    visualizer: MeshcatVisualizer | None = None  # when built with a Meshcat
 
     def initial_commanded_positions(self) -> np.ndarray:
         s = self.scenario
@@ -298,8 +299,9 @@ def build_station(scenario: Scenario | None = None, meshcat: Meshcat | None = No
 
     cameras = _add_cameras(builder, plant, scene_graph, idx) if scenario.cameras else {}
 
+    visualizer = None
     if meshcat is not None:
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
 
     builder.ExportInput(velocity_command.get_input_port(), "joint_velocity_command")
     builder.ExportInput(hand_command.get_input_port(), "hand_position_command")
@@ -314,7 +316,7 @@ def build_station(scenario: Scenario | None = None, meshcat: Meshcat | None = No
     diagram.set_name("dexter_station")
     label = label_pattern(scenario.barcode) if box is not None else None
     return Station(diagram, plant, scene_graph, idx, scenario, integrator, box, small, control_plant,
-                   cameras, label)
+                   cameras, label, visualizer)
 
 
 def _add_cameras(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
