@@ -1,0 +1,77 @@
+"""How close to bring the object: the decision the paper proposes at the end of Sec. VI-C.
+
+"If the spatial frequency of the test patterns is known, the robot can actively decide which
+action needs to be taken — how close the robot needs to bring the object to its cameras — to
+accurately perform classification." A read is reliable when the smallest period spans enough
+pixels: f·T/Z ≥ ρ*, so the robot must bring the pattern within Z* = f·T/ρ*.
+
+ρ* is not assumed: `reliable_px_per_period` measures it for a frequency class by classifying
+seeded synthetic views (the camera model included) over a sweep of depths (0.35 … 1.5 m, where
+the label fits the image) and returning f·T/Z* for the farthest depth Z* at which the error rate,
+there and at every closer depth swept, is at most `max_error` (so Z* is capped at 1.5 m).
+`choose_stage` then picks the first stage of the policy (table → manipulable → acute) whose
+camera distance is within Z*.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from dexter_drake.perception.barcodes import candidates
+from dexter_drake.perception.classifier import classify_barcode
+from dexter_drake.perception.synthetic import synthesize_view
+
+F_PX = 837.0
+
+
+@dataclass(frozen=True)
+class StageChoice:
+    stage: str | None  # None: no stage of the policy brings the pattern close enough
+    required_distance_m: float
+    reliable_px_per_period: float
+
+
+@cache
+def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials: int = 6,
+                           seed: int = 0, f_px: float = F_PX) -> float:
+    """Smallest ρ = f·T/Z from which classification of `frequency_class` errs ≤ max_error."""
+    patterns = candidates(frequency_class)
+    period_mm = patterns[0].period_mm
+    depths = np.arange(0.35, 1.5001, 0.05)
+    rng = np.random.default_rng(seed)
+    errors = []
+    for depth in depths:
+        wrong = 0
+        for _ in range(trials):
+            truth = patterns[rng.integers(len(patterns))]
+            view = synthesize_view(truth, float(depth), f_px=f_px, rng=int(rng.integers(2**31)))
+            result = classify_barcode(view.image, patterns, *view.scanline_px)
+            wrong += result.classified_as != truth.name
+        errors.append(wrong / trials)
+    errors = np.array(errors)
+    reliable = [i for i in range(len(depths)) if np.all(errors[: i + 1] <= max_error)]
+    if not reliable:
+        return float("inf")
+    return f_px * period_mm / 1000.0 / float(depths[reliable[-1]])
+
+
+def required_distance(frequency_class: str, **kwargs) -> float:
+    """Z* = f·T/ρ*: the farthest camera-to-pattern distance (m) at which the read is reliable."""
+    rho = reliable_px_per_period(frequency_class, **kwargs)
+    period_mm = candidates(frequency_class)[0].period_mm
+    return F_PX * period_mm / 1000.0 / rho
+
+
+def choose_stage(frequency_class: str, stage_distances: Mapping[str, float],
+                 order: Sequence[str] = ("table", "manipulable", "acute"), **kwargs) -> StageChoice:
+    """The first stage in `order` whose camera distance (m) is within the required distance."""
+    z_star = required_distance(frequency_class, **kwargs)
+    rho = reliable_px_per_period(frequency_class, **kwargs)
+    for stage in order:
+        if stage in stage_distances and stage_distances[stage] <= z_star:
+            return StageChoice(stage, z_star, rho)
+    return StageChoice(None, z_star, rho)

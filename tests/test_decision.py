@@ -1,0 +1,19 @@
+"""The read-distance decision (end of Sec. VI-C): measured, ordered by spatial frequency."""
+
+from __future__ import annotations
+
+from dexter_drake.perception.decision import choose_stage, reliable_px_per_period, required_distance
+
+STAGES = {"table": 0.95, "manipulable": 0.75, "acute": 0.5}
+
+
+def test_finer_patterns_must_come_closer():
+    assert required_distance("high") < required_distance("medium") <= required_distance("low")
+    # Nyquist: no pattern is read reliably below 2 pixels per period.
+    assert reliable_px_per_period("high") >= 2.0
+
+
+def test_the_robot_goes_only_as_far_as_the_pattern_needs():
+    assert choose_stage("low", STAGES).stage == "table"
+    assert choose_stage("high", STAGES).stage in ("manipulable", "acute")
+    assert choose_stage("high", {"table": 0.95}).stage is None  # the table alone is not enough
