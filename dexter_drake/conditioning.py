@@ -10,7 +10,9 @@ for κ_m and the MoL; the ROM field c_rom is *descended*, see :func:`rom_gradien
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -54,21 +56,27 @@ def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
     """Gradient of κ(A(x)) = sqrt(det(A Aᵀ)) (Eq. 1) given dA[i] = ∂A/∂x_i, shape (n, m, k).
 
     ∂κ/∂x_i = ½κ·trace((A Aᵀ)⁻¹ ∂(A Aᵀ)/∂x_i) = κ·trace((A Aᵀ)⁻¹ A ∂Aᵀ/∂x_i)
-            = Σ_ab W_ab (∂A/∂x_i)_ab,   W = κ (A Aᵀ)⁻¹ A.
+            = Σ_ab W_ab (∂A/∂x_i)_ab,   W = κ (A Aᵀ)⁻¹ A   (see :func:`kappa_weight`).
 
-    With the SVD A = U diag(σ) Vᵀ, W = U diag(Π_{j≠l} σ_j) Vᵀ, which stays finite at rank-deficient
-    A; this form is used whenever the cheap inverse is not certified accurate. Where A loses rank κ
-    is not differentiable (it behaves like |σ_min|): the value returned there is the derivative of
-    Π σ_l along the singular vectors the SVD picks (not unique there) — one finite element of the
-    generalized gradient, and zero when two or more σ vanish. A tall A (m > k) has κ ≡ 0 and a zero
-    gradient.
+    Where A loses rank κ is not differentiable (it behaves like |σ_min|): the value returned there
+    is the derivative of Π σ_l along the singular vectors the SVD picks (not unique there) — one
+    finite element of the generalized gradient, and zero when two or more σ vanish. A tall A
+    (m > k) has κ ≡ 0 and a zero gradient.
     """
     A = np.asarray(A, dtype=float)
     dA = np.asarray(dA, dtype=float)
-    m, k = A.shape
     n = dA.shape[0]
-    if m > k:
+    if A.shape[0] > A.shape[1]:
         return np.zeros(n)
+    return dA.reshape(n, A.size) @ kappa_weight(A).ravel()
+
+
+def kappa_weight(A: np.ndarray) -> np.ndarray:
+    """W = ∂κ/∂A = κ (A Aᵀ)⁻¹ A (m × k, m ≤ k), the weights of :func:`kappa_gradient`.
+
+    With the SVD A = U diag(σ) Vᵀ, W = U diag(Π_{j≠l} σ_j) Vᵀ, which stays finite at rank-deficient
+    A; this form is used whenever the cheap explicit inverse is not certified accurate.
+    """
     M = A @ A.T
     try:
         M_inv = np.linalg.inv(M)
@@ -76,11 +84,9 @@ def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
         M_inv = None
     # trace(M)·trace(M⁻¹) ≥ cond(M) for SPD M: the explicit inverse is then accurate to ~1e-8.
     if M_inv is not None and 0.0 < M.trace() * M_inv.trace() < _FAST_PATH_COND:
-        W = np.sqrt(np.linalg.det(M)) * (M_inv @ A)
-    else:
-        U, s, Vh = np.linalg.svd(A, full_matrices=False)
-        W = (U * _products_of_others(s)) @ Vh
-    return dA.reshape(n, m * k) @ W.ravel()
+        return math.sqrt(np.linalg.det(M)) * (M_inv @ A)
+    U, s, Vh = np.linalg.svd(A, full_matrices=False)
+    return (U * _products_of_others(s)) @ Vh
 
 
 def _products_of_others(s: np.ndarray) -> np.ndarray:
@@ -104,6 +110,54 @@ def manipulability_gradient(J: np.ndarray, H: np.ndarray) -> np.ndarray:
     :func:`kappa_gradient` (finite at singular J).
     """
     return kappa_gradient(J, H)
+
+
+def manipulability_gradient_from_jacobian(J: np.ndarray) -> np.ndarray:
+    """∂κ_m/∂q (n,) of a revolute chain from its 6 × n Jacobian J = [ω; v] alone, in O(n).
+
+    Equal to ``manipulability_gradient(J, revolute_chain_hessian(J))`` (same conventions: world-
+    frame J, columns root to tip, zero columns for joints outside the chain) without building the
+    n × 6 × n Hessian. With W = κ_m (J Jᵀ)⁻¹ J = [A; B] and the Hessian's two cases,
+
+        ∂κ_m/∂q_i = Σ_j W_j · ∂J_j/∂q_i
+                  = ω_i · Σ_{j≥i} (ω_j × A_j + v_j × B_j) + v_i · Σ_{j<i} (B_j × ω_j),
+
+    by a·(b × c) = b·(c × a): three column-wise cross products, then suffix/prefix sums.
+    """
+    J = np.asarray(J, dtype=float)
+    n = J.shape[1]
+    if J.shape[0] > n:
+        return np.zeros(n)
+    X = np.concatenate((J, kappa_weight(J)))[_CROSS_PICKS]  # (5, 9, n)
+    P = (X[0] * X[1] - X[2] * X[3]).reshape(3, 3, n)  # ω × A, v × B, B × ω
+    # R[g, :, i] = Σ_j P[g, :, j] K[g, j, i]: sums over j ≥ i (g = 0, 1) and over j < i (g = 2).
+    R = P @ _chain_sums(n)
+    return (R.reshape(9, n) * X[4]).sum(axis=0)  # X[4] = [ω; ω; v]
+
+
+def _cross_picks() -> np.ndarray:
+    """Row indices into [J; W] = [ω; v; A; B] (12 × n) for :func:`manipulability_gradient_from_jacobian`.
+
+    (x × y)_k = x_{k+1} y_{k+2} − x_{k+2} y_{k+1}: picks [0] * [1] − [2] * [3] give the crosses
+    ω × A, v × B, B × ω (9 rows); pick [4] is the factor [ω; ω; v] they are dotted with.
+    """
+    omega, v, A, B = 0, 3, 6, 9
+    picks = np.empty((5, 9), dtype=int)
+    for g, (x, y) in enumerate(((omega, A), (v, B), (B, omega))):
+        for k in range(3):
+            picks[:, 3 * g + k] = (x + (k + 1) % 3, y + (k + 2) % 3,
+                                   x + (k + 2) % 3, y + (k + 1) % 3, (omega, omega, v)[g] + k)
+    return picks
+
+
+_CROSS_PICKS = _cross_picks()
+
+
+@lru_cache(maxsize=16)
+def _chain_sums(n: int) -> np.ndarray:
+    """(3, n, n): K[g, j, i] = [j ≥ i] for g = 0, 1 (outboard sums) and [j < i] for g = 2."""
+    outboard = np.tril(np.ones((n, n)))
+    return np.stack((outboard, outboard, 1.0 - outboard))
 
 
 def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:

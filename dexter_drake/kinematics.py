@@ -134,6 +134,10 @@ class ChainKinematics:
             if joint.index() in chain:
                 raise ValueError(f"joint '{joint.name()}' moves the measured-in frame_A")
         self.velocity_indices = velocity_indices(self.joints)
+        # A basic slice (a view) where the chain's velocities are contiguous, as in one arm.
+        v = self.velocity_indices
+        contiguous = v.size > 0 and np.array_equal(v, np.arange(v[0], v[0] + v.size))
+        self._columns = slice(int(v[0]), int(v[0]) + v.size) if contiguous else v
 
     @property
     def num_joints(self) -> int:
@@ -153,7 +157,7 @@ class ChainKinematics:
         J = self.plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, self.frame_E, self.p_EP, self.frame_A, self.frame_A
         )
-        return J[:, self.velocity_indices]
+        return J[:, self._columns]
 
     def translational_jacobian(
         self, context: Context, p_EQ: np.ndarray | None = None
@@ -163,7 +167,7 @@ class ChainKinematics:
         Jv = self.plant.CalcJacobianTranslationalVelocity(
             context, JacobianWrtVariable.kV, self.frame_E, p, self.frame_A, self.frame_A
         )
-        return Jv[:, self.velocity_indices]
+        return Jv[:, self._columns]
 
     def hessian(self, context: Context, J: np.ndarray | None = None) -> np.ndarray:
         """∂J_AP/∂q, shape (n, 6, n), H[i] = ∂J/∂q_i (see ``revolute_chain_hessian``).

@@ -98,6 +98,30 @@ def test_manipulability_gradient_matches_finite_differences(rng):
         assert_gradient(g, central_difference(manipulability, q), manipulability(q))
 
 
+def test_manipulability_gradient_from_jacobian_equals_hessian_contraction(rng):
+    for q in wam_samples(rng):
+        J = geometric_jacobian(q)
+        g = cond.manipulability_gradient(J, cond.revolute_chain_hessian(J))
+        g_direct = cond.manipulability_gradient_from_jacobian(J)
+        assert np.abs(g_direct - g).max() <= 1e-12 * np.abs(g).max(), (g_direct, g)
+
+
+def test_manipulability_gradient_from_jacobian_of_a_padded_or_singular_chain(rng):
+    J = geometric_jacobian(rng.uniform(WAM_Q_MIN, WAM_Q_MAX))
+    chain = [0, 2, 3, 5, 6, 8, 9]  # other joints interleaved as zero columns
+    J_padded = np.zeros((6, 10))
+    J_padded[:, chain] = J
+    g_padded = cond.manipulability_gradient_from_jacobian(J_padded)
+    np.testing.assert_allclose(g_padded[chain], cond.manipulability_gradient_from_jacobian(J),
+                               rtol=1e-12, atol=0)
+    assert not g_padded[[1, 4, 7]].any()
+    J0 = geometric_jacobian(np.zeros(7))  # rank-deficient: the SVD branch of kappa_weight
+    np.testing.assert_allclose(cond.manipulability_gradient_from_jacobian(J0),
+                               cond.manipulability_gradient(J0, cond.revolute_chain_hessian(J0)),
+                               rtol=0, atol=1e-15)
+    assert not cond.manipulability_gradient_from_jacobian(np.ones((6, 4))).any()  # tall: κ ≡ 0
+
+
 def stereo_pair_2d(rng):
     """Two cameras in the pan plane, a random baseline apart, around a random head position."""
     baseline = rng.uniform(0.05, 0.3)

@@ -1,7 +1,8 @@
 """φ_kc, the kinematic conditioning controller: ascend the measure of manipulability (Eqs. 2, 4).
 
-κ_m = sqrt(det(J Jᵀ)) of an arm's 6 × 7 flange Jacobian (Yoshikawa). The gradient comes from the
-closed-form kinematic Hessian of the revolute chain (no AutoDiff, no finite differences). With
+κ_m = sqrt(det(J Jᵀ)) of an arm's 6 × 7 flange Jacobian (Yoshikawa). The gradient comes in closed
+form from J's columns (the revolute chain's kinematic Hessian contracted analytically: no AutoDiff,
+no finite differences, no n × 6 × n tensor). With
 both arms, the objective is the mean κ_m of the two — the paper's bimanual objective (Sec. VI-B).
 """
 
@@ -10,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from dexter_drake.conditioning import manipulability, manipulability_gradient
+from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.controllers.primitive import Primitive, Task, potential_task
-from dexter_drake.kinematics import ChainKinematics, revolute_chain_hessian
+from dexter_drake.kinematics import ChainKinematics
 from dexter_drake.robot import ARM_JOINTS
 
 
@@ -50,6 +51,6 @@ class ManipulabilityController(Primitive):
         for chain, columns in zip(self._chains, self._columns, strict=True):
             J = chain.jacobian(plant_context)
             values.append(manipulability(J))
-            gradient[columns] += manipulability_gradient(J, revolute_chain_hessian(J))
+            gradient[columns] += manipulability_gradient_from_jacobian(J)
         k = len(self._chains)
         return potential_task(gradient / k, self.gain, ascend=True, value=sum(values) / k)
