@@ -170,8 +170,11 @@ def test_pads_are_compliant_hydroelastic():
         properties = inspector.GetProximityProperties(geometry_id)
         if properties.HasProperty("hydroelastic", "compliance_type"):
             compliant.append(inspector.GetName(geometry_id))
+    # Palm pad, three fingertip pads, and the knuckle tops (F3's on the palm, F1/F2's proximal
+    # links), which stand proud of the palm and take a palm-opposition grasp's load.
     assert sorted(compliant) == sorted(
-        ["barrett_hand::palm_pad_collision"] + ["barrett_hand::pad_collision"] * 3
+        ["barrett_hand::palm_pad_collision", "barrett_hand::f3_knuckle_collision"]
+        + ["barrett_hand::pad_collision"] * 3 + ["barrett_hand::collision"] * 2
     )
 
 
