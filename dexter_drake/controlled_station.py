@@ -5,6 +5,11 @@ selects the active law's composer, a `ZeroOrderHold` samples its command at the 
 (200 Hz by default — the Python primitives are evaluated only then), and the station integrates
 the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
 Each primitive's objective value (κ_m, MoL, c_rom, …) is logged by a `VectorLogSink`.
+
+The hands: if a primitive has a ``hand_command`` output (φ_wc closes the fingers), it drives the
+station's ``hand_position_command``; otherwise that input is exported and held at zero (open) by
+`create_context`. A primitive's ``grasp`` output (φ_wc's diagnostics) is logged too, as
+"<name>.grasp".
 """
 
 from __future__ import annotations
@@ -53,7 +58,8 @@ class ControlledStation:
         context = self.diagram.CreateDefaultContext()
         self.station.reset_integrator(context)
         self.select(context, self.law_names[0])
-        self.diagram.GetInputPort("hand_position_command").FixValue(context, np.zeros(8))
+        if self.diagram.HasInputPort("hand_position_command"):
+            self.diagram.GetInputPort("hand_position_command").FixValue(context, np.zeros(8))
         return context
 
     def select(self, context: Context, law_name: str) -> None:
@@ -70,6 +76,11 @@ class ControlledStation:
         """(times, values) logged for primitive `name`'s objective value."""
         log = self.loggers[name].FindLog(context)
         return log.sample_times().copy(), log.data()[0].copy()
+
+    def log_matrix(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(times, data (size × samples)) of logger `name` ("state", "wc.grasp", …)."""
+        log = self.loggers[name].FindLog(context)
+        return log.sample_times().copy(), log.data().copy()
 
 
 def build_controlled_station(
@@ -107,11 +118,22 @@ def build_controlled_station(
     hold = builder.AddNamedSystem("control_rate_hold", ZeroOrderHold(control_period, n_cmd))
     builder.Connect(switch.get_output_port(), hold.get_input_port())
     builder.Connect(hold.get_output_port(), station_system.GetInputPort("joint_velocity_command"))
-    builder.ExportInput(station_system.GetInputPort("hand_position_command"), "hand_position_command")
+    hand_drivers = [p for p in primitives.values() if p.HasOutputPort("hand_command")]
+    if len(hand_drivers) > 1:
+        raise ValueError(f"more than one primitive drives the hands: {[p.get_name() for p in hand_drivers]}")
+    if hand_drivers:
+        builder.Connect(hand_drivers[0].GetOutputPort("hand_command"),
+                        station_system.GetInputPort("hand_position_command"))
+    else:
+        builder.ExportInput(station_system.GetInputPort("hand_position_command"),
+                            "hand_position_command")
     for name in ("state", "contact_results", "query_object", "body_poses"):
         builder.ExportOutput(station_system.GetOutputPort(name), name)
     loggers = {n: LogVectorOutput(p.GetOutputPort("value"), builder, control_period)
                for n, p in primitives.items()}
+    for n, p in primitives.items():
+        if p.HasOutputPort("grasp"):
+            loggers[f"{n}.grasp"] = LogVectorOutput(p.GetOutputPort("grasp"), builder, control_period)
     loggers["state"] = LogVectorOutput(station_system.GetOutputPort("state"), builder, control_period)
     diagram = builder.Build()
     diagram.set_name("dexter_controlled")
