@@ -1,0 +1,335 @@
+"""Grasping the box and conditioning the grasp (paper Sec. VI-A/B, Figs. 3-5), in simulation.
+
+The sequence of one trial, as plain data out:
+
+1. start posture: the scenario's (READY: φ_rom's range centre with the shoulders pitched, because
+   the centre itself is singular, κ_m = 0);
+2. the box pose from `box_position_source(station, plant_context) -> RigidTransform` (default: the
+   true pose from the plant; the stereo estimate plugs in here);
+3. the reach (R1, Eq. 9) brings both ``palm_surface`` frames to `STANDOFF` outside the box's ±y
+   faces (in the box's frame, so a yawed box is met square), palms facing the box, each hand's x
+   axis down/up so the curled fingers stay clear of the table;
+4. φ_wc alone until wrench closure (`WrenchClosure.closed` for `CLOSED_HOLD_S`);
+5. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) for `cg_duration` s, logging κ_m of each arm and their mean.
+
+Deviations, measured and stated (see the module constants): with today's composer the conditioning
+levels of R1 and R2 blow up as subordinates of a many-row superior (a scalar rate task whose
+gradient lies mostly in the superior's range is inverted through a tiny singular value; the
+uniform saturation then scales the superior down too): ``rom <| kc <| pos`` moved the hands 7 mm
+in 4 s, and ``rom <| kc <| wc`` flung the box at the 3 rad/s joint limit and dropped it within
+0.5 s. So the default laws are REACH_LAW = "pos" and CG_LAW = "kc <| wc" (φ_kc gain 1); the
+paper's laws are one argument away (`reach_law`, `cg_law`) for when the composer is fixed. φ_obs
+is not merged yet; it is added to both laws by name when ``dexter_drake.controllers.collision``
+exists (`with_obs`). No upward bias is added: the box leaves the table because κ_m improves as the
+hands rise (a finding, not a tuning).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.controlled_station import ControlledStation, build_controlled_station
+from dexter_drake.controllers.law import Law, parse_law
+from dexter_drake.controllers.manipulability import ManipulabilityController
+from dexter_drake.controllers.position import PointTarget, PositionController
+from dexter_drake.controllers.range_of_motion import RangeOfMotionController
+from dexter_drake.controllers.wrench_closure import WrenchClosure
+from dexter_drake.scenario import TABLE_TOP_Z, Scenario
+
+REACH_LAW = "pos"  # paper: R1 = rom <| kc <| pos <| obs (see the module docstring)
+CG_LAW = "kc <| wc"  # paper: φ_cg = rom <| kc <| obs <| wc
+STANDOFF = 0.012  # m, palm_surface outside the face: knuckles (5.4 mm proud) + 6.6 mm clearance
+REACH_TOLERANCE = 0.005  # m, both palms within this of their targets ends the reach
+REACH_TIMEOUT = 8.0  # s
+CLOSE_TIMEOUT = 4.0  # s
+CLOSED_HOLD_S = 0.3  # s of continuous closure that count as wrench closure
+KC_GAIN = 1.0  # φ_kc's α in φ_cg (moderate: see the composer's saturation, DESIGN §2)
+LIFT_MIN = 0.02  # m above the resting height that counts as lifted
+SETTLE_S = 0.5  # s after φ_cg starts before κ_m's monotonicity is checked (contact settling)
+
+
+def collision_available() -> bool:
+    return importlib.util.find_spec("dexter_drake.controllers.collision") is not None
+
+
+def with_obs(law_text: str) -> Law:
+    """The law, with φ_obs as its most superior level but below φ_wc, when φ_obs exists."""
+    law = parse_law(law_text)
+    if not collision_available() or "obs" in law.names:
+        return law
+    names = list(law.names)
+    at = names.index("wc") if "wc" in names else len(names)
+    return Law(tuple(names[:at] + ["obs"] + names[at:]))
+
+
+def box_half_extents(station) -> np.ndarray:
+    """Half the box's size (x, y, z) from its collision geometry in the plant (m)."""
+    inspector = station.scene_graph.model_inspector()
+    (geometry,) = station.plant.GetCollisionGeometriesForBody(station.box)
+    shape = inspector.GetShape(geometry)
+    return 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+
+
+def true_box_pose(station, plant_context) -> RigidTransform:
+    """The default box_position_source: the plant's own pose of the box."""
+    return station.plant.EvalBodyPoseInWorld(plant_context, station.box)
+
+
+def palm_targets(X_WB: RigidTransform, half: np.ndarray) -> list[RigidTransform]:
+    """X_WT of the left and right palm_surface: `STANDOFF` outside the box's +y and −y faces.
+
+    Only the box's yaw is used (it rests on the table). The left palm's z (approach) is −y_B, its
+    x is −z_W; the right palm's z is +y_B, its x +z_W — both hands' y then point along +x_B.
+    """
+    yaw = math.atan2(X_WB.rotation().matrix()[1, 0], X_WB.rotation().matrix()[0, 0])
+    R_WB = RotationMatrix.MakeZRotation(yaw)
+    x_B, y_B = R_WB.matrix()[:, 0], R_WB.matrix()[:, 1]
+    z_W = np.array([0.0, 0.0, 1.0])
+    p_WB = X_WB.translation()
+    offset = (half[1] + STANDOFF) * y_B
+    left = RotationMatrix(np.column_stack([-z_W, x_B, -y_B]))
+    right = RotationMatrix(np.column_stack([z_W, x_B, y_B]))
+    return [RigidTransform(left, p_WB + offset), RigidTransform(right, p_WB - offset)]
+
+
+def make_primitive(name: str, station, kc_gain: float = KC_GAIN):
+    plant = station.plant
+    if name == "kc":
+        return ManipulabilityController(plant, "both", gain=kc_gain)
+    if name == "rom":
+        return RangeOfMotionController(plant)
+    if name == "pos":
+        return PositionController(plant, [PointTarget("left_hand", "palm_surface", orientation=True),
+                                          PointTarget("right_hand", "palm_surface", orientation=True)])
+    if name == "wc":
+        return WrenchClosure(plant, station.scene_graph.model_inspector(), station.box)
+    if name == "obs":
+        from dexter_drake.controllers.collision import CollisionAvoidance
+
+        return CollisionAvoidance(plant)
+    raise KeyError(name)
+
+
+@dataclass
+class GraspTrial:
+    """One trial of Sec. VI-A/B. Times in s, forces in N, lengths in m."""
+
+    seed: int
+    box_xy_yaw: list[float]
+    reach_law: str
+    cg_law: str
+    held: bool = False
+    reason: str = ""
+    reach_time: float = math.nan
+    closure_time: float = math.nan
+    residual_N: float = math.nan  # net wrench residual ρ_f at closure
+    residual_Nm: float = math.nan
+    squeeze_N: list[float] = field(default_factory=list)  # left, right at closure
+    max_slip_m: float = math.nan
+    lift_m: float = math.nan  # final box height above its resting height
+    min_squeeze_N: float = math.nan  # during φ_cg
+    max_residual_cg_N: float = math.nan
+    t: list[float] = field(default_factory=list)  # φ_cg time series, from its start
+    mom_left: list[float] = field(default_factory=list)
+    mom_right: list[float] = field(default_factory=list)
+    mom_mean: list[float] = field(default_factory=list)
+    box_xyz: list[list[float]] = field(default_factory=list)  # φ_cg, every 10th sample
+    elbows: dict[str, list[list[float]]] = field(default_factory=dict)  # arm link positions
+    sim_s: float = 0.0
+    wall_s: float = 0.0
+    cg_sim_s: float = 0.0
+    cg_wall_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: str = CG_LAW,
+                        kc_gain: float = KC_GAIN) -> ControlledStation:
+    laws = {"reach": with_obs(reach_law), "wc": parse_law("wc"), "cg": with_obs(cg_law)}
+    return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario)
+
+
+def _advance_until(simulator, until, timeout, step=0.05) -> bool:
+    """Advance in `step`s until until() holds (True) or `timeout` s have passed (False)."""
+    end = simulator.get_context().get_time() + timeout
+    while simulator.get_context().get_time() < end - 1e-9:
+        simulator.AdvanceTo(simulator.get_context().get_time() + step)
+        if until():
+            return True
+    return False
+
+
+def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration: float = 6.0,
+                    box_position_source=true_box_pose, reach_law: str = REACH_LAW,
+                    cg_law: str = CG_LAW, kc_gain: float = KC_GAIN,
+                    reach_timeout: float = REACH_TIMEOUT) -> GraspTrial:
+    """Reach, grasp and condition the grasp of the scenario's box; return the trial's record."""
+    scenario = scenario or Scenario()
+    wall0 = time.perf_counter()
+    cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain)
+    context = cs.create_context()
+    station = cs.station
+    plant_context = cs.plant_context(context)
+    trial = GraspTrial(seed, [*scenario.box_position[:2], scenario.box_yaw],
+                       *(" <| ".join(cs.composers[n].level_names[::-1]) for n in ("reach", "cg")))
+    pos, wc = cs.primitives["pos"], cs.primitives["wc"]
+    half = box_half_extents(station)
+    X_WB0 = box_position_source(station, plant_context)
+    targets = palm_targets(X_WB0, half)
+    pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
+    simulator = Simulator(cs.diagram, context)
+    rest_z = TABLE_TOP_Z + half[2]
+
+    def finish(reason: str = "") -> GraspTrial:
+        trial.reason = reason
+        trial.sim_s = context.get_time()
+        trial.wall_s = time.perf_counter() - wall0
+        return trial
+
+    # 3. The reach.
+    cs.select(context, "reach")
+
+    def reached():
+        points = pos.point_positions(plant_context)
+        return max(np.linalg.norm(p - X.translation()) for p, X in zip(points, targets, strict=True)) \
+            < REACH_TOLERANCE
+    if not _advance_until(simulator, reached, reach_timeout):
+        d = max(np.linalg.norm(p - X.translation())
+                for p, X in zip(pos.point_positions(plant_context), targets, strict=True))
+        return finish(f"reach not completed: a palm is {1e3 * d:.0f} mm from its target after "
+                      f"{reach_timeout:.1f} s")
+    trial.reach_time = context.get_time()
+
+    # 4. φ_wc until wrench closure, held for CLOSED_HOLD_S.
+    cs.select(context, "wc")
+    closed_since = [None]
+
+    def closed():
+        if not wc.grasp_state(context).closed:
+            closed_since[0] = None
+            return False
+        closed_since[0] = closed_since[0] if closed_since[0] is not None else context.get_time()
+        return context.get_time() - closed_since[0] >= CLOSED_HOLD_S
+    if not _advance_until(simulator, closed, CLOSE_TIMEOUT, step=0.02):
+        g = wc.grasp_state(context)
+        return finish(f"no wrench closure in {CLOSE_TIMEOUT:.0f} s: squeeze "
+                      f"{g.squeeze_N['left']:.1f}/{g.squeeze_N['right']:.1f} N, residual "
+                      f"{g.residual_N:.2f} N, {g.residual_Nm:.3f} N·m")
+    g = wc.grasp_state(context)
+    trial.closure_time = context.get_time()
+    trial.residual_N, trial.residual_Nm = g.residual_N, g.residual_Nm
+    trial.squeeze_N = [g.squeeze_N["left"], g.squeeze_N["right"]]
+
+    # 5. φ_cg.
+    t0 = context.get_time()
+    cs.select(context, "cg")
+    cg_wall = time.perf_counter()
+    simulator.AdvanceTo(t0 + cg_duration)
+    trial.cg_wall_s = time.perf_counter() - cg_wall
+    trial.cg_sim_s = cg_duration
+    _record_cg(cs, context, trial, t0, rest_z)
+    return finish(_verdict(trial, context, cs, rest_z, half))
+
+
+def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, rest_z: float) -> None:
+    plant, station = cs.plant, cs.station
+    times, states = cs.log_matrix(context, "state")
+    _, grasp = cs.log_matrix(context, "wc.grasp")
+    keep = times >= t0 - 1e-9
+    times, states, grasp = times[keep], states[:, keep], grasp[:, keep]
+    kc: ManipulabilityController = cs.primitives["kc"]
+    scratch = plant.CreateDefaultContext()
+    W = plant.world_frame()
+    palms = [plant.GetFrameByName("palm_surface", station.indices.hand(s)) for s in ("left", "right")]
+    slip0, max_slip = None, 0.0
+    links = {s: [plant.GetBodyByName(f"link{k}", station.indices.arm(s)) for k in (3, 4, 6)]
+             for s in ("left", "right")}
+    elbows = {s: [] for s in links}
+    box_xyz, left, right = [], [], []
+    nq = plant.num_positions()
+    for k in range(times.size):
+        plant.SetPositions(scratch, states[:nq, k])
+        kl, kr = kc.arm_manipulability(scratch)
+        left.append(kl)
+        right.append(kr)
+        X_WO = plant.EvalBodyPoseInWorld(scratch, station.box)
+        p_PO = np.concatenate([(plant.CalcRelativeTransform(scratch, W, P).inverse() @ X_WO).translation()
+                               for P in palms])
+        slip0 = p_PO if slip0 is None else slip0
+        # Slip: the box's displacement in each palm's frame since φ_cg started, the worse hand.
+        max_slip = max(max_slip, float(np.linalg.norm((p_PO - slip0).reshape(2, 3), axis=1).max()))
+        if k % 10 == 0:
+            box_xyz.append(X_WO.translation().tolist())
+            for s, bodies in links.items():
+                elbows[s].append([plant.EvalBodyPoseInWorld(scratch, b).translation().tolist()
+                                  for b in bodies])
+    trial.t = (times - t0).tolist()
+    trial.mom_left, trial.mom_right = left, right
+    trial.mom_mean = ((np.array(left) + np.array(right)) / 2).tolist()
+    trial.box_xyz, trial.elbows = box_xyz, elbows
+    trial.max_slip_m = max_slip
+    trial.lift_m = box_xyz[-1][2] - rest_z if box_xyz else math.nan
+    trial.min_squeeze_N = float(grasp[:2].min()) if grasp.size else math.nan
+    trial.max_residual_cg_N = float(grasp[2].max()) if grasp.size else math.nan
+
+
+def _verdict(trial: GraspTrial, context, cs: ControlledStation, rest_z: float, half) -> str:
+    """Held: both hands still pressing the box (so it is between the palms) and the box at least
+    LIFT_MIN above its resting height at the end of φ_cg; otherwise the reason."""
+    plant, station = cs.plant, cs.station
+    plant_context = cs.plant_context(context)
+    p_WO = plant.EvalBodyPoseInWorld(plant_context, station.box).translation()
+    lift = p_WO[2] - rest_z
+    g = cs.primitives["wc"].grasp_state(context)
+    between = all(g.in_contact.values())
+    if not between:
+        return "dropped: a hand lost contact with the box under φ_cg"
+    if lift < LIFT_MIN:
+        return f"not lifted: the box is {1e3 * lift:.0f} mm above the table at the end of φ_cg"
+    trial.held = True
+    return ""
+
+
+def fig5_poses(trials: int, seed: int) -> list[tuple[int, float, float, float]]:
+    """Seeded box poses (seed_i, x, y, yaw) in the reachable workspace: x ∈ [0.60, 0.70],
+    y ∈ [−0.05, 0.05], yaw ∈ [−0.2, 0.2] rad."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(trials):
+        x, y, yaw = rng.uniform([0.60, -0.05, -0.2], [0.70, 0.05, 0.2])
+        out.append((seed * 1000 + i, float(x), float(y), float(yaw)))
+    return out
+
+
+def scenario_for(x: float, y: float, yaw: float) -> Scenario:
+    s = Scenario()
+    s.box_position = [x, y, s.box_position[2]]
+    s.box_yaw = yaw
+    return s
+
+
+def _trial_job(args) -> dict:
+    seed_i, x, y, yaw, cg_duration = args
+    try:
+        return run_grasp_trial(scenario_for(x, y, yaw), seed=seed_i, cg_duration=cg_duration).to_dict()
+    except Exception as e:  # a crashed trial is a failed trial, never a silent result
+        return GraspTrial(seed_i, [x, y, yaw], REACH_LAW, CG_LAW, reason=f"crashed: {e}").to_dict()
+
+
+def run_fig5(trials: int = 6, seed: int = 0, jobs: int = 2, cg_duration: float = 6.0) -> list[dict]:
+    """Fig. 5's trials (plain dicts, in seed order), through a process pool of `jobs` workers."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    work = [(*pose, cg_duration) for pose in fig5_poses(trials, seed)]
+    if jobs <= 1:
+        return [_trial_job(w) for w in work]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(_trial_job, work))

@@ -1,0 +1,43 @@
+"""Sec. VI-A/B in simulation: reach, wrench closure, conditioning the grasp (φ_cg) of the box."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dexter_drake.experiments.grasp import LIFT_MIN, SETTLE_S, run_grasp_trial, scenario_for
+
+MOM_TOLERANCE = 1e-5  # per 5 ms sample: numerical noise of κ_m under φ_cg
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return run_grasp_trial(scenario_for(0.65, 0.0, 0.0), seed=1, cg_duration=6.0)
+
+
+def test_reach_and_wrench_closure(trial):
+    assert trial.reason == "" and trial.held
+    assert trial.reach_time < 8.0
+    assert trial.residual_N < 1.5  # ρ_f bound of WrenchClosure (10% of the 15 N squeeze)
+    assert trial.residual_Nm < 0.6
+    assert min(trial.squeeze_N) > 0.8 * 15.0
+
+
+def test_cg_lifts_and_holds_without_slip(trial):
+    assert trial.t[-1] >= 5.0
+    assert trial.lift_m > LIFT_MIN
+    assert trial.max_slip_m < 0.005
+    assert trial.min_squeeze_N > 3.0  # never let go
+
+
+def test_cg_raises_mean_manipulability_monotonically(trial):
+    t, mom = np.array(trial.t), np.array(trial.mom_mean)
+    settled = t >= SETTLE_S
+    assert np.all(np.diff(mom[settled]) > -MOM_TOLERANCE)
+    assert mom[-1] > mom[0]
+
+
+def test_unreachable_box_is_a_failed_trial():
+    far = run_grasp_trial(scenario_for(1.05, 0.0, 0.0), cg_duration=1.0, reach_timeout=1.5)
+    assert not far.held
+    assert far.reason.startswith("reach not completed")
