@@ -1,7 +1,7 @@
 """The station under a control law: primitives, composers, a law switch and a zero-order hold.
 
 One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc); a `PortSwitch`
-selects the active law's composer, a `ZeroOrderHold` samples its command at the control rate
+selects the active law's composer, a discrete first-order filter samples its command at the control rate
 (200 Hz by default — the Python primitives are evaluated only then), and the station integrates
 the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
 Each primitive's objective value (κ_m, MoL, c_rom, …) is logged by a `VectorLogSink`.
@@ -14,6 +14,7 @@ station's ``hand_position_command``; otherwise that input is exported and held a
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -23,10 +24,10 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPortIndex
 from pydrake.systems.primitives import (
     ConstantValueSource,
+    LinearSystem,
     LogVectorOutput,
     PortSwitch,
     VectorLogSink,
-    ZeroOrderHold,
 )
 
 from dexter_drake.controllers.composer import NullspaceComposer
@@ -88,6 +89,7 @@ def build_controlled_station(
     make_primitive: PrimitiveFactory,
     scenario: Scenario | None = None,
     control_period: float = 0.005,
+    command_time_constant: float = 0.05,
     meshcat: Meshcat | None = None,
     references: Mapping[str, object] | None = None,
 ) -> ControlledStation:
@@ -115,7 +117,14 @@ def build_controlled_station(
         composer = add_law(builder, law, primitives, v_max=v_max, name=f"composer[{law_name}]")
         builder.Connect(composer.GetOutputPort("velocity"), switch.DeclareInputPort(law_name))
         composers[law_name] = composer
-    hold = builder.AddNamedSystem("control_rate_hold", ZeroOrderHold(control_period, n_cmd))
+    # Sampled at the control rate and smoothed by a first-order lag (time constant τ): the joint
+    # servos' acceleration limit. A law switch then ramps the command in instead of stepping it,
+    # which a grasped object notices (τ = 0 is a plain zero-order hold).
+    a = math.exp(-control_period / command_time_constant) if command_time_constant > 0 else 0.0
+    eye = np.eye(n_cmd)
+    hold = builder.AddNamedSystem(
+        "command_smoothing",
+        LinearSystem(a * eye, (1 - a) * eye, eye, np.zeros((n_cmd, n_cmd)), control_period))
     builder.Connect(switch.get_output_port(), hold.get_input_port())
     builder.Connect(hold.get_output_port(), station_system.GetInputPort("joint_velocity_command"))
     hand_drivers = [p for p in primitives.values() if p.HasOutputPort("hand_command")]

@@ -50,7 +50,7 @@ class Scenario:
     Joint positions are radians, arms ordered j1 … j7, head (pan, tilt).
     """
 
-    time_step: float = 1e-3
+    time_step: float = 2e-3
     seed: int = 0
     # Dexter's model: a package:// URL or a file path (relative paths are read from the cwd).
     robot_model: str = "package://dexter_models/dexter.sdf"

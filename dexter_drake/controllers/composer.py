@@ -21,7 +21,7 @@ class NullspaceComposer(LeafSystem):
     """Strict-priority composition of `num_levels` (jacobian, error) pairs into a joint velocity."""
 
     def __init__(self, num_joints: int, num_levels: int, v_max: float | np.ndarray | None = None,
-                 damping: float = 1e-3, level_names: list[str] | None = None):
+                 damping: float | list[float] = 1e-3, level_names: list[str] | None = None):
         super().__init__()
         if num_levels < 1:
             raise ValueError("a NullspaceComposer needs at least one level")

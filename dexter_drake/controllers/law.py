@@ -105,6 +105,7 @@ def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitiv
         raise LawError(f"law '{law}' needs controller(s) {missing} that were not built")
     order = law.priority_order
     composer = NullspaceComposer(primitives[order[0]].num_joints, len(order), v_max=v_max,
+                                 damping=[primitives[n].damping for n in order],
                                  level_names=list(order))
     composer.set_name(name or f"composer[{law}]")
     builder.AddSystem(composer)

@@ -21,10 +21,10 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake.conditioning import localizability_3d, localizability_3d_gradient
-from dexter_drake.controllers.primitive import Primitive, Task, potential_task
+from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 
 
-class VisualConditioningController(Primitive):
+class VisualConditioningController(PotentialField):
     """φ_vc: a 1 × 16 potential task ascending the MoL of a feature point F fixed in a frame B.
 
     feature_frame/p_BF: the feature (e.g. the barcode centre expressed in the palm frame of the

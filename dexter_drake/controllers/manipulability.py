@@ -12,7 +12,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
-from dexter_drake.controllers.primitive import Primitive, Task, potential_task
+from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 from dexter_drake.kinematics import ChainKinematics
 from dexter_drake.robot import ARM_JOINTS
 
@@ -24,7 +24,7 @@ def arm_chain(plant: MultibodyPlant, arm) -> ChainKinematics:
     )
 
 
-class ManipulabilityController(Primitive):
+class ManipulabilityController(PotentialField):
     """φ_kc: a 1 × 16 potential task ascending κ_m of one arm, or the mean κ_m of both.
 
     arms: "left", "right" or "both". gain α sets e = α‖∇κ‖² (so J⁺e = α∇κ).

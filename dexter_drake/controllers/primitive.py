@@ -43,7 +43,13 @@ class Primitive(LeafSystem):
 
     The controlled joints are Dexter's 16 velocity-commanded joints (left arm j1..j7, right arm
     j1..j7, head pan, tilt) — the columns of every J.
+
+    `damping` is the singularity-robust damping the composer uses to invert this level
+    (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
+    potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
     """
+
+    damping: float = 1e-3
 
     def __init__(self, plant: MultibodyPlant, name: str):
         super().__init__()
@@ -99,3 +105,9 @@ class Primitive(LeafSystem):
 
     def _calc_value(self, context, output) -> None:
         output.SetAtIndex(0, self.task(context).value)
+
+
+class PotentialField(Primitive):
+    """A primitive that follows the gradient of a scalar field c(q) (one task row)."""
+
+    damping = 1.0

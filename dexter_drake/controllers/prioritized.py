@@ -36,7 +36,7 @@ class PrioritizedResult:
 def prioritized_velocity(
     tasks: Sequence[tuple[np.ndarray, np.ndarray]],
     v_max: float | np.ndarray | None = None,
-    damping: float = 1e-3,
+    damping: float | Sequence[float] = 1e-3,
     rank_tol: float = 1e-10,
 ) -> np.ndarray:
     """Joint velocity Δq (n,) for `tasks` in strict priority; see :func:`prioritized_solve`."""
@@ -46,7 +46,7 @@ def prioritized_velocity(
 def prioritized_solve(
     tasks: Sequence[tuple[np.ndarray, np.ndarray]],
     v_max: float | np.ndarray | None = None,
-    damping: float = 1e-3,
+    damping: float | Sequence[float] = 1e-3,
     rank_tol: float = 1e-10,
 ) -> PrioritizedResult:
     """Strict-priority joint velocity with per-task diagnostics.
@@ -57,10 +57,16 @@ def prioritized_solve(
     Each level is solved in the nullspace of all superior tasks together. That nullspace is exact:
     singular values of J_k N_{k-1} above rank_tol·‖J_k‖_F count as constrained, and no subordinate
     moves along them. Damping acts only in the inversion of each level (singularity-robust least
-    squares): with ε = damping·‖J_k‖_F, a singular value σ ≥ ε is inverted exactly and one below
+    squares): with ε = damping_k·‖J_k‖_F, a singular value σ ≥ ε is inverted exactly and one below
     gets gain σ/ε² (λ² = ε² − σ² fading in, Nakamura-Hanafusa style), so gains stay ≤ 1/ε.
     Thresholds are relative to each task's size, so scaling a task (J_k, e_k) → (cJ_k, ce_k) leaves
     Δq unchanged.
+
+    damping: one value for all levels or one per level. A potential-field level (J = ∇cᵀ, one row)
+    is best given damping 1: then ε = ‖∇c‖ ≥ σ always and the level contributes
+    N∇c·(e − ∇cᵀΔq_{k−1})/‖∇c‖² — the projected gradient α·N∇c — instead of inverting the tiny
+    σ = ‖N∇c‖ left by large superior tasks (an algorithmic singularity: exact inversion there
+    amplifies the level's correction for its superiors' motion without bound).
 
     v_max: joint speed limit, scalar or (n,), > 0 (inf allowed). Saturation respects priority:
     the levels' contributions δ_k (Δq = Σ δ_k) are admitted most superior first, each scaled by
@@ -92,7 +98,10 @@ def prioritized_solve(
     )
     if b is None:
         return _result(np.zeros(n), jacobians, errors, np.zeros(K, dtype=int), 1.0)
-    inv_eps2 = 1.0 / (damping * damping) if damping > 0 else math.inf
+    dampings = np.broadcast_to(np.asarray(damping, dtype=float), (K,))
+    if np.any(dampings < 0) or not np.all(np.isfinite(dampings)):
+        raise ValueError(f"damping must be finite and >= 0, got {damping}")
+    inv_eps2s = [1.0 / (d * d) if d > 0 else math.inf for d in dampings]
 
     # N_{k-1} = Z Zᵀ, Z an orthonormal basis of the superior tasks' nullspace. Z only shrinks, by
     # right-multiplication with orthonormal columns, so its span stays inside the previous one to
@@ -102,6 +111,7 @@ def prioritized_solve(
     parts = []  # each level's contribution δ_k to dq
     ranks = [0] * K
     for k in range(K):
+        inv_eps2 = inv_eps2s[k]
         if j_max[k] == 0.0 or Z.shape[1] == 0:  # J_k = 0, or the superior tasks fill the joints
             continue
         J_k = np.ldexp(jacobians[k], -a[k])

@@ -10,10 +10,10 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
 from dexter_drake.conditioning import rom_gradient, rom_potential
-from dexter_drake.controllers.primitive import Primitive, Task, potential_task
+from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 
 
-class RangeOfMotionController(Primitive):
+class RangeOfMotionController(PotentialField):
     """φ_rom: a 1 × 16 potential task descending c_rom over the selected commanded joints.
 
     joints: a boolean mask or index list over the 16 commanded joints (default: the 14 arm joints;

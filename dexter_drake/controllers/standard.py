@@ -41,7 +41,7 @@ def standard_primitive(name: str, station) -> Primitive:
     if name == "wc":
         from dexter_drake.controllers.wrench_closure import WrenchClosure
 
-        return WrenchClosure(plant)
+        return WrenchClosure(plant, station.scene_graph.model_inspector(), station.box)
     if name in PRIMITIVE_NAMES:
         raise LawError(f"controller '{name}' has no standard construction")
     raise LawError(f"unknown controller '{name}' (known: {', '.join(PRIMITIVE_NAMES)})")

@@ -12,21 +12,14 @@ The sequence of one trial, as plain data out:
 4. φ_wc alone until wrench closure (`WrenchClosure.closed` for `CLOSED_HOLD_S`);
 5. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) for `cg_duration` s, logging κ_m of each arm and their mean.
 
-Deviations, measured and stated (see the module constants): with today's composer the conditioning
-levels of R1 and R2 blow up as subordinates of a many-row superior (a scalar rate task whose
-gradient lies mostly in the superior's range is inverted through a tiny singular value; the
-uniform saturation then scales the superior down too): ``rom <| kc <| pos`` moved the hands 7 mm
-in 4 s, and ``rom <| kc <| wc`` flung the box at the 3 rad/s joint limit and dropped it within
-0.5 s. So the default laws are REACH_LAW = "pos" and CG_LAW = "kc <| wc" (φ_kc gain 1); the
-paper's laws are one argument away (`reach_law`, `cg_law`) for when the composer is fixed. φ_obs
-is not merged yet; it is added to both laws by name when ``dexter_drake.controllers.collision``
-exists (`with_obs`). No upward bias is added: the box leaves the table because κ_m improves as the
-hands rise (a finding, not a tuning).
+The laws are the paper's: the reach is R1 = φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_obs and the conditioning
+φ_cg = φ_rom ◁ φ_kc ◁ φ_obs ◁ φ_wc. No upward bias is added: the box leaves the table because
+the conditioning levels (κ_m, the joints' range of motion) improve as the hands rise — a finding,
+not a tuning. The reach brings the palms into place and φ_wc alone closes the grasp before φ_cg.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -36,37 +29,23 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
-from dexter_drake.controllers.law import Law, parse_law
+from dexter_drake.controllers.law import CG, R1, parse_law
 from dexter_drake.controllers.manipulability import ManipulabilityController
 from dexter_drake.controllers.position import PointTarget, PositionController
 from dexter_drake.controllers.range_of_motion import RangeOfMotionController
 from dexter_drake.controllers.wrench_closure import WrenchClosure
 from dexter_drake.scenario import TABLE_TOP_Z, Scenario
 
-REACH_LAW = "pos"  # paper: R1 = rom <| kc <| pos <| obs (see the module docstring)
-CG_LAW = "kc <| wc"  # paper: φ_cg = rom <| kc <| obs <| wc
+REACH_LAW = str(R1)  # Eq. 9: rom <| kc <| pos <| obs
+CG_LAW = str(CG)  # Eq. 12: rom <| kc <| obs <| wc
 STANDOFF = 0.012  # m, palm_surface outside the face: knuckles (5.4 mm proud) + 6.6 mm clearance
 REACH_TOLERANCE = 0.005  # m, both palms within this of their targets ends the reach
 REACH_TIMEOUT = 8.0  # s
 CLOSE_TIMEOUT = 4.0  # s
 CLOSED_HOLD_S = 0.3  # s of continuous closure that count as wrench closure
-KC_GAIN = 1.0  # φ_kc's α in φ_cg (moderate: see the composer's saturation, DESIGN §2)
+KC_GAIN = 5.0  # φ_kc's α (its level is the projected gradient α·N∇κ_m, DESIGN §2)
 LIFT_MIN = 0.02  # m above the resting height that counts as lifted
 SETTLE_S = 0.5  # s after φ_cg starts before κ_m's monotonicity is checked (contact settling)
-
-
-def collision_available() -> bool:
-    return importlib.util.find_spec("dexter_drake.controllers.collision") is not None
-
-
-def with_obs(law_text: str) -> Law:
-    """The law, with φ_obs as its most superior level but below φ_wc, when φ_obs exists."""
-    law = parse_law(law_text)
-    if not collision_available() or "obs" in law.names:
-        return law
-    names = list(law.names)
-    at = names.index("wc") if "wc" in names else len(names)
-    return Law(tuple(names[:at] + ["obs"] + names[at:]))
 
 
 def box_half_extents(station) -> np.ndarray:
@@ -153,7 +132,7 @@ class GraspTrial:
 
 def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: str = CG_LAW,
                         kc_gain: float = KC_GAIN) -> ControlledStation:
-    laws = {"reach": with_obs(reach_law), "wc": parse_law("wc"), "cg": with_obs(cg_law)}
+    laws = {"reach": parse_law(reach_law), "wc": parse_law("wc"), "cg": parse_law(cg_law)}
     return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario)
 
 
@@ -324,12 +303,14 @@ def _trial_job(args) -> dict:
         return GraspTrial(seed_i, [x, y, yaw], REACH_LAW, CG_LAW, reason=f"crashed: {e}").to_dict()
 
 
-def run_fig5(trials: int = 6, seed: int = 0, jobs: int = 2, cg_duration: float = 6.0) -> list[dict]:
-    """Fig. 5's trials (plain dicts, in seed order), through a process pool of `jobs` workers."""
-    from concurrent.futures import ProcessPoolExecutor
+def run_fig5(trials: int = 6, seed: int = 0, jobs: int = 2, cg_duration: float = 6.0,
+             scheduler: str | None = None, progress: bool | str = True) -> list[dict]:
+    """Fig. 5's trials (plain dicts, in seed order), through a process pool of `jobs` workers or
+    the dask cluster at `scheduler` (`experiments.batch`)."""
+    from dexter_drake.experiments.batch import make_executor, run_batch
 
     work = [(*pose, cg_duration) for pose in fig5_poses(trials, seed)]
-    if jobs <= 1:
-        return [_trial_job(w) for w in work]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(_trial_job, work))
+    if jobs <= 1 and scheduler is None:
+        return run_batch(_trial_job, work, None, label="fig5 trials", progress=progress)
+    with make_executor(jobs, scheduler) as executor:
+        return run_batch(_trial_job, work, executor, label="fig5 trials", progress=progress)
