@@ -44,10 +44,30 @@ CAMERA_NAMES = ("left_camera", "right_camera")
 CLEAR_COLOR = (0.55, 0.6, 0.65)  # the lab beyond the table: a mid grey-blue
 
 
-def camera_info() -> CameraInfo:
-    """The paper's camera: 640×480, f = 837 px, centre (319.5, 239.5)."""
-    return CameraInfo(width=WIDTH_PX, height=HEIGHT_PX, focal_x=FOCAL_PX, focal_y=FOCAL_PX,
-                      center_x=CENTER_PX[0], center_y=CENTER_PX[1])
+# The sensors render SUPERSAMPLE × SUPERSAMPLE subpixels per image pixel and `area_average` folds
+# them back: each pixel then integrates the light over its area, as a CCD does. VTK point-samples
+# its pixels and does not mipmap textures, so a barcode texture seen at 2–4 pixels per period
+# aliases into moiré at the native resolution — an artefact of the renderer, not of the camera.
+SUPERSAMPLE = 3
+
+
+def camera_info(supersample: int = 1) -> CameraInfo:
+    """The paper's camera: 640×480, f = 837 px, centre (319.5, 239.5); `supersample` > 1 gives the
+    same camera on a finer pixel grid (pixel u's area [u − ½, u + ½] holds s subpixels)."""
+    s = supersample
+    return CameraInfo(width=WIDTH_PX * s, height=HEIGHT_PX * s, focal_x=FOCAL_PX * s,
+                      focal_y=FOCAL_PX * s, center_x=s * (CENTER_PX[0] + 0.5) - 0.5,
+                      center_y=s * (CENTER_PX[1] + 0.5) - 0.5)
+
+
+def area_average(image: np.ndarray, supersample: int = SUPERSAMPLE) -> np.ndarray:
+    """Fold an (s·H) × (s·W) × C render into H × W × C by averaging each s × s block (uint8)."""
+    s = supersample
+    if s == 1:
+        return image
+    h, w = image.shape[0] // s, image.shape[1] // s
+    blocks = image[: h * s, : w * s].reshape(h, s, w, s, -1).astype(np.float32)
+    return np.rint(blocks.mean(axis=(1, 3))).astype(np.uint8)
 
 
 def intrinsics() -> np.ndarray:
@@ -80,12 +100,14 @@ def add_camera(
 ) -> RgbdSensor:
     """An `RgbdSensor` named `name` at X_PC on the geometry frame `parent_frame_id`.
 
-    Its ``color_image`` port is an ImageRgba8U rendered on demand (the depth and label ports
+    Its ``color_image`` port is an ImageRgba8U rendered on demand at SUPERSAMPLE × the image size
+    (fold it with `area_average`) (the depth and label ports
     exist too and render only when evaluated; depth range 0.1 … 10 m). The query-object input is
     connected to `scene_graph`.
     """
     add_renderer(scene_graph)
-    core = RenderCameraCore(RENDERER, camera_info(), ClippingRange(0.01, 10.0), RigidTransform())
+    core = RenderCameraCore(RENDERER, camera_info(SUPERSAMPLE), ClippingRange(0.01, 10.0),
+                            RigidTransform())
     color = ColorRenderCamera(core, show_window=False)
     depth_camera = DepthRenderCamera(core, DepthRange(0.1, 10.0))
     sensor = builder.AddNamedSystem(

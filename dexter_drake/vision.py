@@ -4,9 +4,8 @@ The glue between the station's rendered ports (dexter_drake/cameras.py) and the 
 perception (dexter_drake/perception/): Sec. VI-A (localizing the box by background subtraction and
 stereo triangulation) and Sec. VI-C (the scanline across the barcode that the classifier reads).
 
-- `capture_stereo` renders both cameras and applies the NTSC camera model (blur, noise, 8 bits;
-  `render_is_area_sampled=False`: VTK point-samples each pixel, so the model adds the whole pixel
-  aperture).
+- `capture_stereo` renders both cameras (supersampled and area-averaged, cameras.py, so each
+  pixel integrates over its area) and applies the NTSC camera model (blur, noise, 8 bits).
 - `barcode_scanline` projects the label's corners — known from the box's pose and the label's
   geometry (labelled_box.py) — into a camera; `classify_label` reads the label through
   `classify_barcode`, "unreadable" / "out_of_view" when it is not wholly in the image. Occlusion
@@ -35,7 +34,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
 
-from dexter_drake.cameras import CAMERA_NAMES, HEIGHT_PX, WIDTH_PX, intrinsics
+from dexter_drake.cameras import CAMERA_NAMES, HEIGHT_PX, WIDTH_PX, area_average, intrinsics
 from dexter_drake.labelled_box import label_corners_W
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.camera_model import CameraModel, apply_camera_model
@@ -50,7 +49,7 @@ from dexter_drake.scenario import BOX_SIZE, Scenario
 from dexter_drake.station import Station, build_station
 
 # Drake's VTK render point-samples: the camera model adds the pixel aperture too.
-DEXTER_CAMERA = CameraModel(render_is_area_sampled=False)
+DEXTER_CAMERA = CameraModel()  # renders are area-sampled (cameras.SUPERSAMPLE)
 SILHOUETTE_ITERATIONS = 5
 
 
@@ -66,8 +65,9 @@ def render(station: Station, context: Context, camera: str) -> np.ndarray:
     """The ideal (rendered) RGB image of `camera`, H × W × 3 uint8."""
     if camera not in station.cameras:
         raise ValueError(f"station has no camera {camera!r} (scenario.cameras is {station.scenario.cameras})")
-    image = station.diagram.GetOutputPort(f"{camera}_rgb").Eval(context)
-    return np.array(image.data[..., :3])
+    # `context` may be the root of a larger diagram that contains the station.
+    image = station.diagram.GetOutputPort(f"{camera}_rgb").Eval(station.diagram.GetMyContextFromRoot(context))
+    return area_average(np.array(image.data[..., :3]))
 
 
 def capture_stereo(
@@ -120,20 +120,48 @@ def barcode_scanline(station: Station, context: Context, camera: str = "left_cam
 
 def classify_label(
     station: Station, context: Context, image: np.ndarray, camera: str = "left_camera",
-    frequency_class: str | None = None,
+    frequency_class: str | None = None, pool: tuple[Pattern, ...] | None = None,
 ) -> Classification:
     """Classify the label in `image` (from `camera`) among the candidates of its (known) class.
 
-    The class is the label's own unless given; a custom label is read against itself alone.
+    The class is the label's own unless given; `pool` overrides the candidates; a custom label
+    without a pool is read against itself alone.
     Not wholly in view: "unreadable" with reason "out_of_view", never a guess.
     """
     view = barcode_scanline(station, context, camera)
     label: Pattern = station.label
     cls = frequency_class or label.frequency_class
-    pool = candidates(cls) if cls in ("low", "medium", "high") else (label,)
+    if pool is None:
+        pool = candidates(cls) if cls in ("low", "medium", "high") else (label,)
     if not view.in_view:
         return Classification(UNREADABLE, False, "out_of_view", float("nan"))
-    return classify_barcode(image, pool, view.start_px, view.end_px)
+    rectified, start_px, end_px = rectify_label(image, view.corners_px)
+    return classify_barcode(rectified, pool, start_px, end_px)
+
+
+RECTIFY_MARGIN_PX = 6
+
+
+def rectify_label(image: np.ndarray, corners_px: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The label square warped fronto-parallel (a homography from its four projected corners), at
+    the image's own mean resolution across it, and the mid-height scanline's endpoints in it.
+
+    A label seen obliquely is foreshortened unevenly: equal steps along an image scanline are
+    unequal steps along the label, and over a 111-module pattern the drift reaches a module —
+    enough to misalign every interval after it. Sampling in label coordinates removes it; the
+    warp's bilinear resampling at the same mean scale adds only sub-pixel smoothing.
+    """
+    c = np.asarray(corners_px, dtype=np.float32)  # TL, TR, BR, BL
+    width = int(round(0.5 * (np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))))
+    height = int(round(0.5 * (np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))))
+    m = RECTIFY_MARGIN_PX  # keep some of the box face around the square, as in the image
+    lo, right, bottom = m - 0.5, m + width - 0.5, m + height - 0.5
+    target = np.array([[lo, lo], [right, lo], [right, bottom], [lo, bottom]], dtype=np.float32)
+    H = cv2.getPerspectiveTransform(c, target)
+    rectified = cv2.warpPerspective(image, H, (width + 2 * m, height + 2 * m), flags=cv2.INTER_LINEAR,
+                                    borderMode=cv2.BORDER_REPLICATE)
+    mid = m + 0.5 * (height - 1)
+    return rectified, np.array([lo, mid]), np.array([right, mid])
 
 
 def _silhouette_centroid(K: np.ndarray, X_WC: np.ndarray, p_WCorners: np.ndarray) -> np.ndarray:

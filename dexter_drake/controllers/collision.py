@@ -112,11 +112,48 @@ class CollisionAvoidance(Primitive):
                 plant.GetBodyByName(n) for n in ("box", "small_object") if plant.HasBodyNamed(n)
             ]
         self.ignored_bodies = {b.index() for b in ignored_bodies}
+        # Held objects: body index → (frame F it moves with, indices of the bodies holding it).
+        self._held: dict = {}
         self._query_port = self.DeclareAbstractInputPort(
             "query_object", AbstractValue.Make(QueryObject())
         )
         self._query: QueryObject | None = None
         self._geometries: dict = {}
+
+    def hold(self, body: RigidBody, frame, holders: Iterable[RigidBody]) -> None:
+        """From now on `body` (a grasped object) moves with `frame` (the holding palm).
+
+        Its pairs with the `holders` (the hands: their contacts are the grasp) stay ignored; its
+        pairs with everything else are monitored, their witness point on the object moving with
+        `frame` — so φ_obs keeps a held box off the head, the torso and the table by moving the
+        arms, as it does for the hands themselves.
+        """
+        self._held[body.index()] = (frame, {b.index() for b in holders})
+        self._memo_key = None
+
+    def release(self, body: RigidBody) -> None:
+        """`body` is no longer held: its pairs are ignored again (if it is an ignored body)."""
+        self._held.pop(body.index(), None)
+        self._memo_key = None
+
+    def _skip(self, body_A: RigidBody, body_B: RigidBody) -> bool:
+        a, b = body_A.index(), body_B.index()
+        for obj, other in ((a, b), (b, a)):
+            if obj in self._held:
+                return other in self._held[obj][1]
+        return a in self.ignored_bodies or b in self.ignored_bodies
+
+    def _witness_jacobian(self, plant_context: Context, body: RigidBody, p_BC: np.ndarray) -> np.ndarray:
+        """J_WC (3 × nv) of the witness point C fixed in `body` — or in its holder's frame."""
+        world = self.plant.world_frame()
+        frame = body.body_frame()
+        if body.index() in self._held:
+            holder = self._held[body.index()][0]
+            p_WC = self.plant.CalcPointsPositions(plant_context, frame, p_BC[:, None], world)
+            p_BC = self.plant.CalcPointsPositions(plant_context, world, p_WC, holder)[:, 0]
+            frame = holder
+        return self.plant.CalcJacobianTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, frame, p_BC, world, world)
 
     # Signed distances --------------------------------------------------------------------------
     def monitored_pairs(self, plant_context: Context, query: QueryObject) -> list[MonitoredPair]:
@@ -125,22 +162,15 @@ class CollisionAvoidance(Primitive):
         plant_context must hold the configuration whose geometry poses `query` reports.
         """
         inspector = query.inspector()
-        world = self.plant.world_frame()
         pairs = []
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=self.d0):
             body_A, X_BG_A, name_A = self._geometry(inspector, pair.id_A)
             body_B, X_BG_B, name_B = self._geometry(inspector, pair.id_B)
-            if body_A.index() in self.ignored_bodies or body_B.index() in self.ignored_bodies:
+            if self._skip(body_A, body_B):
                 continue
             # Witness points in their bodies' frames (p_ACa is in geometry A's frame G).
-            J_WCa = self.plant.CalcJacobianTranslationalVelocity(
-                plant_context, JacobianWrtVariable.kV, body_A.body_frame(), X_BG_A @ pair.p_ACa,
-                world, world,
-            )
-            J_WCb = self.plant.CalcJacobianTranslationalVelocity(
-                plant_context, JacobianWrtVariable.kV, body_B.body_frame(), X_BG_B @ pair.p_BCb,
-                world, world,
-            )
+            J_WCa = self._witness_jacobian(plant_context, body_A, X_BG_A @ pair.p_ACa)
+            J_WCb = self._witness_jacobian(plant_context, body_B, X_BG_B @ pair.p_BCb)
             gradient = pair.nhat_BA_W @ self.commanded_columns(J_WCa - J_WCb)
             if not gradient.any():  # neither body moves with the commanded joints
                 continue

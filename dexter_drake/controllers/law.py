@@ -31,6 +31,8 @@ PRIMITIVE_NAMES = {
     "obs": "φ_obs, self-collision and table avoidance",
     "pos": "φ_pos, operational-space position control",
     "wc": "φ_wc, wrench-closure grasp control",
+    "track": "φ_track, gaze: the head keeps the inspected feature in view (not in the paper)",
+    "orient": "φ_orient, hold a held object's orientation (not in the paper)",
 }
 
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")

@@ -36,7 +36,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from dexter_drake.cameras import FOCAL_PX, add_camera
+from dexter_drake.cameras import FOCAL_PX, add_camera, area_average
 from dexter_drake.conditioning import localizability_2d
 from dexter_drake.labelled_box import X_BQ, label_mesh
 from dexter_drake.perception.barcodes import Pattern, pattern_by_name
@@ -86,7 +86,7 @@ class LabelCamera:
         X_WQ = RigidTransform(X_BQ.rotation(), [depth_m, -lateral_m, 0.0])
         self.plant.SetFreeBodyPose(self.plant.GetMyMutableContextFromRoot(self.context), self.body, X_WQ)
         image = self.camera.color_image_output_port().Eval(self.camera.GetMyContextFromRoot(self.context))
-        return np.array(image.data[..., :3])
+        return area_average(np.array(image.data[..., :3]))
 
 
 def printed_width_px(image: np.ndarray, rows: int = 6) -> float:

@@ -1,0 +1,377 @@
+"""The inspection task end to end (paper Sec. VI): localize, reach, grasp, condition, read.
+
+One run, as plain data out:
+
+1. the box with the barcode on the table at a seeded pose; stereo localization of its centre
+   (background subtraction and triangulation, Sec. VI-A) feeds the reach;
+2. R1 (Eq. 9) brings the palms to the box's sides; φ_wc closes the grasp;
+3. read the barcode from the table ("table" stage, before the reach);
+4. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) reconditions both arms, lifting the box — read ("manipulable");
+5. φ_R3 ◁ φ_wc (Eq. 11 subject to the grasp) ascends the localizability of the label's centre —
+   read ("acute"). The decision of Sec. VI-C (`perception.decision`) may stop earlier: when a
+   stage's read already has the pixels per period the pattern's class needs, the robot goes no
+   closer.
+
+Each read renders both cameras (the camera model applied), classifies the left view's scanline
+among the candidates (minimum-MSE interval matching, DESIGN.md §7) and decodes it with zxing-cpp
+as a cross-check. Two additions to the paper's laws, both ours: throughout, φ_track (head joints
+only, controllers/gaze.py) keeps the label in view — the paper's head follows the object without
+saying how; and while the box is held, φ_orient (controllers/orientation.py), just below φ_obs,
+keeps the box turned as it was grasped so that its label keeps facing the cameras — φ_vc
+conditions a point, which has no orientation.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.controlled_station import ControlledStation, build_controlled_station
+from dexter_drake.controllers.collision import CollisionAvoidance
+from dexter_drake.controllers.gaze import GazeController
+from dexter_drake.controllers.law import R1, parse_law
+from dexter_drake.controllers.localizability import VisualConditioningController
+from dexter_drake.controllers.manipulability import ManipulabilityController
+from dexter_drake.controllers.orientation import OrientationController
+from dexter_drake.controllers.position import PointTarget, PositionController
+from dexter_drake.controllers.range_of_motion import RangeOfMotionController
+from dexter_drake.controllers.wrench_closure import WrenchClosure
+from dexter_drake.experiments.grasp import (
+    CLOSE_TIMEOUT,
+    CLOSED_HOLD_S,
+    KC_GAIN,
+    REACH_TIMEOUT,
+    REACH_TOLERANCE,
+    box_half_extents,
+    palm_targets,
+)
+from dexter_drake.labelled_box import X_BQ
+from dexter_drake.perception.barcodes import Pattern, candidates
+from dexter_drake.perception.decision import reliable_px_per_period
+from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.scenario import Scenario
+from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label, localize_box
+
+TRACK = parse_law("track")
+# φ_cg and φ_R3 ◁ φ_wc with φ_orient (keep the label facing the robot) just below φ_obs.
+LAWS = {
+    "reach": R1 << TRACK,
+    "wc": parse_law("wc") << TRACK,
+    "cg": parse_law("rom <| kc <| orient <| obs <| wc <| track"),
+    "acute": parse_law("rom <| kc <| vc <| orient <| obs <| wc <| track"),
+}
+STAGES = ("table", "manipulable", "acute")
+CG_DURATION = 5.0  # s of φ_cg before the "manipulable" read
+ACUTE_TIMEOUT = 8.0  # s of φ_R3 ◁ φ_wc at most before the "acute" read
+# The field of view ends the ascent: MoL of a point grows without bound as it nears a camera, but
+# the label must stay whole in the image. φ_R3 stops once the box's 0.20 m face would span half
+# the image width, Z = f·0.20/(0.5·640) = 0.52 m — the paper's Dexter stopped near 0.50 m.
+FACE_WIDTH_M = 0.20
+MAX_IMAGE_FRACTION = 0.5
+ACUTE_DISTANCE_M = 837.0 * FACE_WIDTH_M / (MAX_IMAGE_FRACTION * 640)
+
+
+@dataclass
+class StageRead:
+    name: str
+    distance_m: float  # left camera to the label's centre
+    mom_left: float
+    mom_right: float
+    mom_mean: float
+    mol: float  # 3-D MoL of the label's centre (what φ_vc ascends)
+    px_per_period: float  # measured on the scanline (nan when unreadable)
+    px_per_period_pinhole: float  # f·T/Z at the label's depth
+    classified_as: str
+    correct: bool
+    decoded: str | None
+    readable: bool
+    reason: str
+    reliable: bool  # the decision: enough pixels per period for this class
+
+
+@dataclass
+class InspectionReport:
+    pattern: str
+    candidates: list[str]
+    frequency_class: str
+    seed: int
+    box_position: list[float]
+    localization_error_m: float
+    grasp: dict
+    stages: list[StageRead] = field(default_factory=list)
+    stopped_after: str = ""
+    series: dict = field(default_factory=dict)  # t, mom_left, mom_right, mom_mean, mol, phase
+    failure: str = ""
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return _json_safe(asdict(self))
+
+
+def _json_safe(value):
+    if isinstance(value, float):
+        return None if not math.isfinite(value) else value
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        return _json_safe(value.item())
+    return value
+
+
+def inspection_scenario(pattern: str, seed: int) -> Scenario:
+    """The box at a seeded pose near the middle of the table, the label `pattern`, cameras on."""
+    rng = np.random.default_rng(seed)
+    scenario = Scenario(seed=seed, barcode=pattern, cameras=True)
+    x, y = rng.uniform([0.62, -0.03], [0.68, 0.03])
+    scenario.box_position = [float(x), float(y), scenario.box_position[2]]
+    scenario.validate()
+    return scenario
+
+
+def make_primitive(name: str, station):
+    plant = station.plant
+    p_BF = X_BQ.translation()  # the label's centre in the box frame
+    if name == "kc":
+        return ManipulabilityController(plant, "both", gain=KC_GAIN)
+    if name == "rom":
+        return RangeOfMotionController(plant)
+    if name == "pos":
+        return PositionController(plant, [PointTarget("left_hand", "palm_surface", orientation=True),
+                                          PointTarget("right_hand", "palm_surface", orientation=True)])
+    if name == "wc":
+        return WrenchClosure(plant, station.scene_graph.model_inspector(), station.box)
+    if name == "obs":
+        return CollisionAvoidance(plant)
+    if name == "vc":
+        return VisualConditioningController(plant, station.box.body_frame(), p_BF, joints=np.arange(14))
+    if name == "track":
+        return GazeController(plant, station.box.body_frame(), p_BF, cameras=("left_camera",))
+    if name == "orient":
+        return OrientationController(plant, plant.GetFrameByName("palm_surface", station.indices.left_hand))
+    raise KeyError(name)
+
+
+class Inspection:
+    """One inspection run's diagram and state; `run()` goes through the stages."""
+
+    def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
+                 meshcat=None, on_progress: Callable[[str], None] | None = None,
+                 stop_when_reliable: bool = True):
+        self.scenario = inspection_scenario(pattern, seed)
+        self.meshcat = meshcat
+        self.on_progress = on_progress or (lambda message: None)
+        self.stop_when_reliable = stop_when_reliable
+        self.cs: ControlledStation = build_controlled_station(LAWS, make_primitive, self.scenario,
+                                                              meshcat=meshcat)
+        self.station = self.cs.station
+        label = self.station.label
+        self.pool = pool if pool is not None else (
+            candidates(label.frequency_class) if label.frequency_class in ("low", "medium", "high")
+            else (label,))
+        self.frequency_class = label.frequency_class
+        # A custom label is judged like the paper's class of the same smallest period.
+        rho_class = self.frequency_class if self.frequency_class in ("low", "medium", "high") else (
+            "high" if label.period_mm <= 3 else "medium" if label.period_mm <= 10 else "low")
+        self.rho_star = reliable_px_per_period(rho_class)
+        self.context = self.cs.create_context()
+        # φ_pos holds the palms where they are until the reach has its targets.
+        pos = self.cs.primitives["pos"]
+        plant_context = self.cs.plant_context(self.context)
+        here = [self.cs.plant.CalcRelativeTransform(plant_context, self.cs.plant.world_frame(), frame)
+                for frame in pos.frames]
+        pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(self.context), here)
+        self.simulator = Simulator(self.cs.diagram, self.context)
+        self.images: dict[str, np.ndarray] = {}
+        self.phase_starts: list[tuple[str, float]] = []
+
+    # Reads ------------------------------------------------------------------------------------
+    def read(self, stage: str) -> StageRead:
+        cs, station, context = self.cs, self.station, self.context
+        plant_context = cs.plant_context(context)
+        rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
+        self.images[stage] = rgb_L
+        result = classify_label(station, context, rgb_L, pool=self.pool)
+        view = barcode_scanline(station, context)
+        decoded = None
+        if view.in_view:
+            u0, v0 = view.corners_px.min(axis=0) - 10
+            u1, v1 = view.corners_px.max(axis=0) + 10
+            decoded = decode_code39(rgb_L, (u0, v0, u1, v1))
+        kc = cs.primitives["kc"]
+        mom_left, mom_right = kc.arm_manipulability(plant_context)
+        label = station.label
+        vc = cs.primitives["vc"]
+        px = result.px_per_period
+        return StageRead(
+            name=stage,
+            distance_m=self.label_distance(),
+            mom_left=mom_left, mom_right=mom_right, mom_mean=(mom_left + mom_right) / 2,
+            mol=vc.localizability(plant_context),
+            px_per_period=px,
+            px_per_period_pinhole=837.0 * label.period_mm / 1000.0 / view.depth_m,
+            classified_as=result.classified_as,
+            correct=result.classified_as == label.name,
+            decoded=decoded,
+            readable=result.readable,
+            reason=result.reason,
+            reliable=bool(result.readable and math.isfinite(px) and px >= self.rho_star),
+        )
+
+    def label_distance(self) -> float:
+        """Distance (m) from the left camera to the label's centre."""
+        plant = self.cs.plant
+        plant_context = self.cs.plant_context(self.context)
+        p_WF = plant.EvalBodyPoseInWorld(plant_context, self.station.box) @ X_BQ.translation()
+        p_WC = plant.CalcRelativeTransform(
+            plant_context, plant.world_frame(),
+            plant.GetFrameByName("left_camera", self.station.indices.head)).translation()
+        return float(np.linalg.norm(p_WF - p_WC))
+
+    # Phases -----------------------------------------------------------------------------------
+    def _advance_until(self, until, timeout, step=0.05) -> bool:
+        end = self.context.get_time() + timeout
+        while self.context.get_time() < end - 1e-9:
+            self.simulator.AdvanceTo(self.context.get_time() + step)
+            if until():
+                return True
+        return False
+
+    def _phase(self, law: str) -> None:
+        self.cs.select(self.context, law)
+        self.phase_starts.append((law, self.context.get_time()))
+
+    def run(self) -> InspectionReport:
+        wall0 = time.perf_counter()
+        cs, station, context = self.cs, self.station, self.context
+        plant_context = cs.plant_context(context)
+        report = InspectionReport(self.scenario.barcode, [p.name for p in self.pool], self.frequency_class,
+                                  self.scenario.seed, list(self.scenario.box_position), math.nan,
+                                  {"held": False, "max_slip_m": None, "residual_N": None})
+
+        def finish(failure: str = "") -> InspectionReport:
+            report.failure = failure
+            report.series = self._series()
+            report.wall_s = time.perf_counter() - wall0
+            return report
+
+        self.on_progress("localizing the box (stereo, background subtraction)")
+        fix = localize_box(self.scenario)
+        report.localization_error_m = float(fix.error_m)
+        self.simulator.Initialize()
+        self.on_progress("reading on the table")
+        report.stages.append(self.read("table"))
+        if self.stop_when_reliable and report.stages[-1].reliable:
+            report.stopped_after = "table"
+            return finish()
+
+        # The reach to the stereo estimate (the box upright, as localize_box assumes).
+        half = box_half_extents(station)
+        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
+        targets = palm_targets(X_WB_estimate, half)
+        pos = cs.primitives["pos"]
+        pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
+        self.on_progress("reaching (R1)")
+        self._phase("reach")
+
+        def reached():
+            points = pos.point_positions(plant_context)
+            return max(np.linalg.norm(p - X.translation())
+                       for p, X in zip(points, targets, strict=True)) < REACH_TOLERANCE
+        if not self._advance_until(reached, REACH_TIMEOUT):
+            return finish("the reach (R1) did not bring the palms to the box")
+
+        self.on_progress("grasping (wrench closure)")
+        self._phase("wc")
+        wc = cs.primitives["wc"]
+        closed_since = [None]
+
+        def closed():
+            if not wc.grasp_state(context).closed:
+                closed_since[0] = None
+                return False
+            closed_since[0] = closed_since[0] if closed_since[0] is not None else context.get_time()
+            return context.get_time() - closed_since[0] >= CLOSED_HOLD_S
+        if not self._advance_until(closed, CLOSE_TIMEOUT, step=0.02):
+            return finish("no wrench closure")
+        g = wc.grasp_state(context)
+        report.grasp["residual_N"] = g.residual_N
+        report.grasp["residual_Nm"] = g.residual_Nm
+
+        # The box moves with the left palm from now on: φ_vc's feature and φ_obs's held object.
+        palm = cs.plant.GetFrameByName("palm_surface", station.indices.left_hand)
+        X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
+        cs.primitives["vc"].set_feature(palm, X_PB @ X_BQ.translation())
+        hands = [cs.plant.get_body(b) for h in (station.indices.left_hand, station.indices.right_hand)
+                 for b in cs.plant.GetBodyIndices(h)]
+        cs.primitives["obs"].hold(station.box, palm, hands)
+        cs.primitives["orient"].hold_current(plant_context)
+        X_PB0 = X_PB
+        slip = [0.0]
+
+        def track_slip():
+            X = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
+            slip[0] = max(slip[0], float(np.linalg.norm(X.translation() - X_PB0.translation())))
+            return False
+
+        self.on_progress("conditioning the grasp (φ_cg = R2 ◁ φ_wc)")
+        self._phase("cg")
+        self._advance_until(track_slip, CG_DURATION, step=0.1)
+        held = all(wc.grasp_state(context).in_contact.values())
+        report.grasp.update(held=held, max_slip_m=slip[0])
+        if not held:
+            return finish("the box slipped out of the hands under φ_cg")
+        report.stages.append(self.read("manipulable"))
+        if self.stop_when_reliable and report.stages[-1].reliable:
+            report.stopped_after = "manipulable"
+            return finish()
+
+        self.on_progress("bringing the label to the visual sweet spot (φ_R3 ◁ φ_wc)")
+        self._phase("acute")
+
+        def close_enough():
+            track_slip()
+            return self.label_distance() <= ACUTE_DISTANCE_M
+        self._advance_until(close_enough, ACUTE_TIMEOUT, step=0.05)
+        self._phase("wc")  # hold the box where the ascent stopped
+        self._advance_until(track_slip, 0.3, step=0.1)
+        held = all(wc.grasp_state(context).in_contact.values())
+        report.grasp.update(held=held, max_slip_m=slip[0])
+        if not held:
+            return finish("the box slipped out of the hands under φ_R3 ◁ φ_wc")
+        report.stages.append(self.read("acute"))
+        report.stopped_after = "acute"
+        return finish()
+
+    def _series(self) -> dict:
+        """κ_m of each arm, their mean and the MoL of the label over the whole run (from the logs)."""
+        cs = self.cs
+        t, kc = cs.log(self.context, "kc")
+        _, mol = cs.log(self.context, "vc")
+        times, states = cs.log_matrix(self.context, "state")
+        plant = cs.plant
+        scratch = plant.CreateDefaultContext()
+        nq = plant.num_positions()
+        left, right = [], []
+        for k in range(times.size):
+            plant.SetPositions(scratch, states[:nq, k])
+            kl, kr = cs.primitives["kc"].arm_manipulability(scratch)
+            left.append(kl)
+            right.append(kr)
+        return {"t": times.tolist(), "mom_left": left, "mom_right": right,
+                "mom_mean": ((np.array(left) + np.array(right)) / 2).tolist(),
+                "mol": np.interp(times, t, mol).tolist() if t.size else [],
+                "phases": [{"law": law, "t": start} for law, start in self.phase_starts]}
+
+
+def run_inspection(pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
+                   stop_when_reliable: bool = True, **kwargs) -> InspectionReport:
+    """One inspection run (see the module docstring); the report is plain data."""
+    return Inspection(pattern, pool, seed, stop_when_reliable=stop_when_reliable, **kwargs).run()
