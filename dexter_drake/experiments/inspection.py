@@ -33,24 +33,19 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
-from dexter_drake.controllers.collision import CollisionAvoidance
 from dexter_drake.controllers.gaze import GazeController
 from dexter_drake.controllers.law import R1, parse_law
 from dexter_drake.controllers.localizability import VisualConditioningController
-from dexter_drake.controllers.manipulability import ManipulabilityController
 from dexter_drake.controllers.orientation import OrientationController
-from dexter_drake.controllers.position import PointTarget, PositionController
-from dexter_drake.controllers.range_of_motion import RangeOfMotionController
-from dexter_drake.controllers.wrench_closure import WrenchClosure
 from dexter_drake.experiments.grasp import (
     CLOSE_TIMEOUT,
     CLOSED_HOLD_S,
-    KC_GAIN,
     REACH_TIMEOUT,
     REACH_TOLERANCE,
     box_half_extents,
     palm_targets,
 )
+from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
 from dexter_drake.labelled_box import X_BQ
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.decision import reliable_px_per_period
@@ -137,26 +132,16 @@ def inspection_scenario(pattern: str, seed: int) -> Scenario:
 
 
 def make_primitive(name: str, station):
+    """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label."""
     plant = station.plant
     p_BF = X_BQ.translation()  # the label's centre in the box frame
-    if name == "kc":
-        return ManipulabilityController(plant, "both", gain=KC_GAIN)
-    if name == "rom":
-        return RangeOfMotionController(plant)
-    if name == "pos":
-        return PositionController(plant, [PointTarget("left_hand", "palm_surface", orientation=True),
-                                          PointTarget("right_hand", "palm_surface", orientation=True)])
-    if name == "wc":
-        return WrenchClosure(plant, station.scene_graph.model_inspector(), station.box)
-    if name == "obs":
-        return CollisionAvoidance(plant)
     if name == "vc":
         return VisualConditioningController(plant, station.box.body_frame(), p_BF, joints=np.arange(14))
     if name == "track":
         return GazeController(plant, station.box.body_frame(), p_BF, cameras=("left_camera",))
     if name == "orient":
         return OrientationController(plant, plant.GetFrameByName("palm_surface", station.indices.left_hand))
-    raise KeyError(name)
+    return grasp_primitive(name, station)
 
 
 class Inspection:
