@@ -175,12 +175,14 @@ class Inspection:
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(self.context), here)
         self.simulator = Simulator(self.cs.diagram, self.context)
         self.images: dict[str, np.ndarray] = {}
+        self.stage_positions: dict[str, np.ndarray] = {}  # the plant's q at each read
         self.phase_starts: list[tuple[str, float]] = []
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
         cs, station, context = self.cs, self.station, self.context
         plant_context = cs.plant_context(context)
+        self.stage_positions[stage] = cs.plant.GetPositions(plant_context).copy()
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
         result = classify_label(station, context, rgb_L, pool=self.pool)
