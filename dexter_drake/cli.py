@@ -111,6 +111,27 @@ def cmd_fig2(args) -> None:
           f"{len(data['ellipses'])} J_v J_v^T ellipses)")
 
 
+def cmd_inspect(args) -> None:
+    from dexter_drake.experiments.inspect_run import candidate_pool, print_summary, run_inspect
+    from dexter_drake.perception.barcodes import label_pattern
+
+    try:
+        label_pattern(args.pattern)
+        candidates = args.candidates.split(",") if args.candidates else None
+        candidate_pool(args.pattern, candidates)
+    except ValueError as e:
+        raise CommandError(str(e)) from None
+    out = _output_dir(args.out)
+
+    def progress(message: str) -> None:
+        print(f"[inspect] {message}", file=sys.stderr, flush=True)
+
+    report = run_inspect(args.pattern, candidates, args.seed, out, playback=not args.no_playback,
+                         progress=progress)
+    print_summary(report)
+    print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -122,6 +143,17 @@ def build_parser() -> argparse.ArgumentParser:
     hold.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     hold.add_argument("--json", action="store_true", help="print the report as JSON")
     hold.set_defaults(func=cmd_hold)
+
+    inspect = sub.add_parser(
+        "inspect", help="the inspection task: localize, grasp, condition, read the barcode")
+    inspect.add_argument("--pattern", default="ROBOT",
+                         help="any Code 39 text, or one of the paper's nine patterns (default ROBOT)")
+    inspect.add_argument("--candidates", metavar="A,B,C",
+                         help="Code 39 texts to classify among (default: the pattern's paper class)")
+    inspect.add_argument("--seed", type=int, default=0, help="box pose and sensor noise seed")
+    inspect.add_argument("--out", default="inspection", metavar="DIR", help="output folder")
+    inspect.add_argument("--no-playback", action="store_true", help="skip the Meshcat recording")
+    inspect.set_defaults(func=cmd_inspect)
 
     diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
     diagram.add_argument("--law", required=True,

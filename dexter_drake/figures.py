@@ -60,3 +60,28 @@ def fig2_figure(data: dict, ellipse_scale: float | None = None):
     axes.legend(loc="upper right", fontsize=8)
     figure.tight_layout()
     return figure
+
+
+def inspection_figure(report: dict):
+    """κ_m of each arm and their mean, and the label's MoL, over an inspection run, with its phases."""
+    import matplotlib.pyplot as plt
+
+    series = report["series"]
+    t = series["t"]
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    top.plot(t, series["mom_left"], lw=1, label="left arm")
+    top.plot(t, series["mom_right"], lw=1, label="right arm")
+    top.plot(t, series["mom_mean"], lw=2, color="k", label="mean (φ_kc's objective)")
+    top.set_ylabel("κ_m = √det(J Jᵀ)")
+    top.legend(loc="lower right", fontsize=8)
+    bottom.semilogy(t, series["mol"], color="tab:purple", lw=1.5)
+    bottom.set_ylabel("MoL of the label (rad²/m²)")
+    bottom.set_xlabel("time (s)")
+    for axis in (top, bottom):
+        for phase in series["phases"]:
+            axis.axvline(phase["t"], color="0.7", lw=0.8, ls="--")
+    for phase in series["phases"]:
+        top.text(phase["t"], top.get_ylim()[1], f" {phase['law']}", va="top", fontsize=7, color="0.4")
+    top.set_title(f"Inspection of {report['pattern']} (seed {report['seed']})")
+    figure.tight_layout()
+    return figure

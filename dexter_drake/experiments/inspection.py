@@ -9,8 +9,8 @@ One run, as plain data out:
 4. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) reconditions both arms, lifting the box — read ("manipulable");
 5. φ_R3 ◁ φ_wc (Eq. 11 subject to the grasp) ascends the localizability of the label's centre —
    read ("acute"). The decision of Sec. VI-C (`perception.decision`) may stop earlier: when a
-   stage's read already has the pixels per period the pattern's class needs, the robot goes no
-   closer.
+   stage's read already has the pixels per period the pattern's class needs (and, for Code 39, a
+   real decoder confirms it), the robot goes no closer.
 
 Each read renders both cameras (the camera model applied), classifies the left view's scanline
 among the candidates (minimum-MSE interval matching, DESIGN.md §7) and decodes it with zxing-cpp
@@ -209,7 +209,7 @@ class Inspection:
             decoded=decoded,
             readable=result.readable,
             reason=result.reason,
-            reliable=bool(result.readable and math.isfinite(px) and px >= self.rho_star),
+            reliable=self._reliable(result, decoded),
         )
 
     def label_distance(self) -> float:
@@ -221,6 +221,14 @@ class Inspection:
             plant_context, plant.world_frame(),
             plant.GetFrameByName("left_camera", self.station.indices.head)).translation()
         return float(np.linalg.norm(p_WF - p_WC))
+
+    def _reliable(self, result, decoded: str | None) -> bool:
+        """The decision (Sec. VI-C): the read has the pixels per period its class needs, and — for
+        a Code 39 label — an independent decoder (zxing-cpp) agrees with the classifier."""
+        px = result.px_per_period
+        if not (result.readable and math.isfinite(px) and px >= self.rho_star):
+            return False
+        return self.station.label.text is None or decoded == result.classified_as
 
     # Phases -----------------------------------------------------------------------------------
     def _advance_until(self, until, timeout, step=0.05) -> bool:

@@ -1,0 +1,95 @@
+"""`dexter-drake inspect`: one inspection run with its artefacts (report, playback, pictures).
+
+Everything is written into a fresh temporary folder inside DIR and moved into place only when the
+run has finished, so an interrupted or failed run leaves nothing half-written in DIR.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+
+from dexter_drake.perception.barcodes import Pattern, code39_pattern, label_pattern
+
+
+def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern, ...] | None:
+    """The candidates a label is classified among: the given Code 39 texts (the label's own added)
+    at the label's module on its square, or None for the label's paper class (a custom text is then
+    read against itself alone)."""
+    label = label_pattern(pattern)
+    if not candidates:
+        return None
+    names = [c.strip() for c in candidates if c.strip()]
+    if label.name not in [n.upper() for n in names]:
+        names.append(label.name)
+    pool = []
+    for name in names:
+        pool.append(code39_pattern(name, label.module_mm, label.size_mm, name=name.upper()))
+    return tuple(pool)
+
+
+def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path,
+                playback: bool = True, progress=None) -> dict:
+    """Run the inspection and write report.json, playback.html and PNGs into `out`; the report."""
+    from dexter_drake.experiments.inspection import Inspection
+    from dexter_drake.figures import inspection_figure, save_atomically
+    from dexter_drake.playback import Recorder, start_meshcat
+
+    pool = candidate_pool(pattern, candidates)
+    staging = Path(tempfile.mkdtemp(prefix=".inspect-", dir=out))
+    try:
+        start = time.perf_counter()
+        meshcat = start_meshcat() if playback else None
+        inspection = Inspection(pattern, pool, seed, meshcat=meshcat, on_progress=progress,
+                                stop_when_reliable=True)
+        recorder = None
+        if meshcat is not None:
+            recorder = Recorder(meshcat, inspection.station.visualizer)
+            recorder.start()
+        report = inspection.run()
+        if recorder is not None:
+            recorder.save(staging / "playback.html")
+        for stage, image in inspection.images.items():
+            cv2.imwrite(str(staging / f"left_camera_{stage}.png"), image[..., ::-1])
+        save_atomically(inspection_figure(report.to_dict()), staging / "conditioning.png")
+        report.wall_s = time.perf_counter() - start
+        data = report.to_dict()
+        (staging / "report.json").write_text(json.dumps(data, indent=2) + "\n")
+        for path in staging.iterdir():
+            path.replace(out / path.name)
+        return data
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def print_summary(report: dict, file=sys.stdout) -> None:
+    print(f"pattern {report['pattern']} ({report['frequency_class']}), candidates "
+          f"{', '.join(report['candidates'])}, seed {report['seed']}", file=file)
+    loc = report["localization_error_m"]
+    print(f"stereo localization error of the box centre: {1e3 * loc:.1f} mm" if loc is not None
+          else "stereo localization: not run", file=file)
+    g = report["grasp"]
+    slip = g.get("max_slip_m")
+    print(f"grasp held: {g['held']}" + (f", max slip {1e3 * slip:.2f} mm" if slip is not None else ""),
+          file=file)
+    print(f"  {'stage':12s} {'dist m':>7s} {'kappa_m':>8s} {'MoL':>7s} {'px/T':>6s} {'classified':>11s} "
+          f"{'correct':>7s} {'zxing':>8s}", file=file)
+    for s in report["stages"]:
+        px = s["px_per_period"] if s["px_per_period"] is not None else s["px_per_period_pinhole"]
+        label = s["classified_as"] if s["readable"] else f"({s['reason']})"
+        print(f"  {s['name']:12s} {s['distance_m']:7.3f} {s['mom_mean']:8.4f} {s['mol']:7.3f} {px:6.2f} "
+              f"{label:>11s} {str(s['correct']):>7s} {str(s['decoded']):>8s}", file=file)
+    if report["failure"]:
+        print(f"FAILED: {report['failure']}", file=file)
+    elif report["stages"] and report["stages"][-1]["reliable"]:
+        print(f"the read was reliable at the {report['stopped_after']} stage: the robot went no closer",
+              file=file)
+    else:
+        print("no stage gave a reliable read", file=file)
+    print(f"wall time {report['wall_s']:.1f} s", file=file)

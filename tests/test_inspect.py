@@ -1,0 +1,80 @@
+"""`dexter-drake inspect`: the whole task in simulation, its report and its artefacts."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from dexter_drake.cli import main
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("inspect")
+    assert main(["inspect", "--out", str(out)]) == 0
+    return out, json.loads((out / "report.json").read_text())
+
+
+def test_robot_is_grasped_classified_and_decoded_at_the_acute_stage(run):
+    _, report = run
+    assert report["pattern"] == "ROBOT" and report["seed"] == 0
+    assert report["grasp"]["held"] and report["grasp"]["max_slip_m"] < 0.005
+    assert report["localization_error_m"] < 0.01
+    stages = {s["name"]: s for s in report["stages"]}
+    assert list(stages) == ["table", "manipulable", "acute"]
+    assert stages["table"]["classified_as"] == "unreadable"  # below 2 px per period at ~1 m
+    assert stages["acute"]["classified_as"] == "ROBOT" and stages["acute"]["correct"]
+    assert stages["acute"]["decoded"] == "ROBOT"
+    distances = [stages[n]["distance_m"] for n in ("table", "manipulable", "acute")]
+    assert distances == sorted(distances, reverse=True)  # the box comes closer at every stage
+    mol = [stages[n]["mol"] for n in ("table", "manipulable", "acute")]
+    assert mol == sorted(mol)  # ... and its localizability rises
+    assert report["wall_s"] > 0
+
+
+def test_artefacts_are_written_and_nothing_half_written_is_left(run):
+    out, _ = run
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["conditioning.png", "left_camera_acute.png", "left_camera_manipulable.png",
+                     "left_camera_table.png", "playback.html", "report.json"]
+    assert (out / "playback.html").stat().st_size > 1e6
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--pattern", "ROB_OT"], "'_'"),
+        (["--pattern", "ROBOT", "--candidates", "A,B_"], "'_'"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, message):
+    out = tmp_path / "out"
+    assert main(["inspect", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not out.exists() or not list(out.iterdir())
+
+
+def test_unwritable_out_is_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["inspect", "--out", str(blocker / "sub")]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def test_same_seed_same_report(run, tmp_path):
+    _, first = run
+    assert main(["inspect", "--no-playback", "--out", str(tmp_path)]) == 0
+    second = json.loads((tmp_path / "report.json").read_text())
+    for report in (first, second):
+        report.pop("wall_s")
+    assert first == second
+
+
+def test_custom_candidates_share_the_label_module():
+    from dexter_drake.experiments.inspect_run import candidate_pool
+
+    pool = candidate_pool("DRAKE", ["ROBOT", "WAM"])
+    assert [p.name for p in pool] == ["ROBOT", "WAM", "DRAKE"]
+    assert len({(p.module_mm, p.size_mm) for p in pool}) == 1
