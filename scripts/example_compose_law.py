@@ -1,0 +1,36 @@
+"""Compose a control law with the subject-to operator and run it on the station.
+
+φ_kc ◁ φ_pos: the left flange goes to a target while the arm's manipulability is raised in the
+nullspace of that reach (the paper's Sec. IV, Eq. 9 without its other levels).
+
+    python scripts/example_compose_law.py
+"""
+
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.controlled_station import build_controlled_station
+from dexter_drake.controllers.law import parse_law
+from dexter_drake.controllers.manipulability import ManipulabilityController
+from dexter_drake.controllers.position import PointTarget, PositionController
+
+kc, pos = parse_law("kc"), parse_law("pos")
+law = kc << pos  # the same as parse_law("kc <| pos"): pos is superior
+
+
+def make_primitive(name, station):
+    if name == "kc":
+        return ManipulabilityController(station.plant, arms="left")
+    return PositionController(station.plant, [PointTarget("left_arm", "flange")])
+
+
+target = RigidTransform([0.55, 0.35, 1.0])
+controlled = build_controlled_station({"kc<|pos": law}, make_primitive,
+                                      references={"pos.reference": [target]})
+context = controlled.create_context()
+Simulator(controlled.diagram, context).AdvanceTo(4.0)
+
+t, kappa = controlled.log(context, "kc")
+_, distance = controlled.log(context, "pos")
+print(f"law {law}: flange {1000 * distance[-1]:.2f} mm from the target, "
+      f"kappa_m {kappa[0]:.4f} -> {kappa[-1]:.4f}")

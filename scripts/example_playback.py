@@ -1,0 +1,28 @@
+"""Record a simulation in Drake's Meshcat and save it as one self-contained HTML page.
+
+R2 = φ_rom ◁ φ_kc ◁ φ_obs (Eq. 10) from the start posture, for 3 s.
+
+    python scripts/example_playback.py [--out playback.html]
+"""
+
+import argparse
+
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.controlled_station import build_controlled_station
+from dexter_drake.controllers.law import R2
+from dexter_drake.controllers.standard import standard_primitive
+from dexter_drake.playback import Recorder, start_meshcat
+
+parser = argparse.ArgumentParser()
+parser.add_argument("--out", default="playback.html")
+parser.add_argument("--duration", type=float, default=3.0)
+args = parser.parse_args()
+
+meshcat = start_meshcat()
+controlled = build_controlled_station({"R2": R2}, standard_primitive, meshcat=meshcat)
+context = controlled.create_context()
+recorder = Recorder(meshcat, controlled.station.visualizer)
+recorder.start()
+Simulator(controlled.diagram, context).AdvanceTo(args.duration)
+print("wrote", recorder.save(args.out))
