@@ -111,6 +111,105 @@ def cmd_fig2(args) -> None:
           f"{len(data['ellipses'])} J_v J_v^T ellipses)")
 
 
+def _write_json_atomically(data, path: Path) -> Path:
+    """Write `data` as JSON (no NaN: `fig5.without_nan`) via a temporary file and a rename."""
+    import tempfile
+
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as f:
+            json.dump(data, f, indent=1, allow_nan=False)
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+    return path
+
+
+def _positive(args, *names) -> None:
+    for name in names:
+        value = getattr(args, name)
+        if not value > 0:
+            raise CommandError(f"--{name} must be positive, got {value}")
+
+
+# The keys `fig5 --json` prints per trial (the issue's schema, plus reason, residual_Nm, lift_m).
+FIG5_JSON_KEYS = ("seed", "held", "reason", "max_slip_m", "residual_N", "residual_Nm", "lift_m", "t",
+                  "mom_left", "mom_right", "mom_mean")
+
+
+def cmd_fig5(args) -> None:
+    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.fig5 import fig5, without_nan
+
+    _positive(args, "trials", "jobs", "duration")
+    out = _output_dir(args.out) if args.out else None
+    try:
+        data = fig5(args.trials, args.seed, args.jobs, args.duration, args.scheduler, progress=True)
+    except SchedulerError as e:
+        raise CommandError(str(e)) from None
+    data = without_nan(data)
+    if out is not None:
+        from dexter_drake.figures import fig5_figure, save_atomically
+
+        try:
+            png = save_atomically(fig5_figure(data), out / "fig5.png")
+            written = _write_json_atomically(data, out / "fig5.json")
+        except OSError as e:
+            raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    if args.json:
+        trials = [{k: r[k] for k in FIG5_JSON_KEYS} for r in data["trials"]]
+        print(json.dumps({"trials": trials}, allow_nan=False))
+        return
+    _print_fig5(data)
+    if out is not None:
+        print(f"wrote {png} and {written}")
+
+
+def _fmt(value, scale: float = 1.0, spec: str = ".2f") -> str:
+    return "-" if value is None else format(scale * value, spec)
+
+
+def _print_fig5(data: dict) -> None:
+    print(f"Fig. 5: phi_cg = R2 <| wc for {data['cg_duration_s']:g} s, seed {data['seed']}")
+    print(f"  {'trial':>5s} {'x m':>5s} {'y m':>6s} {'yaw':>6s} {'held':>4s} {'slip mm':>7s} "
+          f"{'resid N':>7s} {'N*m':>6s} {'lift cm':>7s} {'kappa_m start -> end':>21s}  reason")
+    for r, c in zip(data["trials"], data["claims"], strict=True):
+        x, y, yaw = r["box_xy_yaw"]
+        mom = f"{_fmt(c['start'], spec='.4f')} -> {_fmt(c['end'], spec='.4f')}" if c["checked"] else "-"
+        print(f"  {r['seed']:5d} {x:5.3f} {y:+6.3f} {yaw:+6.3f} {'yes' if r['held'] else 'NO':>4s} "
+              f"{_fmt(r['max_slip_m'], 1e3):>7s} {_fmt(r['residual_N']):>7s} "
+              f"{_fmt(r['residual_Nm'], spec='.3f'):>6s} {_fmt(r['lift_m'], 1e2, '.1f'):>7s} "
+              f"{mom:>21s}  {r['reason']}")
+    tol = data["tolerance"]
+    checked = [c for c in data["claims"] if c["checked"]]
+    print(f"Claims over the {len(checked)} held trial(s) (after {data['settle_s']:g} s of settling):")
+    worst = max((c["largest_decrease"] for c in checked), default=0.0)
+    print(f"  mean kappa_m never decreases (tolerance {tol:g} per 5 ms sample; largest decrease "
+          f"{worst:.2e}): {'yes' if data['all_monotonic'] else 'NO'}")
+    print(f"  mean kappa_m ends higher than it starts in every held trial: "
+          f"{'yes' if data['all_higher'] else 'NO'}")
+    if not data["all_held"]:
+        print(f"  {sum(not r['held'] for r in data['trials'])} trial(s) failed (reasons above)")
+
+
+def cmd_fig4(args) -> None:
+    from dexter_drake.experiments.fig4 import fig4
+    from dexter_drake.figures import fig4_figure, save_atomically
+
+    _positive(args, "duration", "jobs")
+    out = _output_dir(args.out)
+    data = fig4(args.seed, trials=2, jobs=args.jobs, cg_duration=args.duration, progress=True)
+    try:
+        path = save_atomically(fig4_figure(data), out / "fig4.png")
+    except OSError as e:
+        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    states = ", ".join(f"trial {t['seed']} {'held' if t['held'] else 'failed: ' + t['reason']}"
+                       for t in data["trials"])
+    print(f"wrote {path} (top-down arms and box under phi_cg: {states})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -135,6 +234,21 @@ def build_parser() -> argparse.ArgumentParser:
     figure = sub.add_parser("fig2", help="Fig. 2: the 2-D localizability field with error ellipses (PNG)")
     figure.add_argument("--out", metavar="DIR", required=True, help="folder for fig2.png")
     figure.set_defaults(func=cmd_fig2)
+    f5 = sub.add_parser("fig5", help="Fig. 5: kappa_m of both arms under phi_cg over seeded trials")
+    f5.add_argument("--trials", type=int, default=6, help="number of seeded box poses (default 6)")
+    f5.add_argument("--seed", type=int, default=0, help="seed of the box poses (default 0)")
+    f5.add_argument("--out", metavar="DIR", help="write fig5.png and fig5.json into DIR")
+    f5.add_argument("--json", action="store_true", help="print the trials as JSON")
+    f5.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    f5.add_argument("--scheduler", metavar="ADDRESS", help="run the trials on this dask scheduler")
+    f5.add_argument("--duration", type=float, default=6.0, help="seconds of phi_cg (default 6)")
+    f5.set_defaults(func=cmd_fig5)
+    f4 = sub.add_parser("fig4", help="Fig. 4(c, d): top-down arm and box trajectories of two trials")
+    f4.add_argument("--out", metavar="DIR", required=True, help="folder for fig4.png")
+    f4.add_argument("--seed", type=int, default=0, help="seed of the box poses (default 0)")
+    f4.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    f4.add_argument("--duration", type=float, default=6.0, help="seconds of phi_cg (default 6)")
+    f4.set_defaults(func=cmd_fig4)
     return parser
 
 

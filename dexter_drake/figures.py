@@ -60,3 +60,72 @@ def fig2_figure(data: dict, ellipse_scale: float | None = None):
     axes.legend(loc="upper right", fontsize=8)
     figure.tight_layout()
     return figure
+
+
+ARM_COLOURS = {"left": "tab:blue", "right": "tab:red"}
+
+
+def fig5_figure(data: dict):
+    """Fig. 5: κ_m of each arm and their mean under φ_cg — per trial light, averaged over the held
+    trials bold (the paper plots the average of 6 trials)."""
+    figure, axes = plt.subplots(figsize=(7.0, 4.4))
+    series = (("mom_left", "left arm", "tab:blue"), ("mom_right", "right arm", "tab:red"),
+              ("mom_mean", "mean of both", "black"))
+    for trial in data["trials"]:
+        if not trial["held"]:
+            continue
+        for key, _, colour in series:
+            axes.plot(trial["t"], trial[key], color=colour, alpha=0.25, linewidth=0.8)
+    average = data["average"]
+    for key, label, colour in series:
+        if average["t"]:
+            axes.plot(average["t"], average[key], color=colour, linewidth=2.2, label=label)
+    held = average["trials"]
+    failed = len(data["trials"]) - held
+    axes.set_xlabel("time under φ_cg (s)")
+    axes.set_ylabel("MoM  κ_m = sqrt(det(J J^T))")
+    axes.set_title(f"Fig. 5: manipulability under φ_cg = φ_R2 ◁ φ_wc, average of {held} held trial(s)"
+                   + (f", {failed} failed" if failed else ""), fontsize=10)
+    axes.legend(loc="lower right", fontsize=8)
+    axes.grid(alpha=0.3)
+    figure.tight_layout()
+    return figure
+
+
+def _box_outline(x: float, y: float, yaw: float, size) -> np.ndarray:
+    """The box's footprint corners (5 × 2, closed) at (x, y, yaw)."""
+    hx, hy = size[0] / 2, size[1] / 2
+    corners = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return corners @ np.array([[c, s], [-s, c]]) + [x, y]
+
+
+def fig4_figure(data: dict, poses: int = 30):
+    """Fig. 4(c, d): top-down (x–y) arms (shoulder → elbow → wrist) and box, light to dark in time;
+    about `poses` evenly spaced samples per trial, the last one always drawn."""
+    trials = data["trials"]
+    figure, axes = plt.subplots(1, len(trials), figsize=(5.2 * len(trials), 5.0), squeeze=False)
+    for ax, trial, letter in zip(axes[0], trials, "cdefgh", strict=False):
+        n = max(len(trial["box"]), 1)
+        for k in sorted({*range(0, n, max(1, n // poses)), n - 1}):
+            shade = 0.15 + 0.85 * k / max(n - 1, 1)  # light → dark
+            for side, colour in ARM_COLOURS.items():
+                if k < len(trial["arms"].get(side, [])):
+                    line = np.array(trial["arms"][side][k])
+                    ax.plot(line[:, 1], line[:, 0], "-o", color=colour, alpha=shade, linewidth=1.0,
+                            markersize=2.5)
+            if k < len(trial["box"]):
+                x, y, yaw = trial["box"][k]
+                outline = _box_outline(x, y, yaw, data["box_size"])
+                ax.plot(outline[:, 1], outline[:, 0], color="0.2", alpha=shade, linewidth=0.8)
+        ax.set_aspect("equal")
+        ax.invert_xaxis()  # y to the left, as seen from above, robot at the bottom
+        ax.set_xlabel("y (m), robot's left at left")
+        ax.set_ylabel("x (m), forward")
+        state = "held" if trial["held"] else f"FAILED: {trial['reason']}"
+        ax.set_title(f"({letter}) trial {trial['seed']}: {state}", fontsize=9)
+        ax.grid(alpha=0.3)
+    figure.suptitle("Fig. 4: top-down arm and box trajectories under φ_cg (light → dark in time)",
+                    fontsize=10)
+    figure.tight_layout()
+    return figure

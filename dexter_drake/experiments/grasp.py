@@ -120,6 +120,7 @@ class GraspTrial:
     mom_right: list[float] = field(default_factory=list)
     mom_mean: list[float] = field(default_factory=list)
     box_xyz: list[list[float]] = field(default_factory=list)  # φ_cg, every 10th sample
+    box_yaw: list[float] = field(default_factory=list)  # rad, the same samples
     elbows: dict[str, list[list[float]]] = field(default_factory=dict)  # arm link positions
     sim_s: float = 0.0
     wall_s: float = 0.0
@@ -232,7 +233,7 @@ def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, res
     links = {s: [plant.GetBodyByName(f"link{k}", station.indices.arm(s)) for k in (3, 4, 6)]
              for s in ("left", "right")}
     elbows = {s: [] for s in links}
-    box_xyz, left, right = [], [], []
+    box_xyz, box_yaw, left, right = [], [], [], []
     nq = plant.num_positions()
     for k in range(times.size):
         plant.SetPositions(scratch, states[:nq, k])
@@ -247,13 +248,15 @@ def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, res
         max_slip = max(max_slip, float(np.linalg.norm((p_PO - slip0).reshape(2, 3), axis=1).max()))
         if k % 10 == 0:
             box_xyz.append(X_WO.translation().tolist())
+            R = X_WO.rotation().matrix()
+            box_yaw.append(math.atan2(R[1, 0], R[0, 0]))
             for s, bodies in links.items():
                 elbows[s].append([plant.EvalBodyPoseInWorld(scratch, b).translation().tolist()
                                   for b in bodies])
     trial.t = (times - t0).tolist()
     trial.mom_left, trial.mom_right = left, right
     trial.mom_mean = ((np.array(left) + np.array(right)) / 2).tolist()
-    trial.box_xyz, trial.elbows = box_xyz, elbows
+    trial.box_xyz, trial.box_yaw, trial.elbows = box_xyz, box_yaw, elbows
     trial.max_slip_m = max_slip
     trial.lift_m = box_xyz[-1][2] - rest_z if box_xyz else math.nan
     trial.min_squeeze_N = float(grasp[:2].min()) if grasp.size else math.nan
