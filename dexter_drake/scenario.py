@@ -63,7 +63,10 @@ class Scenario:
     # ROBOT, DEXTER, AMHERST) or any Code 39 text (1 mm module; barcodes.label_pattern).
     barcode: str = "ROBOT"
     small_object: bool = False
-    small_object_position: list[float] = field(default_factory=lambda: [0.60, 0.25, 0.735])
+    # The 7 cm cube for one-handed grasps (experiments/one_handed.py): near the table's front edge
+    # in front of the left hand, yawed to face the hand's natural approach (clear of the box).
+    small_object_position: list[float] = field(default_factory=lambda: [0.41, 0.25, 0.735])
+    small_object_yaw: float = -0.52
     left_arm_q: list[float] = field(default_factory=lambda: list(READY))
     right_arm_q: list[float] = field(default_factory=lambda: list(READY))
     head_q: list[float] = field(default_factory=lambda: list(HEAD_ON_TABLE))

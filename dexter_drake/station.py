@@ -159,7 +159,9 @@ def _add_objects(plant: MultibodyPlant, scenario: Scenario) -> tuple[RigidBody |
     if scenario.small_object:
         instance = parser.AddModels(url="package://dexter_models/small_object.sdf")[0]
         small = plant.GetBodyByName("small_object", instance)
-        plant.SetDefaultFloatingBaseBodyPose(small, RigidTransform(scenario.small_object_position))
+        plant.SetDefaultFloatingBaseBodyPose(
+            small, RigidTransform(RotationMatrix.MakeZRotation(scenario.small_object_yaw),
+                                  scenario.small_object_position))
     return box, small
 
 

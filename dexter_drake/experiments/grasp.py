@@ -137,7 +137,7 @@ def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: 
     return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario)
 
 
-def _advance_until(simulator, until, timeout, step=0.05) -> bool:
+def advance_until(simulator, until, timeout, step=0.05) -> bool:
     """Advance in `step`s until until() holds (True) or `timeout` s have passed (False)."""
     end = simulator.get_context().get_time() + timeout
     while simulator.get_context().get_time() < end - 1e-9:
@@ -145,6 +145,21 @@ def _advance_until(simulator, until, timeout, step=0.05) -> bool:
         if until():
             return True
     return False
+
+
+def advance_until_closed(simulator, wc: WrenchClosure, timeout: float, hold_s: float = CLOSED_HOLD_S) -> bool:
+    """Advance until φ_wc has reported wrench closure continuously for `hold_s` (True), or
+    `timeout` s have passed (False)."""
+    context = simulator.get_context()
+    since = [None]
+
+    def closed():
+        if not wc.grasp_state(context).closed:
+            since[0] = None
+            return False
+        since[0] = since[0] if since[0] is not None else context.get_time()
+        return context.get_time() - since[0] >= hold_s
+    return advance_until(simulator, closed, timeout, step=0.02)
 
 
 def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration: float = 6.0,
@@ -181,7 +196,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
         points = pos.point_positions(plant_context)
         return max(np.linalg.norm(p - X.translation()) for p, X in zip(points, targets, strict=True)) \
             < REACH_TOLERANCE
-    if not _advance_until(simulator, reached, reach_timeout):
+    if not advance_until(simulator, reached, reach_timeout):
         d = max(np.linalg.norm(p - X.translation())
                 for p, X in zip(pos.point_positions(plant_context), targets, strict=True))
         return finish(f"reach not completed: a palm is {1e3 * d:.0f} mm from its target after "
@@ -190,15 +205,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
 
     # 4. φ_wc until wrench closure, held for CLOSED_HOLD_S.
     cs.select(context, "wc")
-    closed_since = [None]
-
-    def closed():
-        if not wc.grasp_state(context).closed:
-            closed_since[0] = None
-            return False
-        closed_since[0] = closed_since[0] if closed_since[0] is not None else context.get_time()
-        return context.get_time() - closed_since[0] >= CLOSED_HOLD_S
-    if not _advance_until(simulator, closed, CLOSE_TIMEOUT, step=0.02):
+    if not advance_until_closed(simulator, wc, CLOSE_TIMEOUT):
         g = wc.grasp_state(context)
         return finish(f"no wrench closure in {CLOSE_TIMEOUT:.0f} s: squeeze "
                       f"{g.squeeze_N['left']:.1f}/{g.squeeze_N['right']:.1f} N, residual "

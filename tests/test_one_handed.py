@@ -1,0 +1,51 @@
+"""One-handed grasp of the small object (the set-up of Fig. 6a): reach, close, lift, hold 5 s."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from dexter_drake.experiments.one_handed import (
+    LIFT_MIN,
+    RESIDUAL_BOUND_N,
+    SLIP_BOUND,
+    object_in_palm,
+    run_one_handed_grasp,
+)
+
+R3_WC = "rom <| kc <| vc <| obs <| wc"  # φ_R3 ◁ φ_wc, for Fig. 6a
+
+
+@pytest.fixture(scope="module")
+def trial():
+    return run_one_handed_grasp(move_duration=5.0, extra_laws={"R3wc": R3_WC}, keep_simulation=True)
+
+
+def test_grasps_and_holds_the_cube_while_the_arm_moves(trial):
+    assert trial.held, trial.reason
+    assert trial.residual_N <= RESIDUAL_BOUND_N
+    assert trial.t[-1] >= 5.0 - 1e-9
+    assert trial.max_slip_m < SLIP_BOUND
+    assert trial.lift_m > LIFT_MIN
+    assert min(np.array(trial.object_z) - trial.object_position[2]) > -0.005  # never pressed into the table
+
+
+def test_record_is_plain_data(trial):
+    d = trial.to_dict()
+    assert "grasped" not in d
+    json.dumps(d, allow_nan=False)
+
+
+def test_a_later_law_continues_from_the_grasped_state(trial):
+    g = trial.grasped
+    plant_context = g.cs.plant_context(g.context)
+    p0 = object_in_palm(g.cs, plant_context)
+    g.cs.select(g.context, "R3wc")
+    t0 = g.context.get_time()
+    g.simulator.AdvanceTo(t0 + 1.0)
+    assert np.linalg.norm(object_in_palm(g.cs, plant_context) - p0) < SLIP_BOUND
+    assert g.cs.primitives["wc"].grasp_state(g.context).in_contact["left"]
+    times, mol = g.cs.log(g.context, "vc")
+    assert mol[times >= t0][-1] > mol[times >= t0][0]  # φ_vc ascends the MoL
