@@ -50,3 +50,47 @@ def test_malformed_model_file(tmp_path, capsys):
 def test_missing_scenario_file(capsys):
     assert main(["hold", "--scenario", "no/such/file.yaml"]) == 2
     assert "scenario file not found" in capsys.readouterr().err
+
+
+FIG5_KEYS = {"seed", "held", "max_slip_m", "residual_N", "t", "mom_left", "mom_right", "mom_mean"}
+
+
+def test_fig5_json_schema_one_short_trial(capsys):
+    assert main(["fig5", "--trials", "1", "--json", "--duration", "5", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "NaN" not in out
+    report = json.loads(out)
+    assert list(report) == ["trials"] and len(report["trials"]) == 1
+    trial = report["trials"][0]
+    assert FIG5_KEYS <= set(trial)
+    assert trial["held"], trial["reason"]
+    assert trial["max_slip_m"] < 0.005 and trial["residual_N"] < 1.5
+    assert len(trial["t"]) == len(trial["mom_left"]) == len(trial["mom_right"]) == len(trial["mom_mean"])
+    assert trial["t"][-1] >= 5.0 - 0.01
+
+
+def test_fig4_writes_png(tmp_path, capsys):
+    assert main(["fig4", "--out", str(tmp_path), "--duration", "1"]) == 0
+    png = tmp_path / "fig4.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["fig5", "--trials", "0"], "--trials must be positive"),
+        (["fig5", "--duration", "-1"], "--duration must be positive"),
+        (["fig5", "--jobs", "0"], "--jobs must be positive"),
+        (["fig5", "--trials", "1", "--out", "{file}/sub"], "cannot create --out directory"),
+        (["fig4", "--out", "{file}/sub"], "cannot create --out directory"),
+    ],
+)
+def test_fig4_fig5_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, expected):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    argv = [a.replace("{file}", str(blocker)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert expected in err
