@@ -126,15 +126,18 @@ class GraspTrial:
     wall_s: float = 0.0
     cg_sim_s: float = 0.0
     cg_wall_s: float = 0.0
+    grasp_sim_s: float = 0.0  # reach + closure, from the start to wrench closure
+    grasp_wall_s: float = 0.0  # the same, wall clock (the diagram's build excluded)
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
 def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: str = CG_LAW,
-                        kc_gain: float = KC_GAIN) -> ControlledStation:
+                        kc_gain: float = KC_GAIN, control_period: float = 0.005) -> ControlledStation:
     laws = {"reach": parse_law(reach_law), "wc": parse_law("wc"), "cg": parse_law(cg_law)}
-    return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario)
+    return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario,
+                                    control_period=control_period)
 
 
 def advance_until(simulator, until, timeout, step=0.05) -> bool:
@@ -165,11 +168,11 @@ def advance_until_closed(simulator, wc: WrenchClosure, timeout: float, hold_s: f
 def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration: float = 6.0,
                     box_position_source=true_box_pose, reach_law: str = REACH_LAW,
                     cg_law: str = CG_LAW, kc_gain: float = KC_GAIN,
-                    reach_timeout: float = REACH_TIMEOUT) -> GraspTrial:
+                    reach_timeout: float = REACH_TIMEOUT, control_period: float = 0.005) -> GraspTrial:
     """Reach, grasp and condition the grasp of the scenario's box; return the trial's record."""
     scenario = scenario or Scenario()
     wall0 = time.perf_counter()
-    cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain)
+    cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain, control_period)
     context = cs.create_context()
     station = cs.station
     plant_context = cs.plant_context(context)
@@ -182,6 +185,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
     simulator = Simulator(cs.diagram, context)
     rest_z = TABLE_TOP_Z + half[2]
+    grasp_wall = time.perf_counter()
 
     def finish(reason: str = "") -> GraspTrial:
         trial.reason = reason
@@ -214,6 +218,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     trial.closure_time = context.get_time()
     trial.residual_N, trial.residual_Nm = g.residual_N, g.residual_Nm
     trial.squeeze_N = [g.squeeze_N["left"], g.squeeze_N["right"]]
+    trial.grasp_sim_s, trial.grasp_wall_s = context.get_time(), time.perf_counter() - grasp_wall
 
     # 5. φ_cg.
     t0 = context.get_time()
