@@ -4,7 +4,7 @@ One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc
 selects the active law's composer, a discrete first-order filter samples its command at the control rate
 (200 Hz by default — the Python primitives are evaluated only then), and the station integrates
 the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
-Each primitive's objective value (κ_m, MoL, c_rom, …) is logged by a `VectorLogSink`.
+Each primitive's objective value (κ_m, MoL, c_rom, …) is logged at the control ticks by a `VectorLogSink`.
 
 The hands: if a primitive has a ``hand_command`` output (φ_wc closes the fingers), it drives the
 station's ``hand_position_command``; otherwise that input is exported and held at zero (open) by
@@ -28,6 +28,7 @@ from pydrake.systems.primitives import (
     LogVectorOutput,
     PortSwitch,
     VectorLogSink,
+    ZeroOrderHold,
 )
 
 from dexter_drake.controllers.composer import NullspaceComposer
@@ -50,6 +51,7 @@ class ControlledStation:
     switch: PortSwitch
     law_names: list[str]
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    control_period: float = 0.005
 
     @property
     def plant(self):
@@ -75,13 +77,35 @@ class ControlledStation:
 
     def log(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(times, values) logged for primitive `name`'s objective value."""
-        log = self.loggers[name].FindLog(context)
-        return log.sample_times().copy(), log.data()[0].copy()
+        times, data = self.log_matrix(context, name)
+        return times, data[0]
 
     def log_matrix(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """(times, data (size × samples)) of logger `name` ("state", "wc.grasp", …)."""
+        """(times, data (size × samples)) of logger `name` ("state", "wc.grasp", …).
+
+        "state" is the plant's state as published at each control tick. A primitive's logs are
+        its outputs at the control ticks t_k as the composer used them (`_log_at_control_ticks`);
+        the last tick's value is not in the log yet.
+        """
         log = self.loggers[name].FindLog(context)
-        return log.sample_times().copy(), log.data().copy()
+        times, data = log.sample_times().copy(), log.data().copy()
+        if name == "state":
+            return times, data
+        # The hold's sample of tick t_k is published at t_{k+1}.
+        return times[1:] - self.control_period, data[:, 1:]
+
+
+def _log_at_control_ticks(builder: DiagramBuilder, port, period: float) -> VectorLogSink:
+    """Log `port` as sampled by a ZeroOrderHold at the control ticks.
+
+    The hold samples in the same discrete update as the composer, from the same state, so a
+    primitive's memo serves both. A logger on the port itself publishes at a state the composer
+    did not see at every tick that coincides with a plant step, and made every primitive compute
+    its task a second time there (about one and a half evaluations per tick, measured).
+    """
+    hold = builder.AddSystem(ZeroOrderHold(period, port.size()))
+    builder.Connect(port, hold.get_input_port())
+    return LogVectorOutput(hold.get_output_port(), builder, period)
 
 
 def build_controlled_station(
@@ -138,13 +162,13 @@ def build_controlled_station(
                             "hand_position_command")
     for name in ("state", "contact_results", "query_object", "body_poses"):
         builder.ExportOutput(station_system.GetOutputPort(name), name)
-    loggers = {n: LogVectorOutput(p.GetOutputPort("value"), builder, control_period)
+    loggers = {n: _log_at_control_ticks(builder, p.GetOutputPort("value"), control_period)
                for n, p in primitives.items()}
     for n, p in primitives.items():
         if p.HasOutputPort("grasp"):
-            loggers[f"{n}.grasp"] = LogVectorOutput(p.GetOutputPort("grasp"), builder, control_period)
+            loggers[f"{n}.grasp"] = _log_at_control_ticks(builder, p.GetOutputPort("grasp"), control_period)
     loggers["state"] = LogVectorOutput(station_system.GetOutputPort("state"), builder, control_period)
     diagram = builder.Build()
     diagram.set_name("dexter_controlled")
     return ControlledStation(diagram, station, station_system, primitives, composers, switch,
-                             list(laws), loggers)
+                             list(laws), loggers, control_period)

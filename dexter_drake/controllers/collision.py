@@ -78,7 +78,7 @@ class MonitoredPair:
     name_A: str
     name_B: str
     distance: float
-    gradient: np.ndarray
+    gradient: np.ndarray | None  # None beyond monitored_pairs(gradient_within=…)
 
 
 class CollisionAvoidance(Primitive):
@@ -117,12 +117,19 @@ class CollisionAvoidance(Primitive):
         )
         self._query: QueryObject | None = None
         self._geometries: dict = {}
+        commanded = [j for j in plant.GetJointIndices() if plant.get_joint(j).num_velocities() == 1
+                     and plant.get_joint(j).velocity_start() in set(self.indices.commanded_v.tolist())]
+        self._moved_bodies = set(plant.GetBodiesKinematicallyAffectedBy(commanded))
 
     # Signed distances --------------------------------------------------------------------------
-    def monitored_pairs(self, plant_context: Context, query: QueryObject) -> list[MonitoredPair]:
+    def monitored_pairs(self, plant_context: Context, query: QueryObject,
+                        gradient_within: float | None = None) -> list[MonitoredPair]:
         """Non-ignored pairs with d < d0, with ∂d/∂q over the 16 commanded joints.
 
-        plant_context must hold the configuration whose geometry poses `query` reports.
+        plant_context must hold the configuration whose geometry poses `query` reports. With
+        `gradient_within`, pairs at d ≥ gradient_within are reported with gradient None (the task
+        needs their distances only, for ΣU); a pair neither of whose bodies moves with the
+        commanded joints is never reported (its gradient is zero).
         """
         inspector = query.inspector()
         world = self.plant.world_frame()
@@ -131,6 +138,11 @@ class CollisionAvoidance(Primitive):
             body_A, X_BG_A, name_A = self._geometry(inspector, pair.id_A)
             body_B, X_BG_B, name_B = self._geometry(inspector, pair.id_B)
             if body_A.index() in self.ignored_bodies or body_B.index() in self.ignored_bodies:
+                continue
+            if body_A.index() not in self._moved_bodies and body_B.index() not in self._moved_bodies:
+                continue
+            if gradient_within is not None and pair.distance >= gradient_within:
+                pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), None))
                 continue
             # Witness points in their bodies' frames (p_ACa is in geometry A's frame G).
             J_WCa = self.plant.CalcJacobianTranslationalVelocity(
@@ -184,9 +196,10 @@ class CollisionAvoidance(Primitive):
         self._query = self._query_port.Eval(context)
 
     def compute_task(self, plant_context: Context) -> Task:
-        pairs = self.monitored_pairs(plant_context, self._query)
+        pairs = self.monitored_pairs(plant_context, self._query, gradient_within=self.clearance)
         self._query = None
-        value, _ = self._field(pairs)
+        U, _ = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
+        value = float(np.sum(U))
         inside = [p for p in pairs if p.distance < self.clearance]
         if not inside:
             return Task(np.zeros((1, self.num_joints)), np.zeros(1), value)

@@ -72,6 +72,12 @@ OPEN = (0.0, 0.0, 0.0, 0.0)
 FINGERS_CLOSED = (0.0, 2.2, 2.2, 2.2)
 
 
+def cross(a, b) -> np.ndarray:
+    """a × b of two 3-vectors: np.cross's arithmetic (bit for bit) without its per-call overhead
+    (17 µs against 1 µs here; φ_wc takes one per contact per tick)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 @dataclass(frozen=True)
 class GraspState:
     """What φ_wc measures: per-hand squeeze (N), net wrench residual (N, N·m), closure."""
@@ -190,7 +196,7 @@ class WrenchClosure(Primitive):
             a = acc[side]
             a[0] += f
             a[1] += f_n
-            a[2] += np.cross(p_WC - p_WO, f_n)
+            a[2] += cross(p_WC - p_WO, f_n)
             a[3] += float(f @ n)
         return {s: _HandForces(*a) for s, a in acc.items()}
 
@@ -231,11 +237,11 @@ class WrenchClosure(Primitive):
         X_WR = self.plant.CalcRelativeTransform(plant_context, W, R)
         z_L, z_R = X_WL.rotation().matrix()[:, 2], X_WR.rotation().matrix()[:, 2]
         n = (z_L - z_R) / np.linalg.norm(z_L - z_R)
-        t1 = np.cross(n, [0.0, 0.0, 1.0])
+        t1 = cross(n, (0.0, 0.0, 1.0))
         if np.linalg.norm(t1) < 0.1:
-            t1 = np.cross(n, [1.0, 0.0, 0.0])
+            t1 = cross(n, (1.0, 0.0, 0.0))
         t1 /= np.linalg.norm(t1)
-        t2 = np.cross(n, t1)
+        t2 = cross(n, t1)
         # J_LR: spatial velocity of R's origin measured in L, expressed in W.
         J_LR = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, R, np.zeros(3), L, W))
@@ -251,7 +257,7 @@ class WrenchClosure(Primitive):
         closing = -self.approach_speed if f_sq <= 0.0 else -self.k_f * (self.squeeze_target - f_sq)
         J = np.vstack([J_LR[:3], t1 @ J_LR[3:], t2 @ J_LR[3:], n @ J_LR[3:],
                        n @ (Jv_WL + Jv_WR) / 2])
-        e = np.array([*(self.k_a * np.cross(z_R, -z_L)),
+        e = np.array([*(self.k_a * cross(z_R, -z_L)),
                       -self.k_a * (t1 @ p_LR_W), -self.k_a * (t2 @ p_LR_W),
                       clip(closing),
                       clip(-self.k_c * f_net)])

@@ -128,6 +128,8 @@ class GraspTrial:
     cg_wall_s: float = 0.0
     grasp_sim_s: float = 0.0  # reach + closure, from the start to wrench closure
     grasp_wall_s: float = 0.0  # the same, wall clock (the diagram's build excluded)
+    grasp_cpu_s: float = 0.0  # the same, this process's CPU time
+    cg_cpu_s: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -185,7 +187,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
     simulator = Simulator(cs.diagram, context)
     rest_z = TABLE_TOP_Z + half[2]
-    grasp_wall = time.perf_counter()
+    grasp_wall, grasp_cpu = time.perf_counter(), time.process_time()
 
     def finish(reason: str = "") -> GraspTrial:
         trial.reason = reason
@@ -219,13 +221,15 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     trial.residual_N, trial.residual_Nm = g.residual_N, g.residual_Nm
     trial.squeeze_N = [g.squeeze_N["left"], g.squeeze_N["right"]]
     trial.grasp_sim_s, trial.grasp_wall_s = context.get_time(), time.perf_counter() - grasp_wall
+    trial.grasp_cpu_s = time.process_time() - grasp_cpu
 
     # 5. φ_cg.
     t0 = context.get_time()
     cs.select(context, "cg")
-    cg_wall = time.perf_counter()
+    cg_wall, cg_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(t0 + cg_duration)
     trial.cg_wall_s = time.perf_counter() - cg_wall
+    trial.cg_cpu_s = time.process_time() - cg_cpu
     trial.cg_sim_s = cg_duration
     _record_cg(cs, context, trial, t0, rest_z)
     return finish(_verdict(trial, context, cs, rest_z, half))
@@ -234,9 +238,9 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
 def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, rest_z: float) -> None:
     plant, station = cs.plant, cs.station
     times, states = cs.log_matrix(context, "state")
-    _, grasp = cs.log_matrix(context, "wc.grasp")
+    grasp_times, grasp = cs.log_matrix(context, "wc.grasp")
     keep = times >= t0 - 1e-9
-    times, states, grasp = times[keep], states[:, keep], grasp[:, keep]
+    times, states, grasp = times[keep], states[:, keep], grasp[:, grasp_times >= t0 - 1e-9]
     kc: ManipulabilityController = cs.primitives["kc"]
     scratch = plant.CreateDefaultContext()
     W = plant.world_frame()
