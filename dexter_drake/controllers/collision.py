@@ -78,7 +78,7 @@ class MonitoredPair:
     name_A: str
     name_B: str
     distance: float
-    gradient: np.ndarray
+    gradient: np.ndarray | None  # None beyond monitored_pairs(gradient_within=…)
 
 
 class CollisionAvoidance(Primitive):
@@ -119,6 +119,9 @@ class CollisionAvoidance(Primitive):
         )
         self._query: QueryObject | None = None
         self._geometries: dict = {}
+        commanded = [j for j in plant.GetJointIndices() if plant.get_joint(j).num_velocities() == 1
+                     and plant.get_joint(j).velocity_start() in set(self.indices.commanded_v.tolist())]
+        self._moved_bodies = set(plant.GetBodiesKinematicallyAffectedBy(commanded))
 
     def hold(self, body: RigidBody, frame, holders: Iterable[RigidBody]) -> None:
         """From now on `body` (a grasped object) moves with `frame` (the holding palm).
@@ -156,10 +159,14 @@ class CollisionAvoidance(Primitive):
             plant_context, JacobianWrtVariable.kV, frame, p_BC, world, world)
 
     # Signed distances --------------------------------------------------------------------------
-    def monitored_pairs(self, plant_context: Context, query: QueryObject) -> list[MonitoredPair]:
+    def monitored_pairs(self, plant_context: Context, query: QueryObject,
+                        gradient_within: float | None = None) -> list[MonitoredPair]:
         """Non-ignored pairs with d < d0, with ∂d/∂q over the 16 commanded joints.
 
-        plant_context must hold the configuration whose geometry poses `query` reports.
+        plant_context must hold the configuration whose geometry poses `query` reports. With
+        `gradient_within`, pairs at d ≥ gradient_within are reported with gradient None (the task
+        needs their distances only, for ΣU); a pair neither of whose bodies moves with the
+        commanded joints is never reported (its gradient is zero).
         """
         inspector = query.inspector()
         pairs = []
@@ -167,6 +174,11 @@ class CollisionAvoidance(Primitive):
             body_A, X_BG_A, name_A = self._geometry(inspector, pair.id_A)
             body_B, X_BG_B, name_B = self._geometry(inspector, pair.id_B)
             if self._skip(body_A, body_B):
+                continue
+            if body_A.index() not in self._moved_bodies and body_B.index() not in self._moved_bodies:
+                continue
+            if gradient_within is not None and pair.distance >= gradient_within:
+                pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), None))
                 continue
             # Witness points in their bodies' frames (p_ACa is in geometry A's frame G).
             J_WCa = self._witness_jacobian(plant_context, body_A, X_BG_A @ pair.p_ACa)
@@ -214,9 +226,10 @@ class CollisionAvoidance(Primitive):
         self._query = self._query_port.Eval(context)
 
     def compute_task(self, plant_context: Context) -> Task:
-        pairs = self.monitored_pairs(plant_context, self._query)
+        pairs = self.monitored_pairs(plant_context, self._query, gradient_within=self.clearance)
         self._query = None
-        value, _ = self._field(pairs)
+        U, _ = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
+        value = float(np.sum(U))
         inside = [p for p in pairs if p.distance < self.clearance]
         if not inside:
             return Task(np.zeros((1, self.num_joints)), np.zeros(1), value)

@@ -120,23 +120,29 @@ class GraspTrial:
     mom_right: list[float] = field(default_factory=list)
     mom_mean: list[float] = field(default_factory=list)
     box_xyz: list[list[float]] = field(default_factory=list)  # φ_cg, every 10th sample
+    box_yaw: list[float] = field(default_factory=list)  # rad, the same samples
     elbows: dict[str, list[list[float]]] = field(default_factory=dict)  # arm link positions
     sim_s: float = 0.0
     wall_s: float = 0.0
     cg_sim_s: float = 0.0
     cg_wall_s: float = 0.0
+    grasp_sim_s: float = 0.0  # reach + closure, from the start to wrench closure
+    grasp_wall_s: float = 0.0  # the same, wall clock (the diagram's build excluded)
+    grasp_cpu_s: float = 0.0  # the same, this process's CPU time
+    cg_cpu_s: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
 def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: str = CG_LAW,
-                        kc_gain: float = KC_GAIN) -> ControlledStation:
+                        kc_gain: float = KC_GAIN, control_period: float = 0.005) -> ControlledStation:
     laws = {"reach": parse_law(reach_law), "wc": parse_law("wc"), "cg": parse_law(cg_law)}
-    return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario)
+    return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario,
+                                    control_period=control_period)
 
 
-def _advance_until(simulator, until, timeout, step=0.05) -> bool:
+def advance_until(simulator, until, timeout, step=0.05) -> bool:
     """Advance in `step`s until until() holds (True) or `timeout` s have passed (False)."""
     end = simulator.get_context().get_time() + timeout
     while simulator.get_context().get_time() < end - 1e-9:
@@ -146,14 +152,29 @@ def _advance_until(simulator, until, timeout, step=0.05) -> bool:
     return False
 
 
+def advance_until_closed(simulator, wc: WrenchClosure, timeout: float, hold_s: float = CLOSED_HOLD_S) -> bool:
+    """Advance until φ_wc has reported wrench closure continuously for `hold_s` (True), or
+    `timeout` s have passed (False)."""
+    context = simulator.get_context()
+    since = [None]
+
+    def closed():
+        if not wc.grasp_state(context).closed:
+            since[0] = None
+            return False
+        since[0] = since[0] if since[0] is not None else context.get_time()
+        return context.get_time() - since[0] >= hold_s
+    return advance_until(simulator, closed, timeout, step=0.02)
+
+
 def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration: float = 6.0,
                     box_position_source=true_box_pose, reach_law: str = REACH_LAW,
                     cg_law: str = CG_LAW, kc_gain: float = KC_GAIN,
-                    reach_timeout: float = REACH_TIMEOUT) -> GraspTrial:
+                    reach_timeout: float = REACH_TIMEOUT, control_period: float = 0.005) -> GraspTrial:
     """Reach, grasp and condition the grasp of the scenario's box; return the trial's record."""
     scenario = scenario or Scenario()
     wall0 = time.perf_counter()
-    cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain)
+    cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain, control_period)
     context = cs.create_context()
     station = cs.station
     plant_context = cs.plant_context(context)
@@ -166,6 +187,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
     simulator = Simulator(cs.diagram, context)
     rest_z = TABLE_TOP_Z + half[2]
+    grasp_wall, grasp_cpu = time.perf_counter(), time.process_time()
 
     def finish(reason: str = "") -> GraspTrial:
         trial.reason = reason
@@ -180,7 +202,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
         points = pos.point_positions(plant_context)
         return max(np.linalg.norm(p - X.translation()) for p, X in zip(points, targets, strict=True)) \
             < REACH_TOLERANCE
-    if not _advance_until(simulator, reached, reach_timeout):
+    if not advance_until(simulator, reached, reach_timeout):
         d = max(np.linalg.norm(p - X.translation())
                 for p, X in zip(pos.point_positions(plant_context), targets, strict=True))
         return finish(f"reach not completed: a palm is {1e3 * d:.0f} mm from its target after "
@@ -189,15 +211,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
 
     # 4. φ_wc until wrench closure, held for CLOSED_HOLD_S.
     cs.select(context, "wc")
-    closed_since = [None]
-
-    def closed():
-        if not wc.grasp_state(context).closed:
-            closed_since[0] = None
-            return False
-        closed_since[0] = closed_since[0] if closed_since[0] is not None else context.get_time()
-        return context.get_time() - closed_since[0] >= CLOSED_HOLD_S
-    if not _advance_until(simulator, closed, CLOSE_TIMEOUT, step=0.02):
+    if not advance_until_closed(simulator, wc, CLOSE_TIMEOUT):
         g = wc.grasp_state(context)
         return finish(f"no wrench closure in {CLOSE_TIMEOUT:.0f} s: squeeze "
                       f"{g.squeeze_N['left']:.1f}/{g.squeeze_N['right']:.1f} N, residual "
@@ -206,13 +220,16 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     trial.closure_time = context.get_time()
     trial.residual_N, trial.residual_Nm = g.residual_N, g.residual_Nm
     trial.squeeze_N = [g.squeeze_N["left"], g.squeeze_N["right"]]
+    trial.grasp_sim_s, trial.grasp_wall_s = context.get_time(), time.perf_counter() - grasp_wall
+    trial.grasp_cpu_s = time.process_time() - grasp_cpu
 
     # 5. φ_cg.
     t0 = context.get_time()
     cs.select(context, "cg")
-    cg_wall = time.perf_counter()
+    cg_wall, cg_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(t0 + cg_duration)
     trial.cg_wall_s = time.perf_counter() - cg_wall
+    trial.cg_cpu_s = time.process_time() - cg_cpu
     trial.cg_sim_s = cg_duration
     _record_cg(cs, context, trial, t0, rest_z)
     return finish(_verdict(trial, context, cs, rest_z, half))
@@ -221,9 +238,9 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
 def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, rest_z: float) -> None:
     plant, station = cs.plant, cs.station
     times, states = cs.log_matrix(context, "state")
-    _, grasp = cs.log_matrix(context, "wc.grasp")
+    grasp_times, grasp = cs.log_matrix(context, "wc.grasp")
     keep = times >= t0 - 1e-9
-    times, states, grasp = times[keep], states[:, keep], grasp[:, keep]
+    times, states, grasp = times[keep], states[:, keep], grasp[:, grasp_times >= t0 - 1e-9]
     kc: ManipulabilityController = cs.primitives["kc"]
     scratch = plant.CreateDefaultContext()
     W = plant.world_frame()
@@ -232,7 +249,7 @@ def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, res
     links = {s: [plant.GetBodyByName(f"link{k}", station.indices.arm(s)) for k in (3, 4, 6)]
              for s in ("left", "right")}
     elbows = {s: [] for s in links}
-    box_xyz, left, right = [], [], []
+    box_xyz, box_yaw, left, right = [], [], [], []
     nq = plant.num_positions()
     for k in range(times.size):
         plant.SetPositions(scratch, states[:nq, k])
@@ -247,13 +264,15 @@ def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, res
         max_slip = max(max_slip, float(np.linalg.norm((p_PO - slip0).reshape(2, 3), axis=1).max()))
         if k % 10 == 0:
             box_xyz.append(X_WO.translation().tolist())
+            R = X_WO.rotation().matrix()
+            box_yaw.append(math.atan2(R[1, 0], R[0, 0]))
             for s, bodies in links.items():
                 elbows[s].append([plant.EvalBodyPoseInWorld(scratch, b).translation().tolist()
                                   for b in bodies])
     trial.t = (times - t0).tolist()
     trial.mom_left, trial.mom_right = left, right
     trial.mom_mean = ((np.array(left) + np.array(right)) / 2).tolist()
-    trial.box_xyz, trial.elbows = box_xyz, elbows
+    trial.box_xyz, trial.box_yaw, trial.elbows = box_xyz, box_yaw, elbows
     trial.max_slip_m = max_slip
     trial.lift_m = box_xyz[-1][2] - rest_z if box_xyz else math.nan
     trial.min_squeeze_N = float(grasp[:2].min()) if grasp.size else math.nan
