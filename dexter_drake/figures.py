@@ -64,8 +64,6 @@ def fig2_figure(data: dict, ellipse_scale: float | None = None):
 
 def inspection_figure(report: dict):
     """κ_m of each arm and their mean, and the label's MoL, over an inspection run, with its phases."""
-    import matplotlib.pyplot as plt
-
     series = report["series"]
     t = series["t"]
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
@@ -83,6 +81,8 @@ def inspection_figure(report: dict):
     for phase in series["phases"]:
         top.text(phase["t"], top.get_ylim()[1], f" {phase['law']}", va="top", fontsize=7, color="0.4")
     top.set_title(f"Inspection of {report['pattern']} (seed {report['seed']})")
+    figure.tight_layout()
+    return figure
 
 
 ARM_COLOURS = {"left": "tab:blue", "right": "tab:red"}
