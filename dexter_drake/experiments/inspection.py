@@ -23,6 +23,7 @@ conditions a point, which has no orientation.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -106,18 +107,19 @@ class InspectionReport:
     wall_s: float = 0.0
 
     def to_dict(self) -> dict:
-        return _json_safe(asdict(self))
+        return json_safe(asdict(self))
 
 
-def _json_safe(value):
+def json_safe(value):
+    """`value` with NaN and inf as None and numpy scalars as Python numbers (JSON-safe)."""
     if isinstance(value, float):
         return None if not math.isfinite(value) else value
     if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
+        return {k: json_safe(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
+        return [json_safe(v) for v in value]
     if isinstance(value, np.generic):
-        return _json_safe(value.item())
+        return json_safe(value.item())
     return value
 
 
@@ -362,3 +364,13 @@ def run_inspection(pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = No
                    stop_when_reliable: bool = True, **kwargs) -> InspectionReport:
     """One inspection run (see the module docstring); the report is plain data."""
     return Inspection(pattern, pool, seed, stop_when_reliable=stop_when_reliable, **kwargs).run()
+
+
+@functools.cache
+def recorded_inspection(pattern: str = "ROBOT", seed: int = 0) -> tuple[dict, dict[str, np.ndarray]]:
+    """One run with every stage read (``stop_when_reliable=False``), once per process: the report
+    as plain data and the plant's positions q at each read (stage → q). Fig. 6 and Fig. 10 share it;
+    callers must not modify what it returns."""
+    inspection = Inspection(pattern, seed=seed, stop_when_reliable=False)
+    report = inspection.run().to_dict()
+    return report, {stage: q.copy() for stage, q in inspection.stage_positions.items()}

@@ -1,0 +1,202 @@
+"""Fig. 10: the classification error of each frequency class at the three stages (Sec. VI-C).
+
+"Figure 10 shows the accuracy in classification for each pattern set at each of the three
+locations (on the table, at the most bimanual manipulable position, and where there is the most
+visual acuity, subject to self-collisions). Each classification bar is the average result from
+ten trials."
+
+**Design (ours, for speed; the physics is the same).** The motion of the inspection does not
+depend on the pattern printed on the box — no controller looks at the label's bars — so each trial
+runs ONE inspection (`experiments.inspection`, label "ROBOT", ``stop_when_reliable=False``, every
+stage read) with the trial's seed, which draws the box's pose on the table. The plant's positions q
+at the three reads (the box's pose is in q) are then replayed in a camera station per pattern
+(built once per process), one per Fig. 9 pattern, and read as the inspection reads: both cameras
+rendered through the camera model (`capture_stereo`, the sensor noise seeded per trial, pattern and
+stage), the left view's label classified among the candidates of its class (`classify_label`) and
+decoded with zxing-cpp (`decode_code39`). Every trial reads **all nine** patterns, so a bar of
+``trials`` = N trials averages 3·N reads (the paper: ten trials per pattern set, i.e. per bar).
+A read is wrong when ``classified_as`` is not the true name; "unreadable" counts as wrong, as in the
+paper's bars. A trial whose inspection fails (no grasp, the box slipped) contributes no reads and
+is listed under ``failures``.
+
+Trial k uses inspection seed ``seed + k``; same seed, same report.
+
+``px_per_period`` is the mean over reads of the label's **measured projected width** in the left
+image (the mean of the rectified label's top and bottom edges, `vision.rectify_label`) divided by
+its number of periods — available at every stage, below Nyquist too; ``px_per_period_pinhole`` is
+f·T/Z with Z the label centre's depth along the optical axis.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+
+from dexter_drake.cameras import FOCAL_PX
+from dexter_drake.experiments.batch import make_executor, run_batch
+from dexter_drake.experiments.inspection import STAGES, json_safe, recorded_inspection
+from dexter_drake.perception.barcodes import FREQUENCY_CLASSES, candidates, pattern_names
+from dexter_drake.perception.classifier import UNREADABLE
+from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.scenario import Scenario
+from dexter_drake.station import Station, build_station
+from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label
+
+MOTION_PATTERN = "ROBOT"  # the label on the box during the recorded motion (it does not steer it)
+DECODE_MARGIN_PX = 10  # the crop around the label's projected corners given to zxing-cpp
+
+
+@cache
+def _pattern_station(name: str) -> tuple[Station, object]:
+    """A camera station with the label `name` and its context, once per process."""
+    station = build_station(Scenario(cameras=True, barcode=name))
+    return station, station.create_context()
+
+
+def read_pattern(name: str, q: np.ndarray, noise_seed: tuple[int, ...]) -> dict:
+    """Read the label `name` with the plant at positions `q`: classification, decode, geometry."""
+    station, context = _pattern_station(name)
+    plant = station.plant
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q)
+    rgb_L, _ = capture_stereo(station, context, rng=np.random.default_rng(noise_seed))
+    label = station.label
+    result = classify_label(station, context, rgb_L, pool=candidates(label.frequency_class))
+    view = barcode_scanline(station, context)
+    decoded = None
+    if view.in_view:
+        u0, v0 = view.corners_px.min(axis=0) - DECODE_MARGIN_PX
+        u1, v1 = view.corners_px.max(axis=0) + DECODE_MARGIN_PX
+        decoded = decode_code39(rgb_L, (u0, v0, u1, v1))
+    return {
+        "pattern": name,
+        "frequency_class": label.frequency_class,
+        "classified_as": result.classified_as,
+        "correct": result.classified_as == label.name,
+        "reason": result.reason,
+        "decoded": decoded,
+        "px_per_period": float(result.px_per_period),
+        "px_per_period_pinhole": FOCAL_PX * label.period_mm / 1000.0 / view.depth_m,
+    }
+
+
+def run_fig10_trial(args: tuple[int, int]) -> dict:
+    """Trial `k` with inspection seed `seed`: one recorded inspection, then all nine patterns read
+    at its three stages. Plain data (picklable, for `run_batch`)."""
+    k, seed = args
+    report, positions = recorded_inspection(MOTION_PATTERN, seed)
+    trial = {"trial": k, "seed": seed, "failure": report["failure"],
+             "stages": {s["name"]: {"distance_m": s["distance_m"], "mol": s["mol"]}
+                        for s in report["stages"]},
+             "reads": []}
+    if report["failure"] or set(positions) != set(STAGES):
+        trial["failure"] = trial["failure"] or "not every stage was read"
+        return trial
+    for i, name in enumerate(pattern_names()):
+        for j, stage in enumerate(STAGES):
+            read = read_pattern(name, positions[stage], (seed, i, j))
+            trial["reads"].append({"stage": stage, **read})
+    return trial
+
+
+def _mean(values) -> float:
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(values)) if values else math.nan
+
+
+def summarize(trials: list[dict]) -> dict:
+    """The Fig. 10 report from the trials' plain records (module docstring)."""
+    reads = [r for t in trials for r in t["reads"]]
+    good = [t for t in trials if not t["failure"]]
+
+    def of(cls=None, stage=None, name=None):
+        return [r for r in reads if (cls is None or r["frequency_class"] == cls)
+                and (stage is None or r["stage"] == stage) and (name is None or r["pattern"] == name)]
+
+    def rate(rs, key):
+        return float(np.mean([bool(key(r)) for r in rs])) if rs else math.nan
+
+    error = {c: {s: rate(of(c, s), lambda r: not r["correct"]) for s in STAGES} for c in FREQUENCY_CLASSES}
+    unreadable = {c: {s: rate(of(c, s), lambda r: r["classified_as"] == UNREADABLE) for s in STAGES}
+                  for c in FREQUENCY_CLASSES}
+    px = {c: {s: _mean(r["px_per_period"] for r in of(c, s)) for s in STAGES} for c in FREQUENCY_CLASSES}
+    pinhole = {c: {s: _mean(r["px_per_period_pinhole"] for r in of(c, s)) for s in STAGES}
+               for c in FREQUENCY_CLASSES}
+    per_pattern = {}
+    for name in pattern_names():
+        per_pattern[name] = {}
+        for s in STAGES:
+            rs = of(stage=s, name=name)
+            outcomes: dict[str, int] = {}
+            for r in rs:
+                outcomes[r["classified_as"]] = outcomes.get(r["classified_as"], 0) + 1
+            per_pattern[name][s] = {"reads": len(rs), "correct": sum(r["correct"] for r in rs),
+                                    "classified_as": outcomes,
+                                    "reasons": sorted({r["reason"] for r in rs if r["reason"]})}
+    decoded = {name: {s: rate(of(stage=s, name=name), lambda r, n=name: r["decoded"] == n)
+                      for s in STAGES} for name in pattern_names()}
+    return json_safe({
+        "trials": len(trials),
+        "error": error,
+        "distance_m": {s: _mean(t["stages"][s]["distance_m"] for t in good) for s in STAGES},
+        "px_per_period": px,
+        "px_per_period_source": "measured: the label's projected width in the left image / its periods",
+        "px_per_period_pinhole": pinhole,
+        "unreadable": unreadable,
+        "mol": {s: _mean(t["stages"][s]["mol"] for t in good) for s in STAGES},
+        "decoded": decoded,
+        "per_pattern": per_pattern,
+        "reads_per_bar": {c: len(of(c, STAGES[0])) for c in FREQUENCY_CLASSES},
+        "design": "every trial reads all nine Fig. 9 patterns at the stages of one recorded inspection",
+        "seeds": [t["seed"] for t in trials],
+        "failures": [{"trial": t["trial"], "seed": t["seed"], "failure": t["failure"]}
+                     for t in trials if t["failure"]],
+    })
+
+
+def fig10(trials: int = 10, seed: int = 0, jobs: int = 2, scheduler: str | None = None,
+          progress: bool = True) -> dict:
+    """Fig. 10 over `trials` seeded trials (seeds seed … seed + trials − 1), in `jobs` processes
+    (or on the dask cluster at `scheduler`); ``jobs <= 1`` without a scheduler runs here."""
+    if trials < 1:
+        raise ValueError(f"trials must be at least 1, got {trials}")
+    inputs = [(k, seed + k) for k in range(trials)]
+    if jobs <= 1 and scheduler is None:
+        records = run_batch(run_fig10_trial, inputs, None, label="fig10 trials", progress=progress)
+    else:
+        with make_executor(min(jobs, trials), scheduler) as executor:
+            records = run_batch(run_fig10_trial, inputs, executor, label="fig10 trials", progress=progress)
+    return summarize(records)
+
+
+# The paper's qualitative pattern (Sec. VI-C, Fig. 10; issue 5's acceptance) -------------------
+MAX_ERROR = 0.10
+
+
+def paper_claims(report: dict) -> list[dict]:
+    """Each claim of Fig. 10 that our report can be checked against: text, ours, passed.
+    (A stage without reads — every trial failed — has error None and fails every claim on it.)"""
+    nan = math.nan
+    e = {c: {s: nan if v is None else v for s, v in by.items()} for c, by in report["error"].items()}
+    px = {c: {s: nan if v is None else v for s, v in by.items()} for c, by in report["px_per_period"].items()}
+    decoded = {n: {s: nan if v is None else v for s, v in by.items()} for n, by in report["decoded"].items()}
+    claims = [
+        {"claim": "low classified at every stage (error <= 10 %)",
+         "ours": ", ".join(f"{s} {100 * e['low'][s]:.0f} %" for s in STAGES),
+         "passed": all(e["low"][s] <= MAX_ERROR for s in STAGES)},
+        {"claim": "high unresolvable on the table (< 2 px/period)",
+         "ours": f"{px['high']['table']:.2f} px/period, error {100 * e['high']['table']:.0f} %",
+         "passed": px["high"]["table"] < 2.0 and e["high"]["table"] > MAX_ERROR},
+        {"claim": "high classified after R3 (error <= 10 %)",
+         "ours": f"{100 * e['high']['acute']:.0f} %", "passed": e["high"]["acute"] <= MAX_ERROR},
+        {"claim": "no class's error rises from one stage to the next",
+         "ours": "; ".join(f"{c} " + " -> ".join(f"{100 * e[c][s]:.0f}" for s in STAGES)
+                           for c in FREQUENCY_CLASSES),
+         "passed": all(e[c][b] <= e[c][a] for c in FREQUENCY_CLASSES
+                       for a, b in zip(STAGES, STAGES[1:], strict=False))},
+        {"claim": "zxing-cpp decodes ROBOT, DEXTER, AMHERST at the R3 stage",
+         "ours": ", ".join(f"{n} {100 * decoded[n]['acute']:.0f} %" for n in ("ROBOT", "DEXTER", "AMHERST")),
+         "passed": all(decoded[n]["acute"] == 1.0 for n in ("ROBOT", "DEXTER", "AMHERST"))},
+    ]
+    return claims
