@@ -9,8 +9,8 @@ ten trials."
 depend on the pattern printed on the box — no controller looks at the label's bars — so each trial
 runs ONE inspection (`experiments.inspection`, label "ROBOT", ``stop_when_reliable=False``, every
 stage read) with the trial's seed, which draws the box's pose on the table. The plant's positions q
-at the three reads (the box's pose is in q) are then replayed in a camera station per pattern
-(built once per process), one per Fig. 9 pattern, and read as the inspection reads: both cameras
+at the three reads (the box's pose is in q) are then replayed in one camera station per Fig. 9
+pattern (one batch job per pattern, reading every trial), and read as the inspection reads: both cameras
 rendered through the camera model (`capture_stereo`, the sensor noise seeded per trial, pattern and
 stage), the left view's label classified among the candidates of its class (`classify_label`) and
 decoded with zxing-cpp (`decode_code39`). Every trial reads **all nine** patterns, so a bar of
@@ -21,16 +21,17 @@ is listed under ``failures``.
 
 Trial k uses inspection seed ``seed + k``; same seed, same report.
 
-``px_per_period`` is the mean over reads of the label's **measured projected width** in the left
-image (the mean of the rectified label's top and bottom edges, `vision.rectify_label`) divided by
-its number of periods — available at every stage, below Nyquist too; ``px_per_period_pinhole`` is
-f·T/Z with Z the label centre's depth along the optical axis.
+``px_per_period`` is what the classifier gates on: the mean over reads of the label's width in the
+left image — its four corners projected through the camera (`barcode_scanline`), the mean of the
+top and bottom edges that `vision.rectify_label` warps to — over its number of periods, so it is
+defined below Nyquist too. It is a projection of the true pose, not an edge measurement on the
+image (Table I measures those, within 3 % of f·T/Z). ``px_per_period_pinhole`` is f·T/Z with Z the
+label centre's depth along the optical axis.
 """
 
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import numpy as np
 
@@ -48,16 +49,8 @@ MOTION_PATTERN = "ROBOT"  # the label on the box during the recorded motion (it 
 DECODE_MARGIN_PX = 10  # the crop around the label's projected corners given to zxing-cpp
 
 
-@cache
-def _pattern_station(name: str) -> tuple[Station, object]:
-    """A camera station with the label `name` and its context, once per process."""
-    station = build_station(Scenario(cameras=True, barcode=name))
-    return station, station.create_context()
-
-
-def read_pattern(name: str, q: np.ndarray, noise_seed: tuple[int, ...]) -> dict:
-    """Read the label `name` with the plant at positions `q`: classification, decode, geometry."""
-    station, context = _pattern_station(name)
+def read_pattern(station: Station, context, q: np.ndarray, noise_seed: tuple[int, ...]) -> dict:
+    """Read the station's label with the plant at positions `q`: classification, decode, geometry."""
     plant = station.plant
     plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q)
     rgb_L, _ = capture_stereo(station, context, rng=np.random.default_rng(noise_seed))
@@ -70,7 +63,7 @@ def read_pattern(name: str, q: np.ndarray, noise_seed: tuple[int, ...]) -> dict:
         u1, v1 = view.corners_px.max(axis=0) + DECODE_MARGIN_PX
         decoded = decode_code39(rgb_L, (u0, v0, u1, v1))
     return {
-        "pattern": name,
+        "pattern": label.name,
         "frequency_class": label.frequency_class,
         "classified_as": result.classified_as,
         "correct": result.classified_as == label.name,
@@ -81,23 +74,25 @@ def read_pattern(name: str, q: np.ndarray, noise_seed: tuple[int, ...]) -> dict:
     }
 
 
-def run_fig10_trial(args: tuple[int, int]) -> dict:
-    """Trial `k` with inspection seed `seed`: one recorded inspection, then all nine patterns read
-    at its three stages. Plain data (picklable, for `run_batch`)."""
-    k, seed = args
+def record_motion(seed: int) -> dict:
+    """Phase 1 of a trial: one recorded inspection (label `MOTION_PATTERN`, every stage read) with
+    inspection seed `seed`; its stage distances and MoL, and the plant's q at each read."""
     report, positions = recorded_inspection(MOTION_PATTERN, seed)
-    trial = {"trial": k, "seed": seed, "failure": report["failure"],
-             "stages": {s["name"]: {"distance_m": s["distance_m"], "mol": s["mol"]}
-                        for s in report["stages"]},
-             "reads": []}
-    if report["failure"] or set(positions) != set(STAGES):
-        trial["failure"] = trial["failure"] or "not every stage was read"
-        return trial
-    for i, name in enumerate(pattern_names()):
-        for j, stage in enumerate(STAGES):
-            read = read_pattern(name, positions[stage], (seed, i, j))
-            trial["reads"].append({"stage": stage, **read})
-    return trial
+    failure = report["failure"] or ("" if set(positions) == set(STAGES) else "not every stage was read")
+    return {"seed": seed, "failure": failure,
+            "stages": {s["name"]: {"distance_m": s["distance_m"], "mol": s["mol"]} for s in report["stages"]},
+            "positions": {} if failure else {stage: positions[stage] for stage in STAGES}}
+
+
+def read_pattern_at_stages(args: tuple[str, list[tuple[int, dict]]]) -> list[dict]:
+    """Phase 2: one station with the label `name` (built once) reads it at every stage of every
+    recorded motion (seed, stage → q); the sensor noise is seeded by (seed, pattern, stage)."""
+    name, motions = args
+    station = build_station(Scenario(cameras=True, barcode=name))
+    context = station.create_context()
+    i = pattern_names().index(name)
+    return [{"seed": seed, "stage": stage, **read_pattern(station, context, q, (seed, i, j))}
+            for seed, positions in motions for j, (stage, q) in enumerate(positions.items())]
 
 
 def _mean(values) -> float:
@@ -105,9 +100,8 @@ def _mean(values) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
-def summarize(trials: list[dict]) -> dict:
-    """The Fig. 10 report from the trials' plain records (module docstring)."""
-    reads = [r for t in trials for r in t["reads"]]
+def summarize(trials: list[dict], reads: list[dict]) -> dict:
+    """The Fig. 10 report from the motions' and the reads' plain records (module docstring)."""
     good = [t for t in trials if not t["failure"]]
 
     def of(cls=None, stage=None, name=None):
@@ -141,7 +135,8 @@ def summarize(trials: list[dict]) -> dict:
         "error": error,
         "distance_m": {s: _mean(t["stages"][s]["distance_m"] for t in good) for s in STAGES},
         "px_per_period": px,
-        "px_per_period_source": "measured: the label's projected width in the left image / its periods",
+        "px_per_period_source": "the label's projected width in the left image / its periods "
+                                "(the classifier's gate)",
         "px_per_period_pinhole": pinhole,
         "unreadable": unreadable,
         "mol": {s: _mean(t["stages"][s]["mol"] for t in good) for s in STAGES},
@@ -150,24 +145,33 @@ def summarize(trials: list[dict]) -> dict:
         "reads_per_bar": {c: len(of(c, STAGES[0])) for c in FREQUENCY_CLASSES},
         "design": "every trial reads all nine Fig. 9 patterns at the stages of one recorded inspection",
         "seeds": [t["seed"] for t in trials],
-        "failures": [{"trial": t["trial"], "seed": t["seed"], "failure": t["failure"]}
-                     for t in trials if t["failure"]],
+        "failures": [{"seed": t["seed"], "failure": t["failure"]} for t in trials if t["failure"]],
     })
 
 
 def fig10(trials: int = 10, seed: int = 0, jobs: int = 2, scheduler: str | None = None,
           progress: bool = True) -> dict:
-    """Fig. 10 over `trials` seeded trials (seeds seed … seed + trials − 1), in `jobs` processes
-    (or on the dask cluster at `scheduler`); ``jobs <= 1`` without a scheduler runs here."""
+    """Fig. 10 over `trials` seeded trials (inspection seeds seed … seed + trials − 1) in `jobs`
+    processes or on the dask cluster at `scheduler`; ``jobs <= 1`` without a scheduler runs here.
+
+    Two batches: the trials' motions, then one job per pattern reading all of them (one camera
+    station per pattern alive at a time in a worker, not nine)."""
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
-    inputs = [(k, seed + k) for k in range(trials)]
+    seeds = [seed + k for k in range(trials)]
+
+    def batches(executor) -> tuple[list[dict], list[dict]]:
+        motions = run_batch(record_motion, seeds, executor, label="fig10 motions", progress=progress)
+        recorded = [(m["seed"], m["positions"]) for m in motions if not m["failure"]]
+        reads = run_batch(read_pattern_at_stages, [(name, recorded) for name in pattern_names()],
+                          executor, label="fig10 reads", progress=progress)
+        return [{k: v for k, v in m.items() if k != "positions"} for m in motions], \
+            [r for per_pattern in reads for r in per_pattern]
+
     if jobs <= 1 and scheduler is None:
-        records = run_batch(run_fig10_trial, inputs, None, label="fig10 trials", progress=progress)
-    else:
-        with make_executor(min(jobs, trials), scheduler) as executor:
-            records = run_batch(run_fig10_trial, inputs, executor, label="fig10 trials", progress=progress)
-    return summarize(records)
+        return summarize(*batches(None))
+    with make_executor(jobs, scheduler) as executor:
+        return summarize(*batches(executor))
 
 
 # The paper's qualitative pattern (Sec. VI-C, Fig. 10; issue 5's acceptance) -------------------
