@@ -111,6 +111,98 @@ def cmd_fig2(args) -> None:
           f"{len(data['ellipses'])} J_v J_v^T ellipses)")
 
 
+def _write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
+    """<name>.png and <name>.json in `out`, each written atomically."""
+    from dexter_drake.figures import save_atomically
+
+    try:
+        png = save_atomically(make_figure(data), out / f"{name}.png")
+        temporary = out / f".{name}.json.tmp"
+        temporary.write_text(json.dumps(data, indent=2))
+        os.replace(temporary, out / f"{name}.json")
+    except OSError as e:
+        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    return [png, out / f"{name}.json"]
+
+
+def cmd_fig10(args) -> None:
+    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.fig10 import STAGES, fig10, paper_claims
+    from dexter_drake.figures import fig10_figure
+
+    if args.trials < 1:
+        raise CommandError(f"--trials must be at least 1, got {args.trials}")
+    if args.jobs < 1:
+        raise CommandError(f"--jobs must be at least 1, got {args.jobs}")
+    out = _output_dir(args.out) if args.out else None
+    try:
+        report = fig10(args.trials, args.seed, args.jobs, args.scheduler, progress=not args.json)
+    except SchedulerError as e:
+        raise CommandError(str(e)) from None
+    written = _write_figure(fig10_figure, report, out, "fig10") if out else []
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return
+
+    def pct(v):
+        return "  n/a" if v is None else f"{100 * v:4.0f}%"
+
+    def num(v, spec):
+        return "n/a" if v is None else format(v, spec)
+
+    print(f"Fig. 10: classification error, {report['trials']} trials x all nine patterns "
+          f"({report['reads_per_bar']['low']} reads per bar; unreadable counts as an error)")
+    print(f"  {'stage':12s} {'dist cm':>7s} {'MoL':>5s}   {'low':>5s} {'medium':>6s} {'high':>5s}   "
+          f"px/period (low, medium, high; measured)")
+    for s in STAGES:
+        e, px = report["error"], report["px_per_period"]
+        d = report["distance_m"][s]
+        print(f"  {s:12s} {num(d and 100 * d, '7.1f'):>7s} {num(report['mol'][s], '5.2f'):>5s}   "
+              f"{pct(e['low'][s]):>5s} {pct(e['medium'][s]):>6s} {pct(e['high'][s]):>5s}   "
+              + ", ".join(num(px[c][s], ".2f") for c in ("low", "medium", "high")))
+    print("  zxing-cpp decodes (fraction of reads): "
+          + "; ".join(f"{n} " + "/".join(num(report["decoded"][n][s], ".1f") for s in STAGES)
+                      for n in ("A", "B", "C", "ROBOT", "DEXTER", "AMHERST")) + " (table/manip./acute)")
+    if report["failures"]:
+        print(f"  {len(report['failures'])} trial(s) failed: "
+              + "; ".join(f"seed {f['seed']}: {f['failure']}" for f in report["failures"]))
+    print("The paper's qualitative pattern (Fig. 10, Sec. VI-C):")
+    for c in paper_claims(report):
+        print(f"  {'PASS' if c['passed'] else 'FAIL'}  {c['claim']}: {c['ours']}")
+    for path in written:
+        print(f"wrote {path}")
+
+
+def cmd_fig6(args) -> None:
+    from dexter_drake.experiments.fig6 import fig6
+    from dexter_drake.figures import fig6_figure
+
+    out = _output_dir(args.out) if args.out else None
+    report = fig6()
+    written = _write_figure(fig6_figure, report, out, "fig6") if out else []
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return
+    print(f"Fig. 6: MoL under phi_R3 <| phi_wc (stops at {report['stopping_rule']})")
+    rises = {}
+    for key, title in (("one_handed", "(a) one hand, small object"), ("two_handed", "(b) two hands, box")):
+        r = report[key]
+        if not r["t"]:
+            print(f"  {title}: not measured: {r.get('note', '')}")
+            continue
+        rises[key] = r["rise"]
+        print(f"  {title}: MoL {r['mol_start']:.3f} -> {r['mol_end']:.3f} (x{r['rise']:.2f}) "
+              f"in {r['duration_s']:.2f} s, stopped by {r['stopped_by']}")
+    for key, rise in rises.items():
+        print(f"  {'PASS' if rise > 1 else 'FAIL'}  MoL rises under phi_R3 ({key.replace('_', '-')})")
+    if len(rises) == 2:
+        more = rises["one_handed"] > rises["two_handed"]
+        print(f"  {'PASS' if more else 'FAIL'}  the rise is greater one-handed (x{rises['one_handed']:.2f} "
+              f"vs x{rises['two_handed']:.2f})")
+    for path in written:
+        print(f"wrote {path}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -135,6 +227,18 @@ def build_parser() -> argparse.ArgumentParser:
     figure = sub.add_parser("fig2", help="Fig. 2: the 2-D localizability field with error ellipses (PNG)")
     figure.add_argument("--out", metavar="DIR", required=True, help="folder for fig2.png")
     figure.set_defaults(func=cmd_fig2)
+    f10 = sub.add_parser("fig10", help="Fig. 10: classification error per class at the three stages")
+    f10.add_argument("--trials", type=int, default=10, help="seeded trials (default 10)")
+    f10.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
+    f10.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    f10.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    f10.add_argument("--json", action="store_true", help="print the report as JSON")
+    f10.add_argument("--out", metavar="DIR", help="folder for fig10.png and fig10.json")
+    f10.set_defaults(func=cmd_fig10)
+    f6 = sub.add_parser("fig6", help="Fig. 6: MoL under phi_R3 <| phi_wc, one- and two-handed")
+    f6.add_argument("--json", action="store_true", help="print the report as JSON")
+    f6.add_argument("--out", metavar="DIR", help="folder for fig6.png and fig6.json")
+    f6.set_defaults(func=cmd_fig6)
     return parser
 
 

@@ -60,3 +60,49 @@ def fig2_figure(data: dict, ellipse_scale: float | None = None):
     axes.legend(loc="upper right", fontsize=8)
     figure.tight_layout()
     return figure
+
+
+FIG10_STAGES = ("table", "manipulable", "acute")
+FIG10_STAGE_LABELS = ("on the table", "after phi_R2 <| phi_wc", "after phi_R3 <| phi_wc")
+
+
+def fig10_figure(data: dict):
+    """Fig. 10: classification error (%) of each frequency class at the three stages, as bars."""
+    classes = ("low", "medium", "high")
+    colors = ("0.85", "0.55", "0.2")
+    figure, axes = plt.subplots(figsize=(6.4, 4.2))
+    x = np.arange(len(FIG10_STAGES))
+    width = 0.26
+    for k, (cls, color) in enumerate(zip(classes, colors, strict=True)):
+        errors = [100 * (data["error"][cls][s] if data["error"][cls][s] is not None else np.nan)
+                  for s in FIG10_STAGES]
+        axes.bar(x + (k - 1) * width, errors, width, color=color, edgecolor="black", label=cls)
+    distances = data["distance_m"]
+    axes.set_xticks(x, [f"{label}\n{100 * distances[s]:.0f} cm" if distances[s] is not None else label
+                        for label, s in zip(FIG10_STAGE_LABELS, FIG10_STAGES, strict=True)], fontsize=8)
+    axes.set_ylabel("classification error (%)")
+    axes.set_ylim(0, 105)
+    axes.set_title(f"Fig. 10: classification error by frequency class ({data['trials']} trials, "
+                   f"{data.get('reads_per_bar', {}).get('low', '?')} reads per bar)", fontsize=10)
+    axes.legend(title="frequency", fontsize=8)
+    figure.tight_layout()
+    return figure
+
+
+def fig6_figure(data: dict):
+    """Fig. 6: MoL under phi_R3 <| phi_wc, (a) one-handed small object, (b) two-handed box."""
+    figure, panels = plt.subplots(1, 2, figsize=(9.0, 3.6))
+    for axes, key, title in ((panels[0], "one_handed", "(a) small object, one hand"),
+                             (panels[1], "two_handed", "(b) box, two hands")):
+        series = data[key]
+        if series["t"]:
+            axes.plot(series["t"], series["mol"], color="black")
+        else:
+            axes.text(0.5, 0.5, series.get("note", "no data"), ha="center", va="center", wrap=True,
+                      fontsize=8, transform=axes.transAxes)
+        axes.set_xlabel("time under phi_R3 <| phi_wc (s)")
+        axes.set_ylabel("MoL  sqrt(det(G^T G))")
+        axes.set_title(title, fontsize=10)
+    figure.suptitle("Fig. 6: measure of localizability under phi_R3 <| phi_wc", fontsize=10)
+    figure.tight_layout()
+    return figure
