@@ -81,6 +81,8 @@ def inspection_figure(report: dict):
     for phase in series["phases"]:
         top.text(phase["t"], top.get_ylim()[1], f" {phase['law']}", va="top", fontsize=7, color="0.4")
     top.set_title(f"Inspection of {report['pattern']} (seed {report['seed']})")
+    figure.tight_layout()
+    return figure
 
 
 FIG10_STAGES = ("table", "manipulable", "acute")
@@ -175,6 +177,8 @@ def fig4_figure(data: dict, poses: int = 30):
         ax.grid(alpha=0.3)
     figure.suptitle("Fig. 4: top-down arm and box trajectories under φ_cg (light → dark in time)",
                     fontsize=10)
+    figure.tight_layout()
+    return figure
 
 
 def fig6_figure(data: dict):

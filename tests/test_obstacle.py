@@ -187,9 +187,7 @@ def _run(scenario: Scenario, target, use_obs: bool, duration: float):
     builder.Connect(composer.get_output_port(), station.diagram.GetInputPort("joint_velocity_command"))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
-    # Station.reset_integrator needs the station's own root context; nested, set it directly.
-    q = plant.GetPositions(plant.GetMyContextFromRoot(context))[station.indices.commanded_q]
-    station.integrator.set_integral_value(station.integrator.GetMyMutableContextFromRoot(context), q)
+    station.reset_integrator(context)
     station.diagram.GetInputPort("hand_position_command").FixValue(
         station.diagram.GetMyMutableContextFromRoot(context), BasicVector(np.zeros(8)))
     simulator = Simulator(diagram, context)

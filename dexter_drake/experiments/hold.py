@@ -15,6 +15,7 @@ import numpy as np
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.analysis import Simulator
 
+from dexter_drake.conditioning import manipulability
 from dexter_drake.kinematics import ChainKinematics
 from dexter_drake.robot import ARM_JOINTS
 from dexter_drake.scenario import Scenario
@@ -94,10 +95,7 @@ def hold_posture(scenario: Scenario | None = None, duration: float = 3.0) -> Hol
     simulator.AdvanceTo(duration)
     sim_wall = time.perf_counter() - sim_start
     flanges_1, box_1 = flange_positions(), box_position()
-    kappa = {}
-    for side, chain in chains.items():
-        J = chain.jacobian(plant_context)
-        kappa[side] = float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
+    kappa = {side: manipulability(chain.jacobian(plant_context)) for side, chain in chains.items()}
     return HoldReport(
         duration_s=duration,
         models=model_summaries(station),
