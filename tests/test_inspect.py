@@ -78,3 +78,12 @@ def test_custom_candidates_share_the_label_module():
     pool = candidate_pool("DRAKE", ["ROBOT", "WAM"])
     assert [p.name for p in pool] == ["ROBOT", "WAM", "DRAKE"]
     assert len({(p.module_mm, p.size_mm) for p in pool}) == 1
+
+
+def test_a_low_frequency_pattern_is_read_on_the_table_and_the_robot_goes_no_further(tmp_path):
+    """The decision of Sec. VI-C: a 30 mm-period pattern needs no grasp at all."""
+    assert main(["inspect", "--pattern", "LOW-2", "--no-playback", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert [s["name"] for s in report["stages"]] == ["table"]
+    assert report["stages"][0]["classified_as"] == "LOW-2" and report["stages"][0]["reliable"]
+    assert report["grasp"]["attempted"] is False

@@ -76,8 +76,11 @@ def print_summary(report: dict, file=sys.stdout) -> None:
           else "stereo localization: not run", file=file)
     g = report["grasp"]
     slip = g.get("max_slip_m")
-    print(f"grasp held: {g['held']}" + (f", max slip {1e3 * slip:.2f} mm" if slip is not None else ""),
-          file=file)
+    if not g["attempted"]:
+        print("grasp: not needed (the read on the table was reliable)", file=file)
+    else:
+        print(f"grasp held: {g['held']}" + (f", max slip {1e3 * slip:.2f} mm" if slip is not None else ""),
+              file=file)
     print(f"  {'stage':12s} {'dist m':>7s} {'kappa_m':>8s} {'MoL':>7s} {'px/T':>6s} {'classified':>11s} "
           f"{'correct':>7s} {'zxing':>8s}", file=file)
     for s in report["stages"]:

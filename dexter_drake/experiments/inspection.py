@@ -33,6 +33,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
+from dexter_drake.conditioning import localizability_3d
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.controllers.gaze import GazeController
 from dexter_drake.controllers.law import R1, parse_law
@@ -197,13 +198,12 @@ class Inspection:
         kc = cs.primitives["kc"]
         mom_left, mom_right = kc.arm_manipulability(plant_context)
         label = station.label
-        vc = cs.primitives["vc"]
         px = result.px_per_period
         return StageRead(
             name=stage,
             distance_m=self.label_distance(),
             mom_left=mom_left, mom_right=mom_right, mom_mean=(mom_left + mom_right) / 2,
-            mol=vc.localizability(plant_context),
+            mol=self.label_localizability(plant_context),
             px_per_period=px,
             px_per_period_pinhole=837.0 * label.period_mm / 1000.0 / view.depth_m,
             classified_as=result.classified_as,
@@ -251,7 +251,8 @@ class Inspection:
         plant_context = cs.plant_context(context)
         report = InspectionReport(self.scenario.barcode, [p.name for p in self.pool], self.frequency_class,
                                   self.scenario.seed, list(self.scenario.box_position), math.nan,
-                                  {"held": False, "max_slip_m": None, "residual_N": None})
+                                  {"attempted": False, "held": None, "max_slip_m": None,
+                                   "residual_N": None})
 
         def finish(failure: str = "") -> InspectionReport:
             report.failure = failure
@@ -276,6 +277,7 @@ class Inspection:
         pos = cs.primitives["pos"]
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
         self.on_progress("reaching (R1)")
+        report.grasp.update(attempted=True, held=False)
         self._phase("reach")
 
         def reached():
@@ -347,24 +349,30 @@ class Inspection:
         report.stopped_after = "acute"
         return finish()
 
+    def label_localizability(self, plant_context) -> float:
+        """The 3-D MoL of the label's centre (fixed in the box) at `plant_context`'s configuration."""
+        vc = self.cs.primitives["vc"]
+        p_HF = self.cs.plant.CalcPointsPositions(plant_context, self.station.box.body_frame(),
+                                                 X_BQ.translation()[:, None], vc.H)[:, 0]
+        return localizability_3d(p_HF, vc.camera_poses)
+
     def _series(self) -> dict:
-        """κ_m of each arm, their mean and the MoL of the label over the whole run (from the logs)."""
+        """κ_m of each arm, their mean and the label's MoL over the whole run, from the logged state
+        (the label's MoL from the box pose, whichever frame φ_vc's feature was attached to)."""
         cs = self.cs
-        t, kc = cs.log(self.context, "kc")
-        _, mol = cs.log(self.context, "vc")
         times, states = cs.log_matrix(self.context, "state")
         plant = cs.plant
         scratch = plant.CreateDefaultContext()
         nq = plant.num_positions()
-        left, right = [], []
+        left, right, mol = [], [], []
         for k in range(times.size):
             plant.SetPositions(scratch, states[:nq, k])
             kl, kr = cs.primitives["kc"].arm_manipulability(scratch)
             left.append(kl)
             right.append(kr)
+            mol.append(self.label_localizability(scratch))
         return {"t": times.tolist(), "mom_left": left, "mom_right": right,
-                "mom_mean": ((np.array(left) + np.array(right)) / 2).tolist(),
-                "mol": np.interp(times, t, mol).tolist() if t.size else [],
+                "mom_mean": ((np.array(left) + np.array(right)) / 2).tolist(), "mol": mol,
                 "phases": [{"law": law, "t": start} for law, start in self.phase_starts]}
 
 
