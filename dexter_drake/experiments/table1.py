@@ -30,6 +30,9 @@ ratios between depths are comparable.
 
 from __future__ import annotations
 
+import copy
+import functools
+
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
@@ -125,7 +128,15 @@ def mol_2d(depth_m: float, baseline_m: float = BASELINE_M) -> float:
 
 
 def table1(depths_m=DEPTHS_M, shifts: int = SUBPIXEL_SHIFTS) -> dict:
-    """Table I as plain data: {"rows": [...], "mol": [...]} (module docstring)."""
+    """Table I as plain data: {"rows": [...], "mol": [...]} (module docstring).
+
+    The renders are deterministic, so a process computes each table once (a fresh copy each call).
+    """
+    return copy.deepcopy(_table1(tuple(depths_m), shifts))
+
+
+@functools.cache
+def _table1(depths_m: tuple[float, ...], shifts: int) -> dict:
     rows = []
     for period_mm, name in PATTERNS.items():
         pattern = pattern_by_name(name)
