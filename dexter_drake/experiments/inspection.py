@@ -41,9 +41,10 @@ from dexter_drake.controllers.localizability import VisualConditioningController
 from dexter_drake.controllers.orientation import OrientationController
 from dexter_drake.experiments.grasp import (
     CLOSE_TIMEOUT,
-    CLOSED_HOLD_S,
     REACH_TIMEOUT,
     REACH_TOLERANCE,
+    advance_until,
+    advance_until_closed,
     box_half_extents,
     palm_targets,
 )
@@ -234,12 +235,7 @@ class Inspection:
 
     # Phases -----------------------------------------------------------------------------------
     def _advance_until(self, until, timeout, step=0.05) -> bool:
-        end = self.context.get_time() + timeout
-        while self.context.get_time() < end - 1e-9:
-            self.simulator.AdvanceTo(self.context.get_time() + step)
-            if until():
-                return True
-        return False
+        return advance_until(self.simulator, until, timeout, step)
 
     def _phase(self, law: str) -> None:
         self.cs.select(self.context, law)
@@ -290,15 +286,7 @@ class Inspection:
         self.on_progress("grasping (wrench closure)")
         self._phase("wc")
         wc = cs.primitives["wc"]
-        closed_since = [None]
-
-        def closed():
-            if not wc.grasp_state(context).closed:
-                closed_since[0] = None
-                return False
-            closed_since[0] = closed_since[0] if closed_since[0] is not None else context.get_time()
-            return context.get_time() - closed_since[0] >= CLOSED_HOLD_S
-        if not self._advance_until(closed, CLOSE_TIMEOUT, step=0.02):
+        if not advance_until_closed(self.simulator, wc, CLOSE_TIMEOUT):
             return finish("no wrench closure")
         g = wc.grasp_state(context)
         report.grasp["residual_N"] = g.residual_N
