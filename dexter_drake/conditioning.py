@@ -10,14 +10,14 @@ for κ_m and the MoL; the ROM field c_rom is *descended*, see :func:`rom_gradien
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from functools import lru_cache
 
+import numba
 import numpy as np
 
-# kappa_gradient inverts A Aᵀ explicitly (fast) only below this bound on its condition number;
-# the relative error of the inverse is then ≲ 1e-8. Beyond it, the SVD form is used.
+# kappa_weight uses the Cholesky factor of A Aᵀ (fast) only below this bound on its condition
+# number; the relative error of W is then ≲ 1e-8. Beyond it, the SVD form is used.
 _FAST_PATH_COND = 1e8
 
 
@@ -75,16 +75,15 @@ def kappa_weight(A: np.ndarray) -> np.ndarray:
     """W = ∂κ/∂A = κ (A Aᵀ)⁻¹ A (m × k, m ≤ k), the weights of :func:`kappa_gradient`.
 
     With the SVD A = U diag(σ) Vᵀ, W = U diag(Π_{j≠l} σ_j) Vᵀ, which stays finite at rank-deficient
-    A; this form is used whenever the cheap explicit inverse is not certified accurate.
+    A; this form is used whenever the Cholesky form W = κ L⁻ᵀ L⁻¹ A (M = A Aᵀ = L Lᵀ, κ = Π L_ii;
+    one compiled call, :func:`_kappa_weight_kernel`) is not certified accurate.
     """
-    M = A @ A.T
-    try:
-        M_inv = np.linalg.inv(M)
-    except np.linalg.LinAlgError:
-        M_inv = None
-    # trace(M)·trace(M⁻¹) ≥ cond(M) for SPD M: the explicit inverse is then accurate to ~1e-8.
-    if M_inv is not None and 0.0 < M.trace() * M_inv.trace() < _FAST_PATH_COND:
-        return math.sqrt(np.linalg.det(M)) * (M_inv @ A)
+    A = np.asarray(A, dtype=float)
+    # trace(M)·trace(M⁻¹) ≥ cond(M) for SPD M = A Aᵀ: below the bound the Cholesky form (a compiled
+    # kernel) is accurate to ~1e-8.
+    W = np.empty(A.shape)
+    if _kappa_weight_kernel(A, _FAST_PATH_COND, W) >= 0.0:
+        return W
     U, s, Vh = np.linalg.svd(A, full_matrices=False)
     return (U * _products_of_others(s)) @ Vh
 
@@ -123,16 +122,125 @@ def manipulability_gradient_from_jacobian(J: np.ndarray) -> np.ndarray:
                   = ω_i · Σ_{j≥i} (ω_j × A_j + v_j × B_j) + v_i · Σ_{j<i} (B_j × ω_j),
 
     by a·(b × c) = b·(c × a): three column-wise cross products, then suffix/prefix sums.
+    See :func:`manipulability_and_gradient` for the cost.
     """
-    J = np.asarray(J, dtype=float)
+    return manipulability_and_gradient(J)[1]
+
+
+def manipulability_and_gradient(J: np.ndarray) -> tuple[float, np.ndarray]:
+    """(κ_m, ∂κ_m/∂q) of a revolute chain's 6 × n Jacobian J = [ω; v] (Eqs. 2, 4), in one pass.
+
+    The formula is :func:`manipulability_gradient_from_jacobian`'s. A compiled kernel
+    (numba, cached on disk) does the whole contraction in one call when J Jᵀ is well conditioned:
+    the Cholesky factor L of J Jᵀ gives κ_m = Π L_ii = sqrt(det(J Jᵀ)) and W = κ_m L⁻ᵀ L⁻¹ J
+    — about 1 µs where the numpy expression costs ~20 µs of per-call overhead on 6 × 7 arrays.
+    Elsewhere (trace(J Jᵀ)·trace((J Jᵀ)⁻¹) ≥ 10⁸, or rank-deficient J) the SVD forms of
+    :func:`kappa` and :func:`kappa_weight` are used, so the result stays finite at singularities.
+    Pitfall: κ_m here comes from the Cholesky factor, so it can differ from :func:`manipulability`
+    (a product of singular values) in the last bits.
+    """
+    if not (isinstance(J, np.ndarray) and J.dtype == np.float64 and J.ndim == 2):
+        J = np.asarray(J, dtype=float)
+    m, n = J.shape
+    if m > n:
+        return 0.0, np.zeros(n)
+    if m == 6:  # a NaN or inf fails the kernel's pivot or conditioning test
+        gradient = np.empty(n)
+        value = _manipulability_gradient_kernel(J, _FAST_PATH_COND, gradient)
+        if value >= 0.0:
+            return value, gradient
+    return kappa(J), _gradient_from_weight(J, kappa_weight(J))
+
+
+def _gradient_from_weight(J: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """The suffix/prefix-sum contraction of :func:`manipulability_gradient_from_jacobian`, numpy."""
     n = J.shape[1]
-    if J.shape[0] > n:
-        return np.zeros(n)
-    X = np.concatenate((J, kappa_weight(J)))[_CROSS_PICKS]  # (5, 9, n)
+    X = np.concatenate((J, W))[_CROSS_PICKS]  # (5, 9, n)
     P = (X[0] * X[1] - X[2] * X[3]).reshape(3, 3, n)  # ω × A, v × B, B × ω
     # R[g, :, i] = Σ_j P[g, :, j] K[g, j, i]: sums over j ≥ i (g = 0, 1) and over j < i (g = 2).
     R = P @ _chain_sums(n)
     return (R.reshape(9, n) * X[4]).sum(axis=0)  # X[4] = [ω; ω; v]
+
+
+@numba.njit("float64(float64[:, :], float64, float64[:, ::1])", cache=True)  # any layout of A
+def _kappa_weight_kernel(A, max_cond, W):  # pragma: no cover - compiled
+    """κ(A) of an m × k A (m ≤ k) into the return value and W = κ (A Aᵀ)⁻¹ A into `W`, through
+    the Cholesky factor L of M = A Aᵀ: κ = Π L_ii, W = κ L⁻ᵀ L⁻¹ A. Returns −1 where M is not
+    certified well conditioned — trace(M)·trace(M⁻¹) ≥ max_cond (an upper bound on cond(M)), or a
+    non-positive pivot, which a NaN also fails: the caller then takes the SVD path."""
+    m, k = A.shape
+    L = np.zeros((m, m))  # Cholesky M = L Lᵀ, M formed column by column
+    value = 1.0
+    trace_M = 0.0
+    for a in range(m):
+        for b in range(a + 1):
+            s = 0.0
+            for j in range(k):
+                s += A[a, j] * A[b, j]
+            if a == b:
+                trace_M += s
+            for c in range(b):
+                s -= L[a, c] * L[b, c]
+            if a == b:
+                if not s > 0.0:
+                    return -1.0
+                L[a, a] = np.sqrt(s)
+                value *= L[a, a]
+            else:
+                L[a, b] = s / L[b, b]
+    Li = np.zeros((m, m))  # L⁻¹, lower triangular; trace(M⁻¹) = ‖L⁻¹‖_F²
+    trace_inv = 0.0
+    for b in range(m):
+        Li[b, b] = 1.0 / L[b, b]
+        for a in range(b + 1, m):
+            s = 0.0
+            for c in range(b, a):
+                s -= L[a, c] * Li[c, b]
+            Li[a, b] = s / L[a, a]
+        for a in range(b, m):
+            trace_inv += Li[a, b] * Li[a, b]
+    if not trace_M * trace_inv < max_cond:
+        return -1.0
+    Y = np.zeros((m, k))  # L⁻¹ A
+    for a in range(m):
+        for j in range(k):
+            s = 0.0
+            for c in range(a + 1):
+                s += Li[a, c] * A[c, j]
+            Y[a, j] = s
+    for a in range(m):  # W = κ L⁻ᵀ Y
+        for j in range(k):
+            s = 0.0
+            for c in range(a, m):
+                s += Li[c, a] * Y[c, j]
+            W[a, j] = value * s
+    return value
+
+
+@numba.njit("float64(float64[:, :], float64, float64[::1])", cache=True)  # any layout of J
+def _manipulability_gradient_kernel(J, max_cond, gradient):  # pragma: no cover - compiled
+    """κ_m of a 6 × n J into the return value and ∂κ_m/∂q into `gradient` (the contraction of
+    :func:`manipulability_gradient_from_jacobian` with :func:`_kappa_weight_kernel`'s W); −1 where
+    that kernel declines."""
+    n = J.shape[1]
+    W = np.empty((6, n))  # [A; B]
+    value = _kappa_weight_kernel(J, max_cond, W)
+    if value < 0.0:
+        return value
+    outboard = np.zeros(3)  # Σ_{j≥i} ω_j × A_j + v_j × B_j, accumulated tip to root
+    for i in range(n - 1, -1, -1):
+        for k in range(3):
+            k1, k2 = (k + 1) % 3, (k + 2) % 3
+            outboard[k] += (J[k1, i] * W[k2, i] - J[k2, i] * W[k1, i]
+                            + J[3 + k1, i] * W[3 + k2, i] - J[3 + k2, i] * W[3 + k1, i])
+        gradient[i] = J[0, i] * outboard[0] + J[1, i] * outboard[1] + J[2, i] * outboard[2]
+    inboard = np.zeros(3)  # Σ_{j<i} B_j × ω_j, accumulated root to tip
+    for i in range(n):
+        gradient[i] += J[3, i] * inboard[0] + J[4, i] * inboard[1] + J[5, i] * inboard[2]
+        for k in range(3):
+            k1, k2 = (k + 1) % 3, (k + 2) % 3
+            inboard[k] += W[3 + k1, i] * J[k2, i] - W[3 + k2, i] * J[k1, i]
+    return value
 
 
 def _cross_picks() -> np.ndarray:

@@ -35,7 +35,9 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake import dh
 from dexter_drake.conditioning import (
+    _gradient_from_weight,
     kappa_gradient,
+    kappa_weight,
     manipulability,
     manipulability_gradient,
     manipulability_gradient_from_jacobian,
@@ -71,6 +73,8 @@ def print_table(title: str, medians: dict[str, float], base: str, notes: dict[st
     for name, us in medians.items():
         print(f"{name:<66} {us:>9.1f} {us / medians[base]:>8.2f}  {notes.get(name, '')}")
 
+
+JACOBIAN_ALONE = "Drake's Jacobian alone (SetPositions + CalcJacobianSpatialVelocity)"
 
 # --- κ_m gradient methods --------------------------------------------------------------------
 
@@ -121,6 +125,14 @@ def gradient_methods(qs: np.ndarray):
         robot.SetPositions(robot_context, left_arm, q)
         return manipulability_gradient_from_jacobian(left.jacobian(robot_context))
 
+    world = robot.world_frame()
+    flange = left.frame_E
+    kv = JacobianWrtVariable.kV
+
+    def drake_jacobian_alone(q):
+        robot.SetPositions(robot_context, left_arm, q)
+        return robot.CalcJacobianSpatialVelocity(robot_context, kv, flange, np.zeros(3), world, world)
+
     def ours_dexter_hessian(q):
         robot.SetPositions(robot_context, left_arm, q)
         J = left.jacobian(robot_context)
@@ -144,6 +156,10 @@ def gradient_methods(qs: np.ndarray):
 
     def ours_numpy(q):
         return manipulability_gradient_from_jacobian(jacobians[q.tobytes()])
+
+    def ours_numpy_contraction(q):  # the contraction before the compiled kernel (2026-12-13)
+        J = jacobians[q.tobytes()]
+        return _gradient_from_weight(J, kappa_weight(J))
 
     def ours_numpy_hessian(q):
         J = jacobians[q.tobytes()]
@@ -184,9 +200,11 @@ def gradient_methods(qs: np.ndarray):
 
     methods = {
         "ours: Dexter left arm (SetPositions + J + gradient from J)": ours_dexter,
+        JACOBIAN_ALONE: drake_jacobian_alone,
         "ours: Dexter left arm (SetPositions + J + Hessian + gradient)": ours_dexter_hessian,
         "ours: DH plant (SetPositions + J + gradient from J)": ours_dh,
-        "ours, numpy only: manipulability_gradient_from_jacobian(J)": ours_numpy,
+        "ours, from J: manipulability_gradient_from_jacobian(J) (compiled kernel)": ours_numpy,
+        "ours, from J: the numpy contraction (before the kernel)": ours_numpy_contraction,
         "ours, numpy only: revolute_chain_hessian + manipulability_gradient": ours_numpy_hessian,
         "Drake AutoDiff dJ/dq (DH plant) + contraction": autodiff_dJ,
         "Drake AutoDiff end to end (κ_m = Π diag chol(J Jᵀ) in AutoDiffXd)": autodiff_end_to_end,
@@ -250,6 +268,8 @@ def gradient_table(args) -> None:
     expected = np.array([methods[reference](q) for q in qs])
     notes = {}
     for name, f in methods.items():
+        if name == JACOBIAN_ALONE:
+            continue
         error = np.abs(np.array([f(q) for q in qs]) - expected).max()
         notes[name] = f"{error:.1e}"
         exact = not name.startswith("central")
@@ -258,6 +278,9 @@ def gradient_table(args) -> None:
     medians = interleaved_medians(methods, qs, args.calls, args.repeats)
     print_table(f"∂κ_m/∂q of one WAM (n = 7), {len(qs)} configurations, median of "
                 f"{args.repeats} rounds of {args.calls} calls", medians, reference, notes)
+    ratio = medians[reference] / medians[JACOBIAN_ALONE]
+    print(f"ours (state set → gradient) = {ratio:.2f} × Drake's Jacobian call alone "
+          f"({medians[reference]:.1f} µs / {medians[JACOBIAN_ALONE]:.1f} µs; target ≤ 1.5 ×)")
 
 
 # --- One tick of R1 ----------------------------------------------------------------------------
@@ -327,9 +350,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--configurations", type=int, default=64)
     parser.add_argument("--ticks", type=int, default=200)
+    parser.add_argument("--gradient-only", action="store_true", help="skip the R1 tick table")
     args = parser.parse_args()
     gradient_table(args)
-    r1_table(args)
+    if not args.gradient_only:
+        r1_table(args)
 
 
 if __name__ == "__main__":
