@@ -83,13 +83,14 @@ class ControlledStation:
     def log_matrix(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(times, data (size × samples)) of logger `name` ("state", "wc.grasp", …).
 
-        "state" is the plant's state as published at each control tick. A primitive's logs are
+        "state" is the plant's state as published at each control tick, "command" the smoothed
+        joint-velocity command the station receives from that tick on. A primitive's logs are
         its outputs at the control ticks t_k as the composer used them (`_log_at_control_ticks`);
         the last tick's value is not in the log yet.
         """
         log = self.loggers[name].FindLog(context)
         times, data = log.sample_times().copy(), log.data().copy()
-        if name == "state":
+        if name in ("state", "command"):
             return times, data
         # The hold's sample of tick t_k is published at t_{k+1}.
         return times[1:] - self.control_period, data[:, 1:]
@@ -168,6 +169,8 @@ def build_controlled_station(
         if p.HasOutputPort("grasp"):
             loggers[f"{n}.grasp"] = _log_at_control_ticks(builder, p.GetOutputPort("grasp"), control_period)
     loggers["state"] = LogVectorOutput(station_system.GetOutputPort("state"), builder, control_period)
+    # The joint-velocity command the station received, at the control ticks (benchmarks replay it).
+    loggers["command"] = LogVectorOutput(hold.get_output_port(), builder, control_period)
     diagram = builder.Build()
     diagram.set_name("dexter_controlled")
     return ControlledStation(diagram, station, station_system, primitives, composers, switch,

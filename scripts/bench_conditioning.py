@@ -43,6 +43,7 @@ from dexter_drake.conditioning import (
     manipulability_gradient_from_jacobian,
 )
 from dexter_drake.controllers.manipulability import arm_chain
+from dexter_drake.controllers.prioritized import _svd_solve, _validated, prioritized_solve
 from dexter_drake.dh_plant import add_dh_chain
 from dexter_drake.kinematics import ChainKinematics, revolute_chain_hessian
 from dexter_drake.robot import DexterIndices
@@ -332,6 +333,30 @@ def r1_table(args) -> None:
         velocity.Eval(composer_context)  # the tasks are cached now: error ports + solve
         stamps.append(time.perf_counter())
         return list(np.diff(stamps) * 1e6)
+
+    # One prioritized solve on the tick's tasks: the compiled path and the numpy SVD recursion.
+    task_sets = []
+    for q in perturbations:
+        plant.SetPositions(plant_context, q)
+        task_sets.append(_validated(composer.tasks(composer_context)))
+    v_limit, damping = composer.v_max, composer.damping
+    solvers = {
+        "compiled (prioritized_solve)": lambda t: prioritized_solve(
+            [(J, e) for J, e in zip(t[0], t[1], strict=True)], v_limit, damping),
+        "numpy SVD recursion (before the kernel)": lambda t: _svd_solve(
+            t[0], t[1], t[2], v_limit, damping, 1e-10),
+    }
+    agreement = max(float(np.abs(solvers["compiled (prioritized_solve)"](t).velocity
+                                 - solvers["numpy SVD recursion (before the kernel)"](t).velocity).max())
+                    for t in task_sets)
+    solve_us = interleaved_medians(solvers, task_sets, args.ticks, args.repeats)
+    shapes = " + ".join(f"{J.shape[0]}" for J in task_sets[0][0])
+    print(f"\nOne prioritized solve of R1's tasks ({len(task_sets[0][0])} levels of {shapes} rows, "
+          f"{composer.num_joints} joints), median µs; max |Δ velocity| {agreement:.1e} rad/s")
+    base = solve_us["compiled (prioritized_solve)"]
+    for name, us in solve_us.items():
+        print(f"  {name:<64} {us:>9.1f} {us / base:>8.2f}")
+    print("  target ≤ 40 µs")
 
     full = interleaved_medians({"full": full_tick}, perturbations, args.ticks, args.repeats)["full"]
     pieces = np.median([split_tick(perturbations[k % len(perturbations)])

@@ -185,3 +185,36 @@ def test_invalid_limits_are_rejected():
     for v_max in (0.0, -1.0, np.nan, np.array([1.0, np.nan, 1.0]), np.ones(4)):
         with pytest.raises(ValueError):
             prioritized_velocity(tasks, v_max=v_max)
+
+
+@settings(deadline=None, max_examples=200)
+@given(task_stacks(), st.sampled_from([None, 0.5]), st.sampled_from([1e-3, [1e-3, 1.0, 1.0, 1.0, 1.0]]))
+def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
+    """The compiled solve (QR where certified) and the numpy SVD recursion give the same command
+    and diagnostics to rounding; where the kernel declines, prioritized_solve is the SVD path."""
+    from dexter_drake.controllers.prioritized import _compiled_solve, _svd_solve, _validated
+
+    jacobians, errors, n = _validated(tasks)
+    damping = damping if np.ndim(damping) == 0 else damping[: len(tasks)]
+    reference = _svd_solve(jacobians, errors, n, limit, damping, RANK_TOL)
+    fast = _compiled_solve(jacobians, errors, limit, damping, RANK_TOL, n)
+    if fast is None:
+        return
+    scale = max(1.0, float(np.abs(reference.velocity).max()))
+    np.testing.assert_allclose(fast.velocity, reference.velocity, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_array_equal(fast.ranks, reference.ranks)
+    assert fast.saturation == pytest.approx(reference.saturation, rel=1e-9, abs=1e-12)
+
+
+def test_compiled_path_is_taken_when_certified_and_declines_near_a_singularity():
+    from dexter_drake.controllers.prioritized import _compiled_solve, _validated
+
+    rng = np.random.default_rng(5)
+    tasks = [(rng.normal(size=(1, 16)), np.ones(1)), (rng.normal(size=(12, 16)), rng.normal(size=12)),
+             (rng.normal(size=(1, 16)), np.ones(1)), (rng.normal(size=(1, 16)), np.ones(1))]
+    jacobians, errors, n = _validated(tasks)
+    assert _compiled_solve(jacobians, errors, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, n) is not None
+    J = tasks[1][0].copy()
+    J[-1] = J[0] + 1e-9 * rng.normal(size=16)  # σ_min ≈ 1e-9 ‖J‖: below the damping threshold
+    jacobians[1] = J
+    assert _compiled_solve(jacobians, errors, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, n) is None

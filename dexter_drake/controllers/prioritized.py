@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dexter_drake.controllers.prioritized_kernel import solve_kernel
+
 
 @dataclass(frozen=True)
 class PrioritizedResult:
@@ -82,6 +84,13 @@ def prioritized_solve(
     """
     jacobians, errors, n = _validated(tasks)
     v_limit = _validated_limit(v_max, n)
+    fast = _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n)
+    return fast if fast is not None else _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol)
+
+
+def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedResult:
+    """The recursion in numpy, each level through its SVD: the reference for the compiled path,
+    and the solver wherever that path declines."""
     K = len(jacobians)
 
     # Normalise task k by 2^-a_k (max|J_k| < 1) and every error by a common 2^-b (|ê| ≤ 1): exact
@@ -147,6 +156,35 @@ def prioritized_solve(
     return _result(velocity, jacobians, errors, np.array(ranks), saturation)
 
 
+def _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n) -> PrioritizedResult | None:
+    """`prioritized_kernel.solve_kernel` on the stacked tasks, or None where it declines (and for
+    an invalid damping, which the SVD path reports)."""
+    K = len(jacobians)
+    dampings = [float(damping)] * K if np.ndim(damping) == 0 else [float(d) for d in damping]
+    if len(dampings) != K or not all(0.0 <= d < math.inf for d in dampings):
+        return None
+    offsets = [0]
+    for J_k in jacobians:
+        offsets.append(offsets[-1] + J_k.shape[0])
+    if v_limit is None:
+        limit = _NO_LIMIT.get(n)
+        if limit is None:
+            limit = _NO_LIMIT.setdefault(n, np.full(n, math.inf))
+    else:
+        limit = np.full(n, v_limit) if isinstance(v_limit, float) else v_limit
+    status, level, velocity, residuals, ranks, saturation = solve_kernel(
+        np.concatenate(jacobians), np.concatenate(errors), np.array(offsets), np.array(dampings),
+        float(rank_tol), limit, v_limit is not None)
+    if status == 2:
+        raise ValueError(f"task {level}: J or e contains NaN or inf")
+    if status != 0:
+        return None
+    return PrioritizedResult(velocity, residuals, ranks, float(saturation))
+
+
+_NO_LIMIT: dict[int, np.ndarray] = {}
+
+
 def _householder_complement(Z: np.ndarray, Zv: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Z times an orthonormal basis of the orthogonal complement of the unit vector v (Zv = Z v).
 
@@ -169,9 +207,11 @@ def _damped_gain(s, inv_eps2: float):
 def _validated(tasks) -> tuple[list[np.ndarray], list[np.ndarray], int]:
     jacobians, errors, n = [], [], None
     for k, (J_k, e_k) in enumerate(tasks):
-        J_k = np.asarray(J_k, dtype=float)
+        if not (type(J_k) is np.ndarray and J_k.dtype == np.float64):
+            J_k = np.asarray(J_k, dtype=float)
         J_k = J_k[None, :] if J_k.ndim == 1 else J_k
-        e_k = np.asarray(e_k, dtype=float).reshape(-1)
+        if not (type(e_k) is np.ndarray and e_k.dtype == np.float64 and e_k.ndim == 1):
+            e_k = np.asarray(e_k, dtype=float).reshape(-1)
         if J_k.ndim != 2 or e_k.shape != (J_k.shape[0],) or J_k.shape[0] == 0:
             raise ValueError(f"task {k}: J {J_k.shape} and e {e_k.shape} do not match")
         n = J_k.shape[1] if n is None else n
@@ -189,11 +229,13 @@ def _validated_limit(v_max, n: int) -> float | np.ndarray | None:
         return None
     if np.ndim(v_max) == 0:
         v = float(v_max)
+        positive = v > 0
     else:
         v = np.asarray(v_max, dtype=float)
         if v.shape != (n,):
             raise ValueError(f"v_max must be a scalar or have shape ({n},), got {v.shape}")
-    if not np.all(v > 0):  # also rejects NaN
+        positive = (v > 0).all()
+    if not positive:  # also rejects NaN
         raise ValueError(f"v_max must be positive, got {v_max}")
     return v
 
