@@ -66,8 +66,13 @@ def area_average(image: np.ndarray, supersample: int = SUPERSAMPLE) -> np.ndarra
     if s == 1:
         return image
     h, w = image.shape[0] // s, image.shape[1] // s
-    blocks = image[: h * s, : w * s].reshape(h, s, w, s, -1).astype(np.float32)
-    return np.rint(blocks.mean(axis=(1, 3))).astype(np.uint8)
+    # Integer block sums (exact in any order, so equal to a float32 mean's sum), column offsets
+    # first, then row offsets: strided slices instead of numpy's slow reduction over two axes.
+    columns = image[: h * s, : w * s].astype(np.uint16).reshape(h * s, w, s, -1)
+    rows = sum(columns[:, :, k] for k in range(1, s)) + columns[:, :, 0]
+    blocks = rows.reshape(h, s, w, -1)
+    total = sum(blocks[:, k] for k in range(1, s)) + blocks[:, 0]
+    return np.rint(total.astype(np.float32) / np.float32(s * s)).astype(np.uint8)
 
 
 def intrinsics() -> np.ndarray:
