@@ -23,7 +23,7 @@ _ID = re.compile(r"(?:(?<=^digraph _)|(?<=\bs)|(?<=\bcluster)|(?<=\bclusters))\d
 def law_graphviz(law: Law, max_depth: int = 1) -> str:
     """Deterministic Graphviz text of the diagram that runs `law` on Dexter's station."""
     from dexter_drake.controlled_station import build_controlled_station
-    from dexter_drake.controllers.standard import standard_primitive
+    from dexter_drake.dexter_control import standard_primitive
 
     controlled = build_controlled_station({str(law): law}, standard_primitive)
     text = controlled.diagram.GetGraphvizString(max_depth=max_depth)

@@ -76,7 +76,7 @@ def velocity_indices(joints: Sequence[Joint]) -> np.ndarray:
     return np.array([v for span in starts for v in span], dtype=int)
 
 
-def _inboard_joints(plant: MultibodyPlant, frame: Frame) -> list[Joint]:
+def inboard_joints(plant: MultibodyPlant, frame: Frame) -> list[Joint]:
     """The joints on the path from the world to ``frame``'s body, in root-to-tip order."""
     inboard = {}
     for index in plant.GetJointIndices():
@@ -123,14 +123,14 @@ class ChainKinematics:
                     f"joint '{joint.name()}' is {joint.type_name()}, not revolute: the closed-form"
                     " Hessian needs one angle per joint with q̇ = v"
                 )
-        path = [joint.index() for joint in _inboard_joints(plant, frame_E)]
+        path = [joint.index() for joint in inboard_joints(plant, frame_E)]
         chain = [joint.index() for joint in self.joints]
         for joint in self.joints:
             if joint.index() not in path:
                 raise ValueError(f"joint '{joint.name()}' does not move frame '{frame_E.name()}'")
         if sorted(chain, key=path.index) != chain:
             raise ValueError("joints must be listed root to tip along the chain to frame_E")
-        for joint in _inboard_joints(plant, self.frame_A):
+        for joint in inboard_joints(plant, self.frame_A):
             if joint.index() in chain:
                 raise ValueError(f"joint '{joint.name()}' moves the measured-in frame_A")
         self.velocity_indices = velocity_indices(self.joints)

@@ -40,7 +40,7 @@ from dexter_drake.conditioning import (
     manipulability_gradient,
     manipulability_gradient_from_jacobian,
 )
-from dexter_drake.controllers.manipulability import arm_chain
+from dexter_drake.dexter_control import arm_chain
 from dexter_drake.dh_plant import add_dh_chain
 from dexter_drake.kinematics import ChainKinematics, revolute_chain_hessian
 from dexter_drake.robot import DexterIndices
@@ -266,7 +266,7 @@ def gradient_table(args) -> None:
 def r1_table(args) -> None:
     from dexter_drake.controlled_station import build_controlled_station
     from dexter_drake.controllers.law import R1
-    from dexter_drake.controllers.standard import standard_primitive
+    from dexter_drake.dexter_control import standard_primitive
 
     probe = build_controlled_station({"R1": R1}, standard_primitive)
     probe_context = probe.create_context()

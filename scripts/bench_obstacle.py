@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from dexter_drake.controllers.collision import CollisionAvoidance
+from dexter_drake.dexter_control import DexterControl
 from dexter_drake.scenario import READY, Scenario
 from dexter_drake.station import build_station
 
@@ -18,7 +18,7 @@ def main(n: int = 2000) -> None:
     low = [READY[0] - 0.38, *READY[1:]]  # hands a few cm above the table: several pairs active
     station = build_station(Scenario(left_arm_q=low, right_arm_q=low))
     plant, scene_graph = station.plant, station.scene_graph
-    obs = CollisionAvoidance(plant)
+    obs = DexterControl(plant).obs()
     context = station.create_context()
     plant_context = plant.GetMyContextFromRoot(context)
     sg_context = scene_graph.GetMyContextFromRoot(context)

@@ -11,17 +11,18 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.controlled_station import build_controlled_station
 from dexter_drake.controllers.law import parse_law
-from dexter_drake.controllers.manipulability import ManipulabilityController
-from dexter_drake.controllers.position import PointTarget, PositionController
+from dexter_drake.controllers.position import PointTarget
+from dexter_drake.dexter_control import DexterControl
 
 kc, pos = parse_law("kc"), parse_law("pos")
 law = kc << pos  # the same as parse_law("kc <| pos"): pos is superior
 
 
 def make_primitive(name, station):
+    dexter = DexterControl(station.plant)  # Dexter's joints and frames
     if name == "kc":
-        return ManipulabilityController(station.plant, arms="left")
-    return PositionController(station.plant, [PointTarget("left_arm", "flange")])
+        return dexter.kc(arms="left")
+    return dexter.pos([PointTarget(dexter.flange("left"))])
 
 
 target = RigidTransform([0.55, 0.35, 1.0])

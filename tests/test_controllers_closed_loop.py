@@ -9,26 +9,23 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.controlled_station import build_controlled_station
 from dexter_drake.controllers.law import parse_law
-from dexter_drake.controllers.localizability import VisualConditioningController
-from dexter_drake.controllers.manipulability import ManipulabilityController
-from dexter_drake.controllers.position import PointTarget, PositionController
-from dexter_drake.controllers.range_of_motion import RangeOfMotionController
+from dexter_drake.controllers.position import PointTarget
+from dexter_drake.dexter_control import DexterControl
 from dexter_drake.robot import find_model_instance
 
 TARGET = RigidTransform([0.55, 0.35, 1.0])  # reachable by the left flange
 
 
 def make_primitive(name, station):
-    plant = station.plant
+    dexter = DexterControl(station.plant)
     if name == "kc":
-        return ManipulabilityController(plant, "left")
+        return dexter.kc("left")
     if name == "rom":
-        return RangeOfMotionController(plant)
+        return dexter.rom()
     if name == "pos":
-        return PositionController(plant, [PointTarget("left_arm", "flange")])
+        return dexter.pos([PointTarget(dexter.flange("left"))])
     if name == "vc":
-        frame = plant.GetFrameByName("grasp_point", find_model_instance(plant, "left_hand"))
-        return VisualConditioningController(plant, frame, [0, 0, 0])
+        return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0, 0, 0])
     raise KeyError(name)
 
 

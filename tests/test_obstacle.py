@@ -15,6 +15,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from dexter_drake.controllers.collision import CollisionAvoidance, repulsive_potential
 from dexter_drake.controllers.primitive import Primitive, Task
 from dexter_drake.controllers.prioritized import prioritized_velocity
+from dexter_drake.dexter_control import DexterControl
 from dexter_drake.robot import commanded_velocity_limits
 from dexter_drake.scenario import READY, TABLE_TOP_Z, Scenario
 from dexter_drake.station import build_station
@@ -63,7 +64,7 @@ def test_potential_gradient_matches_central_differences(station):
     Budget: ~8 s (GJK configurations capped at 100 so most of the time goes to closed-form ones).
     """
     plant, scene_graph, idx = station.plant, station.scene_graph, station.indices
-    obs = CollisionAvoidance(plant)
+    obs = DexterControl(plant).obs()
     context = station.create_context()
     plant_context = plant.GetMyContextFromRoot(context)
     sg_context = scene_graph.GetMyContextFromRoot(context)
@@ -120,8 +121,9 @@ class PalmPosition(Primitive):
     its norm capped at v_max (m/s)."""
 
     def __init__(self, plant, p_target, gain=3.0, v_max=0.3):
-        super().__init__(plant, "pos")
-        self.frame = plant.GetFrameByName("palm", self.indices.left_hand)
+        dexter = DexterControl(plant)
+        super().__init__(plant, dexter.joints, "pos")
+        self.frame = plant.GetFrameByName("palm", dexter.indices.left_hand)
         self.p_target, self.gain, self.v_max = np.asarray(p_target), gain, v_max
 
     def compute_task(self, plant_context) -> Task:
@@ -173,7 +175,7 @@ def _run(scenario: Scenario, target, use_obs: bool, duration: float):
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
     plant = station.plant
-    obs = builder.AddSystem(CollisionAvoidance(plant))
+    obs = builder.AddSystem(DexterControl(plant).obs())
     pos = builder.AddSystem(PalmPosition(plant, target(station)))
     composer = builder.AddSystem(Composer(obs, use_obs))
     for system in (obs, pos, composer):

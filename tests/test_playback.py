@@ -13,7 +13,7 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.controlled_station import build_controlled_station
 from dexter_drake.controllers.law import R2
-from dexter_drake.controllers.standard import standard_primitive
+from dexter_drake.dexter_control import standard_primitive
 from dexter_drake.playback import Recorder, start_meshcat
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

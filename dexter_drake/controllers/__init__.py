@@ -1,9 +1,52 @@
-"""Control primitives φ_i as (Jacobian, error) pairs and their prioritized composition."""
+"""The control basis for any MultibodyPlant: primitives φ_i as (Jacobian, error) pairs, composed
+with the paper's subject-to operator ◁ by strict priority.
 
+    from dexter_drake.controllers import parse_law, add_law, ManipulabilityController, ...
+
+A primitive is built from a plant, the joints it commands (in a stated order: the columns of every
+J) and the frames it needs; nothing here knows a particular robot (Dexter's configuration is
+`dexter_drake.dexter_control`).
+"""
+
+from dexter_drake.controllers.collision import CollisionAvoidance
+from dexter_drake.controllers.composer import NullspaceComposer
+from dexter_drake.controllers.gaze import GazeController
+from dexter_drake.controllers.joints import CommandedJoints
+from dexter_drake.controllers.law import Law, LawError, add_law, connect_primitive, parse_law
+from dexter_drake.controllers.localizability import VisualConditioningController
+from dexter_drake.controllers.manipulability import ManipulabilityController
+from dexter_drake.controllers.orientation import OrientationController
+from dexter_drake.controllers.position import PointTarget, PositionController
+from dexter_drake.controllers.primitive import PotentialField, Primitive, Task
 from dexter_drake.controllers.prioritized import (
     PrioritizedResult,
     prioritized_solve,
     prioritized_velocity,
 )
+from dexter_drake.controllers.range_of_motion import RangeOfMotionController
+from dexter_drake.controllers.wrench_closure import WrenchClosure
 
-__all__ = ["PrioritizedResult", "prioritized_solve", "prioritized_velocity"]
+__all__ = [
+    "CollisionAvoidance",
+    "CommandedJoints",
+    "GazeController",
+    "Law",
+    "LawError",
+    "ManipulabilityController",
+    "NullspaceComposer",
+    "OrientationController",
+    "PointTarget",
+    "PositionController",
+    "PotentialField",
+    "Primitive",
+    "PrioritizedResult",
+    "RangeOfMotionController",
+    "Task",
+    "VisualConditioningController",
+    "WrenchClosure",
+    "add_law",
+    "connect_primitive",
+    "parse_law",
+    "prioritized_solve",
+    "prioritized_velocity",
+]

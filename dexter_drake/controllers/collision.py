@@ -9,7 +9,7 @@ repulsive potential). For every monitored pair k (geometries A, B) at signed dis
     ∂d_k/∂q = nhat_BA_Wᵀ (J_WCa − J_WCb),        ∇U = Σ_k (∂U_k/∂d_k) ∂d_k/∂q,
 
 where Ca, Cb are the witness points (fixed on bodies A and B at their current places), J_WCa their
-translational Jacobians over the 16 commanded joints and nhat_BA_W the unit normal from B to A
+translational Jacobians over the n commanded joints and nhat_BA_W the unit normal from B to A
 (Drake's ``SignedDistancePair``: d = nhat_BA_W · (p_WCa − p_WCb)). Below d_floor (1 mm, and
 through penetration) U continues as its tangent line, so ∇U stays finite and points outward.
 
@@ -18,7 +18,7 @@ descent row on ΣU would block only one direction: a subordinate φ_pos could st
 the table along any direction orthogonal to ∇U. So φ_obs publishes one row per pair inside the
 clearance shell d_k < ``clearance`` (3 cm):
 
-    J_k = ∂d_k/∂q (1 × 16),   e_k = gain · (clearance + release − d_k) > 0.
+    J_k = ∂d_k/∂q (1 × n),     e_k = gain · (clearance + release − d_k) > 0.
 
 Inside the shell no subordinate can change d_k (strict priority), and the pair separates at a rate
 of at least gain·release, so it leaves the shell in finite time; outside it φ_obs is silent and
@@ -33,7 +33,7 @@ amplitude of about (its normal speed + gain·release) × control period plus the
 (2) Rows of nearby pairs on one body are nearly parallel; the composer's damped inversion and
 rank threshold handle that, at the price of separating those pairs at an averaged rate. (3) The
 rows use the distance's gradient, which jumps where the closest features switch (an edge to a
-face); the field is only piecewise smooth there. (4) Pairs involving ``ignored_bodies`` (by default
+face); the field is only piecewise smooth there. (4) Pairs involving ``ignored_bodies`` (for Dexter
 the box and the small object, which the hands must touch to grasp) are not obstacles at all.
 
 Ports: ``state`` (from `Primitive`), ``query_object`` (abstract, the station's ``query_object``,
@@ -50,10 +50,17 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, RigidBody
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import Context
 
 from dexter_drake.controllers.primitive import Primitive, Task
+
+
+def has_collision_geometry(plant: MultibodyPlant) -> bool:
+    """Whether any body of `plant` has collision geometry registered with a scene graph."""
+    return plant.geometry_source_is_registered() and any(
+        plant.GetCollisionGeometriesForBody(plant.get_body(BodyIndex(i)))
+        for i in range(plant.num_bodies()))
 
 
 def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = 1e-3):
@@ -73,7 +80,7 @@ def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = 1
 
 @dataclass(frozen=True)
 class MonitoredPair:
-    """One pair within range: names (body/geometry), signed distance d (m), ∂d/∂q (16,)."""
+    """One pair within range: names (body/geometry), signed distance d (m), ∂d/∂q (n,)."""
 
     name_A: str
     name_B: str
@@ -84,17 +91,18 @@ class MonitoredPair:
 class CollisionAvoidance(Primitive):
     """φ_obs (Sec. V-B, ref. [19]): per-pair separation rows inside a clearance shell.
 
-    plant: the station's plant (finalized, with its scene graph's collision filters applied —
-    filtered pairs are never reported); d0: range of the potential and of the distance query (m);
+    plant: the plant (finalized, registered with a scene graph whose collision filters are applied —
+    filtered pairs are never reported; ValueError if it has no collision geometry); joints: the
+    commanded joints; d0: range of the potential and of the distance query (m);
     clearance: the shell inside which a pair gets a task row (m, < d0); release: how far beyond the
     shell a row aims, so a pair leaves it in finite time (m); gain: 1/s; eta: the potential's
-    scale; ignored_bodies: bodies that are not obstacles (default: the plant's ``box`` and
-    ``small_object`` bodies, if present).
+    scale; ignored_bodies: bodies that are not obstacles (default none).
     """
 
     def __init__(
         self,
         plant: MultibodyPlant,
+        joints,
         name: str = "obs",
         d0: float = 0.10,
         clearance: float = 0.03,
@@ -103,15 +111,13 @@ class CollisionAvoidance(Primitive):
         eta: float = 1e-4,
         ignored_bodies: Iterable[RigidBody] | None = None,
     ):
-        super().__init__(plant, name)
+        super().__init__(plant, joints, name)
+        if not has_collision_geometry(plant):
+            raise ValueError("φ_obs needs collision geometry: the plant has none registered")
         if not 0 < clearance < d0:
             raise ValueError(f"need 0 < clearance ({clearance}) < d0 ({d0})")
         self.d0, self.clearance, self.release, self.gain, self.eta = d0, clearance, release, gain, eta
-        if ignored_bodies is None:
-            ignored_bodies = [
-                plant.GetBodyByName(n) for n in ("box", "small_object") if plant.HasBodyNamed(n)
-            ]
-        self.ignored_bodies = {b.index() for b in ignored_bodies}
+        self.ignored_bodies = {b.index() for b in ignored_bodies or ()}
         # Held objects: body index → (frame F it moves with, indices of the bodies holding it).
         self._held: dict = {}
         self._query_port = self.DeclareAbstractInputPort(
@@ -120,7 +126,7 @@ class CollisionAvoidance(Primitive):
         self._query: QueryObject | None = None
         self._geometries: dict = {}
         commanded = [j for j in plant.GetJointIndices() if plant.get_joint(j).num_velocities() == 1
-                     and plant.get_joint(j).velocity_start() in set(self.indices.commanded_v.tolist())]
+                     and plant.get_joint(j).velocity_start() in set(self.joints.v.tolist())]
         self._moved_bodies = set(plant.GetBodiesKinematicallyAffectedBy(commanded))
 
     def hold(self, body: RigidBody, frame, holders: Iterable[RigidBody]) -> None:
@@ -161,7 +167,7 @@ class CollisionAvoidance(Primitive):
     # Signed distances --------------------------------------------------------------------------
     def monitored_pairs(self, plant_context: Context, query: QueryObject,
                         gradient_within: float | None = None) -> list[MonitoredPair]:
-        """Non-ignored pairs with d < d0, with ∂d/∂q over the 16 commanded joints.
+        """Non-ignored pairs with d < d0, with ∂d/∂q over the commanded joints.
 
         plant_context must hold the configuration whose geometry poses `query` reports. With
         `gradient_within`, pairs at d ≥ gradient_within are reported with gradient None (the task
@@ -212,7 +218,7 @@ class CollisionAvoidance(Primitive):
         return float(np.sum(U))
 
     def potential_gradient(self, plant_context: Context, query: QueryObject) -> np.ndarray:
-        """∇(ΣU) w.r.t. the 16 commanded joints: Σ_k (dU/dd)(d_k) ∂d_k/∂q."""
+        """∇(ΣU) w.r.t. the commanded joints: Σ_k (dU/dd)(d_k) ∂d_k/∂q."""
         return self._field(self.monitored_pairs(plant_context, query))[1]
 
     def _field(self, pairs: list[MonitoredPair]) -> tuple[float, np.ndarray]:

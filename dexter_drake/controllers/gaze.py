@@ -5,8 +5,9 @@ of localizability cannot do it — MoL hardly depends on where in the image the 
 angle's sensitivity to the feature's position is 1/range whatever the bearing), so φ_vc would let
 the object leave the view. The task is the mean image angles of the feature F,
 ū = (u_L + u_R)/2 and v̄ = (v_L + v_R)/2 with u = atan2(x_C, z_C), v = atan2(y_C, z_C), driven to
-zero: J = ∂(ū, v̄)/∂q over the pan and tilt joints (2 × 16, zero elsewhere), e = −k·(ū, v̄).
-It uses only head joints, so as a superior level it takes nothing from the arms. `cameras` picks
+zero: J = ∂(ū, v̄)/∂q over the joints it may move (`subset`, e.g. a head's pan and tilt; 2 × n,
+zero elsewhere), e = −k·(ū, v̄). With only head joints, as a superior level it takes nothing
+from the arms. `cameras` picks
 the views to centre in: both (the mean), or one — at half a metre the parallax of a 0.24 m
 baseline puts a centred feature 200 px off-centre in each image, so an inspection that reads the
 left image centres the feature in the left one.
@@ -20,18 +21,22 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake.controllers.primitive import Primitive, Task
 
-CAMERAS = ("left_camera", "right_camera")
-
 
 class GazeController(Primitive):
-    """φ_track on the feature point F fixed in `feature_frame` at p_BF."""
+    """φ_track on the feature point F fixed in `feature_frame` at p_BF.
 
-    def __init__(self, plant: MultibodyPlant, feature_frame, p_BF, gain: float = 3.0,
-                 cameras: tuple[str, ...] = CAMERAS, name: str = "track"):
-        super().__init__(plant, name)
+    cameras: the camera frames (Drake's convention: +z forward); subset: the commanded joints
+    that may move (default all).
+    """
+
+    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,
+                 gain: float = 3.0, name: str = "track"):
+        super().__init__(plant, joints, name)
         self.gain = gain
-        self.cameras = [plant.GetFrameByName(c, self.indices.head) for c in cameras]
-        self.head_columns = np.arange(self.num_joints) >= self.num_joints - 2  # pan, tilt
+        self.cameras = list(cameras)
+        if not self.cameras:
+            raise ValueError("φ_track needs at least one camera frame")
+        self.head_columns = self.joints.mask(subset)
         self.set_feature(feature_frame, p_BF)
 
     def set_feature(self, feature_frame, p_BF) -> None:

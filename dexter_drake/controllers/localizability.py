@@ -25,27 +25,28 @@ from dexter_drake.controllers.primitive import PotentialField, Task, potential_t
 
 
 class VisualConditioningController(PotentialField):
-    """φ_vc: a 1 × 16 potential task ascending the MoL of a feature point F fixed in a frame B.
+    """φ_vc: a 1 × n potential task ascending the MoL of a feature point F fixed in a frame B.
 
     feature_frame/p_BF: the feature (e.g. the barcode centre expressed in the palm frame of the
-    hand holding the box). joints: boolean mask or indices over the 16 commanded joints
-    (default all 16).
+    hand holding the box). cameras: the stereo pair's camera frames (Drake's convention), fixed on
+    one body, whose frame is H. subset: the commanded joints that may ascend the field (Joint
+    objects or names; default all).
     """
 
-    def __init__(self, plant: MultibodyPlant, feature_frame, p_BF, joints=None,
+    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,
                  gain: float = 0.1, name: str = "vc"):
-        super().__init__(plant, name)
-        head = self.indices.head
-        self.H = plant.GetBodyByName("tilt_link", head).body_frame()
+        super().__init__(plant, joints, name)
+        cameras = list(cameras)
+        if len(cameras) < 2 or len({c.body().index() for c in cameras}) != 1:
+            raise ValueError("φ_vc needs two or more camera frames fixed on one body (a stereo head)")
+        self.H = cameras[0].body().body_frame()
         context = plant.CreateDefaultContext()
         self.camera_poses = []
-        for camera in ("left_camera", "right_camera"):
-            X_HC = plant.CalcRelativeTransform(context, self.H, plant.GetFrameByName(camera, head))
+        for camera in cameras:
+            X_HC = plant.CalcRelativeTransform(context, self.H, camera)
             self.camera_poses.append((X_HC.rotation().matrix(), X_HC.translation()))
         self.set_feature(feature_frame, p_BF)
-        mask = np.zeros(self.num_joints, dtype=bool)
-        mask[np.arange(self.num_joints) if joints is None else np.asarray(joints)] = True
-        self.mask = mask
+        self.mask = self.joints.mask(subset)
         self.gain = gain
 
     def set_feature(self, feature_frame, p_BF) -> None:

@@ -1,49 +1,57 @@
 """φ_kc, the kinematic conditioning controller: ascend the measure of manipulability (Eqs. 2, 4).
 
-κ_m = sqrt(det(J Jᵀ)) of an arm's 6 × 7 flange Jacobian (Yoshikawa). The gradient comes in closed
-form from J's columns (the revolute chain's kinematic Hessian contracted analytically: no AutoDiff,
-no finite differences, no n × 6 × n tensor). With
-both arms, the objective is the mean κ_m of the two — the paper's bimanual objective (Sec. VI-B).
+κ_m = sqrt(det(J Jᵀ)) (Yoshikawa) of each end frame's 6 × n spatial Jacobian w.r.t. the commanded
+joints that move it (root to tip; the other commanded joints' columns are zero and do not change
+κ_m). With several frames the objective is their mean κ_m — the paper's bimanual objective
+(Sec. VI-B) generalised. The gradient comes in closed form from J's columns (the chain's
+kinematic Hessian contracted analytically: no AutoDiff, no finite differences, no n × 6 × n
+tensor); it holds for revolute and prismatic joints alike (a prismatic column is [0; a], for which
+the Hessian's two cases, `dexter_drake.kinematics.revolute_chain_hessian`, still hold).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
 
 from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 from dexter_drake.kinematics import ChainKinematics
-from dexter_drake.robot import ARM_JOINTS
-
-
-def arm_chain(plant: MultibodyPlant, arm) -> ChainKinematics:
-    """The WAM's flange w.r.t. j1..j7, measured in the world (κ_m does not depend on the frame)."""
-    return ChainKinematics(
-        plant, plant.GetFrameByName("flange", arm), [plant.GetJointByName(j, arm) for j in ARM_JOINTS]
-    )
 
 
 class ManipulabilityController(PotentialField):
-    """φ_kc: a 1 × 16 potential task ascending κ_m of one arm, or the mean κ_m of both.
+    """φ_kc: a 1 × n potential task ascending the mean κ_m of `frames` (Eq. 4).
 
-    arms: "left", "right" or "both". gain α sets e = α‖∇κ‖² (so J⁺e = α∇κ).
+    frames: the end frames (e.g. one flange, or both of a bimanual robot); each must be moved by
+    at least six commanded joints (κ_m of a 6 × k Jacobian with k < 6 is identically 0). gain α
+    sets e = α‖∇κ‖² (so J⁺e = α∇κ).
     """
 
-    def __init__(self, plant: MultibodyPlant, arms: str = "both", gain: float = 5.0,
+    def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], gain: float = 5.0,
                  name: str = "kc"):
-        super().__init__(plant, name)
-        sides = {"both": ("left", "right"), "left": ("left",), "right": ("right",)}
-        if arms not in sides:
-            raise ValueError(f"arms must be 'left', 'right' or 'both', got {arms!r}")
+        super().__init__(plant, joints, name)
+        if not frames:
+            raise ValueError("φ_kc needs at least one frame")
         self.gain = gain
-        self._chains = [arm_chain(plant, self.indices.arm(s)) for s in sides[arms]]
-        commanded = list(self.indices.commanded_v)
-        self._columns = [np.array([commanded.index(v) for v in c.velocity_indices])
-                         for c in self._chains]
+        self.frames = list(frames)
+        self._chains, self._columns = [], []
+        for frame in self.frames:
+            chain, columns = self.joints.chain_to(frame)
+            if len(chain) < 6:
+                raise ValueError(
+                    f"φ_kc: only {len(chain)} commanded joints move frame '{frame.name()}'; κ_m of its "
+                    "6 × n spatial Jacobian is identically 0 below n = 6")
+            self._chains.append(ChainKinematics(plant, frame, chain))
+            self._columns.append(columns)
 
-    def arm_manipulability(self, plant_context) -> list[float]:
+    def frame_manipulability(self, plant_context) -> list[float]:
+        """κ_m of each frame, in the order of `frames`."""
         return [manipulability(c.jacobian(plant_context)) for c in self._chains]
+
+    arm_manipulability = frame_manipulability
 
     def compute_task(self, plant_context) -> Task:
         gradient = np.zeros(self.num_joints)

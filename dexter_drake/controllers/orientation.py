@@ -3,7 +3,7 @@
 Not one of the paper's named primitives. A barcode is read only while its label faces the
 cameras, but nothing in φ_kc, φ_rom or φ_vc cares how the grasped box is turned (φ_vc ascends the
 localizability of a point, which has no orientation), so under φ_cg and φ_R3 the box may roll out
-of view of its own label. φ_orient keeps R_WF at its reference R_WT: J = J_ω of F (3 × 16),
+of view of its own label. φ_orient keeps R_WF at its reference R_WT: J = J_ω of F (3 × n),
 e = k·θ·a with θ·a the angle-axis of R_WT·R_WFᵀ. Its reference is the frame's orientation when
 `hold_current` is called (at wrench closure, when the label still faces the robot upright).
 """
@@ -22,8 +22,9 @@ from dexter_drake.controllers.primitive import Primitive, Task
 class OrientationController(Primitive):
     """φ_orient on `frame` (e.g. the left palm, which carries the grasped box)."""
 
-    def __init__(self, plant: MultibodyPlant, frame, gain: float = 2.0, name: str = "orient"):
-        super().__init__(plant, name)
+    def __init__(self, plant: MultibodyPlant, joints, frame, gain: float = 2.0,
+                 name: str = "orient"):
+        super().__init__(plant, joints, name)
         self.frame = frame
         self.gain = gain
         self.R_WT = RotationMatrix()

@@ -17,17 +17,16 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
 from dexter_drake.controllers.primitive import Primitive, Task
 
 
 @dataclass(frozen=True)
 class PointTarget:
-    """A point P of frame `frame` (in model instance `instance_suffix`) to bring to a reference."""
+    """A point P fixed in `frame` (E) at p_EP, to bring to a reference position (and rotation)."""
 
-    instance_suffix: str  # e.g. "left_hand"
-    frame: str  # e.g. "grasp_point"
+    frame: Frame  # E, e.g. a hand's grasp point frame
     p_EP: tuple[float, float, float] = (0.0, 0.0, 0.0)
     orientation: bool = False  # also track the reference's rotation
 
@@ -41,14 +40,13 @@ def orientation_error(R_WT: RotationMatrix, R_WE: RotationMatrix) -> np.ndarray:
 class PositionController(Primitive):
     """φ_pos for one or several points (bimanual reach: both hands at once)."""
 
-    def __init__(self, plant: MultibodyPlant, targets: list[PointTarget], kp: float = 4.0,
+    def __init__(self, plant: MultibodyPlant, joints, targets: list[PointTarget], kp: float = 4.0,
                  kr: float = 1.5, max_speed: float = 0.25, name: str = "pos"):
-        super().__init__(plant, name)
-        from dexter_drake.robot import find_model_instance
-
+        super().__init__(plant, joints, name)
         self.targets = list(targets)
-        self.frames = [plant.GetFrameByName(t.frame, find_model_instance(plant, t.instance_suffix))
-                       for t in self.targets]
+        if not self.targets:
+            raise ValueError("φ_pos needs at least one target")
+        self.frames = [t.frame for t in self.targets]
         self.kp, self.kr, self.max_speed = kp, kr, max_speed
         default = [RigidTransform() for _ in self.targets]
         self._reference_port = self.DeclareAbstractInputPort(

@@ -1,10 +1,14 @@
 """The control-basis primitive: a LeafSystem that publishes a (Jacobian, error) pair.
 
-DESIGN.md §1: every controller φ_i is a task (J_i, e_i) over the robot's commanded joints —
+DESIGN.md §1: every controller φ_i is a task (J_i, e_i) over the joints it commands —
 J_i (m_i × n) is the Jacobian of its objective w.r.t. those joints, e_i (m_i) the desired rate of
 the objective. A scalar potential c(q) is the 1 × n task J = ∇c(q)ᵀ, e = ±α‖∇c‖², so that
 J⁺e = ±α∇c is plain gradient ascent (+) or descent (−). The `NullspaceComposer` stacks tasks by
 priority and never special-cases a field.
+
+A primitive is built from a plant, the joints it commands in a stated order (`CommandedJoints`:
+the columns of every J) and the frames it needs; it knows no robot. Dexter is one configuration
+(`dexter_drake.dexter_control`).
 
 Ports: input ``state`` (the plant's [q; v]); outputs ``jacobian`` (abstract, m × n ndarray) and
 ``error`` (abstract, m ndarray). Each primitive keeps a private plant context for its kinematics
@@ -20,7 +24,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
-from dexter_drake.robot import DexterIndices
+from dexter_drake.controllers.joints import CommandedJoints
 
 
 @dataclass(frozen=True)
@@ -41,8 +45,8 @@ def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float
 class Primitive(LeafSystem):
     """Base class: subclasses implement `compute_task(plant_context) -> Task`.
 
-    The controlled joints are Dexter's 16 velocity-commanded joints (left arm j1..j7, right arm
-    j1..j7, head pan, tilt) — the columns of every J.
+    `joints` are the commanded joints (a `CommandedJoints`, or Joint objects or names, 1-DOF
+    revolute or prismatic), in the order of the columns of every J.
 
     `damping` is the singularity-robust damping the composer uses to invert this level
     (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
@@ -51,13 +55,13 @@ class Primitive(LeafSystem):
 
     damping: float = 1e-3
 
-    def __init__(self, plant: MultibodyPlant, name: str):
+    def __init__(self, plant: MultibodyPlant, joints, name: str):
         super().__init__()
         self.set_name(name)
         self.plant = plant
-        self.indices = DexterIndices.from_plant(plant)
+        self.joints = CommandedJoints.of(plant, joints)
         self.plant_context = plant.CreateDefaultContext()
-        self.num_joints = len(self.indices.commanded_v)
+        self.num_joints = len(self.joints)
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         n = self.num_joints
         self.DeclareAbstractOutputPort(
@@ -75,8 +79,8 @@ class Primitive(LeafSystem):
         raise NotImplementedError
 
     def commanded_columns(self, J_full: np.ndarray) -> np.ndarray:
-        """Columns of a plant-velocity Jacobian (… × nv) for the 16 commanded joints."""
-        return J_full[..., self.indices.commanded_v]
+        """Columns of a plant-velocity Jacobian (… × nv) for the commanded joints, in order."""
+        return J_full[..., self.joints.v]
 
     # Evaluation -------------------------------------------------------------------------------
     def task(self, context: Context) -> Task:

@@ -14,23 +14,27 @@ from dexter_drake.controllers.primitive import PotentialField, Task, potential_t
 
 
 class RangeOfMotionController(PotentialField):
-    """φ_rom: a 1 × 16 potential task descending c_rom over the selected commanded joints.
+    """φ_rom: a 1 × n potential task descending c_rom over the commanded joints' limits.
 
-    joints: a boolean mask or index list over the 16 commanded joints (default: the 14 arm joints;
-    the head is left to φ_vc).
+    subset: the commanded joints in the field (Joint objects or names; default all of them; the
+    other columns are zero). Every joint in it needs finite position limits.
     """
 
-    def __init__(self, plant: MultibodyPlant, joints=None, gain: float = 2.0, name: str = "rom"):
-        super().__init__(plant, name)
-        mask = np.zeros(self.num_joints, dtype=bool)
-        mask[np.arange(14) if joints is None else np.asarray(joints)] = True
-        self.mask = mask
+    def __init__(self, plant: MultibodyPlant, joints, subset=None, gain: float = 2.0,
+                 name: str = "rom"):
+        super().__init__(plant, joints, name)
+        self.mask = self.joints.mask(subset)
         self.gain = gain
-        self.q_min = plant.GetPositionLowerLimits()[self.indices.commanded_q][mask]
-        self.q_max = plant.GetPositionUpperLimits()[self.indices.commanded_q][mask]
+        self.q_min = self.joints.lower_limits()[self.mask]
+        self.q_max = self.joints.upper_limits()[self.mask]
+        unlimited = [n for n, lo, hi in zip(np.array(self.joints.names)[self.mask], self.q_min,
+                                            self.q_max, strict=True)
+                     if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo)]
+        if unlimited:
+            raise ValueError(f"φ_rom needs finite joint limits; joint(s) without: {', '.join(unlimited)}")
 
     def compute_task(self, plant_context) -> Task:
-        q = self.plant.GetPositions(plant_context)[self.indices.commanded_q][self.mask]
+        q = self.plant.GetPositions(plant_context)[self.joints.q][self.mask]
         gradient = np.zeros(self.num_joints)
         gradient[self.mask] = rom_gradient(q, self.q_min, self.q_max)
         return potential_task(gradient, self.gain, ascend=False,

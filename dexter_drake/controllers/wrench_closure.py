@@ -3,7 +3,7 @@
 Coelho's and Platt's φ_wc moves the contacts so that the net wrench residual of the contact
 forces on the object goes to zero while a squeeze is applied. Here it reads the plant's contact
 results (hydroelastic contact surfaces and fallback point pairs), sums per hand the force the hand
-applies on the object, and publishes a (J, e) task over Dexter's 16 commanded joints so that it
+applies on the object, and publishes a (J, e) task over the commanded joints so that it
 composes like every other primitive (DESIGN.md §1, §8) and can be superior in φ_cg = φ_R2 ◁ φ_wc
 (Eq. 12) and φ_R3 ◁ φ_wc.
 
@@ -63,9 +63,10 @@ from pydrake.multibody.tree import JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import BasicVector, Context, NumericParameterIndex
 
 from dexter_drake.controllers.primitive import Primitive, Task
-from dexter_drake.robot import find_model_instance
 
-# Hand commands (f1_spread, f1_proximal, f2_proximal, f3_proximal), rad.
+# The hands are BarrettHands (BH8-262, FACTS.md §2): their commands are (f1_spread, f1_proximal,
+# f2_proximal, f3_proximal), rad, and these are its links whose contact normal is the palm's.
+PALM_NORMAL_LINKS = ("palm", "f1_prox_link", "f2_prox_link")
 PADDLE = (0.0, 1.7, 1.7, 1.7)  # fingers curled behind the palm plane, out of the way
 OPEN = (0.0, 0.0, 0.0, 0.0)
 # Commanded past contact: the proximal PD saturates at its 1.5 N·m effort, the squeeze.
@@ -98,15 +99,20 @@ class _HandForces:
 
 
 class WrenchClosure(Primitive):
-    """φ_wc over both hands (palm opposition) or one hand (three fingers), see the module doc."""
+    """φ_wc over both hands (palm opposition) or one hand (three fingers), see the module doc.
 
-    def __init__(self, plant: MultibodyPlant, scene_graph_inspector, object_body: RigidBody,
-                 hands: str = "both", squeeze_target: float = 15.0, k_f: float = 0.001,
+    palms: side ("left"/"right") → the hand's palm-surface frame (z: the palm normal);
+    hand_bodies: side → the hand's bodies (their contacts with `object_body` are the grasp).
+    hands: "both" or one side (a key of both mappings).
+    """
+
+    def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector, object_body: RigidBody,
+                 palms, hand_bodies, hands: str = "both", squeeze_target: float = 15.0, k_f: float = 0.001,
                  k_c: float = 0.0005, k_a: float = 1.0, max_speed: float = 0.05,
                  approach_speed: float = 0.03,
                  residual_bound_N: float = 1.5, residual_bound_Nm: float = 0.6,
                  squeeze_tolerance: float = 0.2, name: str = "wc"):
-        super().__init__(plant, name)
+        super().__init__(plant, joints, name)
         if hands not in ("both", "left", "right"):
             raise ValueError(f"hands must be 'both', 'left' or 'right', got {hands!r}")
         self.sides = ("left", "right") if hands == "both" else (hands,)
@@ -120,9 +126,8 @@ class WrenchClosure(Primitive):
         self._hand_of_body = {}
         self.palms = {}
         for side in self.sides:
-            instance = find_model_instance(plant, f"{side}_hand")
-            self.palms[side] = plant.GetFrameByName("palm_surface", instance)
-            for b in plant.GetBodyIndices(instance):
+            self.palms[side] = palms[side]
+            for b in hand_bodies[side]:
                 self._hand_of_body[b] = side
         self._body_of_geometry: dict = {}
         self._contacts_port = self.DeclareAbstractInputPort(
@@ -181,7 +186,7 @@ class WrenchClosure(Primitive):
         """The contact normal of a hand body, pointing at the object: the palm normal for the palm
         and knuckles, the closing side (+y) of a finger link."""
         body = self.plant.get_body(body_index)
-        if self.bimanual or body.name() in ("palm", "f1_prox_link", "f2_prox_link"):
+        if self.bimanual or body.name() in PALM_NORMAL_LINKS:
             R_WP = self.plant.CalcRelativeRotationMatrix(
                 plant_context, self.plant.world_frame(), self.palms[side])
             return R_WP.matrix()[:, 2].copy()

@@ -31,9 +31,8 @@ from pydrake.systems.analysis import Simulator
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.controllers.law import CG, R1, parse_law
 from dexter_drake.controllers.manipulability import ManipulabilityController
-from dexter_drake.controllers.position import PointTarget, PositionController
-from dexter_drake.controllers.range_of_motion import RangeOfMotionController
 from dexter_drake.controllers.wrench_closure import WrenchClosure
+from dexter_drake.dexter_control import DexterControl
 from dexter_drake.scenario import TABLE_TOP_Z, Scenario
 
 REACH_LAW = str(R1)  # Eq. 9: rom <| kc <| pos <| obs
@@ -79,20 +78,17 @@ def palm_targets(X_WB: RigidTransform, half: np.ndarray) -> list[RigidTransform]
 
 
 def make_primitive(name: str, station, kc_gain: float = KC_GAIN):
-    plant = station.plant
+    dexter = DexterControl(station.plant)
     if name == "kc":
-        return ManipulabilityController(plant, "both", gain=kc_gain)
+        return dexter.kc("both", gain=kc_gain)
     if name == "rom":
-        return RangeOfMotionController(plant)
+        return dexter.rom()
     if name == "pos":
-        return PositionController(plant, [PointTarget("left_hand", "palm_surface", orientation=True),
-                                          PointTarget("right_hand", "palm_surface", orientation=True)])
+        return dexter.pos(dexter.palm_targets())
     if name == "wc":
-        return WrenchClosure(plant, station.scene_graph.model_inspector(), station.box)
+        return dexter.wc(station.scene_graph.model_inspector(), station.box)
     if name == "obs":
-        from dexter_drake.controllers.collision import CollisionAvoidance
-
-        return CollisionAvoidance(plant)
+        return dexter.obs()
     raise KeyError(name)
 
 

@@ -35,10 +35,8 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.conditioning import localizability_3d
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
-from dexter_drake.controllers.gaze import GazeController
 from dexter_drake.controllers.law import R1, parse_law
-from dexter_drake.controllers.localizability import VisualConditioningController
-from dexter_drake.controllers.orientation import OrientationController
+from dexter_drake.dexter_control import DexterControl
 from dexter_drake.experiments.grasp import (
     CLOSE_TIMEOUT,
     REACH_TIMEOUT,
@@ -137,14 +135,14 @@ def inspection_scenario(pattern: str, seed: int) -> Scenario:
 
 def make_primitive(name: str, station):
     """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label."""
-    plant = station.plant
+    dexter = DexterControl(station.plant)
     p_BF = X_BQ.translation()  # the label's centre in the box frame
     if name == "vc":
-        return VisualConditioningController(plant, station.box.body_frame(), p_BF, joints=np.arange(14))
+        return dexter.vc(station.box.body_frame(), p_BF, arms="both")
     if name == "track":
-        return GazeController(plant, station.box.body_frame(), p_BF, cameras=("left_camera",))
+        return dexter.track(station.box.body_frame(), p_BF, cameras=("left_camera",))
     if name == "orient":
-        return OrientationController(plant, plant.GetFrameByName("palm_surface", station.indices.left_hand))
+        return dexter.orient(dexter.hand_frame("left", "palm_surface"))
     return grasp_primitive(name, station)
 
 

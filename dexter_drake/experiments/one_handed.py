@@ -97,30 +97,24 @@ def grasp_pose(X_WO: RigidTransform, height: float = 0.0) -> RigidTransform:
 
 def make_one_handed_primitive(name: str, station):
     """The primitives of this experiment by law name: the left arm's (module docstring)."""
-    from dexter_drake.controllers.collision import CollisionAvoidance
-    from dexter_drake.controllers.localizability import VisualConditioningController
-    from dexter_drake.controllers.manipulability import ManipulabilityController
-    from dexter_drake.controllers.position import PointTarget, PositionController
-    from dexter_drake.controllers.range_of_motion import RangeOfMotionController
-    from dexter_drake.controllers.wrench_closure import WrenchClosure
-    from dexter_drake.robot import find_model_instance
+    from dexter_drake.controllers.position import PointTarget
+    from dexter_drake.dexter_control import DexterControl
 
-    plant = station.plant
+    dexter = DexterControl(station.plant)
     if name == "kc":
-        return ManipulabilityController(plant, "left", gain=KC_GAIN)
+        return dexter.kc("left", gain=KC_GAIN)
     if name == "rom":
-        return RangeOfMotionController(plant, joints=np.arange(7))
+        return dexter.rom("left")
     if name == "pos":
-        return PositionController(plant, [PointTarget("left_hand", "mount", (0.0, 0.0, GRASP_DEPTH),
-                                                      orientation=True)])
+        return dexter.pos([PointTarget(dexter.hand_frame("left", "mount"), (0.0, 0.0, GRASP_DEPTH),
+                                       orientation=True)])
     if name == "wc":
-        return WrenchClosure(plant, station.scene_graph.model_inspector(), station.small_object,
-                             hands="left", residual_bound_N=RESIDUAL_BOUND_N)
+        return dexter.wc(station.scene_graph.model_inspector(), station.small_object,
+                         hands="left", residual_bound_N=RESIDUAL_BOUND_N)
     if name == "obs":
-        return CollisionAvoidance(plant, clearance=OBS_CLEARANCE)
+        return dexter.obs(clearance=OBS_CLEARANCE)
     if name == "vc":
-        frame = plant.GetFrameByName("mount", find_model_instance(plant, "left_hand"))
-        return VisualConditioningController(plant, frame, [0.0, 0.0, GRASP_DEPTH])
+        return dexter.vc(dexter.hand_frame("left", "mount"), [0.0, 0.0, GRASP_DEPTH])
     raise KeyError(name)
 
 
