@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+import math
 import os
 import signal
 import sys
 from pathlib import Path
 
 from dexter_drake.controllers.law import LawError
+from dexter_drake.reach import ReachError
+from dexter_drake.robot_models import RobotModelError
 from dexter_drake.scenario import Scenario, ScenarioError, load_scenario
 from dexter_drake.station import ModelError
 
@@ -324,6 +328,100 @@ def cmd_fig6(args) -> None:
         print(f"wrote {path}")
 
 
+def _floats(text: str, what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CommandError(f"{what} must be comma-separated numbers, got '{text}'") from None
+    if not all(math.isfinite(v) for v in values):
+        raise CommandError(f"{what} must be finite numbers, got '{text}'")
+    return values
+
+
+def _reach_tasks(specs: list[str]):
+    from dexter_drake.reach import ReachTask
+
+    tasks = []
+    for spec in specs:
+        frame, sep, xyz = spec.rpartition("=")
+        if not sep or not frame:
+            raise CommandError(f"--task must be FRAME=X,Y,Z, got '{spec}'")
+        target = _floats(xyz, f"--task {frame}")
+        if len(target) != 3:
+            raise CommandError(f"--task {frame} needs three coordinates X,Y,Z, got {len(target)}")
+        if frame in [t.frame for t in tasks]:
+            raise CommandError(f"--task {frame} is given twice")
+        tasks.append(ReachTask(frame, tuple(target)))
+    return tasks
+
+
+def _packages(specs: list[str]) -> dict[str, Path]:
+    packages = {}
+    for spec in specs:
+        name, sep, directory = spec.partition("=")
+        if not sep or not name or not directory:
+            raise CommandError(f"--package must be NAME=DIR, got '{spec}'")
+        packages[name] = Path(directory)
+    return packages
+
+
+def cmd_reach(args) -> None:
+    from pydrake.geometry import SceneGraph
+
+    from dexter_drake.reach import ReachConfig, build_reach, run_reach
+    from dexter_drake.robot_models import load_robot
+
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        raise CommandError(f"--duration must be positive, got {args.duration}")
+    tasks = _reach_tasks(args.task)
+    joints = [j.strip() for j in args.joints.split(",")] if args.joints else None
+    q0 = _floats(args.q0, "--q0") if args.q0 else None
+    packages = _packages(args.package)
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.ERROR)  # the URDF parser's warnings (unused tags, .dae meshes)
+    try:
+        def build(meshcat=None):
+            robot = load_robot(args.model, packages, SceneGraph())
+            return build_reach(robot, tasks, law=args.law, joints=joints, q0=q0,
+                               config=ReachConfig(duration=args.duration), meshcat=meshcat)
+
+        reach = build()  # every input checked before anything starts or is written
+        meshcat = None
+        if args.out:
+            from dexter_drake.playback import start_meshcat
+
+            meshcat = start_meshcat()
+            reach = build(meshcat)
+    finally:
+        drake_log.setLevel(level)
+    data = run_reach(reach, record=meshcat is not None)
+    data["model"] = args.model
+    if args.out:
+        from dexter_drake.figures import reach_figure, save_atomically
+        from dexter_drake.playback import Recorder
+
+        out = _output_dir(args.out)
+        written = [_write_json_atomically(data, out / "reach.json"),
+                   Recorder(meshcat, reach.visualizer).save(out / "playback.html"),
+                   save_atomically(reach_figure(data), out / "reach.png")]
+    if args.json:
+        print(json.dumps({k: v for k, v in data.items()
+                          if k not in ("ticks", "tolerance_m")}, allow_nan=False))
+        return
+    print(f"reach on {data['model']}: law {data['law']}, {len(data['joints'])} joints "
+          f"({', '.join(data['joints'])}), {args.duration:g} s at {1e3 * reach.config.period:g} ms")
+    for task in data["tasks"]:
+        print(f"  {task['frame']}: target {task['target']}, final error {1e3 * task['error_m']:.4f} mm")
+    print(f"  {'converged' if data['converged'] else 'NOT converged'} (tolerance "
+          f"{1e3 * data['tolerance_m']:g} mm); mean kappa_m {data['mom'][0]:.4f} -> {data['mom'][-1]:.4f}; "
+          f"c_rom {data['c_rom'][0]:.3f} -> {data['c_rom'][-1]:.3f}")
+    print(f"  min joint-limit margin {data['min_limit_margin_rad']:.3f} rad; "
+          f"{data['us_per_tick']:.0f} us per control tick")
+    for path in written if args.out else []:
+        print(f"wrote {path}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -386,6 +484,22 @@ def build_parser() -> argparse.ArgumentParser:
     f6.add_argument("--json", action="store_true", help="print the report as JSON")
     f6.add_argument("--out", metavar="DIR", help="folder for fig6.png and fig6.json")
     f6.set_defaults(func=cmd_fig6)
+    reach = sub.add_parser("reach", help="run a control law on any robot model (URDF/SDFormat): "
+                           "task frames to targets, kinematic closed loop")
+    reach.add_argument("--model", required=True, metavar="FILE", help="URDF, SDFormat or MJCF file")
+    reach.add_argument("--package", action="append", default=[], metavar="NAME=DIR",
+                       help="a package:// name and its directory (repeatable)")
+    reach.add_argument("--task", action="append", required=True, metavar="FRAME=X,Y,Z",
+                       help="drive FRAME's origin to (X,Y,Z) in the world, m (repeatable)")
+    reach.add_argument("--law", default="rom <| kc <| pos", help='control law (default "rom <| kc <| pos")')
+    reach.add_argument("--joints", metavar="J1,J2,...",
+                       help="commanded joints (default: every joint from the root to the task frames)")
+    reach.add_argument("--q0", metavar="V1,V2,...", help="initial positions of the commanded joints "
+                       "(default: the middle of each joint's range)")
+    reach.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
+    reach.add_argument("--json", action="store_true", help="print the result as one JSON document")
+    reach.add_argument("--out", metavar="DIR", help="write reach.json, playback.html and reach.png")
+    reach.set_defaults(func=cmd_reach)
     return parser
 
 
@@ -396,7 +510,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         args.func(args)
-    except (CommandError, ScenarioError, ModelError, LawError) as e:
+    except (CommandError, ScenarioError, ModelError, LawError, ReachError, RobotModelError) as e:
         print(f"dexter-drake {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return 0

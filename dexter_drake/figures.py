@@ -198,3 +198,23 @@ def fig6_figure(data: dict):
     figure.suptitle("Fig. 6: measure of localizability under phi_R3 <| phi_wc", fontsize=10)
     figure.tight_layout()
     return figure
+
+
+def reach_figure(data: dict):
+    """`dexter-drake reach`: κ_m of the task frames, c_rom and each task's error against time."""
+    t = np.array(data["t"])
+    figure, axes = plt.subplots(3, 1, figsize=(6.4, 6.4), sharex=True)
+    axes[0].plot(t, data["mom"], color="tab:blue")
+    axes[0].set_ylabel("mean κ_m")
+    axes[1].plot(t, data["c_rom"], color="tab:green")
+    axes[1].set_ylabel("c_rom")
+    for task in data["tasks"]:
+        axes[2].semilogy(t, np.maximum(task["errors_m"], 1e-9), label=task["frame"])
+    axes[2].axhline(data["tolerance_m"], color="grey", lw=0.8, ls="--", label="tolerance")
+    axes[2].set_ylabel("position error (m)")
+    axes[2].set_xlabel("t (s)")
+    axes[2].legend(loc="upper right", fontsize=8)
+    axes[0].set_title(f"{data['model']}: {data['law']}"
+                      f" — {'converged' if data['converged'] else 'not converged'}")
+    figure.tight_layout()
+    return figure

@@ -100,15 +100,29 @@ def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primit
 
 
 def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitive],
-            v_max=None, name: str | None = None) -> NullspaceComposer:
-    """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name)."""
+            v_max=None, name: str | None = None, joint_limits=None) -> NullspaceComposer:
+    """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
+
+    joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
+    (a `JointLimitedComposer`; the caller connects its ``positions`` input). Every primitive
+    must command the same joints in the same order.
+    """
     missing = [n for n in law.names if n not in primitives]
     if missing:
         raise LawError(f"law '{law}' needs controller(s) {missing} that were not built")
     order = law.priority_order
-    composer = NullspaceComposer(primitives[order[0]].num_joints, len(order), v_max=v_max,
-                                 damping=[primitives[n].damping for n in order],
-                                 level_names=list(order))
+    first = primitives[order[0]].joints
+    for n in order[1:]:
+        if [j.index() for j in primitives[n].joints.joints] != [j.index() for j in first.joints]:
+            raise LawError(f"law '{law}': '{n}' commands joints {primitives[n].joints.names}, "
+                           f"'{order[0]}' commands {first.names}")
+    kwargs = dict(v_max=v_max, damping=[primitives[n].damping for n in order], level_names=list(order))
+    if joint_limits is None:
+        composer = NullspaceComposer(len(first), len(order), **kwargs)
+    else:
+        from dexter_drake.controllers.joint_limits import JointLimitedComposer
+
+        composer = JointLimitedComposer(len(first), len(order), *joint_limits, **kwargs)
     composer.set_name(name or f"composer[{law}]")
     builder.AddSystem(composer)
     for k, n in enumerate(order):

@@ -1,0 +1,216 @@
+"""Load any robot model (URDF, SDFormat, MJCF) into a plant for the control basis.
+
+`load_robot(path, packages)` parses the file with Drake's `Parser` and a package map, welds the
+model's root link to the world (an arm user does not mean a floating base; a model that already
+welds or joints itself to the world, like the UR5's URDF, is left as it is) and finalizes the
+plant. Mesh geometry in formats Drake cannot use (Collada .dae, and .stl, for which Drake cannot
+build the convex hull a collision shape needs) is dropped before parsing: kinematics never depends
+on meshes, φ_obs sees only the collision shapes that remain, and a playback draws every body as
+a stick figure (a sphere at each link origin, a rod to each child joint) where its visuals were
+dropped.
+
+The `example-robot-data` PyPI package (the optional extra ``[robots]``) ships the Franka Panda,
+the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/bench_reach.py``:
+`example_robot(name)` gives the path, the package map and the end frames of each.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Cylinder, SceneGraph, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+
+USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")
+SKELETON_RADIUS = 0.02  # m
+SKELETON_COLOR = np.array([0.55, 0.6, 0.68, 1.0])
+
+
+class RobotModelError(ValueError):
+    """A model file that is missing or does not parse into a robot we can command."""
+
+
+@dataclass(frozen=True)
+class ExampleRobot:
+    """A model of the example-robot-data package: file, end frames, commanded-joint prefix."""
+
+    relative_path: str  # under share/example-robot-data
+    end_frames: tuple[str, ...]
+    description: str
+
+
+EXAMPLE_ROBOTS = {
+    "panda": ExampleRobot("robots/panda_description/urdf/panda.urdf", ("panda_hand_tcp",),
+                          "Franka Emika Panda, 7 arm joints (+2 fingers)"),
+    "ur5": ExampleRobot("robots/ur_description/urdf/ur5_robot.urdf", ("tool0",),
+                        "Universal Robots UR5, 6 joints"),
+    "baxter": ExampleRobot("robots/baxter_description/urdf/baxter.urdf",
+                           ("left_gripper", "right_gripper"),
+                           "Rethink Baxter, two 7-joint arms (+ head pan, grippers)"),
+}
+EXAMPLE_ROBOT_DATA_PACKAGE = "example-robot-data"
+
+
+def example_robot_data_dir() -> Path | None:
+    """``share/example-robot-data`` of the installed example-robot-data wheel, or None."""
+    try:
+        files = importlib.metadata.files("example-robot-data") or []
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    for f in files:
+        parts = Path(str(f)).parts
+        if "example-robot-data" in parts and parts[parts.index("example-robot-data") - 1] == "share":
+            root = Path(f.locate()).resolve()
+            while root.name != "example-robot-data":
+                root = root.parent
+            return root
+    return None
+
+
+def example_robot(name: str) -> tuple[Path, dict[str, Path], ExampleRobot]:
+    """(model path, package map, description) of example-robot-data's `name` (panda, ur5, baxter)."""
+    if name not in EXAMPLE_ROBOTS:
+        raise RobotModelError(f"unknown example robot '{name}' (known: {', '.join(EXAMPLE_ROBOTS)})")
+    root = example_robot_data_dir()
+    if root is None:
+        raise RobotModelError("example-robot-data is not installed (pip install -e \".[robots]\")")
+    robot = EXAMPLE_ROBOTS[name]
+    return root / robot.relative_path, {EXAMPLE_ROBOT_DATA_PACKAGE: root}, robot
+
+
+@dataclass
+class LoadedRobot:
+    """A finalized plant holding one robot model, welded to the world."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph | None
+    model: ModelInstanceIndex
+    path: Path
+    dropped_meshes: int = 0  # visual/collision meshes Drake cannot use, dropped on loading
+    skeleton_bodies: list[str] = field(default_factory=list)
+
+    def frame_names(self) -> list[str]:
+        """The model's link (body) frames, the frames a task names."""
+        return [self.plant.get_body(b).name() for b in self.plant.GetBodyIndices(self.model)]
+
+    def joint_names(self) -> list[str]:
+        return [self.plant.get_joint(j).name() for j in self.plant.GetJointIndices(self.model)
+                if self.plant.get_joint(j).num_velocities() == 1]
+
+
+def _usable_mesh(filename: str) -> bool:
+    return Path(filename.split("?")[0]).suffix.lower() in USABLE_MESH_SUFFIXES
+
+
+def strip_unusable_meshes(text: str, base_dir: Path) -> tuple[str, int, set[str]]:
+    """The URDF/SDFormat text without the visual/collision elements whose mesh Drake cannot use.
+
+    Relative mesh filenames that remain are made absolute (the text is parsed from a string).
+    Returns (text, number dropped, names of links that lost a visual).
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as e:
+        raise RobotModelError(f"not XML: {e}") from None
+    dropped, bare = 0, set()
+    for link in root.iter("link"):
+        for role in ("visual", "collision"):
+            for element in list(link.findall(role)):
+                mesh = element.find(".//mesh")
+                uri = None if mesh is None else (mesh.get("filename") or mesh.findtext("uri"))
+                if uri is None:
+                    continue
+                if not _usable_mesh(uri):
+                    link.remove(element)
+                    dropped += 1
+                    if role == "visual":
+                        bare.add(link.get("name"))
+                elif "://" not in uri and not uri.startswith("/"):
+                    absolute = str((base_dir / uri).resolve())
+                    if mesh.get("filename") is not None:
+                        mesh.set("filename", absolute)
+                    else:
+                        mesh.find("uri").text = absolute
+    return ET.tostring(root, encoding="unicode"), dropped, bare
+
+
+def _weld_roots(plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
+    """Weld each body of `model` that no joint moves (a free root) to the world."""
+    children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
+    roots = [b for b in plant.GetBodyIndices(model) if b not in children]
+    if len(roots) > 1:
+        names = ", ".join(plant.get_body(b).name() for b in roots)
+        raise RobotModelError(f"the model has {len(roots)} unconnected root links ({names})")
+    for b in roots:
+        plant.WeldFrames(plant.world_frame(), plant.get_body(b).body_frame())
+
+
+def _add_skeleton(plant: MultibodyPlant, model: ModelInstanceIndex, bare: set[str]) -> list[str]:
+    """Illustration shapes for links without visuals: a sphere at each origin, a rod to children."""
+    drawn = []
+    for j in plant.GetJointIndices(model):
+        joint = plant.get_joint(j)
+        parent = joint.parent_body()
+        if parent.name() not in bare or parent.index() == plant.world_body().index():
+            continue
+        # The child joint's origin in the parent body: X_PF of the joint's parent frame.
+        p_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+        length = float(np.linalg.norm(p_PF))
+        if length > 1e-4:
+            z = p_PF / length
+            R = RotationMatrix.MakeFromOneVector(z, 2)
+            plant.RegisterVisualGeometry(parent, RigidTransform(R, p_PF / 2),
+                                         Cylinder(0.6 * SKELETON_RADIUS, length),
+                                         f"skeleton_rod_{joint.name()}", SKELETON_COLOR)
+    for b in plant.GetBodyIndices(model):
+        body = plant.get_body(b)
+        if body.name() in bare:
+            plant.RegisterVisualGeometry(body, RigidTransform(), Sphere(SKELETON_RADIUS),
+                                         f"skeleton_{body.name()}", SKELETON_COLOR)
+            drawn.append(body.name())
+    return drawn
+
+
+def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: SceneGraph | None = None,
+               time_step: float = 0.0) -> LoadedRobot:
+    """Parse the model at `path` into a new finalized plant, its root welded to the world.
+
+    packages: package name → directory for ``package://`` URIs. scene_graph: register the plant's
+    geometry there (for φ_obs and Meshcat); without it the plant is kinematics only. Raises
+    RobotModelError (one line) for a missing or unparsable file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise RobotModelError(f"model file not found: {path}")
+    plant = MultibodyPlant(time_step)
+    if scene_graph is not None:
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
+    parser = Parser(plant)
+    for name, directory in (packages or {}).items():
+        if not Path(directory).is_dir():
+            raise RobotModelError(f"package '{name}': no directory {directory}")
+        parser.package_map().Add(name, str(directory))
+    suffix = path.suffix.lower().lstrip(".")
+    dropped, bare = 0, set()
+    try:
+        if suffix in ("urdf", "sdf", "xml"):
+            text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent)
+            models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
+        else:
+            models = parser.AddModels(str(path))
+    except (RuntimeError, UnicodeDecodeError) as e:
+        raise RobotModelError(f"cannot parse {path.name}: {str(e).splitlines()[0]}") from None
+    if len(models) != 1:
+        raise RobotModelError(f"{path.name} holds {len(models)} models; expected one robot")
+    model = models[0]
+    _weld_roots(plant, model)
+    skeleton = _add_skeleton(plant, model, bare) if scene_graph is not None else []
+    plant.Finalize()
+    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton)
