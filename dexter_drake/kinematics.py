@@ -1,4 +1,4 @@
-"""Jacobians and closed-form kinematic Hessians of revolute chains on a Drake ``MultibodyPlant``.
+"""Jacobians and closed-form kinematic Hessians of serial chains on a Drake ``MultibodyPlant``.
 
 The controllers need, at every tick, the Jacobian J of a frame (or point) w.r.t. the joints they
 control and its derivative ∂J/∂q for the gradient of the measure of manipulability
@@ -9,14 +9,17 @@ Conventions (Drake's):
 
 - A spatial Jacobian is 6 × n, **angular rows first**: V_AP = [ω_AE; v_AP] = J_AP · v, measured in
   frame A and expressed in A (A = the world W unless given).
-- The controlled chain is a list of revolute joints in root-to-tip order; its columns are picked
+- The controlled chain is a list of revolute or prismatic joints in root-to-tip order; its columns are picked
   out of the plant's full kV Jacobian by velocity index, so the chain may live in a larger plant
   (two arms, a head, hands).
 - The Hessian is an array H of shape (n, 6, n) with ``H[i] = ∂J/∂q_i`` (so ``H[i, :, j]`` is
   ∂J_j/∂q_i). It is symmetric in the sense ``H[i, :, j] == H[j, :, i]`` only for the linear rows.
 
-Assumption: for a revolute joint q̇ = v (one angle, one rate), so the kV Jacobian is the kQdot
-Jacobian and ∂J/∂q is a derivative w.r.t. the joint angles. The constructor checks this.
+Assumption: for a revolute or prismatic joint q̇ = v (one coordinate, one rate), so the kV
+Jacobian is the kQdot Jacobian and ∂J/∂q is a derivative w.r.t. the joint coordinates. The
+constructor checks this. A prismatic joint's column is [0; a] (a its unit axis): the Hessian's two
+cases below hold for it unchanged (ω_i = 0 where i is prismatic: it moves nothing's direction,
+and translates P and every outboard axis point alike).
 """
 
 from __future__ import annotations
@@ -56,9 +59,9 @@ def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:
         ∂J_j/∂q_i = [0         ; ω_j × v_i]    for i > j  (joint i moves only P, at rate v_i).
 
     Returns H of shape (n, 6, n) with H[i] = ∂J/∂q_i, in the units of J per radian (the angular
-    rows in 1/rad, the linear rows in m/rad²). Pitfall: valid only if the columns are in
-    root-to-tip order along one chain to P and the measured-in frame A does not move with these
-    joints; ``ChainKinematics`` checks both. Vectorized: ~10 µs for n = 7.
+    rows in 1/rad, the linear rows in m/rad²; per metre for prismatic joints). Pitfall: valid
+    only if the columns are in root-to-tip order along one chain to P and the measured-in
+    frame A does not move with these joints; ``ChainKinematics`` checks both. Vectorized: ~10 µs for n = 7.
     """
     n = J.shape[1]
     S = (_SKEW @ J[:3]).T.reshape(n, 3, 3)  # S[i] = [ω_i]×
@@ -92,7 +95,7 @@ def inboard_joints(plant: MultibodyPlant, frame: Frame) -> list[Joint]:
 
 
 class ChainKinematics:
-    """Pose, Jacobian and Hessian of a point P fixed in frame E w.r.t. a chain of revolute joints.
+    """Pose, Jacobian and Hessian of a point P fixed in frame E w.r.t. a chain of 1-DOF joints.
 
     ``joints`` are the controlled joints, root to tip, all inboard of E (the chain may be part of
     a larger plant; other joints are held and their columns dropped). P is at p_EP in E (default
@@ -100,7 +103,8 @@ class ChainKinematics:
     move with these joints. Every method reads a plant ``context`` whose positions the caller set
     (keep a private scratch context, never the diagram's); none writes into it.
 
-    Raises ValueError if a joint is not revolute (the Hessian assumes q̇ = v, one angle per joint),
+    Raises ValueError if a joint is not revolute or prismatic (the Hessian assumes q̇ = v, one
+    coordinate per joint),
     is not inboard of E, is out of root-to-tip order, or moves frame A.
     """
 
@@ -118,10 +122,10 @@ class ChainKinematics:
         self.p_EP = np.zeros(3) if p_EP is None else np.asarray(p_EP, dtype=float).reshape(3)
         self.joints = tuple(joints)
         for joint in self.joints:
-            if joint.type_name() != "revolute":
+            if joint.type_name() not in ("revolute", "prismatic"):
                 raise ValueError(
-                    f"joint '{joint.name()}' is {joint.type_name()}, not revolute: the closed-form"
-                    " Hessian needs one angle per joint with q̇ = v"
+                    f"joint '{joint.name()}' is {joint.type_name()}, not revolute or prismatic: the"
+                    " closed-form Hessian needs one coordinate per joint with q̇ = v"
                 )
         path = [joint.index() for joint in inboard_joints(plant, frame_E)]
         chain = [joint.index() for joint in self.joints]

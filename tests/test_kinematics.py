@@ -7,12 +7,14 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
+    BallRpyJoint,
     FixedOffsetFrame,
     PrismaticJoint,
     SpatialInertia,
 )
 
 from dexter_drake import dh
+from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.dh_plant import add_dh_chain
 from dexter_drake.kinematics import ChainKinematics, relative_jacobian, revolute_chain_hessian
 
@@ -241,12 +243,38 @@ def test_rejects_chains_the_hessian_cannot_handle(one_arm):
     with pytest.raises(ValueError, match="wam_joint1"):
         ChainKinematics(plant, flange, chain.joints, frame_A=chain.bodies[0].body_frame())
 
-    slider_plant = MultibodyPlant(0.0)
-    carriage = slider_plant.AddRigidBody("carriage", SpatialInertia.SolidSphereWithMass(1.0, 0.1))
-    slider = slider_plant.AddJoint(
-        PrismaticJoint("slider", slider_plant.world_frame(), carriage.body_frame(), [1.0, 0, 0])
+    ball_plant = MultibodyPlant(0.0)
+    ball_body = ball_plant.AddRigidBody("ball", SpatialInertia.SolidSphereWithMass(1.0, 0.1))
+    ball = ball_plant.AddJoint(BallRpyJoint("ball", ball_plant.world_frame(), ball_body.body_frame()))
+    arm = add_dh_chain(ball_plant, dh.WAM_DH, ball_body.body_frame(), "wam")
+    ball_plant.Finalize()
+    with pytest.raises(ValueError, match="'ball' is ball_rpy, not revolute or prismatic"):
+        ChainKinematics(ball_plant, arm.flange_frame, (ball, *arm.joints))
+
+
+def test_prismatic_joints_hessian_and_manipulability_gradient_match_differences():
+    """A WAM on a slider (prismatic, then 7 revolute) with a prismatic joint mid-chain too: the
+    closed-form Hessian and ∂κ_m/∂q hold for prismatic columns [0; a] (kinematics.py)."""
+    plant = MultibodyPlant(0.0)
+    carriage = plant.AddRigidBody("carriage", SpatialInertia.SolidSphereWithMass(1.0, 0.1))
+    slider = plant.AddJoint(
+        PrismaticJoint("slider", plant.world_frame(), carriage.body_frame(), [1.0, 0.6, 0.0])
     )
-    arm = add_dh_chain(slider_plant, dh.WAM_DH, carriage.body_frame(), "wam")
-    slider_plant.Finalize()
-    with pytest.raises(ValueError, match="'slider' is prismatic"):
-        ChainKinematics(slider_plant, arm.flange_frame, (slider, *arm.joints))
+    arm = add_dh_chain(plant, dh.WAM_DH, carriage.body_frame(), "wam")
+    tool = plant.AddRigidBody("tool", arm.flange_frame.body().model_instance(),
+                              SpatialInertia.SolidSphereWithMass(0.1, 0.01))
+    extend = plant.AddJoint(
+        PrismaticJoint("extend", arm.flange_frame, tool.body_frame(), [0.3, 0.0, 1.0])
+    )
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    kin = ChainKinematics(plant, tool.body_frame(), (slider, *arm.joints, extend), p_EP=P_FLANGE_GRASP)
+    rng = np.random.default_rng(11)
+    for q in random_configurations(10, seed=12):
+        plant.SetPositions(context, np.concatenate([[rng.uniform(-0.5, 0.5)], q, [rng.uniform(0, 0.2)]]))
+        assert_hessian_matches_differences(kin, plant, context)
+        J = kin.jacobian(context)
+        grad = manipulability_gradient_from_jacobian(J)
+        grad_fd = central_difference(lambda: manipulability(kin.jacobian(context)), plant, context,
+                                     kin.joints)
+        assert np.linalg.norm(grad - grad_fd) <= 1e-6 * np.linalg.norm(grad)
