@@ -496,7 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="commanded joints (default: every joint from the root to the task frames)")
     reach.add_argument("--q0", metavar="V1,V2,...", help="initial positions of the commanded joints "
                        "(default: the middle of each joint's range)")
-    reach.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
+    reach.add_argument("--duration", type=float, default=6.0, help="seconds (default 6)")
     reach.add_argument("--json", action="store_true", help="print the result as one JSON document")
     reach.add_argument("--out", metavar="DIR", help="write reach.json, playback.html and reach.png")
     reach.set_defaults(func=cmd_reach)

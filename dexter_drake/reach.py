@@ -61,11 +61,16 @@ class ReachError(ValueError):
 class ReachConfig:
     """Gains and timing of a reach (SI units)."""
 
-    duration: float = 5.0  # s
+    duration: float = 6.0  # s
     period: float = 0.01  # s, control period = Euler step
     tolerance_m: float = 1e-3  # a task is converged below this final error
     kp: float = 4.0  # 1/s, φ_pos position gain
-    max_speed: float = 0.25  # m/s, φ_pos speed cap per frame
+    max_speed: float = 0.5  # m/s, φ_pos speed cap per frame
+    # φ_pos's singularity-robust damping (relative, `prioritized_solve`): singular values below
+    # pos_damping·‖J‖_F are damped. Dexter's 1e-3 lets an outstretched arm reaching for an
+    # unreachable target command ~100× its velocity limit along the singular direction, and the
+    # saturation that keeps the command's direction then slows every other direction alike.
+    pos_damping: float = 0.05
     kc_gain: float = 5.0  # φ_kc: q̇ = α ∇κ_m in its level
     rom_gain: float = 2.0  # φ_rom
 
@@ -206,8 +211,10 @@ def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, fram
         raise ReachError(f"law controller {UNSUPPORTED[name]}")
     try:
         if name == "pos":
-            return PositionController(plant, joints, [PointTarget(f) for f in frames],
-                                      kp=config.kp, max_speed=config.max_speed)
+            pos = PositionController(plant, joints, [PointTarget(f) for f in frames],
+                                     kp=config.kp, max_speed=config.max_speed)
+            pos.damping = config.pos_damping
+            return pos
         if name == "kc":
             return ManipulabilityController(plant, joints, frames, gain=config.kc_gain)
         if name == "rom":
@@ -332,7 +339,7 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
     (every final error below the tolerance, no NaN), t (s), mom (mean κ_m of the task frames per
     sample), c_rom, min_limit_margin_rad (the smallest distance of any commanded joint to a limit
     over the run; metres for a prismatic joint), us_per_tick (wall time of the closed loop per
-    control period, µs), ticks, tolerance_m.
+    control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m.
     """
     config = reach.config
     context = reach.diagram.CreateDefaultContext()
@@ -362,6 +369,7 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
         "c_rom": measures["c_rom"],
         "min_limit_margin_rad": measures["min_limit_margin"],
         "us_per_tick": 1e6 * wall / ticks,
+        "q_final": [float(x) for x in q[:, -1]],
         "ticks": ticks,
         "tolerance_m": config.tolerance_m,
     }

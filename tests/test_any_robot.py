@@ -1,0 +1,229 @@
+"""The control basis on robot models nobody here wrote: Franka Panda, UR5 and Baxter (issue 9 §5).
+
+Needs the optional extra ``[robots]`` (example-robot-data); skipped cleanly without it. All runs are
+kinematic (`dexter_drake.reach`: Euler-integrated joint velocities at T = 10 ms), a few seconds.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from pydrake.geometry import SceneGraph
+from pydrake.systems.analysis import Simulator
+
+from dexter_drake.cli import main
+from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
+from dexter_drake.controllers import CommandedJoints, ManipulabilityController
+from dexter_drake.kinematics import ChainKinematics
+from dexter_drake.reach import ReachConfig, ReachTask, build_reach, default_joints, run_reach
+from dexter_drake.robot_models import example_robot, example_robot_data_dir, load_robot
+
+pytestmark = pytest.mark.skipif(example_robot_data_dir() is None,
+                                reason="example-robot-data not installed (pip install -e '.[robots]')")
+
+ROBOTS = ("panda", "ur5", "baxter")
+
+
+def load(name: str, geometry: bool = False):
+    path, packages, info = example_robot(name)
+    return load_robot(path, packages, SceneGraph() if geometry else None), info
+
+
+@pytest.fixture(scope="module")
+def kinematic():
+    """One geometry-free plant per robot (for differences and forward kinematics)."""
+    return {name: load(name) for name in ROBOTS}
+
+
+def middle_configurations(joints: CommandedJoints, count: int, seed: int, fraction: float = 0.6):
+    """Uniform samples in the middle `fraction` of each joint's range."""
+    lo, hi = joints.lower_limits(), joints.upper_limits()
+    mid, half = (lo + hi) / 2, fraction * (hi - lo) / 2
+    return np.random.default_rng(seed).uniform(mid - half, mid + half, (count, len(joints)))
+
+
+def setup(robot, info):
+    plant = robot.plant
+    frames = [plant.GetFrameByName(f, robot.model) for f in info.end_frames]
+    return plant, frames, CommandedJoints.of(plant, default_joints(plant, frames))
+
+
+def reachable_tasks(robot, info, seed: int) -> list[ReachTask]:
+    """Targets: the end frames' positions at a random configuration in the middle 60 %."""
+    plant, frames, joints = setup(robot, info)
+    context = plant.CreateDefaultContext()
+    q = plant.GetPositions(context)
+    q[joints.q] = middle_configurations(joints, 1, seed)[0]
+    plant.SetPositions(context, q)
+    return [ReachTask(f.name(), tuple(f.CalcPoseInWorld(context).translation())) for f in frames]
+
+
+def central_difference(f, plant, context, positions, h=1e-6):
+    q0 = plant.GetPositions(context).copy()
+    out = []
+    for k in positions:
+        q = q0.copy()
+        q[k] += h
+        plant.SetPositions(context, q)
+        f_plus = f()
+        q[k] -= 2 * h
+        plant.SetPositions(context, q)
+        out.append((f_plus - f()) / (2 * h))
+    plant.SetPositions(context, q0)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_hessian_and_manipulability_gradient_match_central_differences(kinematic, name):
+    """Per end frame: ∂J/∂q and ∇κ_m in closed form vs central differences of Drake's J, ≤ 1e-6
+    relative; and φ_kc's task row (the mean over Baxter's two grippers) vs differences of its value."""
+    robot, info = kinematic[name]
+    plant, frames, joints = setup(robot, info)
+    context = plant.CreateDefaultContext()
+    kc = ManipulabilityController(plant, joints, frames, gain=1.0)
+    for q_c in middle_configurations(joints, 4, seed=3):
+        q = plant.GetPositions(context)
+        q[joints.q] = q_c
+        plant.SetPositions(context, q)
+        for frame in frames:
+            chain, _ = joints.chain_to(frame)
+            kin = ChainKinematics(plant, frame, chain)
+            positions = [j.position_start() for j in chain]
+            H = kin.hessian(context)
+            H_fd = central_difference(lambda kin=kin: kin.jacobian(context), plant, context, positions)
+            assert np.linalg.norm(H - H_fd) <= 1e-6 * np.linalg.norm(H)
+            g = manipulability_gradient_from_jacobian(kin.jacobian(context))
+            g_fd = central_difference(lambda kin=kin: manipulability(kin.jacobian(context)), plant,
+                                      context, positions)
+            assert np.linalg.norm(g - g_fd) <= 1e-6 * np.linalg.norm(g)
+        gradient = kc.compute_task(context).jacobian[0]
+        mean_fd = central_difference(lambda: np.mean(kc.frame_manipulability(context)), plant,
+                                     context, joints.q)
+        assert np.linalg.norm(gradient - mean_fd) <= 1e-6 * np.linalg.norm(gradient)
+
+
+def step_and_check_priority(reach) -> tuple[int, int, float]:
+    """Run tick by tick; at each tick where φ_pos has full rank and nothing saturates or is
+    clamped, ‖J q̇ − e‖ / ‖e‖ of φ_pos. Returns (ticks checked, ticks, worst relative residual)."""
+    context = reach.diagram.CreateDefaultContext()
+    simulator = Simulator(reach.diagram, context)
+    pos, composer = reach.primitives["pos"], reach.composer
+    T, ticks = reach.config.period, int(round(reach.config.duration / reach.config.period))
+    checked, worst = 0, 0.0
+    for k in range(ticks):
+        simulator.AdvanceTo(k * T)
+        J = pos.GetOutputPort("jacobian").Eval(pos.GetMyContextFromRoot(context))
+        e = pos.GetOutputPort("error").Eval(pos.GetMyContextFromRoot(context))
+        sub = composer.GetMyContextFromRoot(context)
+        v = composer.GetOutputPort("velocity").Eval(sub)
+        result = composer.GetOutputPort("diagnostics").Eval(sub)
+        clamped = composer.GetOutputPort("clamped").Eval(sub)
+        if result.ranks[0] == J.shape[0] and result.saturation == 1.0 and not clamped.any():
+            checked += 1
+            worst = max(worst, float(np.linalg.norm(J @ v - e) / np.linalg.norm(e)))
+    return checked, ticks, worst
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_strict_priority_on_every_model(kinematic, name):
+    """Under rom ◁ kc ◁ pos, J q̇ = e of φ_pos to 1e-9 at every full-rank unsaturated tick; the
+    errors follow pos alone's course to the Euler integrator's O(T) (< 0.5 mm at T = 10 ms, and
+    about half that at 5 ms on the Panda); κ_m ends higher on the redundant arms (Panda, Baxter)."""
+    tasks = reachable_tasks(*kinematic[name], seed=5)
+    config = ReachConfig(duration=4.0)
+    law = build_reach(load(name)[0], tasks, "rom <| kc <| pos", config=config)
+    checked, ticks, worst = step_and_check_priority(law)
+    assert checked >= 0.9 * ticks
+    assert worst <= 1e-9
+    with_law = run_reach(build_reach(load(name)[0], tasks, "rom <| kc <| pos", config=config))
+    alone = run_reach(build_reach(load(name)[0], tasks, "pos", config=config))
+    for a, b in zip(with_law["tasks"], alone["tasks"], strict=True):
+        assert np.max(np.abs(np.subtract(a["errors_m"], b["errors_m"]))) < 5e-4
+        assert a["error_m"] < 1e-3 and b["error_m"] < 1e-3
+    if name in ("panda", "baxter"):
+        assert with_law["mom"][-1] > alone["mom"][-1]
+    if name == "panda":
+        def course_difference(period):
+            runs = [run_reach(build_reach(load(name)[0], tasks, law,
+                                          config=ReachConfig(duration=4.0, period=period)))
+                    for law in ("rom <| kc <| pos", "pos")]
+            return np.max(np.abs(np.subtract(runs[0]["tasks"][0]["errors_m"],
+                                             runs[1]["tasks"][0]["errors_m"])))
+
+        assert 1.5 < course_difference(0.01) / course_difference(0.005) < 2.5
+    assert with_law["min_limit_margin_rad"] > 0 and alone["min_limit_margin_rad"] > 0
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_reachable_targets_converge_below_a_millimetre(kinematic, name):
+    for seed in (11, 12):
+        data = run_reach(build_reach(load(name)[0], reachable_tasks(*kinematic[name], seed=seed)))
+        assert data["converged"], [t["error_m"] for t in data["tasks"]]
+        assert max(t["error_m"] for t in data["tasks"]) < 1e-3
+        assert data["min_limit_margin_rad"] >= 0
+
+
+@pytest.mark.parametrize("name", ("panda", "ur5"))
+def test_unreachable_target_ends_at_the_closest_point_within_the_limits(kinematic, name):
+    """2 m out: not converged, finite, inside the limits, and at a constrained stationary point
+    of the distance (free joints: zero gradient; joints at a limit: the gradient points past it),
+    closer than the best of 2000 random configurations (Panda 1.131 m vs 1.225 m; UR5 1.174 vs
+    1.252, measured)."""
+    robot, info = kinematic[name]
+    target = (2.0, 0.5, 0.6)
+    reach = build_reach(load(name)[0], [ReachTask(info.end_frames[0], target)],
+                        config=ReachConfig(duration=6.0))
+    data = run_reach(reach)
+    assert not data["converged"]
+    assert np.isfinite(data["tasks"][0]["error_m"]) and np.all(np.isfinite(data["mom"]))
+    assert data["min_limit_margin_rad"] >= 0
+    # First-order optimality of min ½‖p − t‖² over the box of joint limits, at the final q.
+    plant, frames, joints = setup(robot, info)
+    context = plant.CreateDefaultContext()
+    q_end = np.array(data["q_final"])
+    plant.SetPositions(context, reach.integrator.full_positions(q_end))
+    kin = ChainKinematics(plant, frames[0], joints.chain_to(frames[0])[0])
+    r = kin.point(context) - np.array(target)
+    g = kin.translational_jacobian(context).T @ r
+    scale = np.linalg.norm(kin.translational_jacobian(context)) * np.linalg.norm(r)
+    lo, hi = joints.lower_limits(), joints.upper_limits()
+    at_lo, at_hi = q_end - lo < 0.05, hi - q_end < 0.05
+    free = ~(at_lo | at_hi)
+    # What remains (~1e-3 relative) is the radial component σ_min·‖r‖ of the straightening arm:
+    # σ_min → 0 at full stretch, and the last 1e-3 rad of straightening is damped (pos_damping).
+    assert np.all(np.abs(g[free]) <= 5e-3 * scale)
+    assert np.all(g[at_lo] >= -1e-3 * scale) and np.all(g[at_hi] <= 1e-3 * scale)
+    best = np.inf
+    for q_c in middle_configurations(joints, 2000, seed=9, fraction=1.0):
+        plant.SetPositions(context, reach.integrator.full_positions(q_c))
+        best = min(best, float(np.linalg.norm(kin.point(context) - target)))
+    assert data["tasks"][0]["error_m"] <= best
+
+
+def test_reach_command_json_on_the_ur5_wrist_singularity(capsys, tmp_path):
+    """UR5 from mid-range (all zeros: κ_m ≈ 1e-20, ∇κ_m ≈ 0) still converges; --json schema."""
+    path, packages, _ = example_robot("ur5")
+    package = f"example-robot-data={packages['example-robot-data']}"
+    argv = ["reach", "--model", str(path), "--package", package, "--task", "tool0=0.3,0.3,0.4",
+            "--duration", "4", "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data) >= {"model", "joints", "law", "tasks", "converged", "t", "mom", "c_rom",
+                         "min_limit_margin_rad", "us_per_tick"}
+    assert data["law"] == "rom <| kc <| pos" and len(data["joints"]) == 6
+    assert data["mom"][0] < 1e-12 < data["mom"][-1]
+    assert data["converged"] and data["tasks"][0]["error_m"] < 1e-3
+    assert len(data["t"]) == len(data["mom"]) == len(data["c_rom"])
+    out = tmp_path / "out"
+    bad = [["--task", "tool0=0.3,0.3,0.4", "--task", "tool0=0.1,0.1,0.1"],  # a target given twice
+           ["--task", "nowhere=0,0,1"], ["--task", "tool0=0,0,nan"],
+           ["--task", "tool0=0,0,1", "--law", "vc <| pos"], ["--task", "tool0=0,0,1", "--joints", "elbow"],
+           ["--task", "tool0=0,0,1", "--q0", "0,0,0,0,0,9"]]
+    for extra in bad:
+        code = main(["reach", "--model", str(path), "--package", package, *extra, "--out", str(out)])
+        err = capsys.readouterr().err.strip()
+        assert code == 2 and len(err.splitlines()) == 1, (extra, err)
+        assert not out.exists()
+    assert main(["reach", "--model", str(tmp_path / "none.urdf"), "--task", "a=0,0,1"]) == 2
