@@ -53,6 +53,14 @@ class PositionController(Primitive):
             "reference", AbstractValue.Make(default))
         self._reference: list[RigidTransform] = default
 
+    def set_references(self, references: list[RigidTransform]) -> None:
+        """The references X_WT for `compute_task` called directly (outside a diagram, where the
+        ``reference`` port is read instead)."""
+        if len(references) != len(self.targets):
+            raise ValueError(f"{self.get_name()}: {len(references)} references for "
+                             f"{len(self.targets)} targets")
+        self._reference = list(references)
+
     def prepare(self, context) -> None:
         self._reference = self._reference_port.Eval(context)
         if len(self._reference) != len(self.targets):
