@@ -303,6 +303,9 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAU
                 meshcat.SetTransform(f"targets/{k}", X)
     diagram = builder.Build()
     diagram.set_name(f"reach[{parsed}]")
+    if "obs" in primitives:  # pairs touching at the start belong to the model (Baxter's links)
+        obs = primitives["obs"]
+        obs.ignore_pairs_within(obs.GetMyContextFromRoot(diagram.CreateDefaultContext()), obs.clearance)
     return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
                  logger, config, meshcat, visualizer, frames)
 

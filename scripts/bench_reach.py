@@ -7,13 +7,16 @@ Problems (per robot, seeded): Franka Panda (7 arm joints, fingers held), UR5 (6)
 arm (7; the rest held). Position only, orientation free; start at the middle of each joint's
 range; target = the end frame's position at a random configuration inside the middle 60 % of each
 joint's range; Euler steps of dt = 10 ms; converged when the error is below 0.1 mm, else stopped
-at --max-steps. Every solver is asked for the same task rate, v = k_p (p_target − p), k_p = 4/s
-(no Cartesian speed cap), under the model's joint velocity and position limits:
+at --max-steps. Ours and DiffIK are asked for the same task rate, v = k_p (p_target − p),
+k_p = 4/s (no Cartesian speed cap); pink's FrameTask keeps its default gain 1 (it asks to close
+the error within one step, bounded by the velocity limits; with gain k_p·dt the posture task's
+pull left it short of the target in 7 of 10 Panda problems at cost 0.01). All respect the
+model's joint velocity and position limits:
 
 - ours: φ_rom ◁ φ_kc ◁ φ_pos, each primitive's (J, e) on one shared plant context and
   `limit_clamped_solve` (strict priority, joints clamped at their limits) — the reach command's
   law without the diagram; and the same law in the `reach` diagram (µs per tick only);
-- pink 4.4: FrameTask (position cost 1, orientation cost 0, gain k_p·dt) + ManipulabilityTask
+- pink 4.4: FrameTask (position cost 1, orientation cost 0) + ManipulabilityTask
   (cost w = 0.01 and 0.1) + PostureTask (cost 1e-3, the mid-range posture), one weighted QP
   (daqp) per step, pinocchio's own limits;
 - Drake DoDifferentialInverseKinematics: V_WE = [0; v] with flags [F F F T T T], nominal posture
@@ -119,10 +122,12 @@ def run(arm: Arm, problem: Problem, step, max_steps: int) -> Outcome:
     q_c = problem.q0[arm.joints.q].copy()
     margin, times = np.inf, []
     for k in range(max_steps + 1):
+        if not np.isfinite(q_c).all():  # a solver's failure: reported as not converged
+            return Outcome(False, k, float("nan"), float("nan"), margin, times)
         p, _ = arm.measure(q_c, problem.q0)
         error = float(np.linalg.norm(p - problem.target))
         margin = min(margin, float(np.min(np.minimum(q_c - arm.lo, arm.hi - q_c))))
-        if error < TOLERANCE or k == max_steps or not np.isfinite(q_c).all():
+        if error < TOLERANCE or k == max_steps:
             break
         start = time.perf_counter()
         q_c = step(q_c)
@@ -199,7 +204,7 @@ def pink_solver(arm: Arm, problem: Problem, weight: float):
     order = [arm.joints.names.index(n) for n in names]  # pink's coordinates in our column order
     data = model.createData()
     frame_name = arm.frame.name()
-    frame_task = FrameTask(frame_name, position_cost=1.0, orientation_cost=0.0, gain=KP * DT)
+    frame_task = FrameTask(frame_name, position_cost=1.0, orientation_cost=0.0)  # gain 1: pink's default
     manip = ManipulabilityTask(frame_name, model, cost=weight)
     posture = PostureTask(cost=1e-3)
     q_mid = np.empty(model.nq)
@@ -224,8 +229,10 @@ def summarize(outcomes: list[Outcome]) -> dict:
     done = [o for o in outcomes if o.converged]
     times = [t for o in outcomes for t in o.us_per_step]
     med = lambda xs: statistics.median(xs) if xs else float("nan")  # noqa: E731
-    return {"converged": len(done), "of": len(outcomes), "steps": med([o.steps for o in done]),
-            "error_mm": 1e3 * med([o.error for o in outcomes]), "kappa": med([o.kappa for o in outcomes]),
+    finite = [o for o in outcomes if np.isfinite(o.error)]
+    return {"converged": len(done), "of": len(outcomes), "failed": len(outcomes) - len(finite),
+            "steps": med([o.steps for o in done]), "error_mm": 1e3 * med([o.error for o in finite]),
+            "kappa": med([o.kappa for o in finite]),
             "margin": min(o.margin for o in outcomes), "us": med(times)}
 
 
@@ -275,8 +282,9 @@ def main() -> None:
         if "converged" not in r:
             print(f"| {label} | {name} | | | | | | {r['us']:.0f} |")
             continue
-        print(f"| {label} | {name} | {r['converged']}/{r['of']} | {r['steps']:.0f} | {r['error_mm']:.4f} "
-              f"| {r['kappa']:.4f} | {r['margin']:.3f} | {r['us']:.0f} |")
+        failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
+        print(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
+              f"| {r['error_mm']:.4f} | {r['kappa']:.4f} | {r['margin']:.3f} | {r['us']:.0f} |")
 
 
 if __name__ == "__main__":

@@ -202,6 +202,15 @@ def test_unreachable_target_ends_at_the_closest_point_within_the_limits(kinemati
     assert data["tasks"][0]["error_m"] <= best
 
 
+def test_obs_on_baxter_collision_shapes():
+    """Baxter keeps box and cylinder collision shapes: R1's order rom ◁ kc ◁ pos ◁ obs converges,
+    with the pairs its links already penetrate at the start ignored (`ignore_pairs_within`)."""
+    robot, info = load("baxter", geometry=True)
+    tasks = reachable_tasks(*load("baxter"), seed=11)
+    data = run_reach(build_reach(robot, tasks, "rom <| kc <| pos <| obs"))
+    assert data["converged"] and data["min_limit_margin_rad"] > 0
+
+
 def test_reach_command_json_on_the_ur5_wrist_singularity(capsys, tmp_path):
     """UR5 from mid-range (all zeros: κ_m ≈ 1e-20, ∇κ_m ≈ 0) still converges; --json schema."""
     path, packages, _ = example_robot("ur5")

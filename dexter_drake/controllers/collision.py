@@ -118,6 +118,7 @@ class CollisionAvoidance(Primitive):
             raise ValueError(f"need 0 < clearance ({clearance}) < d0 ({d0})")
         self.d0, self.clearance, self.release, self.gain, self.eta = d0, clearance, release, gain, eta
         self.ignored_bodies = {b.index() for b in ignored_bodies or ()}
+        self.ignored_pairs: set[frozenset] = set()  # see ignore_pairs_within
         # Held objects: body index → (frame F it moves with, indices of the bodies holding it).
         self._held: dict = {}
         self._query_port = self.DeclareAbstractInputPort(
@@ -145,11 +146,34 @@ class CollisionAvoidance(Primitive):
         self._held.pop(body.index(), None)
         self._memo_key = None
 
+    def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
+        """Ignore from now on every body pair closer than `distance` at `context`'s configuration.
+
+        For a model whose collision shapes overlap by design (Baxter's links penetrate their
+        neighbours' at every posture): pairs in contact at the start are part of the robot, not
+        obstacles — the "default in collision" pairs of MoveIt's allowed-collision matrix. Returns
+        the ignored pairs' body names.
+        """
+        query = self._query_port.Eval(context)
+        self.plant.SetPositionsAndVelocities(self.plant_context, self._state_port.Eval(context))
+        inspector = query.inspector()
+        ignored = []
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=distance):
+            body_A, body_B = (self._geometry(inspector, g)[0] for g in (pair.id_A, pair.id_B))
+            key = frozenset((body_A.index(), body_B.index()))
+            if key not in self.ignored_pairs:
+                self.ignored_pairs.add(key)
+                ignored.append((body_A.name(), body_B.name()))
+        self._memo_key = None
+        return ignored
+
     def _skip(self, body_A: RigidBody, body_B: RigidBody) -> bool:
         a, b = body_A.index(), body_B.index()
         for obj, other in ((a, b), (b, a)):
             if obj in self._held:
                 return other in self._held[obj][1]
+        if self.ignored_pairs and frozenset((a, b)) in self.ignored_pairs:
+            return True
         return a in self.ignored_bodies or b in self.ignored_bodies
 
     def _witness_jacobian(self, plant_context: Context, body: RigidBody, p_BC: np.ndarray) -> np.ndarray:
