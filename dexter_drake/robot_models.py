@@ -3,11 +3,11 @@
 `load_robot(path, packages)` parses the file with Drake's `Parser` and a package map, welds the
 model's root link to the world (an arm user does not mean a floating base; a model that already
 welds or joints itself to the world, like the UR5's URDF, is left as it is) and finalizes the
-plant. Mesh geometry in formats Drake cannot use (Collada .dae, and .stl, for which Drake cannot
-build the convex hull a collision shape needs) is dropped before parsing: kinematics never depends
-on meshes, φ_obs sees only the collision shapes that remain, and a playback draws every body as
-a stick figure (a sphere at each link origin, a rod to each child joint) where its visuals were
-dropped.
+plant. Meshes Drake cannot use are handled before parsing: an .stl (for which Drake cannot build
+the convex hull a collision shape needs) is converted to an .obj in a cache folder; Collada .dae
+is dropped. Kinematics never depends on meshes. A link left without visuals is drawn with its
+collision shapes (the converted meshes), or as a stick figure (a sphere at its origin, a rod to
+each child joint) if it has none.
 
 The `example-robot-data` PyPI package (the optional extra ``[robots]``) ships the Franka Panda,
 the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/bench_reach.py``:
@@ -16,8 +16,14 @@ the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/bench_
 
 from __future__ import annotations
 
+import copy
+import hashlib
 import importlib.metadata
+import os
+import struct
+import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -93,7 +99,7 @@ class LoadedRobot:
     scene_graph: SceneGraph | None
     model: ModelInstanceIndex
     path: Path
-    dropped_meshes: int = 0  # visual/collision meshes Drake cannot use, dropped on loading
+    dropped_meshes: int = 0  # visual/collision meshes Drake cannot use or convert, dropped
     skeleton_bodies: list[str] = field(default_factory=list)
 
     def frame_names(self) -> list[str]:
@@ -109,11 +115,46 @@ def _usable_mesh(filename: str) -> bool:
     return Path(filename.split("?")[0]).suffix.lower() in USABLE_MESH_SUFFIXES
 
 
-def strip_unusable_meshes(text: str, base_dir: Path) -> tuple[str, int, set[str]]:
-    """The URDF/SDFormat text without the visual/collision elements whose mesh Drake cannot use.
+def read_stl(data: bytes) -> np.ndarray:
+    """Triangles (n, 3, 3) of a binary or ASCII STL file's bytes."""
+    if len(data) >= 84:
+        (count,) = struct.unpack_from("<I", data, 80)
+        if len(data) == 84 + 50 * count:
+            records = np.frombuffer(data, dtype=np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)),
+                                                          ("attr", "<u2")]), count=count, offset=84)
+            return records["v"].astype(float)
+    words = data.decode("ascii", errors="replace").split()
+    vertices = [[float(w) for w in words[i + 1:i + 4]] for i, w in enumerate(words) if w == "vertex"]
+    if not vertices or len(vertices) % 3:
+        raise RobotModelError("not an STL file")
+    return np.array(vertices).reshape(-1, 3, 3)
 
-    Relative mesh filenames that remain are made absolute (the text is parsed from a string).
-    Returns (text, number dropped, names of links that lost a visual).
+
+def stl_as_obj(path: Path) -> Path:
+    """An .obj with the STL's triangles, in a cache folder keyed by the file's content."""
+    data = path.read_bytes()
+    folder = Path(tempfile.gettempdir()) / "dexter_drake_meshes"
+    folder.mkdir(exist_ok=True)
+    obj = folder / f"{hashlib.sha1(data).hexdigest()}.obj"
+    if not obj.exists():
+        triangles = read_stl(data)
+        lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in triangles.reshape(-1, 3)]
+        lines += [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(len(triangles))]
+        handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(handle, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        os.replace(temporary, obj)
+    return obj
+
+
+def strip_unusable_meshes(text: str, base_dir: Path,
+                          resolve: Callable[[str], Path | None] | None = None) -> tuple[str, int, set[str]]:
+    """The URDF/SDFormat text with every mesh in a form Drake can use (module docstring).
+
+    .stl meshes that `resolve` (URI → file) finds become .obj files; other unusable meshes are
+    dropped, with their visual/collision element; relative filenames that remain become
+    absolute file:// URIs (the text is parsed from a string). A link left without visuals gets copies of its
+    collision elements as visuals. Returns (text, number dropped, names of links left bare).
     """
     try:
         root = ET.fromstring(text)
@@ -121,23 +162,35 @@ def strip_unusable_meshes(text: str, base_dir: Path) -> tuple[str, int, set[str]
         raise RobotModelError(f"not XML: {e}") from None
     dropped, bare = 0, set()
     for link in root.iter("link"):
+        lost_visual = False
         for role in ("visual", "collision"):
             for element in list(link.findall(role)):
                 mesh = element.find(".//mesh")
                 uri = None if mesh is None else (mesh.get("filename") or mesh.findtext("uri"))
                 if uri is None:
                     continue
+                local = uri if "://" in uri else (base_dir / uri).resolve().as_uri()
                 if not _usable_mesh(uri):
-                    link.remove(element)
-                    dropped += 1
-                    if role == "visual":
-                        bare.add(link.get("name"))
-                elif "://" not in uri and not uri.startswith("/"):
-                    absolute = str((base_dir / uri).resolve())
-                    if mesh.get("filename") is not None:
-                        mesh.set("filename", absolute)
+                    found = resolve(local) if resolve is not None else Path(local)
+                    if uri.lower().endswith(".stl") and found is not None and Path(found).is_file():
+                        local = stl_as_obj(Path(found)).as_uri()
                     else:
-                        mesh.find("uri").text = absolute
+                        link.remove(element)
+                        dropped += 1
+                        lost_visual |= role == "visual"
+                        continue
+                if mesh.get("filename") is not None:
+                    mesh.set("filename", local)
+                else:
+                    mesh.find("uri").text = local
+        if lost_visual and not link.findall("visual"):
+            for collision in link.findall("collision"):
+                visual = copy.deepcopy(collision)
+                visual.tag = "visual"
+                visual.attrib.pop("name", None)
+                link.append(visual)
+            if not link.findall("visual"):
+                bare.add(link.get("name"))
     return ET.tostring(root, encoding="unicode"), dropped, bare
 
 
@@ -201,7 +254,17 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     dropped, bare = 0, set()
     try:
         if suffix in ("urdf", "sdf", "xml"):
-            text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent)
+            package_map = parser.package_map()
+
+            def resolve(uri: str) -> Path | None:
+                try:
+                    if uri.startswith("file://"):
+                        return Path(uri[len("file://"):])
+                    return Path(package_map.ResolveUrl(uri))
+                except RuntimeError:
+                    return None
+
+            text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent, resolve)
             models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
         else:
             models = parser.AddModels(str(path))
