@@ -136,14 +136,14 @@ def time_setting(control_period: float, time_step: float, runs: int, duration: f
 
 
 def profile_breakdown(duration: float) -> None:
-    """One default trial under cProfile: shares of the simulator's time (cProfile slows the
-    Python parts, so they read high; the order is what to take from it)."""
-    profiler = cProfile.Profile()
+    """One default trial under cProfile (CPU time): shares of the simulator's time (cProfile
+    slows the Python parts, so they read high; the order is what to take from it)."""
+    profiler = cProfile.Profile(time.process_time)  # CPU time: other load on the machine aside
     profiler.enable()
     run_grasp_trial(scenario_for(0.65, 0.0, 0.0), seed=1, cg_duration=duration)
     profiler.disable()
     stats = pstats.Stats(profiler).stats  # (file, line, name) → (cc, nc, tottime, cumtime, callers)
-    advance = [v for k, v in stats.items() if k[2].endswith("AdvanceTo")]
+    advance = [v for k, v in stats.items() if "AdvanceTo" in k[2]]
     total = sum(v[3] for v in advance)
     rows = {"Drake C++ (plant step, SAP, geometry, systems)": sum(v[2] for v in advance)}
     for (path, _, name), v in stats.items():
@@ -154,7 +154,7 @@ def profile_breakdown(duration: float) -> None:
             rows["prioritized_solve"] = v[3]
     rows["Python ports, memos, composer, logs (the rest)"] = total - sum(rows.values())
     print(f"\nProfile of one default trial ({duration:g} s of φ_cg), cProfile, share of "
-          f"Simulator.AdvanceTo's {total:.1f} s")
+          f"Simulator.AdvanceTo's {total:.1f} CPU s")
     for name, seconds in sorted(rows.items(), key=lambda kv: -kv[1]):
         print(f"  {name:52s} {seconds:7.2f} s {100 * seconds / total:5.1f} %")
 
