@@ -33,7 +33,7 @@ from pydrake.systems.primitives import (
 
 from dexter_drake.controllers.composer import NullspaceComposer
 from dexter_drake.controllers.law import Law, add_law, connect_primitive
-from dexter_drake.controllers.primitive import Primitive
+from dexter_drake.controllers.primitive import Primitive, share_kinematics
 from dexter_drake.robot import commanded_velocity_limits
 from dexter_drake.scenario import Scenario
 from dexter_drake.station import Station, build_station
@@ -130,6 +130,7 @@ def build_controlled_station(
         primitive = builder.AddSystem(make_primitive(n, station))
         connect_primitive(builder, station_system, primitive)
         primitives[n] = primitive
+    share_kinematics(primitives.values())  # one scratch plant context: kinematics once per tick
     for key, value in (references or {}).items():
         prim, port = key.split(".")
         source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(value)))

@@ -358,12 +358,20 @@ def r1_table(args) -> None:
         print(f"  {name:<64} {us:>9.1f} {us / base:>8.2f}")
     print("  target ≤ 40 µs")
 
-    full = interleaved_medians({"full": full_tick}, perturbations, args.ticks, args.repeats)["full"]
+    def timed_tick(q) -> float:
+        start = time.perf_counter()
+        full_tick(q)
+        return (time.perf_counter() - start) * 1e6
+
+    full_tick(perturbations[-1])
+    full = float(np.median([timed_tick(perturbations[k % len(perturbations)])
+                            for k in range(args.ticks * args.repeats)]))
     pieces = np.median([split_tick(perturbations[k % len(perturbations)])
                         for k in range(args.ticks * args.repeats)], axis=0)
     print(f"\nOne tick of R1 = {R1} on {composer.num_joints} joints at fresh states, median µs "
-          f"({args.repeats} rounds of {args.ticks} ticks; pieces: median of each over all ticks)")
-    print(f"{'full tick: SetPositions + composer velocity (4 primitives + solve)':<66} {full:>9.1f}")
+          f"over {args.repeats * args.ticks} ticks, the whole tick and piece by piece)")
+    print(f"{'full tick: SetPositions + composer velocity (4 primitives + solve)':<66} {full:>9.1f}"
+          f"   (target ≤ 250 µs)")
     for name, us in zip([*ports, "composer: error ports + prioritized_solve"], pieces, strict=True):
         print(f"  {name:<64} {us:>9.1f}")
     print(f"  {'sum of the pieces':<64} {pieces.sum():>9.1f}")
@@ -375,9 +383,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--configurations", type=int, default=64)
     parser.add_argument("--ticks", type=int, default=200)
-    parser.add_argument("--gradient-only", action="store_true", help="skip the R1 tick table")
+    parser.add_argument("--gradient-only", action="store_true", help="skip the R1 tick tables")
+    parser.add_argument("--tick-only", action="store_true", help="skip the gradient table")
     args = parser.parse_args()
-    gradient_table(args)
+    if not args.tick_only:
+        gradient_table(args)
     if not args.gradient_only:
         r1_table(args)
 

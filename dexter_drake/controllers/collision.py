@@ -155,7 +155,7 @@ class CollisionAvoidance(Primitive):
         the ignored pairs' body names.
         """
         query = self._query_port.Eval(context)
-        self.plant.SetPositionsAndVelocities(self.plant_context, self._state_port.Eval(context))
+        self.scratch.set_state(self._state_port.Eval(context))
         inspector = query.inspector()
         ignored = []
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=distance):
@@ -231,8 +231,8 @@ class CollisionAvoidance(Primitive):
     def distances(self, context: Context) -> list[tuple[str, str, float]]:
         """Diagnostic: (name_A, name_B, d) of every monitored pair within d0 at `context`."""
         query = self._query_port.Eval(context)
-        self.plant.SetPositionsAndVelocities(self.plant_context, self._state_port.Eval(context))
-        return [(p.name_A, p.name_B, p.distance) for p in self.monitored_pairs(self.plant_context, query)]
+        plant_context = self.scratch.set_state(self._state_port.Eval(context))
+        return [(p.name_A, p.name_B, p.distance) for p in self.monitored_pairs(plant_context, query)]
 
     # The field ---------------------------------------------------------------------------------
     def potential(self, plant_context: Context, query: QueryObject) -> float:

@@ -12,7 +12,9 @@ the columns of every J) and the frames it needs; it knows no robot. Dexter is on
 
 Ports: input ``state`` (the plant's [q; v]); outputs ``jacobian`` (abstract, m × n ndarray) and
 ``error`` (abstract, m ndarray). Each primitive keeps a private plant context for its kinematics
-and never writes into the diagram's.
+and never writes into the diagram's; `share_kinematics` makes the primitives of one diagram share
+one such context, so that forward kinematics are computed once per control tick, not once per
+primitive.
 """
 
 from __future__ import annotations
@@ -34,6 +36,40 @@ class Task:
     jacobian: np.ndarray
     error: np.ndarray
     value: float = float("nan")  # the objective's current value, for logs (κ_m, MoL, c_rom, …)
+
+
+class ScratchContext:
+    """A private plant context whose state is written only when it changes.
+
+    Drake recomputes a context's kinematics (poses, Jacobian caches) after every state write, even
+    of the same values; writing only a new state lets every primitive sharing this context at one
+    control tick reuse the kinematics the first one computed. Reads return the same numbers as a
+    context of one's own.
+    """
+
+    def __init__(self, plant: MultibodyPlant):
+        self.plant = plant
+        self.context = plant.CreateDefaultContext()
+        self._key: bytes | None = None
+
+    def set_state(self, x: np.ndarray) -> Context:
+        """The context at plant state x = [q; v]."""
+        key = x.tobytes()
+        if key != self._key:
+            self.plant.SetPositionsAndVelocities(self.context, x)
+            self._key = key
+        return self.context
+
+
+def share_kinematics(primitives) -> None:
+    """Give the primitives built on the same plant one `ScratchContext` (kinematics once per tick)."""
+    shared: list[ScratchContext] = []
+    for primitive in primitives:
+        scratch = next((c for c in shared if c.plant is primitive.plant), None)
+        if scratch is None:
+            scratch = ScratchContext(primitive.plant)
+            shared.append(scratch)
+        primitive.scratch = scratch
 
 
 def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float) -> Task:
@@ -60,7 +96,7 @@ class Primitive(LeafSystem):
         self.set_name(name)
         self.plant = plant
         self.joints = CommandedJoints.of(plant, joints)
-        self.plant_context = plant.CreateDefaultContext()
+        self.scratch = ScratchContext(plant)
         self.num_joints = len(self.joints)
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         n = self.num_joints
@@ -88,11 +124,16 @@ class Primitive(LeafSystem):
         x = self._state_port.Eval(context)
         key = self._extra_key(context) + x.tobytes()
         if key != self._memo_key:
-            self.plant.SetPositionsAndVelocities(self.plant_context, x)
+            plant_context = self.scratch.set_state(x)
             self.prepare(context)
-            self._memo = self.compute_task(self.plant_context)
+            self._memo = self.compute_task(plant_context)
             self._memo_key = key
         return self._memo
+
+    @property
+    def plant_context(self) -> Context:
+        """This primitive's scratch plant context (shared with others by `share_kinematics`)."""
+        return self.scratch.context
 
     def prepare(self, context: Context) -> None:
         """Read this primitive's other input ports (references, contacts) before compute_task."""
