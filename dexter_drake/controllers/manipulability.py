@@ -5,7 +5,8 @@ joints that move it (root to tip; the other commanded joints' columns are zero a
 κ_m). With several frames the objective is their mean κ_m — the paper's bimanual objective
 (Sec. VI-B) generalised. The gradient comes in closed form from J's columns (the chain's
 kinematic Hessian contracted analytically: no AutoDiff, no finite differences, no n × 6 × n
-tensor); it holds for revolute and prismatic joints alike (a prismatic column is [0; a], for which
+tensor; κ_m and its gradient in one compiled call, `conditioning.manipulability_and_gradient`); it
+holds for revolute and prismatic joints alike (a prismatic column is [0; a], for which
 the Hessian's two cases, `dexter_drake.kinematics.revolute_chain_hessian`, still hold).
 """
 
@@ -17,7 +18,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 
-from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
+from dexter_drake.conditioning import manipulability, manipulability_and_gradient
 from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 from dexter_drake.kinematics import ChainKinematics
 
@@ -57,8 +58,8 @@ class ManipulabilityController(PotentialField):
         gradient = np.zeros(self.num_joints)
         values = []
         for chain, columns in zip(self._chains, self._columns, strict=True):
-            J = chain.jacobian(plant_context)
-            values.append(manipulability(J))
-            gradient[columns] += manipulability_gradient_from_jacobian(J)
+            value, frame_gradient = manipulability_and_gradient(chain.jacobian(plant_context))
+            values.append(value)
+            gradient[columns] += frame_gradient
         k = len(self._chains)
         return potential_task(gradient / k, self.gain, ascend=True, value=sum(values) / k)
