@@ -61,7 +61,7 @@ def test_potential_gradient_matches_central_differences(station):
       change between h = 1e-6 and 1e-7). Typical relative error 1e-4 .. 1e-3, occasionally O(1)
       for cylinder–box pairs. Asserted: median < 1e-3, ≥ 90% < 1e-2.
 
-    Budget: ~8 s (GJK configurations capped at 100 so most of the time goes to closed-form ones).
+    Sample: 120 closed-form and 100 GJK configurations (the first drawn; ~8 s).
     """
     plant, scene_graph, idx = station.plant, station.scene_graph, station.indices
     obs = DexterControl(plant).obs()
@@ -80,7 +80,10 @@ def test_potential_gradient_matches_central_differences(station):
 
     exact, approximate, h = [], [], 1e-6
     start = time.perf_counter()
-    while time.perf_counter() - start < 8.0 and len(exact) < 1000:
+    # A fixed sample, not a time budget: the same configurations on a loaded or an idle machine.
+    for _ in range(20000):
+        if len(exact) >= 120 and len(approximate) >= 100:
+            break
         q = q0.copy()
         q[ci] = rng.uniform(lo, hi)
         plant.SetPositions(plant_context, q)

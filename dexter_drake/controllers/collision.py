@@ -126,6 +126,7 @@ class CollisionAvoidance(Primitive):
         )
         self._query: QueryObject | None = None
         self._geometries: dict = {}
+        self._pairs: dict = {}  # (id_A, id_B) → `_pair`; cleared when hold, release, ignore change
         commanded = [j for j in plant.GetJointIndices() if plant.get_joint(j).num_velocities() == 1
                      and plant.get_joint(j).velocity_start() in set(self.joints.v.tolist())]
         self._moved_bodies = set(plant.GetBodiesKinematicallyAffectedBy(commanded))
@@ -140,11 +141,13 @@ class CollisionAvoidance(Primitive):
         """
         self._held[body.index()] = (frame, {b.index() for b in holders})
         self._memo_key = None
+        self._pairs.clear()
 
     def release(self, body: RigidBody) -> None:
         """`body` is no longer held: its pairs are ignored again (if it is an ignored body)."""
         self._held.pop(body.index(), None)
         self._memo_key = None
+        self._pairs.clear()
 
     def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
         """Ignore from now on every body pair closer than `distance` at `context`'s configuration.
@@ -165,6 +168,7 @@ class CollisionAvoidance(Primitive):
                 self.ignored_pairs.add(key)
                 ignored.append((body_A.name(), body_B.name()))
         self._memo_key = None
+        self._pairs.clear()
         return ignored
 
     def _skip(self, body_A: RigidBody, body_B: RigidBody) -> bool:
@@ -201,12 +205,13 @@ class CollisionAvoidance(Primitive):
         inspector = query.inspector()
         pairs = []
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=self.d0):
-            body_A, X_BG_A, name_A = self._geometry(inspector, pair.id_A)
-            body_B, X_BG_B, name_B = self._geometry(inspector, pair.id_B)
-            if self._skip(body_A, body_B):
+            ids = (pair.id_A, pair.id_B)
+            found = self._pairs.get(ids)
+            if found is None:
+                found = self._pairs[ids] = self._pair(inspector, *ids)
+            if not found:
                 continue
-            if body_A.index() not in self._moved_bodies and body_B.index() not in self._moved_bodies:
-                continue
+            body_A, X_BG_A, name_A, body_B, X_BG_B, name_B = found
             if gradient_within is not None and pair.distance >= gradient_within:
                 pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), None))
                 continue
@@ -218,6 +223,17 @@ class CollisionAvoidance(Primitive):
                 continue
             pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), gradient))
         return pairs
+
+    def _pair(self, inspector, id_A, id_B) -> tuple:
+        """(body_A, X_BG_A, name_A, body_B, X_BG_B, name_B) of a monitored geometry pair, or ()
+        for one that is ignored or that no commanded joint moves (see `monitored_pairs`)."""
+        body_A, X_BG_A, name_A = self._geometry(inspector, id_A)
+        body_B, X_BG_B, name_B = self._geometry(inspector, id_B)
+        if self._skip(body_A, body_B):
+            return ()
+        if body_A.index() not in self._moved_bodies and body_B.index() not in self._moved_bodies:
+            return ()
+        return body_A, X_BG_A, name_A, body_B, X_BG_B, name_B
 
     def _geometry(self, inspector, geometry_id) -> tuple[RigidBody, RigidTransform, str]:
         """(body, X_BG, "body/geometry" name) of a geometry; fixed for the plant's lifetime."""
