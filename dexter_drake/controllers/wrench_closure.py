@@ -195,14 +195,18 @@ class WrenchClosure(Primitive):
     def hand_forces(self, plant_context, contacts: ContactResults) -> dict[str, _HandForces]:
         p_WO = self.plant.EvalBodyPoseInWorld(plant_context, self.object_body).translation()
         acc = {s: [np.zeros(3), np.zeros(3), np.zeros(3), 0.0] for s in self.sides}
+        normals = {}  # one per hand body: its several contact patches share it
         for side, body, f, p_WC in self._contact_list(contacts):
-            n = self._normal_W(plant_context, side, body)
-            f_n = float(f @ n) * n
+            n = normals.get(body)
+            if n is None:
+                n = normals[body] = self._normal_W(plant_context, side, body)
+            f_dot_n = float(f @ n)
+            f_n = f_dot_n * n
             a = acc[side]
             a[0] += f
             a[1] += f_n
             a[2] += cross(p_WC - p_WO, f_n)
-            a[3] += float(f @ n)
+            a[3] += f_dot_n
         return {s: _HandForces(*a) for s, a in acc.items()}
 
     def grasp_state_from(self, forces: dict[str, _HandForces]) -> GraspState:
