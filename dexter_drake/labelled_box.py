@@ -25,7 +25,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from dexter_drake.paths import MODELS_DIR
-from dexter_drake.perception.barcodes import Pattern, write_textured_quad
+from dexter_drake.perception.barcodes import BAR_HEIGHT_FRACTION, Pattern, write_textured_quad
 from dexter_drake.scenario import BOX_SIZE
 
 BOX_SDF = MODELS_DIR / "box.sdf"
@@ -87,3 +87,13 @@ def label_corners_W(X_WB: RigidTransform, pattern: Pattern) -> np.ndarray:
     """The label's corners in the world (4 × 3, m) for the box at pose X_WB."""
     X_WQ = X_WB @ X_BQ
     return np.array([X_WQ.multiply(p_QC) for p_QC in label_corners_Q(pattern)])
+
+
+def barcode_corners_Q(pattern: Pattern) -> np.ndarray:
+    """The printed bars' quadrilateral in Q (4 × 3, m), first bar to last, top to bottom:
+    top-left, top-right, bottom-right, bottom-left as seen from the robot (what
+    `perception.reader` finds). The printed area is centred on the square; bars span its middle
+    `BAR_HEIGHT_FRACTION`."""
+    w = 0.5e-3 * pattern.printed_width_mm
+    h = 0.5e-3 * BAR_HEIGHT_FRACTION * pattern.size_mm
+    return np.array([[-w, h, 0.0], [w, h, 0.0], [w, -h, 0.0], [-w, -h, 0.0]])

@@ -35,7 +35,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
 
 from dexter_drake.cameras import CAMERA_NAMES, HEIGHT_PX, WIDTH_PX, area_average, intrinsics
-from dexter_drake.labelled_box import label_corners_W
+from dexter_drake.labelled_box import X_BQ, barcode_corners_Q, label_corners_W
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.camera_model import CameraModel, apply_camera_model
 from dexter_drake.perception.classifier import (
@@ -116,6 +116,38 @@ def barcode_scanline(station: Station, context: Context, camera: str = "left_cam
     inside = bool(np.all((corners >= 0) & (corners <= [WIDTH_PX - 1, HEIGHT_PX - 1])))
     start, end = scanline_from_corners(corners)
     return LabelView(corners, start, end, in_front and inside, float(np.mean(p_CCorners[:, 2])))
+
+
+def project_points(X_WC: RigidTransform, p_WPoints: np.ndarray) -> np.ndarray | None:
+    """Image points (N × 2, px) of world points seen by a camera at X_WC; None when any of them is
+    not in front of it."""
+    p_CPoints = (X_WC.inverse().GetAsMatrix4() @ np.vstack([np.asarray(p_WPoints, float).T,
+                                                             np.ones(len(p_WPoints))]))[:3].T
+    if np.any(p_CPoints[:, 2] <= 1e-3):
+        return None
+    return np.array([project(intrinsics(), X_WC.GetAsMatrix4(), p) for p in p_WPoints])
+
+
+def barcode_corners_px(X_WC: RigidTransform, X_WB: RigidTransform, pattern: Pattern) -> np.ndarray | None:
+    """The bars' quadrilateral (TL, TR, BR, BL, px) of `pattern` on a box at X_WB, seen from X_WC.
+
+    With the plant's X_WB it is the truth a reading is scored against; with the robot's believed
+    X_WB it is the prior region the reader searches first."""
+    X_WQ = X_WB @ X_BQ
+    return project_points(X_WC, np.array([X_WQ.multiply(p) for p in barcode_corners_Q(pattern)]))
+
+
+def predicted_region(X_WC: RigidTransform, X_WB: RigidTransform, pattern: Pattern
+                     ) -> tuple[float, float, float, float] | None:
+    """(u_min, v_min, u_max, v_max) of the label square of a box believed at X_WB, or None when
+    it is not in front of the camera or wholly outside the image."""
+    corners = project_points(X_WC, label_corners_W(X_WB, pattern))
+    if corners is None:
+        return None
+    (u0, v0), (u1, v1) = corners.min(axis=0), corners.max(axis=0)
+    if u1 < 0 or v1 < 0 or u0 > WIDTH_PX - 1 or v0 > HEIGHT_PX - 1:
+        return None
+    return float(u0), float(v0), float(u1), float(v1)
 
 
 def classify_label(

@@ -184,12 +184,33 @@ def classify_barcode(
     profile, spacing_px = sampled
     inset = int(np.ceil(1.5 / spacing_px))  # keep the box face beyond the square's edge out
     profile = profile[inset : len(profile) - inset]
+    return match_intervals(profile, spacing_px, candidates, px_per_period, min_contrast_dn, max_mse)
+
+
+def match_intervals(
+    profile: np.ndarray,
+    spacing_px: float,
+    candidates: Sequence[Pattern],
+    px_per_period: float,
+    min_contrast_dn: float = 25.0,
+    max_mse: float = 0.25,
+) -> Classification:
+    """Steps 3-5 of the module docstring on a sampled `profile` (`spacing_px` between samples,
+    `px_per_period` sets the threshold window): binarise, interval string, least-MSE candidate.
+
+    No `candidates`: "unreadable" with reason "no_candidates" and the perceived string."""
+
+    def unreadable(reason: str, **extra) -> Classification:
+        return Classification(UNREADABLE, False, reason, px_per_period, **extra)
+
     if float(profile.max() - profile.min()) < min_contrast_dn:
         return unreadable("low_contrast")
     window = int(round(THRESHOLD_WINDOW_PERIODS * px_per_period / spacing_px))
     perceived = perceived_intervals(
         profile, local_midpoint_threshold(profile, window, min_contrast_dn)
     )
+    if not candidates:
+        return unreadable("no_candidates", perceived=perceived)
     n_bars = sum(is_bar for is_bar, _ in perceived)
     fewest = min(sum(is_bar for is_bar, _ in p.intervals) for p in candidates)
     if n_bars < max(2.0, 0.5 * fewest):

@@ -1,0 +1,508 @@
+"""A barcode reader that sees only pixels: find the symbol, rectify it, classify it (Sec. VI-C), decode it.
+
+`read_barcode(image, candidates=None, prior=None)` takes an RGB (or gray) image and nothing about
+the scene — no station, plant or pose — and returns a `Reading` (plain data):
+
+1. **Find.** Dark pixels are those below the midpoint of the local maximum and minimum over a
+   `window` (where the local swing is at least `MIN_CONTRAST_DN`: flat regions, the box face and
+   the label's white, are never dark), at two window sizes (`WINDOWS_PX`) so that bars of one
+   pixel and bars of 70 pixels are both separated from their spaces. Each connected dark component
+   whose minimum-area rectangle is elongated and well filled is a bar candidate. Bars are grouped
+   (union-find) when they are parallel, of similar length, side by side (their centres offset
+   along the bar axis by little, across it by less than a bar's length) and the group's bars end
+   in light pixels. The group with the most bars (at least `MIN_BARS`) is the barcode; none is
+   "not found", never a guess. With a `prior` region (u_min, v_min, u_max, v_max), e.g. predicted
+   from the robot's own estimate of where the label is, the search runs there first and in the
+   whole image only when the prior region holds no barcode.
+2. **Corners (sub-pixel).** Profiles across the first bar's leading edge and the last bar's
+   trailing edge, and along every bar through both of its ends, are sampled bilinearly; each edge
+   point is the sub-pixel crossing of the midpoint between the bar's dark level and the light
+   beyond it. Robust (Huber) line fits to the four point sets meet in the corners TL, TR, BR, BL —
+   the quadrilateral of the bars from the first bar to the last, top to bottom. Under a pinhole
+   camera a planar label's straight edges stay straight, so this is exact in perspective. "Left"
+   is the image's −u side and "top" its −v side (for in-plane rotations up to 45°).
+3. **Rectify.** A homography maps the quadrilateral onto a rectangle at the image's own mean
+   resolution (the label read fronto-parallel: foreshortening no longer drifts the intervals);
+   the profile is the mean of the middle `PROFILE_ROWS_FRACTION` of its rows.
+4. **Pixels per period.** The printed width in pixels W (mean of the top and bottom edges). A
+   candidate c of printed width W_c and smallest period T_c predicts ρ_c = W·T_c/W_c px/period
+   (Table I's quantity). Without candidates ρ is from the decoded text's modules, else estimated
+   from the narrow elements of the interval string.
+5. **Classify** by the interval MSE of Sec. VI-C (`classifier.match_intervals`) among the
+   candidates, the profile read both ways (a symbol upside down is read right to left). The
+   sampling theorem gates it: unreadable ("below_nyquist") when no candidate predicts ρ_c ≥ 2, and
+   when the winner's own ρ_c is under 2 (the explanation that fits best would not be resolvable).
+6. **Decode** with zxing-cpp (Code 39) on the found region, then on the rectified symbol.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from dexter_drake.perception.barcodes import Pattern, code39_modules
+from dexter_drake.perception.camera_model import luma
+from dexter_drake.perception.classifier import NYQUIST_PX_PER_PERIOD, UNREADABLE, match_intervals
+from dexter_drake.perception.decoder import decode_code39
+
+NOT_FOUND = "not_found"
+WINDOWS_PX = (15, 61)
+MIN_CONTRAST_DN = 25.0
+MIN_BARS = 3
+MIN_BAR_LENGTH_PX = 8.0
+MIN_ASPECT = 1.5
+MIN_FILL = 0.55
+MAX_ANGLE_DEG = 8.0
+MAX_LENGTH_RATIO = 1.35
+PRIOR_MARGIN = 0.25  # the prior region is searched grown by this fraction of its size on each side
+PROFILE_ROWS_FRACTION = 0.6
+DECODE_MARGIN = 0.15  # the decoder's crop: the quadrilateral grown by this fraction of its size
+
+
+@dataclass
+class Reading:
+    """What `read_barcode` saw. Image points are (u right, v down) px; corners TL, TR, BR, BL."""
+
+    found: bool
+    corners_px: np.ndarray | None = None  # 4 × 2, the bars' quadrilateral
+    printed_width_px: float = float("nan")  # first bar to last bar, mean of top and bottom edges
+    bar_height_px: float = float("nan")  # mean of the left and right edges
+    px_per_period: float = float("nan")
+    px_per_period_source: str = ""  # "candidate", "decoded", "elements" or ""
+    classified_as: str | None = None  # None without candidates
+    decoded: str | None = None
+    readable: bool = False
+    reason: str = NOT_FOUND
+    bars: int = 0
+    reversed: bool = False  # the interval string matched read right to left
+    searched: str = ""  # "prior" or "image": where the barcode was found
+    mse: dict[str, float] = field(default_factory=dict)
+    margin: float = float("nan")
+
+    def to_dict(self) -> dict:
+        """The JSON fields of `dexter-drake read` plus the diagnostics."""
+        return {
+            "found": self.found,
+            "corners_px": None if self.corners_px is None else self.corners_px.tolist(),
+            "px_per_period": self.px_per_period,
+            "classified_as": self.classified_as,
+            "decoded": self.decoded,
+            "readable": self.readable,
+            "reason": self.reason,
+            "printed_width_px": self.printed_width_px,
+            "bar_height_px": self.bar_height_px,
+            "px_per_period_source": self.px_per_period_source,
+            "bars": self.bars,
+            "reversed": self.reversed,
+            "searched": self.searched,
+            "mse": dict(self.mse),
+        }
+
+
+@dataclass(frozen=True)
+class _Bar:
+    centre: np.ndarray  # (u, v)
+    axis: np.ndarray  # unit vector along the bar, v-positive
+    length: float
+    width: float
+
+
+# 1. Find ---------------------------------------------------------------------------------------
+def dark_mask(gray: np.ndarray, window: int, min_contrast: float = MIN_CONTRAST_DN) -> np.ndarray:
+    """Pixels below the midpoint of the local max and min over `window`, where the local swing is
+    at least `min_contrast` (uint8 0/255)."""
+    kernel = np.ones((window, window), np.uint8)
+    high = cv2.dilate(gray, kernel, borderType=cv2.BORDER_REPLICATE)
+    low = cv2.erode(gray, kernel, borderType=cv2.BORDER_REPLICATE)
+    dark = (gray < 0.5 * (high + low)) & ((high - low) >= min_contrast)
+    return dark.astype(np.uint8) * 255
+
+
+def bar_candidates(mask: np.ndarray) -> list[_Bar]:
+    """Elongated, well-filled dark components of `mask` as bars."""
+    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    bars = []
+    for contour, (_, _, _, parent) in zip(contours, hierarchy[0] if len(contours) else (), strict=True):
+        if len(contour) < 4 or parent >= 0:  # a hole's boundary, not a component's
+            continue
+            continue
+        (cu, cv_), (w, h), angle = cv2.minAreaRect(contour)
+        length, width = max(w, h), max(min(w, h), 1.0)
+        if length < MIN_BAR_LENGTH_PX or length < MIN_ASPECT * width:
+            continue
+        area = cv2.contourArea(contour) + 0.5 * cv2.arcLength(contour, True)  # pixel area, roughly
+        if area < MIN_FILL * (length + 1) * (width + 1):
+            continue
+        theta = np.deg2rad(angle if w >= h else angle + 90.0)
+        axis = np.array([np.cos(theta), np.sin(theta)])
+        if axis[1] < 0 or (axis[1] == 0 and axis[0] < 0):
+            axis = -axis
+        bars.append(_Bar(np.array([cu, cv_]), axis, float(length), float(width)))
+    return bars
+
+
+def _compatible(a: _Bar, b: _Bar) -> bool:
+    if abs(float(a.axis @ b.axis)) < np.cos(np.deg2rad(MAX_ANGLE_DEG)):
+        return False
+    if max(a.length, b.length) > MAX_LENGTH_RATIO * min(a.length, b.length):
+        return False
+    axis = a.axis + b.axis * np.sign(a.axis @ b.axis)
+    axis /= np.linalg.norm(axis)
+    d = b.centre - a.centre
+    along, across = abs(float(d @ axis)), abs(float(d @ np.array([-axis[1], axis[0]])))
+    length = 0.5 * (a.length + b.length)
+    return along < 0.2 * length and across < 0.9 * length
+
+
+def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
+    """Connected groups of pairwise-compatible bars (union-find), largest first."""
+    parent = list(range(len(bars)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    order = np.argsort([b.centre[0] for b in bars])
+    for n, i in enumerate(order):
+        for j in order[n + 1:]:
+            if bars[j].centre[0] - bars[i].centre[0] > max(bars[i].length, bars[j].length):
+                break
+            if _compatible(bars[i], bars[j]):
+                parent[root(i)] = root(j)
+    groups: dict[int, list[_Bar]] = {}
+    for i, bar in enumerate(bars):
+        groups.setdefault(root(i), []).append(bar)
+    return sorted(groups.values(), key=len, reverse=True)
+
+
+# 2. Corners ------------------------------------------------------------------------------------
+def _sample(gray: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Bilinear samples of `gray` at `points` (... × 2), replicating beyond the border."""
+    flat = points.reshape(-1, 2).astype(np.float32)
+    n, cols = len(flat), 1024  # remap's maps are limited to 32767 columns
+    padded = np.zeros((-(-n // cols) * cols, 2), np.float32)
+    padded[:n] = flat
+    grid = padded.reshape(-1, cols, 2)
+    values = cv2.remap(gray, grid[..., 0], grid[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return values.reshape(-1)[:n].reshape(points.shape[:-1])
+
+
+def _crossing(profile: np.ndarray, level: float) -> float | None:
+    """Sub-sample index of the first rise of `profile` through `level` (dark → light), or None."""
+    above = profile >= level
+    rises = np.flatnonzero(~above[:-1] & above[1:])
+    if len(rises) == 0:
+        return None
+    i = rises[0]
+    a, b = profile[i] - level, profile[i + 1] - level
+    return float(i + a / (a - b))
+
+
+def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, reach: float,
+                 step: float = 0.25) -> np.ndarray:
+    """Sub-pixel dark → light edge points along `direction` from each of `starts` (inside a bar):
+    the crossing of the midpoint of the darkest sample behind and the lightest ahead."""
+    t = np.arange(0.0, reach + step, step)
+    points = starts[:, None, :] + t[None, :, None] * direction
+    profiles = _sample(gray, points)
+    found = []
+    for k, profile in enumerate(profiles):
+        darkest = int(np.argmin(profile[: max(2, len(t) // 3)]))
+        light = float(profile[darkest:].max())
+        level = 0.5 * (float(profile[darkest]) + light)
+        if light - profile[darkest] < MIN_CONTRAST_DN:
+            continue
+        s = _crossing(profile[darkest:], level)
+        if s is not None:
+            found.append(starts[k] + (darkest + s) * step * direction)
+    return np.array(found).reshape(-1, 2)
+
+
+def _fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    if len(points) < 2:
+        return None
+    vx, vy, x0, y0 = cv2.fitLine(points.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+    return np.array([x0, y0], float), np.array([vx, vy], float)
+
+
+def _intersect(l1, l2) -> np.ndarray:
+    (p, d), (q, e) = l1, l2
+    s = np.linalg.solve(np.column_stack([d, -e]), q - p)
+    return p + s[0] * d
+
+
+def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | None:
+    """Sub-pixel corners TL, TR, BR, BL of a bar group (module docstring, step 2), or None.
+
+    The top and bottom lines are fitted to the bars' end points. The group may miss bars (thin
+    outer bars too faint for the mask, neighbours merged into one blob), so the left and right
+    edges are found on `SCANLINES` scanlines between the group's outermost bars, each followed
+    outward through any further bar until a light run longer than the symbol's own widest gap
+    (the quiet zone is wider) — see `_outer_edge`."""
+    axis = np.mean([b.axis for b in group], axis=0)
+    axis /= np.linalg.norm(axis)
+    across = np.array([-axis[1], axis[0]])
+    if across[0] < 0:
+        across = -across  # the scan direction runs left to right in the image
+    bars = sorted(group, key=lambda b: float(b.centre @ across))
+    ends = {-1.0: [], 1.0: []}
+    for bar in bars:
+        for sign in (-1.0, 1.0):
+            start = bar.centre + sign * 0.3 * bar.length * bar.axis
+            points = _edge_points(gray, start[None, :], sign * bar.axis, 0.2 * bar.length + 6.0)
+            ends[sign].extend(points)
+    top, bottom = (_fit_line(np.array(ends[s]).reshape(-1, 2)) for s in (-1.0, 1.0))
+    if top is None or bottom is None:
+        return None
+    offsets = [float((b.centre - a.centre) @ across) - 0.5 * (a.width + b.width)
+               for a, b in zip(bars, bars[1:], strict=False)]
+    gap_limit = 1.15 * max(offsets + [1.0]) + 1.0
+    widest_bar = 1.5 * max(b.width for b in bars) + 2.0
+    try:
+        rails = [(_intersect(top, (b.centre, b.axis)), _intersect(bottom, (b.centre, b.axis)))
+                 for b in (bars[0], bars[-1])]
+    except np.linalg.LinAlgError:
+        return None
+    left_points, right_points = [], []
+    for f in np.linspace(0.15, 0.85, SCANLINES):
+        first = (1 - f) * rails[0][0] + f * rails[0][1]
+        last = (1 - f) * rails[1][0] + f * rails[1][1]
+        for point, other, points in ((first, last, left_points), (last, first, right_points)):
+            edge = _outer_edge(gray, point, other, gap_limit, widest_bar)
+            if edge is not None:
+                points.append(edge)
+    left, right = _fit_line(np.array(left_points)), _fit_line(np.array(right_points))
+    if left is None or right is None:
+        return None
+    try:
+        return np.array([_intersect(top, left), _intersect(top, right),
+                         _intersect(bottom, right), _intersect(bottom, left)])
+    except np.linalg.LinAlgError:
+        return None
+
+
+SCANLINES = 15
+STEP_PX = 0.25
+
+
+def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray,
+                gap_limit: float, widest_bar: float) -> np.ndarray | None:
+    """The symbol's outer edge beyond `bar_point` (on an outermost bar of the group) on the
+    scanline through `other_point` (on the opposite outermost bar).
+
+    Outward from the bar, any dark run that follows a light run shorter than `gap_limit` and is no
+    wider than `widest_bar` is a further bar of the symbol. Dark is below a sensitive threshold,
+    30 % of the way from the light level to the dark level, so that a narrow bar blurred to grey
+    is still seen; the edge is then placed at the midpoint between the light level and that
+    outermost bar's own darkest sample, unbiased for a blurred edge of a resolved bar."""
+    span = float(np.linalg.norm(other_point - bar_point))
+    if span < 1.0:
+        return None
+    outward = (bar_point - other_point) / span  # away from the symbol
+    reach = gap_limit + widest_bar + 12.0
+    t = np.arange(-span, reach + STEP_PX, STEP_PX)
+    profile = _sample(gray, bar_point + t[:, None] * outward)
+    inside = t <= 0
+    dark = float(np.percentile(profile[inside], 5))
+    light = float(np.percentile(profile, 95))
+    if light - dark < MIN_CONTRAST_DN:
+        return None
+    is_dark = profile < light - 0.3 * (light - dark)
+    k0 = int(np.flatnonzero(inside)[-1])
+    if not is_dark[max(k0 - int(2 / STEP_PX), 0): k0 + int(2 / STEP_PX)].any():
+        return None  # the scanline misses the bar (its end or a gap in the mask)
+    last_dark = max(i for i in range(max(k0 - int(2 / STEP_PX), 0), min(k0 + int(2 / STEP_PX), len(t)))
+                    if is_dark[i])
+    i = last_dark + 1
+    while i < len(t):
+        light_run = 0
+        while i < len(t) and not is_dark[i]:
+            light_run += 1
+            i += 1
+        if i >= len(t) or light_run * STEP_PX > gap_limit:
+            break
+        run_start = i
+        while i < len(t) and is_dark[i]:
+            i += 1
+        if (i - run_start) * STEP_PX > widest_bar or i >= len(t):
+            break
+        last_dark = i - 1
+    lo = max(last_dark - int(2 / STEP_PX), 0)
+    bar_min = float(profile[lo: last_dark + 1].min())
+    level = 0.5 * (bar_min + light)
+    k = last_dark
+    while k > lo and profile[k] >= level:
+        k -= 1
+    tail = profile[k:]
+    s = _crossing(tail, level)
+    if s is None:
+        return None
+    return bar_point + (t[k] + s * STEP_PX) * outward
+
+
+def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | None = None
+                 ) -> tuple[np.ndarray, int] | None:
+    """(corners TL, TR, BR, BL in image px, number of bars) of the barcode in `gray` — searched
+    only inside `region` (u_min, v_min, u_max, v_max) when given — or None."""
+    height, width = gray.shape
+    u0, v0, u1, v1 = (0, 0, width, height) if region is None else (
+        max(int(np.floor(region[0])), 0), max(int(np.floor(region[1])), 0),
+        min(int(np.ceil(region[2])) + 1, width), min(int(np.ceil(region[3])) + 1, height))
+    if u1 - u0 < MIN_BAR_LENGTH_PX or v1 - v0 < MIN_BAR_LENGTH_PX:
+        return None
+    crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
+    best: list[_Bar] = []
+    for window in WINDOWS_PX:
+        for group in group_bars(bar_candidates(dark_mask(crop, window))):
+            if len(group) >= MIN_BARS and len(group) > len(best) and _ends_in_light(crop, group):
+                best = group
+            break  # groups are sorted, largest first
+    if not best:
+        return None
+    corners = bar_quadrilateral(crop, best)
+    if corners is None or not _plausible(corners, best):
+        return None
+    return corners + [u0, v0], len(best)
+
+
+def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
+    """Most bars of a barcode end in light (the label's white above and below the bars)."""
+    light = 0
+    for bar in group:
+        ends = np.array([bar.centre + s * (0.5 * bar.length + 3.0) * bar.axis for s in (-1, 1)])
+        middle = float(_sample(gray, bar.centre[None, :])[0])
+        light += bool(np.all(_sample(gray, ends) > middle + MIN_CONTRAST_DN))
+    return light >= 0.5 * len(group)
+
+
+def _plausible(corners: np.ndarray, group: Sequence[_Bar]) -> bool:
+    """A convex quadrilateral whose height is about the bars' length."""
+    if not cv2.isContourConvex(corners.astype(np.float32).reshape(-1, 1, 2)):
+        return False
+    height = 0.5 * (np.linalg.norm(corners[3] - corners[0]) + np.linalg.norm(corners[2] - corners[1]))
+    length = float(np.median([b.length for b in group]))
+    return 0.7 * length < height < 1.4 * length + 4.0
+
+
+# 3.-6. Rectify, measure, classify, decode --------------------------------------------------------
+def rectify(gray: np.ndarray, corners_px: np.ndarray, margin_px: int = 4
+            ) -> tuple[np.ndarray, float, float]:
+    """The quadrilateral warped onto a rectangle of its mean width × height plus `margin_px` each
+    side: (image, width, height)."""
+    c = np.asarray(corners_px, dtype=np.float32)
+    width = 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
+    height = 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
+    m = float(margin_px)
+    target = np.array([[m, m], [m + width, m], [m + width, m + height], [m, m + height]], np.float32)
+    H = cv2.getPerspectiveTransform(c, target)
+    size = (int(np.ceil(width + 2 * m)) + 1, int(np.ceil(height + 2 * m)) + 1)
+    warped = cv2.warpPerspective(gray, H, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return warped, width, height
+
+
+def _profile(rectified: np.ndarray, width: float, height: float, margin_px: int,
+             samples_per_px: int = 4) -> tuple[np.ndarray, float]:
+    """The mean of the middle rows' profiles, from 1.5 px before the first bar to 1.5 px after the
+    last: (profile, sample spacing in px)."""
+    m = float(margin_px)
+    half_rows = 0.5 * PROFILE_ROWS_FRACTION * height
+    rows = m + 0.5 * height + np.linspace(-half_rows, half_rows, max(3, int(2 * half_rows) + 1))
+    n = int(np.ceil((width + 3.0) * samples_per_px)) + 1
+    u = np.linspace(m - 1.5, m + width + 1.5, n)
+    points = np.stack(np.broadcast_arrays(u[None, :], rows[:, None]), axis=-1)
+    return _sample(rectified, points).mean(axis=0), (width + 3.0) / (n - 1)
+
+
+def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
+                 prior: tuple[float, float, float, float] | None = None) -> Reading:
+    """Find, rectify, measure, classify and decode the barcode in `image` (module docstring)."""
+    gray = np.ascontiguousarray(luma(image))
+    height, width = gray.shape
+    found, searched = None, ""
+    if prior is not None:
+        u0, v0, u1, v1 = prior
+        du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
+        found, searched = find_barcode(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
+    if found is None:
+        found, searched = find_barcode(gray), "image"
+    if found is None:
+        return Reading(False, classified_as=UNREADABLE if candidates else None)
+    corners, n_bars = found
+    margin = 4
+    rectified, printed_px, bar_px = rectify(gray, corners, margin)
+    reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, searched=searched, reason="")
+    reading.decoded = _decode(image, gray, corners, rectified)
+    profile, spacing = _profile(rectified, printed_px, bar_px, margin)
+    inside = bool(np.all((corners >= -0.5) & (corners <= [width - 0.5, height - 0.5])))
+    if candidates:
+        _classify(reading, profile, spacing, candidates, inside)
+    else:
+        _measure_without_candidates(reading, profile, spacing)
+        reading.readable = reading.decoded is not None
+        reading.reason = "" if reading.readable else "not_decoded"
+    return reading
+
+
+def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates: Sequence[Pattern],
+              inside: bool) -> None:
+    rho = {p.name: reading.printed_width_px * p.period_mm / p.printed_width_mm for p in candidates}
+    reading.classified_as = UNREADABLE
+    if not inside:
+        reading.reason = "out_of_view"
+        reading.px_per_period = float(np.mean(list(rho.values())))
+        return
+    if max(rho.values()) < NYQUIST_PX_PER_PERIOD:
+        reading.reason = "below_nyquist"
+        reading.px_per_period = float(np.mean(list(rho.values())))
+        return
+    window_px = float(np.mean(list(rho.values())))
+    results = [match_intervals(p, spacing, candidates, window_px, MIN_CONTRAST_DN)
+               for p in (profile, profile[::-1])]
+    best = min((0, 1), key=lambda k: min(results[k].mse.values(), default=np.inf))
+    result = results[best]
+    reading.mse, reading.margin, reading.reversed = result.mse, result.margin, bool(best)
+    if result.readable and rho[result.classified_as] < NYQUIST_PX_PER_PERIOD:
+        reading.reason = "below_nyquist"
+        reading.px_per_period = rho[result.classified_as]
+        return
+    reading.classified_as, reading.readable, reading.reason = (
+        result.classified_as, result.readable, result.reason)
+    if result.readable:
+        reading.px_per_period, reading.px_per_period_source = rho[result.classified_as], "candidate"
+    else:
+        reading.px_per_period = float(np.mean(list(rho.values())))
+
+
+def _measure_without_candidates(reading: Reading, profile: np.ndarray, spacing: float) -> None:
+    """ρ from the decoded text's module count, else from the interval string's narrow elements."""
+    if reading.decoded is not None:
+        try:
+            modules = len(code39_modules(reading.decoded))
+        except ValueError:
+            modules = 0
+        if modules:
+            reading.px_per_period = 2.0 * reading.printed_width_px / modules
+            reading.px_per_period_source = "decoded"
+            return
+    result = match_intervals(profile, spacing, (), 2.0 * NYQUIST_PX_PER_PERIOD, MIN_CONTRAST_DN)
+    widths = np.array([w for _, w in result.perceived])
+    if len(widths) >= 2 * MIN_BARS - 1:
+        narrow = float(np.percentile(widths, 20))
+        reading.px_per_period = 2.0 * narrow * reading.printed_width_px
+        reading.px_per_period_source = "elements"
+
+
+def _decode(image: np.ndarray, gray: np.ndarray, corners: np.ndarray, rectified: np.ndarray) -> str | None:
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    grow = DECODE_MARGIN * (hi - lo) + 10.0
+    text = decode_code39(image, (*(lo - grow), *(hi + grow)))
+    if text is None:
+        quiet = max(10, int(0.1 * rectified.shape[1]))
+        padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
+        text = decode_code39(padded)
+    return text
