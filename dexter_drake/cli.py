@@ -324,6 +324,48 @@ def cmd_fig6(args) -> None:
         print(f"wrote {path}")
 
 
+EXIT_NOT_FOUND = 1
+
+
+def cmd_read(args) -> int:
+    """The pixels-only reader on an image file: exit 0 found, 1 not found (JSON still printed)."""
+    import cv2
+    import numpy as np
+
+    from dexter_drake.experiments.inspection import json_safe
+    from dexter_drake.perception.barcodes import label_pattern
+    from dexter_drake.perception.reader import read_barcode
+
+    pool = None
+    if args.candidates is not None:
+        names = [c.strip() for c in args.candidates.split(",") if c.strip()]
+        if not names:
+            raise CommandError("--candidates is empty: give Code 39 texts or paper pattern names, A,B,C")
+        try:
+            pool = tuple(label_pattern(name) for name in names)
+        except ValueError as e:
+            raise CommandError(f"--candidates: {e}") from None
+    path = Path(args.image)
+    if not path.is_file():
+        raise CommandError(f"no such image file: {path}")
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None or image.size == 0:
+        raise CommandError(f"not an image OpenCV can read: {path}")
+    reading = read_barcode(np.ascontiguousarray(image[..., ::-1]), pool)
+    data = json_safe(reading.to_dict())
+    if args.json:
+        print(json.dumps(data, indent=2))
+    elif not reading.found:
+        print(f"{path}: no barcode found")
+    else:
+        corners = ", ".join(f"({u:.2f}, {v:.2f})" for u, v in reading.corners_px)
+        print(f"{path}: barcode of {reading.bars}+ bars, corners TL, TR, BR, BL {corners}")
+        print(f"  {reading.px_per_period:.2f} px per period ({reading.px_per_period_source or 'unknown'}), "
+              f"classified as {reading.classified_as}, decoded {reading.decoded}, "
+              f"readable {reading.readable}" + (f" ({reading.reason})" if reading.reason else ""))
+    return 0 if reading.found else EXIT_NOT_FOUND
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dexter-drake",
@@ -346,6 +388,13 @@ def build_parser() -> argparse.ArgumentParser:
     inspect.add_argument("--out", default="inspection", metavar="DIR", help="output folder")
     inspect.add_argument("--no-playback", action="store_true", help="skip the Meshcat recording")
     inspect.set_defaults(func=cmd_inspect)
+
+    read = sub.add_parser("read", help="find, classify and decode the barcode in an image file")
+    read.add_argument("image", metavar="IMAGE", help="an image file (PNG, JPEG, ...)")
+    read.add_argument("--candidates", metavar="A,B,C",
+                      help="Code 39 texts or paper pattern names to classify among")
+    read.add_argument("--json", action="store_true", help="print the reading as JSON")
+    read.set_defaults(func=cmd_read)
 
     diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
     diagram.add_argument("--law", required=True,
@@ -395,11 +444,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        args.func(args)
+        code = args.func(args)
     except (CommandError, ScenarioError, ModelError, LawError) as e:
         print(f"dexter-drake {args.command}: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    return 0
+    return code or 0
 
 
 if __name__ == "__main__":

@@ -55,6 +55,8 @@ from pydrake.systems.framework import Context
 
 from dexter_drake.controllers.primitive import Primitive, Task
 
+BELIEVED_SURFACE_POINTS = 4  # per edge of a believed held box's surface lattice (`hold`)
+
 
 def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = 1e-3):
     """Latombe's first-order repulsive potential U(d) = ½η(1/d − 1/d0)² and dU/dd, elementwise.
@@ -114,6 +116,8 @@ class CollisionAvoidance(Primitive):
         self.ignored_bodies = {b.index() for b in ignored_bodies}
         # Held objects: body index → (frame F it moves with, indices of the bodies holding it).
         self._held: dict = {}
+        # Believed held boxes: body index → (frame F, surface points p_FS, bodies not obstacles).
+        self._believed: dict = {}
         self._query_port = self.DeclareAbstractInputPort(
             "query_object", AbstractValue.Make(QueryObject())
         )
@@ -123,24 +127,74 @@ class CollisionAvoidance(Primitive):
                      and plant.get_joint(j).velocity_start() in set(self.indices.commanded_v.tolist())]
         self._moved_bodies = set(plant.GetBodiesKinematicallyAffectedBy(commanded))
 
-    def hold(self, body: RigidBody, frame, holders: Iterable[RigidBody]) -> None:
+    def hold(self, body: RigidBody, frame, holders: Iterable[RigidBody],
+             X_FB: RigidTransform | None = None, size: Iterable[float] | None = None) -> None:
         """From now on `body` (a grasped object) moves with `frame` (the holding palm).
 
         Its pairs with the `holders` (the hands: their contacts are the grasp) stay ignored; its
         pairs with everything else are monitored, their witness point on the object moving with
         `frame` — so φ_obs keeps a held box off the head, the torso and the table by moving the
         arms, as it does for the hands themselves.
+
+        With `X_FB` and `size` the held object is what the robot *believes*: a box of `size` (m)
+        fixed in `frame` at X_FB (e.g. the stereo estimate recorded when the grasp closed), not the
+        body's true geometry, whose pairs are then all ignored. Its distances to the other
+        geometries are those of `BELIEVED_SURFACE_POINTS`³ lattice points on its surface
+        (`QueryObject.ComputeSignedDistanceToPoint`), per obstacle geometry the nearest one —
+        exact where a corner or an edge of the box is nearest (a plane, the table), an
+        overestimate of at most the lattice's sagitta against a curved obstacle facing a face.
         """
-        self._held[body.index()] = (frame, {b.index() for b in holders})
+        holder_indices = {b.index() for b in holders}
+        if X_FB is None:
+            self._held[body.index()] = (frame, holder_indices)
+        else:
+            half = 0.5 * np.asarray(list(size), dtype=float)
+            grid = np.linspace(-1.0, 1.0, BELIEVED_SURFACE_POINTS)
+            lattice = np.array([(x, y, z) for x in grid for y in grid for z in grid
+                                if max(abs(x), abs(y), abs(z)) == 1.0]) * half
+            p_FS = np.array([X_FB.multiply(p) for p in lattice])
+            self._believed[body.index()] = (frame, p_FS, holder_indices | {body.index()})
         self._memo_key = None
 
     def release(self, body: RigidBody) -> None:
         """`body` is no longer held: its pairs are ignored again (if it is an ignored body)."""
         self._held.pop(body.index(), None)
+        self._believed.pop(body.index(), None)
         self._memo_key = None
+
+    def _believed_pairs(self, plant_context: Context, query: QueryObject,
+                        gradient_within: float | None) -> list[MonitoredPair]:
+        """Pairs of each believed held box (see `hold`) with the geometries within d0."""
+        inspector = query.inspector()
+        world = self.plant.world_frame()
+        pairs = []
+        for frame, p_FS, skipped in self._believed.values():
+            p_WS = self.plant.CalcPointsPositions(plant_context, frame, p_FS.T, world).T
+            nearest: dict = {}
+            for k, p in enumerate(p_WS):
+                for result in query.ComputeSignedDistanceToPoint(p, self.d0):
+                    best = nearest.get(result.id_G)
+                    if best is None or result.distance < best[1].distance:
+                        nearest[result.id_G] = (k, result)
+            for id_G, (k, result) in nearest.items():
+                body_G, X_BG, name_G = self._geometry(inspector, id_G)
+                if body_G.index() in skipped or body_G.index() in self.ignored_bodies:
+                    continue
+                name = f"believed_{frame.name()}/{k}"
+                if gradient_within is not None and result.distance >= gradient_within:
+                    pairs.append(MonitoredPair(name, name_G, float(result.distance), None))
+                    continue
+                J_WS = self.plant.CalcJacobianTranslationalVelocity(
+                    plant_context, JacobianWrtVariable.kV, frame, p_FS[k], world, world)
+                J_WN = self._witness_jacobian(plant_context, body_G, X_BG @ result.p_GN)
+                gradient = np.asarray(result.grad_W).ravel() @ self.commanded_columns(J_WS - J_WN)
+                pairs.append(MonitoredPair(name, name_G, float(result.distance), gradient))
+        return pairs
 
     def _skip(self, body_A: RigidBody, body_B: RigidBody) -> bool:
         a, b = body_A.index(), body_B.index()
+        if a in self._believed or b in self._believed:
+            return True  # the robot knows only its belief of a held box (`_believed_pairs`)
         for obj, other in ((a, b), (b, a)):
             if obj in self._held:
                 return other in self._held[obj][1]
@@ -187,6 +241,8 @@ class CollisionAvoidance(Primitive):
             if not gradient.any():  # neither body moves with the commanded joints
                 continue
             pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), gradient))
+        if self._believed:
+            pairs.extend(self._believed_pairs(plant_context, query, gradient_within))
         return pairs
 
     def _geometry(self, inspector, geometry_id) -> tuple[RigidBody, RigidTransform, str]:

@@ -34,42 +34,55 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.math import RigidTransform
 
 from dexter_drake.cameras import FOCAL_PX
 from dexter_drake.experiments.batch import make_executor, run_batch
 from dexter_drake.experiments.inspection import STAGES, json_safe, recorded_inspection
 from dexter_drake.perception.barcodes import FREQUENCY_CLASSES, candidates, pattern_names
 from dexter_drake.perception.classifier import UNREADABLE
-from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.perception.reader import read_barcode
 from dexter_drake.scenario import Scenario
 from dexter_drake.station import Station, build_station
-from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label
+from dexter_drake.vision import (
+    barcode_corners_px,
+    barcode_scanline,
+    camera_pose,
+    capture_stereo,
+    predicted_region,
+)
 
 MOTION_PATTERN = "ROBOT"  # the label on the box during the recorded motion (it does not steer it)
-DECODE_MARGIN_PX = 10  # the crop around the label's projected corners given to zxing-cpp
 
 
-def read_pattern(station: Station, context, q: np.ndarray, noise_seed: tuple[int, ...]) -> dict:
-    """Read the station's label with the plant at positions `q`: classification, decode, geometry."""
+def read_pattern(station: Station, context, q: np.ndarray, X_WB_believed: RigidTransform,
+                 noise_seed: tuple[int, ...]) -> dict:
+    """Read the station's label with the plant at positions `q` as the inspection reads it: the
+    pixels-only reader (`perception.reader`) on the left image, searching first where the robot
+    believed the label was (`X_WB_believed`); the true projection only scores it."""
     plant = station.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositions(plant_context, q)
     rgb_L, _ = capture_stereo(station, context, rng=np.random.default_rng(noise_seed))
     label = station.label
-    result = classify_label(station, context, rgb_L, pool=candidates(label.frequency_class))
+    X_WC = camera_pose(station, context, "left_camera")
+    reading = read_barcode(rgb_L, candidates(label.frequency_class),
+                           prior=predicted_region(X_WC, X_WB_believed, label))
+    truth = barcode_corners_px(X_WC, plant.EvalBodyPoseInWorld(plant_context, station.box), label)
+    found = reading.found and truth is not None
     view = barcode_scanline(station, context)
-    decoded = None
-    if view.in_view:
-        u0, v0 = view.corners_px.min(axis=0) - DECODE_MARGIN_PX
-        u1, v1 = view.corners_px.max(axis=0) + DECODE_MARGIN_PX
-        decoded = decode_code39(rgb_L, (u0, v0, u1, v1))
     return {
         "pattern": label.name,
         "frequency_class": label.frequency_class,
-        "classified_as": result.classified_as,
-        "correct": result.classified_as == label.name,
-        "reason": result.reason,
-        "decoded": decoded,
-        "px_per_period": float(result.px_per_period),
+        "classified_as": reading.classified_as,
+        "correct": reading.classified_as == label.name,
+        "reason": reading.reason,
+        "decoded": reading.decoded,
+        "found": reading.found,
+        "corner_error_px": float(np.max(np.linalg.norm(reading.corners_px - truth, axis=1)))
+        if found else math.nan,
+        # Scoring: the found bars' width over the printed pattern's number of periods.
+        "px_per_period": reading.printed_width_px * label.period_mm / label.printed_width_mm,
         "px_per_period_pinhole": FOCAL_PX * label.period_mm / 1000.0 / view.depth_m,
     }
 
@@ -81,18 +94,21 @@ def record_motion(seed: int) -> dict:
     failure = report["failure"] or ("" if set(positions) == set(STAGES) else "not every stage was read")
     return {"seed": seed, "failure": failure,
             "stages": {s["name"]: {"distance_m": s["distance_m"], "mol": s["mol"]} for s in report["stages"]},
-            "positions": {} if failure else {stage: positions[stage] for stage in STAGES}}
+            "positions": {} if failure else {stage: positions[stage] for stage in STAGES},
+            "beliefs": {} if failure else {stage: report["believed_box_poses"][stage] for stage in STAGES}}
 
 
-def read_pattern_at_stages(args: tuple[str, list[tuple[int, dict]]]) -> list[dict]:
+def read_pattern_at_stages(args: tuple[str, list[tuple[int, dict, dict]]]) -> list[dict]:
     """Phase 2: one station with the label `name` (built once) reads it at every stage of every
-    recorded motion (seed, stage → q); the sensor noise is seeded by (seed, pattern, stage)."""
+    recorded motion (seed, stage → q, stage → believed X_WB); the sensor noise is seeded by
+    (seed, pattern, stage)."""
     name, motions = args
     station = build_station(Scenario(cameras=True, barcode=name))
     context = station.create_context()
     i = pattern_names().index(name)
-    return [{"seed": seed, "stage": stage, **read_pattern(station, context, q, (seed, i, j))}
-            for seed, positions in motions for j, (stage, q) in enumerate(positions.items())]
+    return [{"seed": seed, "stage": stage,
+             **read_pattern(station, context, q, RigidTransform(np.asarray(beliefs[stage])), (seed, i, j))}
+            for seed, positions, beliefs in motions for j, (stage, q) in enumerate(positions.items())]
 
 
 def _mean(values) -> float:
@@ -128,6 +144,10 @@ def summarize(trials: list[dict], reads: list[dict]) -> dict:
             per_pattern[name][s] = {"reads": len(rs), "correct": sum(r["correct"] for r in rs),
                                     "classified_as": outcomes,
                                     "reasons": sorted({r["reason"] for r in rs if r["reason"]})}
+    found = {c: {s: rate(of(c, s), lambda r: r["found"]) for s in STAGES} for c in FREQUENCY_CLASSES}
+    corner_error = {c: {s: max((r["corner_error_px"] for r in of(c, s)
+                                if math.isfinite(r["corner_error_px"])), default=math.nan)
+                        for s in STAGES} for c in FREQUENCY_CLASSES}
     decoded = {name: {s: rate(of(stage=s, name=name), lambda r, n=name: r["decoded"] == n)
                       for s in STAGES} for name in pattern_names()}
     return json_safe({
@@ -135,8 +155,10 @@ def summarize(trials: list[dict], reads: list[dict]) -> dict:
         "error": error,
         "distance_m": {s: _mean(t["stages"][s]["distance_m"] for t in good) for s in STAGES},
         "px_per_period": px,
-        "px_per_period_source": "the label's projected width in the left image / its periods "
-                                "(the classifier's gate)",
+        "px_per_period_source": "the reader's found bar width in the left image / the printed "
+                                "pattern's periods",
+        "found": found,
+        "corner_error_px_max": corner_error,
         "px_per_period_pinhole": pinhole,
         "unreadable": unreadable,
         "mol": {s: _mean(t["stages"][s]["mol"] for t in good) for s in STAGES},
@@ -162,10 +184,10 @@ def fig10(trials: int = 10, seed: int = 0, jobs: int = 2, scheduler: str | None 
 
     def batches(executor) -> tuple[list[dict], list[dict]]:
         motions = run_batch(record_motion, seeds, executor, label="fig10 motions", progress=progress)
-        recorded = [(m["seed"], m["positions"]) for m in motions if not m["failure"]]
+        recorded = [(m["seed"], m["positions"], m["beliefs"]) for m in motions if not m["failure"]]
         reads = run_batch(read_pattern_at_stages, [(name, recorded) for name in pattern_names()],
                           executor, label="fig10 reads", progress=progress)
-        return [{k: v for k, v in m.items() if k != "positions"} for m in motions], \
+        return [{k: v for k, v in m.items() if k not in ("positions", "beliefs")} for m in motions], \
             [r for per_pattern in reads for r in per_pattern]
 
     if jobs <= 1 and scheduler is None:

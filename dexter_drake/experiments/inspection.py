@@ -52,9 +52,16 @@ from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
 from dexter_drake.labelled_box import X_BQ
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.decision import reliable_px_per_period
-from dexter_drake.perception.decoder import decode_code39
-from dexter_drake.scenario import Scenario
-from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label, localize_box
+from dexter_drake.perception.reader import read_barcode
+from dexter_drake.scenario import BOX_SIZE, Scenario
+from dexter_drake.vision import (
+    barcode_corners_px,
+    barcode_scanline,
+    camera_pose,
+    capture_stereo,
+    localize_box,
+    predicted_region,
+)
 
 TRACK = parse_law("track")
 # φ_cg and φ_R3 ◁ φ_wc with φ_orient (keep the label facing the robot) just below φ_obs.
@@ -83,14 +90,21 @@ class StageRead:
     mom_right: float
     mom_mean: float
     mol: float  # 3-D MoL of the label's centre (what φ_vc ascends)
-    px_per_period: float  # measured on the scanline (nan when unreadable)
-    px_per_period_pinhole: float  # f·T/Z at the label's depth
+    px_per_period: float  # the reader's: the found bars' width over the classified pattern's periods
+    px_per_period_pinhole: float  # f·T/Z at the label's true depth (scoring)
     classified_as: str
     correct: bool
     decoded: str | None
     readable: bool
     reason: str
     reliable: bool  # the decision: enough pixels per period for this class
+    found: bool = False  # the reader found a barcode in the left image
+    corners_px: list | None = None  # the found bars' quadrilateral TL, TR, BR, BL (px)
+    corner_error_px: float = float("nan")  # max distance to the true projected corners (scoring)
+    searched: str = ""  # where the reader found it: "prior" (the predicted region) or "image"
+    label_position_true_W: list = field(default_factory=list)  # the label's centre, plant (scoring)
+    label_position_believed_W: list = field(default_factory=list)  # where the robot believes it is
+    label_position_error_m: float = float("nan")  # |believed − true|
 
 
 @dataclass
@@ -136,13 +150,16 @@ def inspection_scenario(pattern: str, seed: int) -> Scenario:
 
 
 def make_primitive(name: str, station):
-    """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label."""
+    """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label.
+
+    φ_vc and φ_track start on a placeholder point in the world: `Inspection.run` attaches them to
+    the robot's estimate of the label (the stereo fix, then the grasp-time estimate in the palm)."""
     plant = station.plant
-    p_BF = X_BQ.translation()  # the label's centre in the box frame
+    world = plant.world_frame()
     if name == "vc":
-        return VisualConditioningController(plant, station.box.body_frame(), p_BF, joints=np.arange(14))
+        return VisualConditioningController(plant, world, np.zeros(3), joints=np.arange(14))
     if name == "track":
-        return GazeController(plant, station.box.body_frame(), p_BF, cameras=("left_camera",))
+        return GazeController(plant, world, np.zeros(3), cameras=("left_camera",))
     if name == "orient":
         return OrientationController(plant, plant.GetFrameByName("palm_surface", station.indices.left_hand))
     return grasp_primitive(name, station)
@@ -180,43 +197,78 @@ class Inspection:
         self.simulator = Simulator(self.cs.diagram, self.context)
         self.images: dict[str, np.ndarray] = {}
         self.stage_positions: dict[str, np.ndarray] = {}  # the plant's q at each read
+        self.stage_beliefs: dict[str, np.ndarray] = {}  # the believed X_WB (4 × 4) at each read
         self.phase_starts: list[tuple[str, float]] = []
+        # What the robot knows of the box: the stereo fix (world-fixed) until the grasp closes,
+        # then X_PB_estimate, fixed in the left palm P (`believed_box_pose`).
+        self.palm = self.cs.plant.GetFrameByName("palm_surface", self.station.indices.left_hand)
+        self.X_WB_estimate: RigidTransform | None = None
+        self.X_PB_estimate: RigidTransform | None = None
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
+        """Render the left camera and read it with the pixels-only reader, searching first where
+        the robot believes the label is; the plant's truth only scores the read."""
         cs, station, context = self.cs, self.station, self.context
         plant_context = cs.plant_context(context)
         self.stage_positions[stage] = cs.plant.GetPositions(plant_context).copy()
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
-        result = classify_label(station, context, rgb_L, pool=self.pool)
+        X_WC = camera_pose(station, context, "left_camera")  # the head's forward kinematics
+        X_WB_believed = self.believed_box_pose(plant_context)
+        self.stage_beliefs[stage] = X_WB_believed.GetAsMatrix4()
+        prior = predicted_region(X_WC, X_WB_believed, self.pool[0])
+        reading = read_barcode(rgb_L, self.pool, prior=prior)
+        # Scoring: the true projection of the printed bars and the true label centre.
+        label = station.label
+        X_WB_true = cs.plant.EvalBodyPoseInWorld(plant_context, station.box)
+        truth = barcode_corners_px(X_WC, X_WB_true, label)
+        corner_error = math.nan
+        if reading.found and truth is not None:
+            corner_error = float(np.max(np.linalg.norm(reading.corners_px - truth, axis=1)))
+        p_true, p_believed = X_WB_true @ X_BQ.translation(), X_WB_believed @ X_BQ.translation()
         view = barcode_scanline(station, context)
-        decoded = None
-        if view.in_view:
-            u0, v0 = view.corners_px.min(axis=0) - 10
-            u1, v1 = view.corners_px.max(axis=0) + 10
-            decoded = decode_code39(rgb_L, (u0, v0, u1, v1))
         kc = cs.primitives["kc"]
         mom_left, mom_right = kc.arm_manipulability(plant_context)
-        label = station.label
-        px = result.px_per_period
         return StageRead(
             name=stage,
             distance_m=self.label_distance(),
             mom_left=mom_left, mom_right=mom_right, mom_mean=(mom_left + mom_right) / 2,
             mol=self.label_localizability(plant_context),
-            px_per_period=px,
+            px_per_period=reading.px_per_period,
             px_per_period_pinhole=837.0 * label.period_mm / 1000.0 / view.depth_m,
-            classified_as=result.classified_as,
-            correct=result.classified_as == label.name,
-            decoded=decoded,
-            readable=result.readable,
-            reason=result.reason,
-            reliable=self._reliable(result, decoded),
+            classified_as=reading.classified_as,
+            correct=reading.classified_as == label.name,
+            decoded=reading.decoded,
+            readable=reading.readable,
+            reason=reading.reason,
+            reliable=self._reliable(reading),
+            found=reading.found,
+            corners_px=None if reading.corners_px is None else reading.corners_px.tolist(),
+            corner_error_px=corner_error,
+            searched=reading.searched,
+            label_position_true_W=p_true.tolist(),
+            label_position_believed_W=p_believed.tolist(),
+            label_position_error_m=float(np.linalg.norm(p_believed - p_true)),
         )
 
+    def believed_box_pose(self, plant_context) -> RigidTransform:
+        """X_WB as the robot knows it: the stereo estimate before the grasp; after it, the
+        grasp-time estimate carried by the left arm's forward kinematics, X_WP(q)·X_PB_estimate."""
+        if self.X_PB_estimate is None:
+            return self.X_WB_estimate if self.X_WB_estimate is not None else RigidTransform()
+        X_WP = self.cs.plant.CalcRelativeTransform(plant_context, self.cs.plant.world_frame(), self.palm)
+        return X_WP @ self.X_PB_estimate
+
+    def believed_label_distance(self) -> float:
+        """Distance (m) from the left camera to where the robot believes the label's centre is."""
+        plant_context = self.cs.plant_context(self.context)
+        p_WF = self.believed_box_pose(plant_context) @ X_BQ.translation()
+        p_WC = camera_pose(self.station, self.context, "left_camera").translation()
+        return float(np.linalg.norm(p_WF - p_WC))
+
     def label_distance(self) -> float:
-        """Distance (m) from the left camera to the label's centre."""
+        """Distance (m) from the left camera to the label's true centre (scoring)."""
         plant = self.cs.plant
         plant_context = self.cs.plant_context(self.context)
         p_WF = plant.EvalBodyPoseInWorld(plant_context, self.station.box) @ X_BQ.translation()
@@ -225,13 +277,13 @@ class Inspection:
             plant.GetFrameByName("left_camera", self.station.indices.head)).translation()
         return float(np.linalg.norm(p_WF - p_WC))
 
-    def _reliable(self, result, decoded: str | None) -> bool:
+    def _reliable(self, reading) -> bool:
         """The decision (Sec. VI-C): the read has the pixels per period its class needs, and — for
         a Code 39 label — an independent decoder (zxing-cpp) agrees with the classifier."""
-        px = result.px_per_period
-        if not (result.readable and math.isfinite(px) and px >= self.rho_star):
+        px = reading.px_per_period
+        if not (reading.readable and math.isfinite(px) and px >= self.rho_star):
             return False
-        return self.station.label.text is None or decoded == result.classified_as
+        return self.station.label.text is None or reading.decoded == reading.classified_as
 
     # Phases -----------------------------------------------------------------------------------
     def _advance_until(self, until, timeout, step=0.05) -> bool:
@@ -259,6 +311,10 @@ class Inspection:
         self.on_progress("localizing the box (stereo, background subtraction)")
         fix = localize_box(self.scenario)
         report.localization_error_m = float(fix.error_m)
+        # The box upright, as localize_box assumes; the reach and every belief start from it.
+        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
+        self.X_WB_estimate = X_WB_estimate
+        cs.primitives["track"].set_feature(cs.plant.world_frame(), X_WB_estimate @ X_BQ.translation())
         self.simulator.Initialize()
         self.on_progress("reading on the table")
         report.stages.append(self.read("table"))
@@ -266,9 +322,8 @@ class Inspection:
             report.stopped_after = "table"
             return finish()
 
-        # The reach to the stereo estimate (the box upright, as localize_box assumes).
+        # The reach to the stereo estimate.
         half = box_half_extents(station)
-        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
         targets = palm_targets(X_WB_estimate, half)
         pos = cs.primitives["pos"]
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
@@ -292,14 +347,21 @@ class Inspection:
         report.grasp["residual_N"] = g.residual_N
         report.grasp["residual_Nm"] = g.residual_Nm
 
-        # The box moves with the left palm from now on: φ_vc's feature and φ_obs's held object.
-        palm = cs.plant.GetFrameByName("palm_surface", station.indices.left_hand)
-        X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
-        cs.primitives["vc"].set_feature(palm, X_PB @ X_BQ.translation())
+        # From now on the robot believes the box moves with the left palm P, where the stereo
+        # estimate was when the grasp closed: φ_vc's and φ_track's feature, φ_obs's held box.
+        # (φ_orient holds the palm's orientation, so the believed box's too.)
+        palm = self.palm
+        X_WP = cs.plant.CalcRelativeTransform(plant_context, cs.plant.world_frame(), palm)
+        self.X_PB_estimate = X_WP.inverse() @ self.X_WB_estimate
+        p_PF = self.X_PB_estimate @ X_BQ.translation()
+        cs.primitives["vc"].set_feature(palm, p_PF)
+        cs.primitives["track"].set_feature(palm, p_PF)
         hands = [cs.plant.get_body(b) for h in (station.indices.left_hand, station.indices.right_hand)
                  for b in cs.plant.GetBodyIndices(h)]
-        cs.primitives["obs"].hold(station.box, palm, hands)
+        cs.primitives["obs"].hold(station.box, palm, hands, X_FB=self.X_PB_estimate, size=BOX_SIZE)
         cs.primitives["orient"].hold_current(plant_context)
+        # Scoring only: the box's true pose in the palm, for the slip.
+        X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
         X_PB0 = X_PB
         slip = [0.0]
 
@@ -325,7 +387,7 @@ class Inspection:
 
         def close_enough():
             track_slip()
-            return self.label_distance() <= ACUTE_DISTANCE_M
+            return self.believed_label_distance() <= ACUTE_DISTANCE_M
         self._advance_until(close_enough, ACUTE_TIMEOUT, step=0.05)
         self._phase("wc")  # hold the box where the ascent stopped
         self._advance_until(track_slip, 0.3, step=0.1)
@@ -377,4 +439,5 @@ def recorded_inspection(pattern: str = "ROBOT", seed: int = 0) -> tuple[dict, di
     callers must not modify what it returns."""
     inspection = Inspection(pattern, seed=seed, stop_when_reliable=False)
     report = inspection.run().to_dict()
+    report["believed_box_poses"] = {stage: X.tolist() for stage, X in inspection.stage_beliefs.items()}
     return report, {stage: q.copy() for stage, q in inspection.stage_positions.items()}

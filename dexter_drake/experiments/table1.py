@@ -8,12 +8,12 @@ length of 837 mm" (837 pixels, DESIGN.md §6).
 **Measured** pixels per period come from rendered images: a small diagram holds one camera (the
 head's: 640×480, f = 837 px, the station's renderer and lights, dexter_drake/cameras.py) looking
 along +x_W and one label quad straight ahead at depth Z, fronto-parallel, oriented as on the box.
-On the rendered image's middle rows we find the first and the last bar edge (threshold halfway
-between the darkest bar and the label's white, sub-pixel crossings) — the printed width in pixels —
-and divide it by the pattern's number of periods (printed width / T). Aliasing moves single bars
-but not the printed width; only a narrowest outer bar lost to it shortens the width, by at most
-two modules. Each cell is the mean over `SUBPIXEL_SHIFTS` renders with the label shifted by
-fractions of a pixel, which averages the pixel grid's quantisation of the two end edges.
+The pixels-only reader (`perception.reader`, no knowledge of where the label is) finds the bars'
+quadrilateral with sub-pixel corners; its mean width — first bar to last bar, the printed width in
+pixels — over the pattern's number of periods (printed width / T) is the measurement. Aliasing
+moves single bars but not the printed width. Each cell is the mean over `SUBPIXEL_SHIFTS` renders
+with the label shifted by fractions of a pixel, which averages the pixel grid's quantisation of the
+two end edges.
 The patterns: high "ROBOT" (T = 2 mm), medium "A" (T = 6 mm), low "LOW-1" (T = 30 mm).
 
 **Pinhole**: f·T/Z. **Paper**: Table I as printed. The paper's 75 cm column is internally
@@ -43,7 +43,7 @@ from dexter_drake.cameras import FOCAL_PX, add_camera, area_average
 from dexter_drake.conditioning import localizability_2d
 from dexter_drake.labelled_box import X_BQ, label_mesh
 from dexter_drake.perception.barcodes import Pattern, pattern_by_name
-from dexter_drake.perception.camera_model import luma
+from dexter_drake.perception.reader import read_barcode
 
 DEPTHS_M = (1.00, 0.75, 0.50)
 PATTERNS = {2.0: "ROBOT", 6.0: "A", 30.0: "LOW-1"}  # period T (mm) → the pattern rendered
@@ -92,23 +92,14 @@ class LabelCamera:
         return area_average(np.array(image.data[..., :3]))
 
 
-def printed_width_px(image: np.ndarray, rows: int = 6) -> float:
-    """Pixels from the first bar's leading edge to the last bar's trailing edge on the middle rows."""
-    gray = luma(image)
-    middle = gray.shape[0] // 2
-    profile = gray[middle - rows // 2 : middle + rows // 2].mean(axis=0)
-    white = float(profile.max())
-    threshold = 0.5 * (float(profile.min()) + white)
-    dark = np.flatnonzero(profile < threshold)
-    if len(dark) < 2:
-        raise ValueError("no bars found on the scanline")
-    first, last = dark[0], dark[-1]
-
-    def crossing(i: int, j: int) -> float:  # sub-pixel u where the profile crosses the threshold
-        a, b = profile[i] - threshold, profile[j] - threshold
-        return i + (j - i) * a / (a - b)
-
-    return crossing(last, last + 1) - crossing(first - 1, first)
+def printed_width_px(image: np.ndarray) -> float:
+    """Pixels from the first bar's leading edge to the last bar's trailing edge, as the
+    pixels-only reader (`perception.reader`) finds them (the mean of its quadrilateral's top and
+    bottom edges); ValueError when it finds no barcode."""
+    reading = read_barcode(image)
+    if not reading.found:
+        raise ValueError(f"the reader found no barcode ({reading.reason})")
+    return reading.printed_width_px
 
 
 def measure_px_per_period(

@@ -26,8 +26,7 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    the profile is the mean of the middle `PROFILE_ROWS_FRACTION` of its rows.
 4. **Pixels per period.** The printed width in pixels W (mean of the top and bottom edges). A
    candidate c of printed width W_c and smallest period T_c predicts ρ_c = W·T_c/W_c px/period
-   (Table I's quantity). Without candidates ρ is from the decoded text's modules, else estimated
-   from the narrow elements of the interval string.
+   (Table I's quantity). Without candidates ρ is from the decoded text's modules, else unknown.
 5. **Classify** by the interval MSE of Sec. VI-C (`classifier.match_intervals`) among the
    candidates, the profile read both ways (a symbol upside down is read right to left). The
    sampling theorem gates it: unreadable ("below_nyquist") when no candidate predicts ρ_c ≥ 2, and
@@ -71,7 +70,7 @@ class Reading:
     printed_width_px: float = float("nan")  # first bar to last bar, mean of top and bottom edges
     bar_height_px: float = float("nan")  # mean of the left and right edges
     px_per_period: float = float("nan")
-    px_per_period_source: str = ""  # "candidate", "decoded", "elements" or ""
+    px_per_period_source: str = ""  # "candidate" (the classified one's), "candidates_mean", "decoded"
     classified_as: str | None = None  # None without candidates
     decoded: str | None = None
     readable: bool = False
@@ -442,7 +441,7 @@ def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
     if candidates:
         _classify(reading, profile, spacing, candidates, inside)
     else:
-        _measure_without_candidates(reading, profile, spacing)
+        _measure_without_candidates(reading)
         reading.readable = reading.decoded is not None
         reading.reason = "" if reading.readable else "not_decoded"
     return reading
@@ -454,11 +453,11 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
     reading.classified_as = UNREADABLE
     if not inside:
         reading.reason = "out_of_view"
-        reading.px_per_period = float(np.mean(list(rho.values())))
+        reading.px_per_period, reading.px_per_period_source = _mean_rho(rho)
         return
     if max(rho.values()) < NYQUIST_PX_PER_PERIOD:
         reading.reason = "below_nyquist"
-        reading.px_per_period = float(np.mean(list(rho.values())))
+        reading.px_per_period, reading.px_per_period_source = _mean_rho(rho)
         return
     window_px = float(np.mean(list(rho.values())))
     results = [match_intervals(p, spacing, candidates, window_px, MIN_CONTRAST_DN)
@@ -475,26 +474,24 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
     if result.readable:
         reading.px_per_period, reading.px_per_period_source = rho[result.classified_as], "candidate"
     else:
-        reading.px_per_period = float(np.mean(list(rho.values())))
+        reading.px_per_period, reading.px_per_period_source = _mean_rho(rho)
 
 
-def _measure_without_candidates(reading: Reading, profile: np.ndarray, spacing: float) -> None:
-    """ρ from the decoded text's module count, else from the interval string's narrow elements."""
-    if reading.decoded is not None:
-        try:
-            modules = len(code39_modules(reading.decoded))
-        except ValueError:
-            modules = 0
-        if modules:
-            reading.px_per_period = 2.0 * reading.printed_width_px / modules
-            reading.px_per_period_source = "decoded"
-            return
-    result = match_intervals(profile, spacing, (), 2.0 * NYQUIST_PX_PER_PERIOD, MIN_CONTRAST_DN)
-    widths = np.array([w for _, w in result.perceived])
-    if len(widths) >= 2 * MIN_BARS - 1:
-        narrow = float(np.percentile(widths, 20))
-        reading.px_per_period = 2.0 * narrow * reading.printed_width_px
-        reading.px_per_period_source = "elements"
+def _mean_rho(rho: dict[str, float]) -> tuple[float, str]:
+    return float(np.mean(list(rho.values()))), "candidates_mean"
+
+
+def _measure_without_candidates(reading: Reading) -> None:
+    """ρ from the decoded text's module count (2 modules per period); unknown (nan) otherwise —
+    the narrow elements' widths are no measure of it near and below Nyquist, where they merge."""
+    if reading.decoded is None:
+        return
+    try:
+        modules = len(code39_modules(reading.decoded))
+    except ValueError:
+        return
+    reading.px_per_period = 2.0 * reading.printed_width_px / modules
+    reading.px_per_period_source = "decoded"
 
 
 def _decode(image: np.ndarray, gray: np.ndarray, corners: np.ndarray, rectified: np.ndarray) -> str | None:
