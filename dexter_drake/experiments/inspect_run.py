@@ -81,13 +81,19 @@ def print_summary(report: dict, file=sys.stdout) -> None:
     else:
         print(f"grasp held: {g['held']}" + (f", max slip {1e3 * slip:.2f} mm" if slip is not None else ""),
               file=file)
-    print(f"  {'stage':12s} {'dist m':>7s} {'kappa_m':>8s} {'MoL':>7s} {'px/T':>6s} {'classified':>11s} "
-          f"{'correct':>7s} {'zxing':>8s}", file=file)
+    print(f"  {'stage':12s} {'dist m':>7s} {'kappa_m':>8s} {'MoL':>7s} {'px/T':>6s} {'classified':>15s} "
+          f"{'correct':>7s} {'zxing':>8s} {'found':>5s} {'corner px':>9s} {'belief mm':>9s}", file=file)
     for s in report["stages"]:
         px = s["px_per_period"] if s["px_per_period"] is not None else s["px_per_period_pinhole"]
         label = s["classified_as"] if s["readable"] else f"({s['reason']})"
+        corner = s.get("corner_error_px")
+        belief = s.get("label_position_error_m")
         print(f"  {s['name']:12s} {s['distance_m']:7.3f} {s['mom_mean']:8.4f} {s['mol']:7.3f} {px:6.2f} "
-              f"{label:>11s} {str(s['correct']):>7s} {str(s['decoded']):>8s}", file=file)
+              f"{label:>15s} {str(s['correct']):>7s} {str(s['decoded']):>8s} {str(s.get('found')):>5s} "
+              f"{'-' if corner is None else f'{corner:.2f}':>9s} "
+              f"{'-' if belief is None else f'{1e3 * belief:.2f}':>9s}", file=file)
+    print("  (corner px: the found barcode corners' largest distance to the true projection; belief mm:"
+          " where the robot believes the label is vs where it is)", file=file)
     if report["failure"]:
         print(f"FAILED: {report['failure']}", file=file)
     elif report["stages"] and report["stages"][-1]["reliable"]:

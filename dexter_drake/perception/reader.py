@@ -31,7 +31,8 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    candidates, the profile read both ways (a symbol upside down is read right to left). The
    sampling theorem gates it: unreadable ("below_nyquist") when no candidate predicts ρ_c ≥ 2, and
    when the winner's own ρ_c is under 2 (the explanation that fits best would not be resolvable).
-6. **Decode** with zxing-cpp (Code 39) on the found region, then on the rectified symbol.
+6. **Decode** with zxing-cpp (Code 39) on the found region, then on the rectified symbol, then on
+   that with its shading flattened (divided by the local white).
 """
 
 from __future__ import annotations
@@ -305,12 +306,18 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
     outward = (bar_point - other_point) / span  # away from the symbol
     reach = gap_limit + widest_bar + 12.0
     t = np.arange(-span, reach + STEP_PX, STEP_PX)
-    profile = _sample(gray, bar_point + t[:, None] * outward)
+    raw = _sample(gray, bar_point + t[:, None] * outward)
+    # Divided by the local white (the running maximum over a window that always holds a space or
+    # the quiet zone), so a shadow across the label moves no threshold.
+    window = int(np.ceil((gap_limit + widest_bar + 2.0) / STEP_PX)) | 1
+    white = cv2.dilate(raw.astype(np.float32)[None, :], np.ones((1, window), np.uint8),
+                       borderType=cv2.BORDER_REPLICATE)[0]
+    if float(np.max(white - raw)) < MIN_CONTRAST_DN:
+        return None
+    profile = raw / np.maximum(white, 1.0)
     inside = t <= 0
     dark = float(np.percentile(profile[inside], 5))
-    light = float(np.percentile(profile, 95))
-    if light - dark < MIN_CONTRAST_DN:
-        return None
+    light = 1.0
     is_dark = profile < light - 0.3 * (light - dark)
     k0 = int(np.flatnonzero(inside)[-1])
     if not is_dark[max(k0 - int(2 / STEP_PX), 0): k0 + int(2 / STEP_PX)].any():
@@ -345,8 +352,9 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
 
 
 def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | None = None
-                 ) -> tuple[np.ndarray, int] | None:
-    """(corners TL, TR, BR, BL in image px, number of bars) of the barcode in `gray` — searched
+                 ) -> tuple[np.ndarray, int, float] | None:
+    """(corners TL, TR, BR, BL in image px, number of bars grouped, the widest one's width px) of
+    the barcode in `gray` — searched
     only inside `region` (u_min, v_min, u_max, v_max) when given — or None."""
     height, width = gray.shape
     u0, v0, u1, v1 = (0, 0, width, height) if region is None else (
@@ -366,7 +374,7 @@ def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | N
     corners = bar_quadrilateral(crop, best)
     if corners is None or not _plausible(corners, best):
         return None
-    return corners + [u0, v0], len(best)
+    return corners + [u0, v0], len(best), max(b.width for b in best)
 
 
 def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
@@ -431,11 +439,11 @@ def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
         found, searched = find_barcode(gray), "image"
     if found is None:
         return Reading(False, classified_as=UNREADABLE if candidates else None)
-    corners, n_bars = found
+    corners, n_bars, widest_px = found
     margin = 4
     rectified, printed_px, bar_px = rectify(gray, corners, margin)
     reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, searched=searched, reason="")
-    reading.decoded = _decode(image, gray, corners, rectified)
+    reading.decoded = _decode(image, corners, rectified, widest_px)
     profile, spacing = _profile(rectified, printed_px, bar_px, margin)
     inside = bool(np.all((corners >= -0.5) & (corners <= [width - 0.5, height - 0.5])))
     if candidates:
@@ -494,12 +502,22 @@ def _measure_without_candidates(reading: Reading) -> None:
     reading.px_per_period_source = "decoded"
 
 
-def _decode(image: np.ndarray, gray: np.ndarray, corners: np.ndarray, rectified: np.ndarray) -> str | None:
+def flatten_shading(gray: np.ndarray, widest_px: float) -> np.ndarray:
+    """`gray` divided by its local white — the maximum over a window wider than the widest bar,
+    smoothed — scaled to 255: a shadow across the symbol no longer moves a global threshold."""
+    window = int(2 * widest_px + 5) | 1
+    white = cv2.GaussianBlur(cv2.dilate(gray, np.ones((window, window), np.uint8)), (0, 0), 0.5 * window)
+    return np.clip(255.0 * gray / np.maximum(white, 1.0), 0, 255).astype(np.float32)
+
+
+def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float) -> str | None:
+    """zxing-cpp on the found region, then on the rectified symbol given a quiet zone, then on
+    that with its shading flattened."""
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     grow = DECODE_MARGIN * (hi - lo) + 10.0
     text = decode_code39(image, (*(lo - grow), *(hi + grow)))
     if text is None:
         quiet = max(10, int(0.1 * rectified.shape[1]))
         padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
-        text = decode_code39(padded)
+        text = decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
     return text
