@@ -15,13 +15,13 @@ camera distance is within Z*.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 
-from dexter_drake.perception.barcodes import candidates
+from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.classifier import classify_barcode
 from dexter_drake.perception.synthetic import synthesize_view
 
@@ -35,28 +35,46 @@ class StageChoice:
     reliable_px_per_period: float
 
 
-@cache
-def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials: int = 6,
-                           seed: int = 0, f_px: float = F_PX) -> float:
-    """Smallest ρ = f·T/Z from which classification of `frequency_class` errs ≤ max_error."""
+DEPTHS_M = tuple(float(z) for z in np.arange(0.35, 1.5001, 0.05))
+
+
+def reliable_from_sweep(frequency_class: str, read_correctly: Callable[[Pattern, float, int], bool],
+                        max_error: float = 0.1, trials: int = 6, seed: int = 0, f_px: float = F_PX,
+                        depths_m: Sequence[float] = DEPTHS_M) -> float:
+    """ρ* = f·T/Z* for the farthest swept depth Z* at which the error rate, there and at every
+    closer depth, is at most `max_error`; `read_correctly(truth, depth, noise_seed)` reads one
+    view of the seeded `truth` at `depth` (m). The sweep stops at the first depth that fails."""
     patterns = candidates(frequency_class)
     period_mm = patterns[0].period_mm
-    depths = np.arange(0.35, 1.5001, 0.05)
     rng = np.random.default_rng(seed)
-    errors = []
-    for depth in depths:
+    reliable_depth = None
+    for depth in depths_m:
         wrong = 0
         for _ in range(trials):
             truth = patterns[rng.integers(len(patterns))]
-            view = synthesize_view(truth, float(depth), f_px=f_px, rng=int(rng.integers(2**31)))
-            result = classify_barcode(view.image, patterns, *view.scanline_px)
-            wrong += result.classified_as != truth.name
-        errors.append(wrong / trials)
-    errors = np.array(errors)
-    reliable = [i for i in range(len(depths)) if np.all(errors[: i + 1] <= max_error)]
-    if not reliable:
+            wrong += not read_correctly(truth, float(depth), int(rng.integers(2**31)))
+        if wrong / trials > max_error:
+            break
+        reliable_depth = float(depth)
+    if reliable_depth is None:
         return float("inf")
-    return f_px * period_mm / 1000.0 / float(depths[reliable[-1]])
+    return f_px * period_mm / 1000.0 / reliable_depth
+
+
+@cache
+def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials: int = 6,
+                           seed: int = 0, f_px: float = F_PX) -> float:
+    """Smallest ρ = f·T/Z from which classification of `frequency_class` errs ≤ max_error, on
+    clean synthetic views (`synthesize_view`, the camera model included) read by
+    `classify_barcode` through the known square. The inspection uses the rendered-view,
+    pixels-only counterpart (experiments.read_reliability)."""
+    patterns = candidates(frequency_class)
+
+    def read_correctly(truth: Pattern, depth: float, noise_seed: int) -> bool:
+        view = synthesize_view(truth, depth, f_px=f_px, rng=noise_seed)
+        return classify_barcode(view.image, patterns, *view.scanline_px).classified_as == truth.name
+
+    return reliable_from_sweep(frequency_class, read_correctly, max_error, trials, seed, f_px)
 
 
 def required_distance(frequency_class: str, **kwargs) -> float:

@@ -288,6 +288,9 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
 
 SCANLINES = 15
 STEP_PX = 0.25
+# A bar narrower than the blur (σ ≈ 0.93 px, camera_model.py) keeps little of its contrast; at the
+# sensitive threshold its dark run is at most about this wide.
+FAINT_BAR_MAX_PX = 4.0
 
 
 def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray,
@@ -295,8 +298,11 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
     """The symbol's outer edge beyond `bar_point` (on an outermost bar of the group) on the
     scanline through `other_point` (on the opposite outermost bar).
 
-    Outward from the bar, any dark run that follows a light run shorter than `gap_limit` and is no
-    wider than `widest_bar` is a further bar of the symbol. Dark is below a sensitive threshold,
+    Outward from the bar, any dark run that follows a light run shorter than `gap_limit`, is no
+    wider than `widest_bar` and is either at least half as dark as the symbol's bars or thin
+    (`FAINT_BAR_MAX_PX`: a bar narrower than the optics' blur, smeared to grey) is a further bar
+    of the symbol; a faint wide band (the box face or the background beyond the label) is not.
+    Dark is below a sensitive threshold,
     30 % of the way from the light level to the dark level, so that a narrow bar blurred to grey
     is still seen; the edge is then placed at the midpoint between the light level and that
     outermost bar's own darkest sample, unbiased for a blurred edge of a resolved bar."""
@@ -335,8 +341,10 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
         run_start = i
         while i < len(t) and is_dark[i]:
             i += 1
-        if (i - run_start) * STEP_PX > widest_bar or i >= len(t):
-            break
+        width = (i - run_start) * STEP_PX
+        strong = 1.0 - float(profile[run_start:i].min()) >= 0.5 * (1.0 - dark)
+        if i >= len(t) or width > widest_bar or not (strong or width <= FAINT_BAR_MAX_PX):
+            break  # not a bar: the image's end, something wider, or a faint wide band (a border)
         last_dark = i - 1
     lo = max(last_dark - int(2 / STEP_PX), 0)
     bar_min = float(profile[lo: last_dark + 1].min())
