@@ -228,3 +228,50 @@ def test_obs_superior_keeps_clear_and_without_it_the_pull_collides(case):
           f"{time.perf_counter() - start:.1f} s wall")
     assert d > THRESHOLD
     assert d_free < THRESHOLD
+
+
+def test_a_held_box_is_the_believed_one_fixed_in_the_palm(station):
+    """hold(..., X_FB, size): φ_obs sees the box where the robot believes it is (fixed in the palm),
+    not the true box body; its distance to the table and that distance's gradient follow the palm."""
+    import itertools
+
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from dexter_drake.scenario import BOX_SIZE
+
+    plant, idx = station.plant, station.indices
+    context = station.create_context()
+    plant_context = plant.GetMyContextFromRoot(context)
+    sg_context = station.scene_graph.GetMyContextFromRoot(context)
+    port = station.scene_graph.get_query_output_port()
+    palm = plant.GetFrameByName("palm_surface", idx.left_hand)
+    X_WP = plant.CalcRelativeTransform(plant_context, plant.world_frame(), palm)
+    # Tilted (one corner lowest), 0.25 m beside the true box, its centre 0.16 m above the table top.
+    X_WB_believed = RigidTransform(RollPitchYaw(0.2, 0.3, 0.1), [0.65, 0.25, TABLE_TOP_Z + 0.16])
+    corners = [X_WB_believed.multiply(0.5 * np.array(BOX_SIZE) * np.array(s))
+               for s in itertools.product((-1, 1), repeat=3)]
+    gap = min(c[2] for c in corners) - TABLE_TOP_Z
+    hands = [plant.get_body(b) for h in (idx.left_hand, idx.right_hand) for b in plant.GetBodyIndices(h)]
+    obs = CollisionAvoidance(plant)
+    obs.hold(station.box, palm, hands, X_FB=X_WP.inverse() @ X_WB_believed, size=BOX_SIZE)
+
+    def table_pair(q):
+        plant.SetPositions(plant_context, q)
+        pairs = obs.monitored_pairs(plant_context, port.Eval(sg_context))
+        assert not any(p.name_A.startswith("box") or p.name_B.startswith("box") for p in pairs)
+        return min((p for p in pairs if p.name_A.startswith("believed") and "table" in p.name_B),
+                   key=lambda p: p.distance)
+
+    q0 = plant.GetPositions(plant_context).copy()
+    pair = table_pair(q0)
+    assert 0.0 < gap < obs.d0 and pair.distance == pytest.approx(gap, abs=1e-6)
+    h, ci = 1e-6, idx.commanded_q
+    for j in range(7):  # the left arm's joints move the palm, hence the believed box
+        step = np.zeros_like(q0)
+        step[ci[j]] = h
+        fd = (table_pair(q0 + step).distance - table_pair(q0 - step).distance) / (2 * h)
+        assert pair.gradient[j] == pytest.approx(fd, abs=1e-6)
+    obs.let_go(station.box)
+    plant.SetPositions(plant_context, q0)
+    pairs = obs.monitored_pairs(plant_context, port.Eval(sg_context))
+    assert not any(p.name_A.startswith("believed") for p in pairs)

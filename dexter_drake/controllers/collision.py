@@ -156,8 +156,9 @@ class CollisionAvoidance(Primitive):
             self._believed[body.index()] = (frame, p_FS, holder_indices | {body.index()})
         self._memo_key = None
 
-    def release(self, body: RigidBody) -> None:
-        """`body` is no longer held: its pairs are ignored again (if it is an ignored body)."""
+    def let_go(self, body: RigidBody) -> None:
+        """`body` is no longer held: its pairs are ignored again (if it is an ignored body).
+        (Not `release`: that name is the clearance margin's attribute.)"""
         self._held.pop(body.index(), None)
         self._believed.pop(body.index(), None)
         self._memo_key = None

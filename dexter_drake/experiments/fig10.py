@@ -12,21 +12,22 @@ stage read) with the trial's seed, which draws the box's pose on the table. The 
 at the three reads (the box's pose is in q) are then replayed in one camera station per Fig. 9
 pattern (one batch job per pattern, reading every trial), and read as the inspection reads: both cameras
 rendered through the camera model (`capture_stereo`, the sensor noise seeded per trial, pattern and
-stage), the left view's label classified among the candidates of its class (`classify_label`) and
-decoded with zxing-cpp (`decode_code39`). Every trial reads **all nine** patterns, so a bar of
-``trials`` = N trials averages 3·N reads (the paper: ten trials per pattern set, i.e. per bar).
-A read is wrong when ``classified_as`` is not the true name; "unreadable" counts as wrong, as in the
-paper's bars. A trial whose inspection fails (no grasp, the box slipped) contributes no reads and
-is listed under ``failures``.
+stage), the left view read by the pixels-only reader (`perception.reader`) among the candidates of
+its class, searching first where the robot believed the label was at that stage (the recorded
+belief: the stereo fix, then the grasp-time estimate carried by the palm). Every trial reads **all
+nine** patterns, so a bar of ``trials`` = N trials averages 3·N reads (the paper: ten trials per
+pattern set, i.e. per bar). A read is wrong when ``classified_as`` is not the true name;
+"unreadable" counts as wrong, as in the paper's bars. A trial whose inspection fails (no grasp, the
+box slipped) contributes no reads and is listed under ``failures``.
 
 Trial k uses inspection seed ``seed + k``; same seed, same report.
 
-``px_per_period`` is what the classifier gates on: the mean over reads of the label's width in the
-left image — its four corners projected through the camera (`barcode_scanline`), the mean of the
-top and bottom edges that `vision.rectify_label` warps to — over its number of periods, so it is
-defined below Nyquist too. It is a projection of the true pose, not an edge measurement on the
-image (Table I measures those, within 3 % of f·T/Z). ``px_per_period_pinhole`` is f·T/Z with Z the
-label centre's depth along the optical axis.
+``px_per_period`` is measured on the image: the width of the bars' quadrilateral the reader found
+(first bar to last bar) over the printed pattern's number of periods (which pattern is printed is
+scoring knowledge; the reader's own gate uses each candidate's periods). ``found`` is the share of
+reads in which the reader found the barcode, ``corner_error_px_max`` the largest distance of a found
+corner to the true projection. ``px_per_period_pinhole`` is f·T/Z with Z the label centre's depth
+along the optical axis.
 """
 
 from __future__ import annotations

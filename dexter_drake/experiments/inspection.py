@@ -12,10 +12,25 @@ One run, as plain data out:
    stage's read already has the pixels per period the pattern's class needs (and, for Code 39, a
    real decoder confirms it), the robot goes no closer.
 
-Each read renders both cameras (the camera model applied), classifies the left view's scanline
-among the candidates (minimum-MSE interval matching, DESIGN.md §7) and decodes it with zxing-cpp
-as a cross-check. Two additions to the paper's laws, both ours: throughout, φ_track (head joints
-only, controllers/gaze.py) keeps the label in view — the paper's head follows the object without
+Each read renders both cameras (the camera model applied) and reads the left view with the
+pixels-only reader (`perception.reader`: it finds the bars' quadrilateral, rectifies it, classifies
+it among the candidates by the interval MSE of DESIGN.md §7 and decodes it with zxing-cpp). The
+reader searches first in the region where the robot believes the label is — projected from its
+own estimate of the box, never from the plant's pose — and the plant's truth only scores the read
+(``corner_error_px``, ``label_position_true_W``).
+
+**What the robot knows (truth vs belief, DESIGN.md).** Before the grasp, the box is where stereo
+localization put it (upright, as `localize_box` assumes): the reach, φ_track and the table read's
+prior use it. When the grasp closes the robot records that estimate in the left palm's frame,
+X_PB = X_WP⁻¹·X_WB_estimate, and from then on believes the box is at X_WP(q)·X_PB — carried by the
+arms' forward kinematics, so a slip is unknown to it except through what the cameras see. φ_vc and
+φ_track condition and centre the believed label centre, φ_obs keeps the believed box off the robot
+and the table (`CollisionAvoidance.hold(..., X_FB=X_PB)`), φ_orient holds the palm's (hence the
+believed box's) orientation, and φ_R3 stops on the believed distance. Each stage reports the true
+and the believed label position.
+
+Two additions to the paper's laws, both ours: throughout, φ_track (head joints only,
+controllers/gaze.py) keeps the label in view — the paper's head follows the object without
 saying how; and while the box is held, φ_orient (controllers/orientation.py), just below φ_obs,
 keeps the box turned as it was grasped so that its label keeps facing the cameras — φ_vc
 conditions a point, which has no orientation.
@@ -49,9 +64,9 @@ from dexter_drake.experiments.grasp import (
     palm_targets,
 )
 from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
+from dexter_drake.experiments.read_reliability import rendered_reliable_px_per_period
 from dexter_drake.labelled_box import X_BQ
 from dexter_drake.perception.barcodes import Pattern, candidates
-from dexter_drake.perception.decision import reliable_px_per_period
 from dexter_drake.perception.reader import read_barcode
 from dexter_drake.scenario import BOX_SIZE, Scenario
 from dexter_drake.vision import (
@@ -186,7 +201,7 @@ class Inspection:
         # A custom label is judged like the paper's class of the same smallest period.
         rho_class = self.frequency_class if self.frequency_class in ("low", "medium", "high") else (
             "high" if label.period_mm <= 3 else "medium" if label.period_mm <= 10 else "low")
-        self.rho_star = reliable_px_per_period(rho_class)
+        self.rho_star = rendered_reliable_px_per_period(rho_class)
         self.context = self.cs.create_context()
         # φ_pos holds the palms where they are until the reach has its targets.
         pos = self.cs.primitives["pos"]
