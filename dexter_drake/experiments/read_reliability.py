@@ -7,8 +7,10 @@ camera and renderer (Table I's `LabelCamera`: 640×480, f = 837 px, area-sampled
 at depth Z, lit as on the box), passed through the NTSC camera model with seeded noise, and read by
 `perception.reader.read_barcode` among the class's candidates with no prior. The sweep and the
 criterion are `decision.reliable_from_sweep`'s (depths 0.35 … 1.5 m, `trials` seeded reads per
-depth, the farthest depth up to which the error rate stays ≤ `max_error`). A render is
-deterministic, so each (pattern, depth) is rendered once and only the noise differs between reads.
+depth, the farthest depth up to which the error rate stays ≤ `max_error`), searched from the far
+end (``from_far``: a render costs ~0.3 s, so a failing depth stops at its first wrong read). A
+render is deterministic, so each (pattern, depth) is rendered once and only the noise differs
+between reads.
 """
 
 from __future__ import annotations
@@ -42,4 +44,4 @@ def rendered_reliable_px_per_period(frequency_class: str, max_error: float = 0.1
         image = apply_camera_model(render(truth.name, depth), DEXTER_CAMERA, noise_seed)
         return read_barcode(image, patterns).classified_as == truth.name
 
-    return reliable_from_sweep(frequency_class, read_correctly, max_error, trials, seed)
+    return reliable_from_sweep(frequency_class, read_correctly, max_error, trials, seed, from_far=True)

@@ -40,22 +40,37 @@ DEPTHS_M = tuple(float(z) for z in np.arange(0.35, 1.5001, 0.05))
 
 def reliable_from_sweep(frequency_class: str, read_correctly: Callable[[Pattern, float, int], bool],
                         max_error: float = 0.1, trials: int = 6, seed: int = 0, f_px: float = F_PX,
-                        depths_m: Sequence[float] = DEPTHS_M) -> float:
+                        depths_m: Sequence[float] = DEPTHS_M, from_far: bool = False) -> float:
     """ρ* = f·T/Z* for the farthest swept depth Z* at which the error rate, there and at every
     closer depth, is at most `max_error`; `read_correctly(truth, depth, noise_seed)` reads one
-    view of the seeded `truth` at `depth` (m). The sweep stops at the first depth that fails."""
+    view of the seeded `truth` at `depth` (m). Near to far, the sweep stops at the first depth
+    that fails. `from_far` (for expensive reads) searches from the farthest depth inward, a depth
+    failing at its first wrong read, and takes the first that passes as Z* once the nearest depth
+    passes too — assuming, as the pixels per period grow, that the error rate does not rise in
+    between."""
     patterns = candidates(frequency_class)
     period_mm = patterns[0].period_mm
     rng = np.random.default_rng(seed)
-    reliable_depth = None
-    for depth in depths_m:
+
+    def passes(depth: float, stop_early: bool) -> bool:
         wrong = 0
         for _ in range(trials):
             truth = patterns[rng.integers(len(patterns))]
             wrong += not read_correctly(truth, float(depth), int(rng.integers(2**31)))
-        if wrong / trials > max_error:
-            break
-        reliable_depth = float(depth)
+            if stop_early and wrong > max_error * trials:
+                return False
+        return wrong <= max_error * trials
+
+    reliable_depth = None
+    if from_far:
+        reliable_depth = next((float(z) for z in reversed(depths_m) if passes(z, True)), None)
+        if reliable_depth is not None and not passes(depths_m[0], True):
+            reliable_depth = None
+    else:
+        for depth in depths_m:
+            if not passes(depth, False):
+                break
+            reliable_depth = float(depth)
     if reliable_depth is None:
         return float("inf")
     return f_px * period_mm / 1000.0 / reliable_depth

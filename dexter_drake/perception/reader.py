@@ -325,6 +325,14 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
     dark = float(np.percentile(profile[inside], 5))
     light = 1.0
     is_dark = profile < light - 0.3 * (light - dark)
+    # Hysteresis: a light run that never comes near white (sensor noise on a grey band right at
+    # the threshold) separates nothing — it belongs to the dark around it.
+    flips = np.flatnonzero(np.diff(is_dark.astype(np.int8))) + 1
+    bounds = np.concatenate([[0], flips, [len(is_dark)]])
+    near_white = light - 0.15 * (light - dark)
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        if not is_dark[a] and 0 < a and b < len(is_dark) and profile[a:b].max() < near_white:
+            is_dark[a:b] = True
     k0 = int(np.flatnonzero(inside)[-1])
     if not is_dark[max(k0 - int(2 / STEP_PX), 0): k0 + int(2 / STEP_PX)].any():
         return None  # the scanline misses the bar (its end or a gap in the mask)
