@@ -17,3 +17,13 @@ def test_the_robot_goes_only_as_far_as_the_pattern_needs():
     assert choose_stage("low", STAGES).stage == "table"
     assert choose_stage("high", STAGES).stage in ("manipulable", "acute")
     assert choose_stage("high", {"table": 0.95}).stage is None  # the table alone is not enough
+
+
+def test_rho_star_from_rendered_views_read_from_pixels():
+    """ρ* as the inspection uses it: rendered views, the pixels-only reader (read_reliability)."""
+    from dexter_drake.experiments.read_reliability import rendered_reliable_px_per_period
+
+    rho = rendered_reliable_px_per_period("high")
+    assert rho >= 2.0  # Nyquist
+    z_star = 837.0 * 2.0 / 1000.0 / rho
+    assert 0.5 < z_star < 0.93  # closer than the table (≈ 0.94 m), farther than the acute stage
