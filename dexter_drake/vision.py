@@ -6,13 +6,15 @@ stereo triangulation) and Sec. VI-C (the scanline across the barcode that the cl
 
 - `capture_stereo` renders both cameras (supersampled and area-averaged, cameras.py, so each
   pixel integrates over its area) and applies the NTSC camera model (blur, noise, 8 bits).
-- `barcode_scanline` projects the label's corners — known from the box's TRUE pose and the
-  label's geometry (labelled_box.py) — into a camera; `classify_label` reads the label through
-  `classify_barcode` at those corners, "unreadable" / "out_of_view" when it is not wholly in the
-  image. Both use the plant's truth: they are for scoring and for tests of the classifier alone.
-  The robot reads with `perception.reader.read_barcode`, which sees only pixels; `predicted_region`
-  gives it a prior region from a box pose the robot *believes*, and `barcode_corners_px` the bars'
-  quadrilateral a reading is scored against (from the true pose) or searched near (from a belief).
+- The robot reads with `perception.reader.read_barcode`, which sees only pixels;
+  `predicted_region` gives it a prior region from a box pose the robot *believes*, and
+  `barcode_corners_px` the bars' quadrilateral a reading is scored against (from the true pose) or
+  searched near (from a belief). `barcode_scanline` and `classify_label` below use the plant's
+  true pose: they are for scoring and for tests of the classifier alone.
+- `barcode_scanline` projects the label's corners — known from the box's pose and the label's
+  geometry (labelled_box.py) — into a camera; `classify_label` reads the label through
+  `classify_barcode`, "unreadable" / "out_of_view" when it is not wholly in the image. Occlusion
+  (a hand in front of the label) is not modelled here: the classifier then sees it in the profile.
 - `localize_box` is Sec. VI-A on rendered images, with the silhouette correction below.
 
 **From the blob centroid to the box centre.** The centroid of each view's foreground blob is the

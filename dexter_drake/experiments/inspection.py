@@ -164,6 +164,13 @@ def inspection_scenario(pattern: str, seed: int) -> Scenario:
     return scenario
 
 
+def stereo_estimate(fix) -> RigidTransform:
+    """X_WB as stereo localization estimates it (`vision.BoxFix`): what the reach aims at, and
+    what the robot believes of the box until the grasp closes (then fixed in the palm). The box
+    upright, as `localize_box` assumes; when it estimates the yaw too, this is its pose."""
+    return RigidTransform(fix.p_WBo_estimate)
+
+
 def make_primitive(name: str, station):
     """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label.
 
@@ -326,19 +333,18 @@ class Inspection:
         self.on_progress("localizing the box (stereo, background subtraction)")
         fix = localize_box(self.scenario)
         report.localization_error_m = float(fix.error_m)
-        # The box upright, as localize_box assumes; the reach and every belief start from it.
-        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
-        self.X_WB_estimate = X_WB_estimate
-        cs.primitives["track"].set_feature(cs.plant.world_frame(), X_WB_estimate @ X_BQ.translation())
         self.simulator.Initialize()
         self.on_progress("reading on the table")
+        self.X_WB_estimate = stereo_estimate(fix)  # what the robot believes from now on
+        cs.primitives["track"].set_feature(cs.plant.world_frame(), self.X_WB_estimate @ X_BQ.translation())
         report.stages.append(self.read("table"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "table"
             return finish()
 
-        # The reach to the stereo estimate.
+        # The reach to the stereo estimate (the box upright, as localize_box assumes).
         half = box_half_extents(station)
+        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
         targets = palm_targets(X_WB_estimate, half)
         pos = cs.primitives["pos"]
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
