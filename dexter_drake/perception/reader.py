@@ -14,13 +14,17 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    "not found", never a guess. With a `prior` region (u_min, v_min, u_max, v_max), e.g. predicted
    from the robot's own estimate of where the label is, the search runs there first and in the
    whole image only when the prior region holds no barcode.
-2. **Corners (sub-pixel).** Profiles across the first bar's leading edge and the last bar's
-   trailing edge, and along every bar through both of its ends, are sampled bilinearly; each edge
-   point is the sub-pixel crossing of the midpoint between the bar's dark level and the light
-   beyond it. Robust (Huber) line fits to the four point sets meet in the corners TL, TR, BR, BL —
-   the quadrilateral of the bars from the first bar to the last, top to bottom. Under a pinhole
-   camera a planar label's straight edges stay straight, so this is exact in perspective. "Left"
-   is the image's −u side and "top" its −v side (for in-plane rotations up to 45°).
+2. **Corners (sub-pixel).** Profiles along every grouped bar through both of its ends give the
+   top and bottom edge points (the sub-pixel crossing of the midpoint between the bar's dark and
+   the light beyond its end). The group may miss bars (a thin outer bar too faint for the mask,
+   neighbours merged into one blob), so the left and right edges come from `SCANLINES` scanlines
+   between the group's outermost bars, each followed outward through any further bar (light runs
+   shorter than the symbol's own widest gap; the quiet zone is wider) with the profile divided by
+   its local white, so a shadow moves no threshold (`_outer_edge`). Robust (Huber) line fits to
+   the four point sets meet in the corners TL, TR, BR, BL — the quadrilateral of the bars from the
+   first bar to the last, top to bottom. Under a pinhole camera a planar label's straight edges
+   stay straight, so this holds in perspective. "Left" is the image's −u side and "top" its −v
+   side (for in-plane rotations up to 45°).
 3. **Rectify.** A homography maps the quadrilateral onto a rectangle at the image's own mean
    resolution (the label read fronto-parallel: foreshortening no longer drifts the intervals);
    the profile is the mean of the middle `PROFILE_ROWS_FRACTION` of its rows.
