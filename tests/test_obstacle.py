@@ -254,7 +254,7 @@ def test_a_held_box_is_the_believed_one_fixed_in_the_palm(station):
                for s in itertools.product((-1, 1), repeat=3)]
     gap = min(c[2] for c in corners) - TABLE_TOP_Z
     hands = [plant.get_body(b) for h in (idx.left_hand, idx.right_hand) for b in plant.GetBodyIndices(h)]
-    obs = CollisionAvoidance(plant)
+    obs = DexterControl(plant).obs()
     obs.hold(station.box, palm, hands, X_FB=X_WP.inverse() @ X_WB_believed, size=BOX_SIZE)
 
     def table_pair(q):
