@@ -37,3 +37,21 @@ def test_python_operator_matches_string():
 def test_bad_laws_name_the_problem(text, message):
     with pytest.raises(LawError, match=message):
         parse_law(text)
+
+
+def test_the_public_api_and_no_robot_names_in_controllers():
+    """`from dexter_drake.controllers import …` gives the law and composer API and the primitive
+    classes; no module of controllers/ imports Dexter's names (dexter_drake.robot)."""
+    from pathlib import Path
+
+    import dexter_drake.controllers as api
+
+    for name in ("parse_law", "add_law", "NullspaceComposer", "prioritized_velocity", "prioritized_solve",
+                 "ManipulabilityController", "PositionController", "RangeOfMotionController",
+                 "VisualConditioningController", "CollisionAvoidance", "WrenchClosure"):
+        assert hasattr(api, name), name
+    for module in Path(api.__file__).parent.glob("*.py"):
+        imports = [line.strip() for line in module.read_text().splitlines()
+                   if line.strip().startswith(("from dexter_drake", "import dexter_drake"))]
+        assert all(line.startswith(("from dexter_drake.controllers", "from dexter_drake.conditioning",
+                                    "from dexter_drake.kinematics")) for line in imports), module.name

@@ -11,6 +11,7 @@ J) and the frames it needs; nothing here knows a particular robot (Dexter's conf
 from dexter_drake.controllers.collision import CollisionAvoidance
 from dexter_drake.controllers.composer import NullspaceComposer
 from dexter_drake.controllers.gaze import GazeController
+from dexter_drake.controllers.joint_limits import JointLimitedComposer, limit_clamped_solve
 from dexter_drake.controllers.joints import CommandedJoints
 from dexter_drake.controllers.law import Law, LawError, add_law, connect_primitive, parse_law
 from dexter_drake.controllers.localizability import VisualConditioningController
@@ -30,6 +31,7 @@ __all__ = [
     "CollisionAvoidance",
     "CommandedJoints",
     "GazeController",
+    "JointLimitedComposer",
     "Law",
     "LawError",
     "ManipulabilityController",
@@ -46,6 +48,7 @@ __all__ = [
     "WrenchClosure",
     "add_law",
     "connect_primitive",
+    "limit_clamped_solve",
     "parse_law",
     "prioritized_solve",
     "prioritized_velocity",
