@@ -50,10 +50,8 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.conditioning import localizability_3d
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
-from dexter_drake.controllers.gaze import GazeController
 from dexter_drake.controllers.law import R1, parse_law
-from dexter_drake.controllers.localizability import VisualConditioningController
-from dexter_drake.controllers.orientation import OrientationController
+from dexter_drake.dexter_control import DexterControl
 from dexter_drake.experiments.grasp import (
     CLOSE_TIMEOUT,
     REACH_TIMEOUT,
@@ -176,14 +174,14 @@ def make_primitive(name: str, station):
 
     φ_vc and φ_track start on a placeholder point in the world: `Inspection.run` attaches them to
     the robot's estimate of the label (the stereo fix, then the grasp-time estimate in the palm)."""
-    plant = station.plant
-    world = plant.world_frame()
+    dexter = DexterControl(station.plant)
+    world = station.plant.world_frame()
     if name == "vc":
-        return VisualConditioningController(plant, world, np.zeros(3), joints=np.arange(14))
+        return dexter.vc(world, np.zeros(3), arms="both")
     if name == "track":
-        return GazeController(plant, world, np.zeros(3), cameras=("left_camera",))
+        return dexter.track(world, np.zeros(3), cameras=("left_camera",))
     if name == "orient":
-        return OrientationController(plant, plant.GetFrameByName("palm_surface", station.indices.left_hand))
+        return dexter.orient(dexter.hand_frame("left", "palm_surface"))
     return grasp_primitive(name, station)
 
 
