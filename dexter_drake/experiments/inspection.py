@@ -12,10 +12,25 @@ One run, as plain data out:
    stage's read already has the pixels per period the pattern's class needs (and, for Code 39, a
    real decoder confirms it), the robot goes no closer.
 
-Each read renders both cameras (the camera model applied), classifies the left view's scanline
-among the candidates (minimum-MSE interval matching, DESIGN.md §7) and decodes it with zxing-cpp
-as a cross-check. Two additions to the paper's laws, both ours: throughout, φ_track (head joints
-only, controllers/gaze.py) keeps the label in view — the paper's head follows the object without
+Each read renders both cameras (the camera model applied) and reads the left view with the
+pixels-only reader (`perception.reader`: it finds the bars' quadrilateral, rectifies it, classifies
+it among the candidates by the interval MSE of DESIGN.md §7 and decodes it with zxing-cpp). The
+reader searches first in the region where the robot believes the label is — projected from its
+own estimate of the box, never from the plant's pose — and the plant's truth only scores the read
+(``corner_error_px``, ``label_position_true_W``).
+
+**What the robot knows (truth vs belief, DESIGN.md).** Before the grasp, the box is where stereo
+localization put it (upright, as `localize_box` assumes): the reach, φ_track and the table read's
+prior use it. When the grasp closes the robot records that estimate in the left palm's frame,
+X_PB = X_WP⁻¹·X_WB_estimate, and from then on believes the box is at X_WP(q)·X_PB — carried by the
+arms' forward kinematics, so a slip is unknown to it except through what the cameras see. φ_vc and
+φ_track condition and centre the believed label centre, φ_obs keeps the believed box off the robot
+and the table (`CollisionAvoidance.hold(..., X_FB=X_PB)`), φ_orient holds the palm's (hence the
+believed box's) orientation, and φ_R3 stops on the believed distance. Each stage reports the true
+and the believed label position.
+
+Two additions to the paper's laws, both ours: throughout, φ_track (head joints only,
+controllers/gaze.py) keeps the label in view — the paper's head follows the object without
 saying how; and while the box is held, φ_orient (controllers/orientation.py), just below φ_obs,
 keeps the box turned as it was grasped so that its label keeps facing the cameras — φ_vc
 conditions a point, which has no orientation.
@@ -47,12 +62,19 @@ from dexter_drake.experiments.grasp import (
     palm_targets,
 )
 from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
+from dexter_drake.experiments.read_reliability import rendered_reliable_px_per_period
 from dexter_drake.labelled_box import X_BQ
 from dexter_drake.perception.barcodes import Pattern, candidates
-from dexter_drake.perception.decision import reliable_px_per_period
-from dexter_drake.perception.decoder import decode_code39
-from dexter_drake.scenario import Scenario
-from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label, localize_box
+from dexter_drake.perception.reader import read_barcode
+from dexter_drake.scenario import BOX_SIZE, Scenario
+from dexter_drake.vision import (
+    barcode_corners_px,
+    barcode_scanline,
+    camera_pose,
+    capture_stereo,
+    localize_box,
+    predicted_region,
+)
 
 TRACK = parse_law("track")
 # φ_cg and φ_R3 ◁ φ_wc with φ_orient (keep the label facing the robot) just below φ_obs.
@@ -81,14 +103,21 @@ class StageRead:
     mom_right: float
     mom_mean: float
     mol: float  # 3-D MoL of the label's centre (what φ_vc ascends)
-    px_per_period: float  # measured on the scanline (nan when unreadable)
-    px_per_period_pinhole: float  # f·T/Z at the label's depth
+    px_per_period: float  # the reader's: the found bars' width over the classified pattern's periods
+    px_per_period_pinhole: float  # f·T/Z at the label's true depth (scoring)
     classified_as: str
     correct: bool
     decoded: str | None
     readable: bool
     reason: str
     reliable: bool  # the decision: enough pixels per period for this class
+    found: bool = False  # the reader found a barcode in the left image
+    corners_px: list | None = None  # the found bars' quadrilateral TL, TR, BR, BL (px)
+    corner_error_px: float = float("nan")  # max distance to the true projected corners (scoring)
+    searched: str = ""  # where the reader found it: "prior" (the predicted region) or "image"
+    label_position_true_W: list = field(default_factory=list)  # the label's centre, plant (scoring)
+    label_position_believed_W: list = field(default_factory=list)  # where the robot believes it is
+    label_position_error_m: float = float("nan")  # |believed − true|
 
 
 @dataclass
@@ -133,14 +162,24 @@ def inspection_scenario(pattern: str, seed: int) -> Scenario:
     return scenario
 
 
+def stereo_estimate(fix) -> RigidTransform:
+    """X_WB as stereo localization estimates it (`vision.BoxFix`): what the reach aims at, and
+    what the robot believes of the box until the grasp closes (then fixed in the palm). The box
+    upright, as `localize_box` assumes; when it estimates the yaw too, this is its pose."""
+    return RigidTransform(fix.p_WBo_estimate)
+
+
 def make_primitive(name: str, station):
-    """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label."""
+    """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label.
+
+    φ_vc and φ_track start on a placeholder point in the world: `Inspection.run` attaches them to
+    the robot's estimate of the label (the stereo fix, then the grasp-time estimate in the palm)."""
     dexter = DexterControl(station.plant)
-    p_BF = X_BQ.translation()  # the label's centre in the box frame
+    world = station.plant.world_frame()
     if name == "vc":
-        return dexter.vc(station.box.body_frame(), p_BF, arms="both")
+        return dexter.vc(world, np.zeros(3), arms="both")
     if name == "track":
-        return dexter.track(station.box.body_frame(), p_BF, cameras=("left_camera",))
+        return dexter.track(world, np.zeros(3), cameras=("left_camera",))
     if name == "orient":
         return dexter.orient(dexter.hand_frame("left", "palm_surface"))
     return grasp_primitive(name, station)
@@ -167,7 +206,7 @@ class Inspection:
         # A custom label is judged like the paper's class of the same smallest period.
         rho_class = self.frequency_class if self.frequency_class in ("low", "medium", "high") else (
             "high" if label.period_mm <= 3 else "medium" if label.period_mm <= 10 else "low")
-        self.rho_star = reliable_px_per_period(rho_class)
+        self.rho_star = rendered_reliable_px_per_period(rho_class)
         self.context = self.cs.create_context()
         # φ_pos holds the palms where they are until the reach has its targets.
         pos = self.cs.primitives["pos"]
@@ -178,43 +217,78 @@ class Inspection:
         self.simulator = Simulator(self.cs.diagram, self.context)
         self.images: dict[str, np.ndarray] = {}
         self.stage_positions: dict[str, np.ndarray] = {}  # the plant's q at each read
+        self.stage_beliefs: dict[str, np.ndarray] = {}  # the believed X_WB (4 × 4) at each read
         self.phase_starts: list[tuple[str, float]] = []
+        # What the robot knows of the box: the stereo fix (world-fixed) until the grasp closes,
+        # then X_PB_estimate, fixed in the left palm P (`believed_box_pose`).
+        self.palm = self.cs.plant.GetFrameByName("palm_surface", self.station.indices.left_hand)
+        self.X_WB_estimate: RigidTransform | None = None
+        self.X_PB_estimate: RigidTransform | None = None
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
+        """Render the left camera and read it with the pixels-only reader, searching first where
+        the robot believes the label is; the plant's truth only scores the read."""
         cs, station, context = self.cs, self.station, self.context
         plant_context = cs.plant_context(context)
         self.stage_positions[stage] = cs.plant.GetPositions(plant_context).copy()
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
-        result = classify_label(station, context, rgb_L, pool=self.pool)
+        X_WC = camera_pose(station, context, "left_camera")  # the head's forward kinematics
+        X_WB_believed = self.believed_box_pose(plant_context)
+        self.stage_beliefs[stage] = X_WB_believed.GetAsMatrix4()
+        prior = predicted_region(X_WC, X_WB_believed, self.pool[0])
+        reading = read_barcode(rgb_L, self.pool, prior=prior)
+        # Scoring: the true projection of the printed bars and the true label centre.
+        label = station.label
+        X_WB_true = cs.plant.EvalBodyPoseInWorld(plant_context, station.box)
+        truth = barcode_corners_px(X_WC, X_WB_true, label)
+        corner_error = math.nan
+        if reading.found and truth is not None:
+            corner_error = float(np.max(np.linalg.norm(reading.corners_px - truth, axis=1)))
+        p_true, p_believed = X_WB_true @ X_BQ.translation(), X_WB_believed @ X_BQ.translation()
         view = barcode_scanline(station, context)
-        decoded = None
-        if view.in_view:
-            u0, v0 = view.corners_px.min(axis=0) - 10
-            u1, v1 = view.corners_px.max(axis=0) + 10
-            decoded = decode_code39(rgb_L, (u0, v0, u1, v1))
         kc = cs.primitives["kc"]
         mom_left, mom_right = kc.arm_manipulability(plant_context)
-        label = station.label
-        px = result.px_per_period
         return StageRead(
             name=stage,
             distance_m=self.label_distance(),
             mom_left=mom_left, mom_right=mom_right, mom_mean=(mom_left + mom_right) / 2,
             mol=self.label_localizability(plant_context),
-            px_per_period=px,
+            px_per_period=reading.px_per_period,
             px_per_period_pinhole=837.0 * label.period_mm / 1000.0 / view.depth_m,
-            classified_as=result.classified_as,
-            correct=result.classified_as == label.name,
-            decoded=decoded,
-            readable=result.readable,
-            reason=result.reason,
-            reliable=self._reliable(result, decoded),
+            classified_as=reading.classified_as,
+            correct=reading.classified_as == label.name,
+            decoded=reading.decoded,
+            readable=reading.readable,
+            reason=reading.reason,
+            reliable=self._reliable(reading),
+            found=reading.found,
+            corners_px=None if reading.corners_px is None else reading.corners_px.tolist(),
+            corner_error_px=corner_error,
+            searched=reading.searched,
+            label_position_true_W=p_true.tolist(),
+            label_position_believed_W=p_believed.tolist(),
+            label_position_error_m=float(np.linalg.norm(p_believed - p_true)),
         )
 
+    def believed_box_pose(self, plant_context) -> RigidTransform:
+        """X_WB as the robot knows it: the stereo estimate before the grasp; after it, the
+        grasp-time estimate carried by the left arm's forward kinematics, X_WP(q)·X_PB_estimate."""
+        if self.X_PB_estimate is None:
+            return self.X_WB_estimate if self.X_WB_estimate is not None else RigidTransform()
+        X_WP = self.cs.plant.CalcRelativeTransform(plant_context, self.cs.plant.world_frame(), self.palm)
+        return X_WP @ self.X_PB_estimate
+
+    def believed_label_distance(self) -> float:
+        """Distance (m) from the left camera to where the robot believes the label's centre is."""
+        plant_context = self.cs.plant_context(self.context)
+        p_WF = self.believed_box_pose(plant_context) @ X_BQ.translation()
+        p_WC = camera_pose(self.station, self.context, "left_camera").translation()
+        return float(np.linalg.norm(p_WF - p_WC))
+
     def label_distance(self) -> float:
-        """Distance (m) from the left camera to the label's centre."""
+        """Distance (m) from the left camera to the label's true centre (scoring)."""
         plant = self.cs.plant
         plant_context = self.cs.plant_context(self.context)
         p_WF = plant.EvalBodyPoseInWorld(plant_context, self.station.box) @ X_BQ.translation()
@@ -223,13 +297,13 @@ class Inspection:
             plant.GetFrameByName("left_camera", self.station.indices.head)).translation()
         return float(np.linalg.norm(p_WF - p_WC))
 
-    def _reliable(self, result, decoded: str | None) -> bool:
+    def _reliable(self, reading) -> bool:
         """The decision (Sec. VI-C): the read has the pixels per period its class needs, and — for
         a Code 39 label — an independent decoder (zxing-cpp) agrees with the classifier."""
-        px = result.px_per_period
-        if not (result.readable and math.isfinite(px) and px >= self.rho_star):
+        px = reading.px_per_period
+        if not (reading.readable and math.isfinite(px) and px >= self.rho_star):
             return False
-        return self.station.label.text is None or decoded == result.classified_as
+        return self.station.label.text is None or reading.decoded == reading.classified_as
 
     # Phases -----------------------------------------------------------------------------------
     def _advance_until(self, until, timeout, step=0.05) -> bool:
@@ -259,6 +333,8 @@ class Inspection:
         report.localization_error_m = float(fix.error_m)
         self.simulator.Initialize()
         self.on_progress("reading on the table")
+        self.X_WB_estimate = stereo_estimate(fix)  # what the robot believes from now on
+        cs.primitives["track"].set_feature(cs.plant.world_frame(), self.X_WB_estimate @ X_BQ.translation())
         report.stages.append(self.read("table"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "table"
@@ -290,14 +366,21 @@ class Inspection:
         report.grasp["residual_N"] = g.residual_N
         report.grasp["residual_Nm"] = g.residual_Nm
 
-        # The box moves with the left palm from now on: φ_vc's feature and φ_obs's held object.
-        palm = cs.plant.GetFrameByName("palm_surface", station.indices.left_hand)
-        X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
-        cs.primitives["vc"].set_feature(palm, X_PB @ X_BQ.translation())
+        # From now on the robot believes the box moves with the left palm P, where the stereo
+        # estimate was when the grasp closed: φ_vc's and φ_track's feature, φ_obs's held box.
+        # (φ_orient holds the palm's orientation, so the believed box's too.)
+        palm = self.palm
+        X_WP = cs.plant.CalcRelativeTransform(plant_context, cs.plant.world_frame(), palm)
+        self.X_PB_estimate = X_WP.inverse() @ self.X_WB_estimate
+        p_PF = self.X_PB_estimate @ X_BQ.translation()
+        cs.primitives["vc"].set_feature(palm, p_PF)
+        cs.primitives["track"].set_feature(palm, p_PF)
         hands = [cs.plant.get_body(b) for h in (station.indices.left_hand, station.indices.right_hand)
                  for b in cs.plant.GetBodyIndices(h)]
-        cs.primitives["obs"].hold(station.box, palm, hands)
+        cs.primitives["obs"].hold(station.box, palm, hands, X_FB=self.X_PB_estimate, size=BOX_SIZE)
         cs.primitives["orient"].hold_current(plant_context)
+        # Scoring only: the box's true pose in the palm, for the slip.
+        X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
         X_PB0 = X_PB
         slip = [0.0]
 
@@ -323,7 +406,7 @@ class Inspection:
 
         def close_enough():
             track_slip()
-            return self.label_distance() <= ACUTE_DISTANCE_M
+            return self.believed_label_distance() <= ACUTE_DISTANCE_M
         self._advance_until(close_enough, ACUTE_TIMEOUT, step=0.05)
         self._phase("wc")  # hold the box where the ascent stopped
         self._advance_until(track_slip, 0.3, step=0.1)
@@ -375,4 +458,5 @@ def recorded_inspection(pattern: str = "ROBOT", seed: int = 0) -> tuple[dict, di
     callers must not modify what it returns."""
     inspection = Inspection(pattern, seed=seed, stop_when_reliable=False)
     report = inspection.run().to_dict()
+    report["believed_box_poses"] = {stage: X.tolist() for stage, X in inspection.stage_beliefs.items()}
     return report, {stage: q.copy() for stage, q in inspection.stage_positions.items()}
