@@ -35,11 +35,14 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake import dh
 from dexter_drake.conditioning import (
+    _gradient_from_weight,
     kappa_gradient,
+    kappa_weight,
     manipulability,
     manipulability_gradient,
     manipulability_gradient_from_jacobian,
 )
+from dexter_drake.controllers.prioritized import _svd_solve, _validated, prioritized_solve
 from dexter_drake.dexter_control import arm_chain
 from dexter_drake.dh_plant import add_dh_chain
 from dexter_drake.kinematics import ChainKinematics, revolute_chain_hessian
@@ -71,6 +74,8 @@ def print_table(title: str, medians: dict[str, float], base: str, notes: dict[st
     for name, us in medians.items():
         print(f"{name:<66} {us:>9.1f} {us / medians[base]:>8.2f}  {notes.get(name, '')}")
 
+
+JACOBIAN_ALONE = "Drake's Jacobian alone (SetPositions + CalcJacobianSpatialVelocity)"
 
 # --- κ_m gradient methods --------------------------------------------------------------------
 
@@ -121,6 +126,14 @@ def gradient_methods(qs: np.ndarray):
         robot.SetPositions(robot_context, left_arm, q)
         return manipulability_gradient_from_jacobian(left.jacobian(robot_context))
 
+    world = robot.world_frame()
+    flange = left.frame_E
+    kv = JacobianWrtVariable.kV
+
+    def drake_jacobian_alone(q):
+        robot.SetPositions(robot_context, left_arm, q)
+        return robot.CalcJacobianSpatialVelocity(robot_context, kv, flange, np.zeros(3), world, world)
+
     def ours_dexter_hessian(q):
         robot.SetPositions(robot_context, left_arm, q)
         J = left.jacobian(robot_context)
@@ -144,6 +157,10 @@ def gradient_methods(qs: np.ndarray):
 
     def ours_numpy(q):
         return manipulability_gradient_from_jacobian(jacobians[q.tobytes()])
+
+    def ours_numpy_contraction(q):  # the contraction before the compiled kernel (2026-12-13)
+        J = jacobians[q.tobytes()]
+        return _gradient_from_weight(J, kappa_weight(J))
 
     def ours_numpy_hessian(q):
         J = jacobians[q.tobytes()]
@@ -184,9 +201,11 @@ def gradient_methods(qs: np.ndarray):
 
     methods = {
         "ours: Dexter left arm (SetPositions + J + gradient from J)": ours_dexter,
+        JACOBIAN_ALONE: drake_jacobian_alone,
         "ours: Dexter left arm (SetPositions + J + Hessian + gradient)": ours_dexter_hessian,
         "ours: DH plant (SetPositions + J + gradient from J)": ours_dh,
-        "ours, numpy only: manipulability_gradient_from_jacobian(J)": ours_numpy,
+        "ours, from J: manipulability_gradient_from_jacobian(J) (compiled kernel)": ours_numpy,
+        "ours, from J: the numpy contraction (before the kernel)": ours_numpy_contraction,
         "ours, numpy only: revolute_chain_hessian + manipulability_gradient": ours_numpy_hessian,
         "Drake AutoDiff dJ/dq (DH plant) + contraction": autodiff_dJ,
         "Drake AutoDiff end to end (κ_m = Π diag chol(J Jᵀ) in AutoDiffXd)": autodiff_end_to_end,
@@ -250,6 +269,8 @@ def gradient_table(args) -> None:
     expected = np.array([methods[reference](q) for q in qs])
     notes = {}
     for name, f in methods.items():
+        if name == JACOBIAN_ALONE:
+            continue
         error = np.abs(np.array([f(q) for q in qs]) - expected).max()
         notes[name] = f"{error:.1e}"
         exact = not name.startswith("central")
@@ -258,6 +279,9 @@ def gradient_table(args) -> None:
     medians = interleaved_medians(methods, qs, args.calls, args.repeats)
     print_table(f"∂κ_m/∂q of one WAM (n = 7), {len(qs)} configurations, median of "
                 f"{args.repeats} rounds of {args.calls} calls", medians, reference, notes)
+    ratio = medians[reference] / medians[JACOBIAN_ALONE]
+    print(f"ours (state set → gradient) = {ratio:.2f} × Drake's Jacobian call alone "
+          f"({medians[reference]:.1f} µs / {medians[JACOBIAN_ALONE]:.1f} µs; target ≤ 1.5 ×)")
 
 
 # --- One tick of R1 ----------------------------------------------------------------------------
@@ -310,12 +334,44 @@ def r1_table(args) -> None:
         stamps.append(time.perf_counter())
         return list(np.diff(stamps) * 1e6)
 
-    full = interleaved_medians({"full": full_tick}, perturbations, args.ticks, args.repeats)["full"]
+    # One prioritized solve on the tick's tasks: the compiled path and the numpy SVD recursion.
+    task_sets = []
+    for q in perturbations:
+        plant.SetPositions(plant_context, q)
+        task_sets.append(_validated(composer.tasks(composer_context)))
+    v_limit, damping = composer.v_max, composer.damping
+    solvers = {
+        "compiled (prioritized_solve)": lambda t: prioritized_solve(
+            [(J, e) for J, e in zip(t[0], t[1], strict=True)], v_limit, damping),
+        "numpy SVD recursion (before the kernel)": lambda t: _svd_solve(
+            t[0], t[1], t[2], v_limit, damping, 1e-10),
+    }
+    agreement = max(float(np.abs(solvers["compiled (prioritized_solve)"](t).velocity
+                                 - solvers["numpy SVD recursion (before the kernel)"](t).velocity).max())
+                    for t in task_sets)
+    solve_us = interleaved_medians(solvers, task_sets, args.ticks, args.repeats)
+    shapes = " + ".join(f"{J.shape[0]}" for J in task_sets[0][0])
+    print(f"\nOne prioritized solve of R1's tasks ({len(task_sets[0][0])} levels of {shapes} rows, "
+          f"{composer.num_joints} joints), median µs; max |Δ velocity| {agreement:.1e} rad/s")
+    base = solve_us["compiled (prioritized_solve)"]
+    for name, us in solve_us.items():
+        print(f"  {name:<64} {us:>9.1f} {us / base:>8.2f}")
+    print("  target ≤ 40 µs")
+
+    def timed_tick(q) -> float:
+        start = time.perf_counter()
+        full_tick(q)
+        return (time.perf_counter() - start) * 1e6
+
+    full_tick(perturbations[-1])
+    full = float(np.median([timed_tick(perturbations[k % len(perturbations)])
+                            for k in range(args.ticks * args.repeats)]))
     pieces = np.median([split_tick(perturbations[k % len(perturbations)])
                         for k in range(args.ticks * args.repeats)], axis=0)
     print(f"\nOne tick of R1 = {R1} on {composer.num_joints} joints at fresh states, median µs "
-          f"({args.repeats} rounds of {args.ticks} ticks; pieces: median of each over all ticks)")
-    print(f"{'full tick: SetPositions + composer velocity (4 primitives + solve)':<66} {full:>9.1f}")
+          f"over {args.repeats * args.ticks} ticks, the whole tick and piece by piece)")
+    print(f"{'full tick: SetPositions + composer velocity (4 primitives + solve)':<66} {full:>9.1f}"
+          f"   (target ≤ 250 µs)")
     for name, us in zip([*ports, "composer: error ports + prioritized_solve"], pieces, strict=True):
         print(f"  {name:<64} {us:>9.1f}")
     print(f"  {'sum of the pieces':<64} {pieces.sum():>9.1f}")
@@ -327,9 +383,13 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--configurations", type=int, default=64)
     parser.add_argument("--ticks", type=int, default=200)
+    parser.add_argument("--gradient-only", action="store_true", help="skip the R1 tick tables")
+    parser.add_argument("--tick-only", action="store_true", help="skip the gradient table")
     args = parser.parse_args()
-    gradient_table(args)
-    r1_table(args)
+    if not args.tick_only:
+        gradient_table(args)
+    if not args.gradient_only:
+        r1_table(args)
 
 
 if __name__ == "__main__":

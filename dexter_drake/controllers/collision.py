@@ -130,6 +130,7 @@ class CollisionAvoidance(Primitive):
         )
         self._query: QueryObject | None = None
         self._geometries: dict = {}
+        self._pairs: dict = {}  # (id_A, id_B) → `_pair`; cleared when hold, release, ignore change
         commanded = [j for j in plant.GetJointIndices() if plant.get_joint(j).num_velocities() == 1
                      and plant.get_joint(j).velocity_start() in set(self.joints.v.tolist())]
         self._moved_bodies = set(plant.GetBodiesKinematicallyAffectedBy(commanded))
@@ -162,6 +163,7 @@ class CollisionAvoidance(Primitive):
             p_FS = np.array([X_FB.multiply(p) for p in lattice])
             self._believed[body.index()] = (frame, p_FS, holder_indices | {body.index()})
         self._memo_key = None
+        self._pairs.clear()
 
     def let_go(self, body: RigidBody) -> None:
         """`body` is no longer held: its pairs are ignored again (if it is an ignored body).
@@ -169,6 +171,7 @@ class CollisionAvoidance(Primitive):
         self._held.pop(body.index(), None)
         self._believed.pop(body.index(), None)
         self._memo_key = None
+        self._pairs.clear()
 
     def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
         """Ignore from now on every body pair closer than `distance` at `context`'s configuration.
@@ -179,7 +182,7 @@ class CollisionAvoidance(Primitive):
         the ignored pairs' body names.
         """
         query = self._query_port.Eval(context)
-        self.plant.SetPositionsAndVelocities(self.plant_context, self._state_port.Eval(context))
+        self.scratch.set_state(self._state_port.Eval(context))
         inspector = query.inspector()
         ignored = []
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=distance):
@@ -189,6 +192,7 @@ class CollisionAvoidance(Primitive):
                 self.ignored_pairs.add(key)
                 ignored.append((body_A.name(), body_B.name()))
         self._memo_key = None
+        self._pairs.clear()
         return ignored
 
     def _believed_pairs(self, plant_context: Context, query: QueryObject,
@@ -256,12 +260,13 @@ class CollisionAvoidance(Primitive):
         inspector = query.inspector()
         pairs = []
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=self.d0):
-            body_A, X_BG_A, name_A = self._geometry(inspector, pair.id_A)
-            body_B, X_BG_B, name_B = self._geometry(inspector, pair.id_B)
-            if self._skip(body_A, body_B):
+            ids = (pair.id_A, pair.id_B)
+            found = self._pairs.get(ids)
+            if found is None:
+                found = self._pairs[ids] = self._pair(inspector, *ids)
+            if not found:
                 continue
-            if body_A.index() not in self._moved_bodies and body_B.index() not in self._moved_bodies:
-                continue
+            body_A, X_BG_A, name_A, body_B, X_BG_B, name_B = found
             if gradient_within is not None and pair.distance >= gradient_within:
                 pairs.append(MonitoredPair(name_A, name_B, float(pair.distance), None))
                 continue
@@ -276,6 +281,17 @@ class CollisionAvoidance(Primitive):
             pairs.extend(self._believed_pairs(plant_context, query, gradient_within))
         return pairs
 
+    def _pair(self, inspector, id_A, id_B) -> tuple:
+        """(body_A, X_BG_A, name_A, body_B, X_BG_B, name_B) of a monitored geometry pair, or ()
+        for one that is ignored or that no commanded joint moves (see `monitored_pairs`)."""
+        body_A, X_BG_A, name_A = self._geometry(inspector, id_A)
+        body_B, X_BG_B, name_B = self._geometry(inspector, id_B)
+        if self._skip(body_A, body_B):
+            return ()
+        if body_A.index() not in self._moved_bodies and body_B.index() not in self._moved_bodies:
+            return ()
+        return body_A, X_BG_A, name_A, body_B, X_BG_B, name_B
+
     def _geometry(self, inspector, geometry_id) -> tuple[RigidBody, RigidTransform, str]:
         """(body, X_BG, "body/geometry" name) of a geometry; fixed for the plant's lifetime."""
         found = self._geometries.get(geometry_id)
@@ -288,8 +304,8 @@ class CollisionAvoidance(Primitive):
     def distances(self, context: Context) -> list[tuple[str, str, float]]:
         """Diagnostic: (name_A, name_B, d) of every monitored pair within d0 at `context`."""
         query = self._query_port.Eval(context)
-        self.plant.SetPositionsAndVelocities(self.plant_context, self._state_port.Eval(context))
-        return [(p.name_A, p.name_B, p.distance) for p in self.monitored_pairs(self.plant_context, query)]
+        plant_context = self.scratch.set_state(self._state_port.Eval(context))
+        return [(p.name_A, p.name_B, p.distance) for p in self.monitored_pairs(plant_context, query)]
 
     # The field ---------------------------------------------------------------------------------
     def potential(self, plant_context: Context, query: QueryObject) -> float:
