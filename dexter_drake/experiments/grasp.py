@@ -8,9 +8,23 @@ The sequence of one trial, as plain data out:
    true pose from the plant; the stereo estimate plugs in here);
 3. the reach (R1, Eq. 9) brings both ``palm_surface`` frames to `STANDOFF` outside the box's ±y
    faces (in the box's frame, so a yawed box is met square), palms facing the box, each hand's x
-   axis down/up so the curled fingers stay clear of the table;
+   axis down/up so the curled fingers stay clear of the table, and the hand's contact bars
+   centred on the face (`palm_targets`, below);
 4. φ_wc alone until wrench closure (`WrenchClosure.closed` for `CLOSED_HOLD_S`);
 5. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) for `cg_duration` s, logging κ_m of each arm and their mean.
+
+**Where the box rests on the palm (why a grasp slipped 60–90 mm).** With the fingers curled
+(`wrench_closure.PADDLE`) the surfaces that touch the box are the tops of F1's and F2's proximal
+links and of F3's knuckle, 5.4 mm proud of the palm pad, which never touches: two 20 × 60 mm bars
+at ±25 mm across the palm whose centre is 25 mm from the palm's origin toward F1/F2's side, and
+F3's 24 × 28 mm knuckle 40 mm to the other side. Their area centroid is 11 mm from the palm's
+origin. With the palm's *origin* on the face's centre, and the contacts so stiff that a 0.5° tilt
+between the palms leaves F3 (or one bar) unloaded, the box hung from the bars 25–30 mm behind its
+centre of mass: gravity's 0.6 kg × 9.81 × 0.03 m ≈ 0.18 N·m about the squeeze axis was carried
+only by the bars' torsional friction, and when the squeeze dipped (the hands decelerating under
+φ_cg) the box swung about them — 60° in 0.4 s, measured on fig5 seed 777023. The reach now puts
+the footprint's centroid (`contact_centre_P`, from the hand's collision geometry) on the face's
+centre; F3's knuckle then bears on the box and the gravity moment about the bars halves.
 
 The laws are the paper's: the reach is R1 = φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_obs and the conditioning
 φ_cg = φ_rom ◁ φ_kc ◁ φ_obs ◁ φ_wc. No upward bias is added: the box leaves the table because
@@ -45,6 +59,10 @@ CLOSE_TIMEOUT = 4.0  # s
 CLOSED_HOLD_S = 0.3  # s of continuous closure that count as wrench closure
 KC_GAIN = 5.0  # φ_kc's α (its level is the projected gradient α·N∇κ_m, DESIGN §2)
 LIFT_MIN = 0.02  # m above the resting height that counts as lifted
+SLIP_MAX = 0.005  # m: a held box moved less than this in the palms since the grasp closed
+# What touches the box in the paddle grasp: F1's and F2's proximal links, F3's knuckle on the palm.
+CONTACT_GEOMETRIES = (("f1_prox_link", "collision"), ("f2_prox_link", "collision"),
+                      ("palm", "f3_knuckle_collision"))
 SETTLE_S = 0.5  # s after φ_cg starts before κ_m's monotonicity is checked (contact settling)
 
 
@@ -61,8 +79,36 @@ def true_box_pose(station, plant_context) -> RigidTransform:
     return station.plant.EvalBodyPoseInWorld(plant_context, station.box)
 
 
-def palm_targets(X_WB: RigidTransform, half: np.ndarray) -> list[RigidTransform]:
-    """X_WT of the left and right palm_surface: `STANDOFF` outside the box's +y and −y faces.
+def contact_centre_P(station, side: str = "left") -> np.ndarray:
+    """p_PC: the area centroid of the paddle grasp's contact faces (`CONTACT_GEOMETRIES`' faces
+    toward the object, spread 0) in the hand's ``palm_surface`` frame P, z = 0 (m)."""
+    plant = station.plant
+    inspector = station.scene_graph.model_inspector()
+    instance = station.indices.hand(side)
+    context = plant.CreateDefaultContext()
+    P = plant.GetFrameByName("palm_surface", instance)
+    weighted, total = np.zeros(3), 0.0
+    for body_name, geometry_name in CONTACT_GEOMETRIES:
+        body = plant.GetBodyByName(body_name, instance)
+        X_PB = plant.CalcRelativeTransform(context, P, body.body_frame())
+        (geometry,) = [g for g in plant.GetCollisionGeometriesForBody(body)
+                       if inspector.GetName(g).split("::")[-1] == geometry_name]
+        X_PG = X_PB @ inspector.GetPoseInFrame(geometry)
+        if abs(X_PG.rotation().matrix()[2, 2]) < 1 - 1e-9:
+            raise ValueError(f"{body_name}'s {geometry_name} is not parallel to the palm")
+        shape = inspector.GetShape(geometry)
+        area = shape.width() * shape.depth()
+        weighted += area * X_PG.translation()
+        total += area
+    p_PC = weighted / total
+    p_PC[2] = 0.0
+    return p_PC
+
+
+def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None = None
+                 ) -> list[RigidTransform]:
+    """X_WT of the left and right palm_surface: `STANDOFF` outside the box's +y and −y faces, with
+    the point p_PC of each palm (`contact_centre_P`; None: the palm's origin) on the face's centre.
 
     Only the box's yaw is used (it rests on the table). The left palm's z (approach) is −y_B, its
     x is −z_W; the right palm's z is +y_B, its x +z_W — both hands' y then point along +x_B.
@@ -75,7 +121,10 @@ def palm_targets(X_WB: RigidTransform, half: np.ndarray) -> list[RigidTransform]
     offset = (half[1] + STANDOFF) * y_B
     left = RotationMatrix(np.column_stack([-z_W, x_B, -y_B]))
     right = RotationMatrix(np.column_stack([z_W, x_B, y_B]))
-    return [RigidTransform(left, p_WB + offset), RigidTransform(right, p_WB - offset)]
+    p_PC = np.zeros(3) if p_PC is None else np.asarray(p_PC, dtype=float)
+    # p_WP = p_WFace − R_WP p_PC: the contact centre C, not the palm's origin, meets the face.
+    return [RigidTransform(left, p_WB + offset - left @ p_PC),
+            RigidTransform(right, p_WB - offset - right @ p_PC)]
 
 
 def make_primitive(name: str, station, kc_gain: float = KC_GAIN):
@@ -142,6 +191,35 @@ def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: 
                                     control_period=control_period)
 
 
+def palm_error(pos: PositionController, plant_context, targets: list[RigidTransform]) -> float:
+    """The larger of the two palms' distances (m) from their reach targets."""
+    return max(float(np.linalg.norm(p - X.translation()))
+               for p, X in zip(pos.point_positions(plant_context), targets, strict=True))
+
+
+def reach_failure(distance_m: float, timeout: float) -> str:
+    """The `reason` of a reach that timed out."""
+    return f"reach not completed: a palm is {1e3 * distance_m:.0f} mm from its target after {timeout:.1f} s"
+
+
+def closure_failure(g, timeout: float = CLOSE_TIMEOUT) -> str:
+    """The `reason` of a grasp that did not reach wrench closure (`g`: φ_wc's GraspState)."""
+    return (f"no wrench closure in {timeout:.0f} s: squeeze {g.squeeze_N['left']:.1f}/"
+            f"{g.squeeze_N['right']:.1f} N, residual {g.residual_N:.2f} N, {g.residual_Nm:.3f} N·m")
+
+
+def hold_failure(in_contact: bool, lift_m: float, max_slip_m: float, phase: str = "φ_cg") -> str:
+    """"" when the box is held — both hands pressing, lifted at least LIFT_MIN, moved less than
+    SLIP_MAX in the palms since the grasp closed — else the `reason` naming `phase`."""
+    if not in_contact:
+        return f"dropped: a hand lost contact with the box under {phase}"
+    if not lift_m >= LIFT_MIN:
+        return f"not lifted: the box is {1e3 * lift_m:.0f} mm above the table at the end of {phase}"
+    if not max_slip_m < SLIP_MAX:
+        return f"slipped {1e3 * max_slip_m:.0f} mm during {phase} (the box moved in the palms)"
+    return ""
+
+
 def advance_until(simulator, until, timeout, step=0.05) -> bool:
     """Advance in `step`s until until() holds (True) or `timeout` s have passed (False)."""
     end = simulator.get_context().get_time() + timeout
@@ -183,7 +261,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     pos, wc = cs.primitives["pos"], cs.primitives["wc"]
     half = box_half_extents(station)
     X_WB0 = box_position_source(station, plant_context)
-    targets = palm_targets(X_WB0, half)
+    targets = palm_targets(X_WB0, half, contact_centre_P(station))
     pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
     simulator = Simulator(cs.diagram, context)
     rest_z = TABLE_TOP_Z + half[2]
@@ -198,24 +276,15 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     # 3. The reach.
     cs.select(context, "reach")
 
-    def reached():
-        points = pos.point_positions(plant_context)
-        return max(np.linalg.norm(p - X.translation()) for p, X in zip(points, targets, strict=True)) \
-            < REACH_TOLERANCE
-    if not advance_until(simulator, reached, reach_timeout):
-        d = max(np.linalg.norm(p - X.translation())
-                for p, X in zip(pos.point_positions(plant_context), targets, strict=True))
-        return finish(f"reach not completed: a palm is {1e3 * d:.0f} mm from its target after "
-                      f"{reach_timeout:.1f} s")
+    if not advance_until(simulator, lambda: palm_error(pos, plant_context, targets) < REACH_TOLERANCE,
+                         reach_timeout):
+        return finish(reach_failure(palm_error(pos, plant_context, targets), reach_timeout))
     trial.reach_time = context.get_time()
 
     # 4. φ_wc until wrench closure, held for CLOSED_HOLD_S.
     cs.select(context, "wc")
     if not advance_until_closed(simulator, wc, CLOSE_TIMEOUT):
-        g = wc.grasp_state(context)
-        return finish(f"no wrench closure in {CLOSE_TIMEOUT:.0f} s: squeeze "
-                      f"{g.squeeze_N['left']:.1f}/{g.squeeze_N['right']:.1f} N, residual "
-                      f"{g.residual_N:.2f} N, {g.residual_Nm:.3f} N·m")
+        return finish(closure_failure(wc.grasp_state(context)))
     g = wc.grasp_state(context)
     trial.closure_time = context.get_time()
     trial.residual_N, trial.residual_Nm = g.residual_N, g.residual_Nm
@@ -260,7 +329,8 @@ def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, res
         p_PO = np.concatenate([(plant.CalcRelativeTransform(scratch, W, P).inverse() @ X_WO).translation()
                                for P in palms])
         slip0 = p_PO if slip0 is None else slip0
-        # Slip: the box's displacement in each palm's frame since φ_cg started, the worse hand.
+        # Slip: the box's displacement in each palm's frame since the grasp closed (= φ_cg's start),
+        # the worse hand.
         max_slip = max(max_slip, float(np.linalg.norm((p_PO - slip0).reshape(2, 3), axis=1).max()))
         if k % 10 == 0:
             box_xyz.append(X_WO.translation().tolist())
@@ -280,20 +350,13 @@ def _record_cg(cs: ControlledStation, context, trial: GraspTrial, t0: float, res
 
 
 def _verdict(trial: GraspTrial, context, cs: ControlledStation, rest_z: float, half) -> str:
-    """Held: both hands still pressing the box (so it is between the palms) and the box at least
-    LIFT_MIN above its resting height at the end of φ_cg; otherwise the reason."""
+    """`hold_failure` at the end of φ_cg (sets trial.held)."""
     plant, station = cs.plant, cs.station
-    plant_context = cs.plant_context(context)
-    p_WO = plant.EvalBodyPoseInWorld(plant_context, station.box).translation()
-    lift = p_WO[2] - rest_z
+    p_WO = plant.EvalBodyPoseInWorld(cs.plant_context(context), station.box).translation()
     g = cs.primitives["wc"].grasp_state(context)
-    between = all(g.in_contact.values())
-    if not between:
-        return "dropped: a hand lost contact with the box under φ_cg"
-    if lift < LIFT_MIN:
-        return f"not lifted: the box is {1e3 * lift:.0f} mm above the table at the end of φ_cg"
-    trial.held = True
-    return ""
+    reason = hold_failure(all(g.in_contact.values()), p_WO[2] - rest_z, trial.max_slip_m)
+    trial.held = reason == ""
+    return reason
 
 
 def fig5_poses(trials: int, seed: int) -> list[tuple[int, float, float, float]]:
