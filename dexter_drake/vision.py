@@ -10,7 +10,7 @@ stereo triangulation) and Sec. VI-C (the scanline across the barcode that the cl
   geometry (labelled_box.py) — into a camera; `classify_label` reads the label through
   `classify_barcode`, "unreadable" / "out_of_view" when it is not wholly in the image. Occlusion
   (a hand in front of the label) is not modelled here: the classifier then sees it in the profile.
-- `localize_box` is Sec. VI-A on rendered images, with the silhouette correction below.
+- `localize_box` is Sec. VI-A on rendered images: the box's centre and yaw (below).
 
 **From the blob centroid to the box centre.** The centroid of each view's foreground blob is the
 centroid of the box's *silhouette*, and the two silhouettes' centroids are images of no single
@@ -19,19 +19,21 @@ centre. The box is the known inspected box (models/sdf/box.sdf), resting upright
 robot-facing side toward the robot (yaw 0). For a hypothesised centre c we project its 8 corners
 into both cameras, take the area centroids of the two convex silhouettes and triangulate them:
 s(c). The offset δ(c) = s(c) − c varies slowly with c, so c ← p̂ − δ(c) from c = p̂ converges in a
-few iterations (p̂: the triangulated blob centroids). The estimate is then as good as the masks;
-a yawed box leaves an error that grows with the yaw.
+few iterations (p̂: the triangulated blob centroids). That estimate assumes yaw 0 and leaves an
+error that grows with the yaw; it only starts the fit: `perception.stereo.fit_box_pose` then
+moves the box's centre and yaw until the outline of its projected silhouette passes through the
+vertices of each observed silhouette's convex hull, in both views at once.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context
 
 from dexter_drake.cameras import CAMERA_NAMES, HEIGHT_PX, WIDTH_PX, area_average, intrinsics
@@ -44,8 +46,16 @@ from dexter_drake.perception.classifier import (
     classify_barcode,
     scanline_from_corners,
 )
-from dexter_drake.perception.stereo import localize, project, triangulate
-from dexter_drake.scenario import BOX_SIZE, Scenario
+from dexter_drake.perception.stereo import (
+    blob_centroid,
+    box_corners,
+    fit_box_pose,
+    foreground_mask,
+    project,
+    silhouette_hull,
+    triangulate,
+)
+from dexter_drake.scenario import BOX_SIZE, TABLE_TOP_Z, Scenario
 from dexter_drake.station import Station, build_station
 
 # Drake's VTK render point-samples: the camera model adds the pixel aperture too.
@@ -175,10 +185,9 @@ def _silhouette_centroid(K: np.ndarray, X_WC: np.ndarray, p_WCorners: np.ndarray
     return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
 
 
-def box_corners_W(p_WBo: np.ndarray, size=BOX_SIZE) -> np.ndarray:
-    """The 8 corners of an upright, unyawed box of `size` centred at p_WBo."""
-    half = 0.5 * np.asarray(size, dtype=float)
-    return np.array([p_WBo + half * s for s in itertools.product((-1, 1), repeat=3)])
+def box_corners_W(p_WBo: np.ndarray, size=BOX_SIZE, yaw: float = 0.0) -> np.ndarray:
+    """The 8 corners of an upright box of `size` centred at p_WBo, turned by `yaw` about z."""
+    return box_corners(p_WBo, yaw, size)
 
 
 def silhouette_offset(p_WBo: np.ndarray, K: np.ndarray, X_WL: np.ndarray, X_WR: np.ndarray) -> np.ndarray:
@@ -191,41 +200,91 @@ def silhouette_offset(p_WBo: np.ndarray, K: np.ndarray, X_WL: np.ndarray, X_WR: 
 
 @dataclass(frozen=True)
 class BoxFix:
-    """The box's estimated centre and what it came from (Sec. VI-A)."""
+    """The box's estimated pose and what it came from (Sec. VI-A). Only `p_WBo_estimate` and
+    `yaw_estimate` are the robot's; the true pose is here to score them."""
 
-    p_WBo_estimate: np.ndarray  # after the silhouette correction
-    p_WBo_surface: np.ndarray  # the triangulated blob centroids, before it
+    p_WBo_estimate: np.ndarray  # the silhouette fit's centre
+    yaw_estimate: float  # rad about the vertical, the silhouette fit's
+    p_WBo_surface: np.ndarray  # the triangulated blob centroids (before any correction)
     p_WBo_true: np.ndarray
+    yaw_true: float
     error_m: float  # |estimate − true|
+    yaw_error_rad: float  # |yaw estimate − true yaw| (mod π)
     images: dict  # "left", "right", "background_left", "background_right": uint8 H × W × 3
-    pixel_L: np.ndarray
-    pixel_R: np.ndarray
+    pixel_L: np.ndarray | None
+    pixel_R: np.ndarray | None
+    views: tuple[str, ...] = ("left", "right")  # the views whose silhouettes the fit used
+    rms_px: float = float("nan")  # the fit's RMS residual
+
+    @property
+    def X_WB_estimate(self) -> RigidTransform:
+        """The estimated pose: upright, turned by the estimated yaw."""
+        return RigidTransform(RotationMatrix.MakeZRotation(self.yaw_estimate), self.p_WBo_estimate)
 
 
-def localize_box(scenario: Scenario | None = None) -> BoxFix:
-    """Localize the box on the table from rendered stereo images (Sec. VI-A).
+YAW_STARTS = (0.0, -0.3, 0.3)  # rad: the fit starts from each and keeps the best
+
+
+def _yaw(X: RigidTransform) -> float:
+    R = X.rotation().matrix()
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+def localize_box(scenario: Scenario | None = None, camera_model: CameraModel = DEXTER_CAMERA) -> BoxFix:
+    """Localize the box on the table from rendered stereo images (Sec. VI-A): position and yaw.
 
     Background: the same scene (same posture, same lights) built without the box — the images a
     robot takes of the empty table before the box is put there — with its own noise draw. Then
-    background subtraction, the largest blob's centroid in each view, triangulation, and the
-    silhouette correction of the module docstring.
+    background subtraction in each view and the largest blob; the blob centroids, triangulated and
+    corrected for where an unyawed box's silhouette centroids land (module docstring), start
+    `stereo.fit_box_pose`, which fits the known box's centre and yaw to both silhouettes. A view
+    that sees nothing of the box is left out (the other one's blob, on the plane of a box resting
+    on the table, starts the fit); none at all is a ValueError.
     """
     scenario = dataclasses.replace(scenario or Scenario(), cameras=True)
     empty = dataclasses.replace(scenario, box=False)
     rng = np.random.default_rng(scenario.seed)
     station, background_station = build_station(scenario), build_station(empty)
     context, background_context = station.create_context(), background_station.create_context()
-    left, right = capture_stereo(station, context, rng=rng)
-    background_left, background_right = capture_stereo(background_station, background_context, rng=rng)
+    left, right = capture_stereo(station, context, camera_model, rng=rng)
+    background_left, background_right = capture_stereo(background_station, background_context,
+                                                       camera_model, rng=rng)
     K = intrinsics()
     X_WL, X_WR = (camera_pose(station, context, n).GetAsMatrix4() for n in CAMERA_NAMES)
-    fix = localize(left, right, background_left, background_right, K, X_WL, X_WR, convex=True)
-    estimate = fix.p_WP.copy()
-    for _ in range(SILHOUETTE_ITERATIONS):
-        estimate = fix.p_WP - silhouette_offset(estimate, K, X_WL, X_WR)
+    masks = [foreground_mask(image, background) for image, background in
+             ((left, background_left), (right, background_right))]
+    hulls = [silhouette_hull(mask) for mask in masks]
+    pixels = [blob_centroid(mask, convex=True) for mask in masks]
+    views = tuple(name for name, hull in zip(("left", "right"), hulls, strict=True) if hull is not None)
+    if not views:
+        raise ValueError("localization: nothing in view against the background in either camera")
+    if len(views) == 2:
+        surface = triangulate(pixels[0], pixels[1], K, X_WL, X_WR)
+        start = surface.copy()
+        for _ in range(SILHOUETTE_ITERATIONS):
+            start = surface - silhouette_offset(start, K, X_WL, X_WR)
+    else:
+        k = 0 if views == ("left",) else 1
+        surface = _on_resting_plane(pixels[k], K, (X_WL, X_WR)[k])
+        start = surface
+    used = [k for k, hull in enumerate(hulls) if hull is not None]
+    fits = [fit_box_pose([hulls[k] for k in used], K, [(X_WL, X_WR)[k] for k in used], BOX_SIZE,
+                         start, yaw0, (WIDTH_PX, HEIGHT_PX)) for yaw0 in YAW_STARTS]
+    fit = min(fits, key=lambda f: f.rms_px)
     plant = station.plant
-    p_true = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.box).translation()
+    X_WB_true = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.box)
+    p_true, yaw_true = X_WB_true.translation().copy(), _yaw(X_WB_true)
+    yaw_error = abs((fit.yaw - yaw_true + math.pi / 2) % math.pi - math.pi / 2)
     images = {"left": left, "right": right, "background_left": background_left,
               "background_right": background_right}
-    return BoxFix(estimate, fix.p_WP, p_true.copy(), float(np.linalg.norm(estimate - p_true)),
-                  images, fix.pixel_L, fix.pixel_R)
+    return BoxFix(fit.p_WBo, fit.yaw, surface, p_true, yaw_true, float(np.linalg.norm(fit.p_WBo - p_true)),
+                  float(yaw_error), images, pixels[0], pixels[1], views, fit.rms_px)
+
+
+def _on_resting_plane(pixel: np.ndarray, K: np.ndarray, X_WC: np.ndarray) -> np.ndarray:
+    """Where the ray through `pixel` meets the plane of the centre of a box resting on the table."""
+    z = TABLE_TOP_Z + BOX_SIZE[2] / 2
+    X_WC = np.asarray(X_WC, dtype=float)
+    ray_W = X_WC[:3, :3] @ np.linalg.solve(K, np.array([pixel[0], pixel[1], 1.0]))
+    p_WC = X_WC[:3, 3]
+    return p_WC + (z - p_WC[2]) / ray_W[2] * ray_W

@@ -85,3 +85,45 @@ def test_blob_centroid_takes_the_largest_component():
     assert blob_centroid(np.zeros((5, 5), bool)) is None
     same = np.full((8, 8, 3), 77, np.uint8)
     assert not foreground_mask(same, same).any()
+
+
+def _mask(K, X_WC, corners, shape=(480, 640)):
+    """The pixels whose centres lie inside the box's projected (convex) silhouette."""
+    from dexter_drake.perception.stereo import projected_silhouette
+
+    polygon = projected_silhouette(K, X_WC, corners, (shape[1], shape[0]))
+    v, u = np.mgrid[0:shape[0], 0:shape[1]]
+    inside = np.ones(shape, bool)
+    x, y = polygon[:, 0], polygon[:, 1]
+    signed_area = np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
+        cross = (b[0] - a[0]) * (v - a[1]) - (b[1] - a[1]) * (u - a[0])
+        inside &= np.sign(signed_area) * cross >= 0
+    return inside.astype(np.uint8)
+
+
+@pytest.mark.parametrize("yaw", [-0.35, 0.0, 0.2])
+def test_box_pose_fit_recovers_centre_and_yaw_from_two_silhouettes(yaw):
+    from dexter_drake.perception.stereo import box_corners, fit_box_pose, silhouette_hull
+
+    size = (0.12, 0.20, 0.20)
+    corners = box_corners(p_WO, yaw, size)
+    hulls = [silhouette_hull(_mask(DEXTER_K, X, corners)) for X in (X_WL, X_WR)]
+    fit = fit_box_pose(hulls, DEXTER_K, [X_WL, X_WR], size, p_WO + [0.02, -0.015, 0.01], 0.0)
+    assert np.linalg.norm(fit.p_WBo - p_WO) < 3e-3
+    assert abs(fit.yaw - yaw) < np.radians(1.0)
+    assert fit.rms_px < 1.0
+
+
+def test_box_pose_fit_with_the_box_cut_by_one_image_border():
+    from dexter_drake.perception.stereo import box_corners, fit_box_pose, silhouette_hull
+
+    size, yaw = (0.12, 0.20, 0.20), 0.15
+    p = p_WO + [0.0, -0.30, 0.0]  # far right: the left camera's image cuts the box
+    corners = box_corners(p, yaw, size)
+    masks = [_mask(DEXTER_K, X, corners) for X in (X_WL, X_WR)]
+    assert masks[0][:, -1].any() and not masks[1][:, -1].any()
+    fit = fit_box_pose([silhouette_hull(m) for m in masks], DEXTER_K, [X_WL, X_WR], size,
+                       p + [0.02, 0.02, 0.0], 0.0)
+    assert np.linalg.norm(fit.p_WBo - p) < 5e-3
+    assert abs(fit.yaw - yaw) < np.radians(2.0)

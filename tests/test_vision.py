@@ -81,6 +81,16 @@ def test_stereo_localization_of_the_box_within_1_cm():
     assert np.linalg.norm(fix.p_WBo_surface - fix.p_WBo_true) > fix.error_m
 
 
+def test_stereo_localization_of_a_yawed_box_off_centre():
+    scenario = Scenario(seed=3, box_yaw=-0.33)
+    scenario.box_position = [0.71, -0.09, scenario.box_position[2]]
+    fix = localize_box(scenario)
+    assert fix.error_m < 0.005
+    assert fix.yaw_error_rad < np.radians(2.0)
+    assert abs(fix.yaw_estimate - (-0.33)) < np.radians(2.0)
+    assert np.allclose(fix.X_WB_estimate.translation(), fix.p_WBo_estimate)
+
+
 def test_invalid_barcode_is_a_one_line_scenario_error():
     with pytest.raises(ScenarioError, match="'_'") as error:
         Scenario(barcode="BAD_TEXT").validate()

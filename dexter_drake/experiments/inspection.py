@@ -30,7 +30,6 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.conditioning import localizability_3d
@@ -46,7 +45,12 @@ from dexter_drake.experiments.grasp import (
     advance_until,
     advance_until_closed,
     box_half_extents,
+    closure_failure,
+    contact_centre_P,
+    hold_failure,
+    palm_error,
     palm_targets,
+    reach_failure,
 )
 from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
 from dexter_drake.labelled_box import X_BQ
@@ -65,6 +69,9 @@ LAWS = {
     "acute": parse_law("rom <| kc <| vc <| orient <| obs <| wc <| track"),
 }
 STAGES = ("table", "manipulable", "acute")
+# The run's steps in order; a report's stage_reached is the last one completed ("read": a reliable
+# read, or the acute stage's read).
+RUN_STAGES = ("localize", "reach", "grasp", "cg", "acute", "read")
 CG_DURATION = 5.0  # s of φ_cg before the "manipulable" read
 ACUTE_TIMEOUT = 8.0  # s of φ_R3 ◁ φ_wc at most before the "acute" read
 # The field of view ends the ascent: MoL of a point grows without bound as it nears a camera, but
@@ -102,10 +109,13 @@ class InspectionReport:
     box_position: list[float]
     localization_error_m: float
     grasp: dict
+    box_yaw: float = 0.0  # rad, the true yaw (scoring only)
+    yaw_error_rad: float = math.nan  # |stereo yaw estimate − true yaw|
     stages: list[StageRead] = field(default_factory=list)
     stopped_after: str = ""
     series: dict = field(default_factory=dict)  # t, mom_left, mom_right, mom_mean, mol, phase
-    failure: str = ""
+    failure: str = ""  # the failed stage and why ("" when the run went through)
+    stage_reached: str = ""  # the last of RUN_STAGES that completed
     wall_s: float = 0.0
 
     def to_dict(self) -> dict:
@@ -256,41 +266,46 @@ class Inspection:
             report.wall_s = time.perf_counter() - wall0
             return report
 
+        report.box_yaw = float(self.scenario.box_yaw)
         self.on_progress("localizing the box (stereo, background subtraction)")
-        fix = localize_box(self.scenario)
+        try:
+            fix = localize_box(self.scenario)
+        except ValueError as e:
+            return finish(str(e) if str(e).startswith("localization") else f"localization: {e}")
         report.localization_error_m = float(fix.error_m)
+        report.yaw_error_rad = float(fix.yaw_error_rad)
+        report.stage_reached = "localize"
         self.simulator.Initialize()
         self.on_progress("reading on the table")
         report.stages.append(self.read("table"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "table"
+            report.stage_reached = "read"
             return finish()
 
-        # The reach to the stereo estimate (the box upright, as localize_box assumes).
+        # The reach to the stereo estimate of the box's pose (centre and yaw; never the plant's).
         half = box_half_extents(station)
-        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
-        targets = palm_targets(X_WB_estimate, half)
+        targets = palm_targets(fix.X_WB_estimate, half, contact_centre_P(station))
         pos = cs.primitives["pos"]
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
         self.on_progress("reaching (R1)")
         report.grasp.update(attempted=True, held=False)
         self._phase("reach")
-
-        def reached():
-            points = pos.point_positions(plant_context)
-            return max(np.linalg.norm(p - X.translation())
-                       for p, X in zip(points, targets, strict=True)) < REACH_TOLERANCE
-        if not self._advance_until(reached, REACH_TIMEOUT):
-            return finish("the reach (R1) did not bring the palms to the box")
+        if not self._advance_until(lambda: palm_error(pos, plant_context, targets) < REACH_TOLERANCE,
+                                   REACH_TIMEOUT):
+            return finish(reach_failure(palm_error(pos, plant_context, targets), REACH_TIMEOUT))
+        report.stage_reached = "reach"
 
         self.on_progress("grasping (wrench closure)")
         self._phase("wc")
         wc = cs.primitives["wc"]
         if not advance_until_closed(self.simulator, wc, CLOSE_TIMEOUT):
-            return finish("no wrench closure")
+            return finish(closure_failure(wc.grasp_state(context), CLOSE_TIMEOUT))
         g = wc.grasp_state(context)
         report.grasp["residual_N"] = g.residual_N
         report.grasp["residual_Nm"] = g.residual_Nm
+        report.stage_reached = "grasp"
+        rest_z = cs.plant.EvalBodyPoseInWorld(plant_context, station.box).translation()[2]
 
         # The box moves with the left palm from now on: φ_vc's feature and φ_obs's held object.
         palm = cs.plant.GetFrameByName("palm_surface", station.indices.left_hand)
@@ -311,13 +326,15 @@ class Inspection:
         self.on_progress("conditioning the grasp (φ_cg = R2 ◁ φ_wc)")
         self._phase("cg")
         self._advance_until(track_slip, CG_DURATION, step=0.1)
-        held = all(wc.grasp_state(context).in_contact.values())
-        report.grasp.update(held=held, max_slip_m=slip[0])
-        if not held:
-            return finish("the box slipped out of the hands under φ_cg")
+        failure = self._hold_failure(rest_z, slip[0], "φ_cg")
+        report.grasp.update(held=not failure, max_slip_m=slip[0])
+        if failure:
+            return finish(failure)
+        report.stage_reached = "cg"
         report.stages.append(self.read("manipulable"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "manipulable"
+            report.stage_reached = "read"
             return finish()
 
         self.on_progress("bringing the label to the visual sweet spot (φ_R3 ◁ φ_wc)")
@@ -329,13 +346,22 @@ class Inspection:
         self._advance_until(close_enough, ACUTE_TIMEOUT, step=0.05)
         self._phase("wc")  # hold the box where the ascent stopped
         self._advance_until(track_slip, 0.3, step=0.1)
-        held = all(wc.grasp_state(context).in_contact.values())
-        report.grasp.update(held=held, max_slip_m=slip[0])
-        if not held:
-            return finish("the box slipped out of the hands under φ_R3 ◁ φ_wc")
+        failure = self._hold_failure(rest_z, slip[0], "φ_R3 ◁ φ_wc")
+        report.grasp.update(held=not failure, max_slip_m=slip[0])
+        if failure:
+            return finish(failure)
+        report.stage_reached = "acute"
         report.stages.append(self.read("acute"))
         report.stopped_after = "acute"
+        report.stage_reached = "read"
         return finish()
+
+    def _hold_failure(self, rest_z: float, max_slip_m: float, phase: str) -> str:
+        """`grasp.hold_failure` now: both hands pressing, the box lifted, slip below SLIP_MAX."""
+        plant_context = self.cs.plant_context(self.context)
+        lift = self.cs.plant.EvalBodyPoseInWorld(plant_context, self.station.box).translation()[2] - rest_z
+        in_contact = all(self.cs.primitives["wc"].grasp_state(self.context).in_contact.values())
+        return hold_failure(in_contact, lift, max_slip_m, phase)
 
     def label_localizability(self, plant_context) -> float:
         """The 3-D MoL of the label's centre (fixed in the box) at `plant_context`'s configuration."""
