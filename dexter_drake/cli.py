@@ -112,14 +112,24 @@ def cmd_fig2(args) -> None:
           f"{len(data['ellipses'])} J_v J_v^T ellipses)")
 
 
+def _seed(args, default: int = 0) -> int:
+    """--seed, a non-negative integer (numpy's generators take no negative seeds)."""
+    seed = default if args.seed is None else args.seed
+    if seed < 0:
+        raise CommandError(f"--seed must be a non-negative integer, got {seed}")
+    return seed
+
+
 def cmd_inspect(args) -> None:
     from dexter_drake.experiments.inspect_run import candidate_pool, print_summary, run_inspect
-    from dexter_drake.perception.barcodes import label_pattern
+    from dexter_drake.scenario import load_scenario_and_fields
 
+    base, fixed = load_scenario_and_fields(args.scenario) if args.scenario else (None, frozenset())
+    pattern = args.pattern or (base.barcode if base is not None else "ROBOT")
+    seed = _seed(args, base.seed if base is not None and "seed" in fixed else 0)
     try:
-        label_pattern(args.pattern)
         candidates = args.candidates.split(",") if args.candidates else None
-        candidate_pool(args.pattern, candidates)
+        candidate_pool(pattern, candidates)
     except ValueError as e:
         raise CommandError(str(e)) from None
     out = _output_dir(args.out)
@@ -127,8 +137,8 @@ def cmd_inspect(args) -> None:
     def progress(message: str) -> None:
         print(f"[inspect] {message}", file=sys.stderr, flush=True)
 
-    report = run_inspect(args.pattern, candidates, args.seed, out, playback=not args.no_playback,
-                         progress=progress)
+    report = run_inspect(pattern, candidates, seed, out, playback=not args.no_playback,
+                         progress=progress, scenario=base, fixed=fixed)
     print_summary(report)
     print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
 
@@ -166,9 +176,10 @@ def cmd_fig5(args) -> None:
     from dexter_drake.experiments.fig5 import fig5, without_nan
 
     _positive(args, "trials", "jobs", "duration")
+    seed = _seed(args)
     out = _output_dir(args.out) if args.out else None
     try:
-        data = fig5(args.trials, args.seed, args.jobs, args.duration, args.scheduler, progress=True)
+        data = fig5(args.trials, seed, args.jobs, args.duration, args.scheduler, progress=True)
     except SchedulerError as e:
         raise CommandError(str(e)) from None
     data = without_nan(data)
@@ -221,8 +232,9 @@ def cmd_fig4(args) -> None:
     from dexter_drake.figures import fig4_figure, save_atomically
 
     _positive(args, "duration", "jobs")
+    seed = _seed(args)
     out = _output_dir(args.out)
-    data = fig4(args.seed, trials=2, jobs=args.jobs, cg_duration=args.duration, progress=True)
+    data = fig4(seed, trials=2, jobs=args.jobs, cg_duration=args.duration, progress=True)
     try:
         path = save_atomically(fig4_figure(data), out / "fig4.png")
     except OSError as e:
@@ -255,9 +267,10 @@ def cmd_fig10(args) -> None:
         raise CommandError(f"--trials must be at least 1, got {args.trials}")
     if args.jobs < 1:
         raise CommandError(f"--jobs must be at least 1, got {args.jobs}")
+    seed = _seed(args)
     out = _output_dir(args.out) if args.out else None
     try:
-        report = fig10(args.trials, args.seed, args.jobs, args.scheduler, progress=not args.json)
+        report = fig10(args.trials, seed, args.jobs, args.scheduler, progress=not args.json)
     except SchedulerError as e:
         raise CommandError(str(e)) from None
     written = _write_figure(fig10_figure, report, out, "fig10") if out else []
@@ -338,11 +351,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     inspect = sub.add_parser(
         "inspect", help="the inspection task: localize, grasp, condition, read the barcode")
-    inspect.add_argument("--pattern", default="ROBOT",
-                         help="any Code 39 text, or one of the paper's nine patterns (default ROBOT)")
+    inspect.add_argument("--pattern", default=None,
+                         help="any Code 39 text of up to 8 characters, or one of the paper's nine "
+                              "patterns (default: the scenario's barcode, else ROBOT)")
+    inspect.add_argument("--scenario", metavar="FILE",
+                         help="scenario YAML (as for hold); --seed draws the box pose it leaves open")
     inspect.add_argument("--candidates", metavar="A,B,C",
                          help="Code 39 texts to classify among (default: the pattern's paper class)")
-    inspect.add_argument("--seed", type=int, default=0, help="box pose and sensor noise seed")
+    inspect.add_argument("--seed", type=int, default=None,
+                         help="box pose (from the stated workspace) and sensor noise seed (default: "
+                              "the scenario's, else 0)")
     inspect.add_argument("--out", default="inspection", metavar="DIR", help="output folder")
     inspect.add_argument("--no-playback", action="store_true", help="skip the Meshcat recording")
     inspect.set_defaults(func=cmd_inspect)

@@ -198,3 +198,40 @@ def fig6_figure(data: dict):
     figure.suptitle("Fig. 6: measure of localizability under phi_R3 <| phi_wc", fontsize=10)
     figure.tight_layout()
     return figure
+
+
+def success_map_figure(points: list[dict], workspace: dict, title: str, key: str = "held"):
+    """Top-down map (y across, x up, as seen from above with the robot at the bottom) of box
+    placements: each box centre with a tick along its +x axis (its yaw), green where `key` is true,
+    red where not; the stated workspace's x–y rectangle dashed. One panel per distinct yaw when
+    there are at most three (a grid), else one panel."""
+    yaws = sorted({round(p["yaw"], 6) for p in points})
+    panels = [[p for p in points if round(p["yaw"], 6) == yaw] for yaw in yaws] if len(yaws) <= 3 \
+        else [points]
+    figure, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6), squeeze=False)
+    (x0, x1), (y0, y1) = workspace["x"], workspace["y"]
+    for axis, group in zip(axes[0], panels, strict=True):
+        for p in group:
+            ok = bool(p.get(key))
+            colour = "tab:green" if ok else "tab:red"
+            axis.plot(p["y"], p["x"], "o" if ok else "x", color=colour, ms=7, mew=2)
+            axis.plot([p["y"], p["y"] + 0.015 * np.sin(p["yaw"])],
+                      [p["x"], p["x"] + 0.015 * np.cos(p["yaw"])], color=colour, lw=1.5)
+        axis.plot([y0, y1, y1, y0, y0], [x0, x0, x1, x1, x0], "k--", lw=1, label="stated workspace")
+        axis.set_xlabel("y (m, robot's left +)")
+        axis.set_ylabel("x (m, away from the robot)")
+        axis.invert_xaxis()
+        axis.set_aspect("equal")
+        axis.grid(alpha=0.3)
+        if len(panels) > 1:
+            axis.set_title(f"yaw {group[0]['yaw']:+.2f} rad")
+    held = sum(bool(p.get(key)) for p in points)
+    figure.suptitle(f"{title}: {held}/{len(points)} {key}")
+    figure.tight_layout()
+    return figure
+
+
+def workspace_figure(data: dict):
+    """The measured grasp workspace (experiments.workspace): held / failed per grid pose."""
+    return success_map_figure(data["poses"], data["workspace"],
+                              f"grasp and lift, {data['cg_duration_s']:g} s of phi_cg")

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from dexter_drake.dh import WAM_Q_MAX, WAM_Q_MIN
 from dexter_drake.perception.barcodes import label_pattern
@@ -60,8 +60,11 @@ class Scenario:
     )
     box_yaw: float = 0.0
     # The label on the box's robot-facing side: one of Fig. 9's nine names (LOW-1 … LOW-3, A, B, C,
-    # ROBOT, DEXTER, AMHERST) or any Code 39 text (1 mm module; barcodes.label_pattern).
+    # ROBOT, DEXTER, AMHERST) or any Code 39 text of up to 8 characters (barcodes.label_pattern).
     barcode: str = "ROBOT"
+    # Other Code 39 texts a custom label must also fit (the texts it is classified among): the
+    # label's module is chosen for the longest (barcodes.label_pattern), so all share it.
+    barcode_candidates: list[str] = field(default_factory=list)
     small_object: bool = False
     # The 7 cm cube for one-handed grasps (experiments/one_handed.py): near the table's front edge
     # in front of the left hand, yawed to face the hand's natural approach (clear of the box).
@@ -90,7 +93,7 @@ class Scenario:
                 raise ScenarioError(f"scenario field '{name}' needs {n} numbers, "
                                     f"got {len(getattr(self, name))}")
         try:
-            label_pattern(self.barcode)
+            label_pattern(self.barcode, self.barcode_candidates)
         except ValueError as e:
             raise ScenarioError(f"barcode {self.barcode!r}: {e}") from None
         for name in ("left_arm_q", "right_arm_q"):
@@ -103,6 +106,12 @@ class Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file; any problem is a one-line ScenarioError."""
+    return load_scenario_and_fields(path)[0]
+
+
+def load_scenario_and_fields(path: str | Path) -> tuple[Scenario, frozenset[str]]:
+    """`load_scenario` and the names of the fields the file sets (the others keep their defaults,
+    e.g. so that a seed may draw the box pose the file leaves open)."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
@@ -112,4 +121,5 @@ def load_scenario(path: str | Path) -> Scenario:
         first_line = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ScenarioError(f"malformed scenario {path}: {first_line}") from None
     scenario.validate()
-    return scenario
+    data = yaml_load(filename=str(path))
+    return scenario, frozenset(data) if isinstance(data, dict) else frozenset()

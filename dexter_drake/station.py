@@ -150,7 +150,7 @@ def _add_objects(plant: MultibodyPlant, scenario: Scenario) -> tuple[RigidBody |
     )
     box = small = None
     if scenario.box:
-        instance = add_labelled_box(parser, label_pattern(scenario.barcode))
+        instance = add_labelled_box(parser, label_pattern(scenario.barcode, scenario.barcode_candidates))
         box = plant.GetBodyByName("box", instance)
         plant.SetDefaultFloatingBaseBodyPose(
             box, RigidTransform(RotationMatrix.MakeZRotation(scenario.box_yaw),
@@ -316,7 +316,7 @@ def build_station(scenario: Scenario | None = None, meshcat: Meshcat | None = No
         builder.ExportOutput(sensor.color_image_output_port(), f"{name}_rgb")
     diagram = builder.Build()
     diagram.set_name("dexter_station")
-    label = label_pattern(scenario.barcode) if box is not None else None
+    label = label_pattern(scenario.barcode, scenario.barcode_candidates) if box is not None else None
     return Station(diagram, plant, scene_graph, idx, scenario, integrator, box, small, control_plant,
                    cameras, label, visualizer)
 

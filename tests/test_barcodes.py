@@ -137,3 +137,36 @@ def test_textured_quad(tmp_path):
     assert "map_Kd barcode_robot.png" in (tmp_path / "barcode_robot.mtl").read_text()
     png = cv2.imread(str(tmp_path / "barcode_robot.png"), cv2.IMREAD_GRAYSCALE)
     assert np.array_equal(png, texture_image(pattern))
+
+
+@pytest.mark.parametrize("text", ["Q", "DRAKE", "GRUPEN", "HELLO 42", "ZZZZZZZZ"])
+def test_any_text_up_to_8_characters_fills_the_label_with_its_quiet_zone(text):
+    from dexter_drake.perception.barcodes import (
+        CODE39_QUIET_MODULES,
+        MAX_LABEL_MM,
+        MIN_MODULE_MM,
+        MODULE_STEP_MM,
+        label_pattern,
+        texture_image,
+    )
+
+    pattern = label_pattern(text)
+    assert pattern.size_mm == MAX_LABEL_MM and pattern.module_mm >= MIN_MODULE_MM
+    assert pattern.quiet_zone_mm >= CODE39_QUIET_MODULES * pattern.module_mm - 1e-9
+    # The next module step would not fit: the module is chosen from the text's length.
+    wider = pattern.module_mm + MODULE_STEP_MM
+    assert (len(code39_modules(text)) + 2 * CODE39_QUIET_MODULES) * wider > MAX_LABEL_MM
+    assert pattern.period_mm == 2 * pattern.module_mm
+    texture_image(pattern)  # every element a whole number of texture pixels
+
+
+def test_a_text_too_long_is_refused_with_the_longest_that_fits():
+    from dexter_drake.perception.barcodes import label_pattern, max_text_length
+
+    assert max_text_length() == 8
+    with pytest.raises(ValueError, match="9 characters: at most 8 fit"):
+        label_pattern("ABCDEFGHI")
+    # A label shares its module with the texts it is classified among: the longest decides.
+    assert label_pattern("DRAKE", ["GRUPEN"]).module_mm == label_pattern("GRUPEN").module_mm
+    with pytest.raises(ValueError, match="at most 8"):
+        label_pattern("DRAKE", ["DEXTERDRAKE"])

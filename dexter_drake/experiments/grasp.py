@@ -360,14 +360,12 @@ def _verdict(trial: GraspTrial, context, cs: ControlledStation, rest_z: float, h
 
 
 def fig5_poses(trials: int, seed: int) -> list[tuple[int, float, float, float]]:
-    """Seeded box poses (seed_i, x, y, yaw) in the reachable workspace: x ∈ [0.60, 0.70],
-    y ∈ [−0.05, 0.05], yaw ∈ [−0.2, 0.2] rad."""
+    """Seeded box poses (seed_i, x, y, yaw), drawn in turn from one generator seeded with `seed`
+    in the stated workspace (`experiments.workspace.WORKSPACE`)."""
+    from dexter_drake.experiments.workspace import WORKSPACE
+
     rng = np.random.default_rng(seed)
-    out = []
-    for i in range(trials):
-        x, y, yaw = rng.uniform([0.60, -0.05, -0.2], [0.70, 0.05, 0.2])
-        out.append((seed * 1000 + i, float(x), float(y), float(yaw)))
-    return out
+    return [(seed * 1000 + i, *WORKSPACE.draw(rng)) for i in range(trials)]
 
 
 def scenario_for(x: float, y: float, yaw: float) -> Scenario:

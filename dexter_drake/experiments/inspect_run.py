@@ -20,12 +20,14 @@ from dexter_drake.perception.barcodes import Pattern, code39_pattern, label_patt
 
 def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern, ...] | None:
     """The candidates a label is classified among: the given Code 39 texts (the label's own added)
-    at the label's module on its square, or None for the label's paper class (a custom text is then
+    at the label's module on its square — a custom label's module is chosen to fit the longest of
+    them (`barcodes.label_pattern`) — or None for the label's paper class (a custom text is then
     read against itself alone)."""
-    label = label_pattern(pattern)
     if not candidates:
+        label_pattern(pattern)
         return None
     names = [c.strip() for c in candidates if c.strip()]
+    label = label_pattern(pattern, names)
     if label.name not in [n.upper() for n in names]:
         names.append(label.name)
     pool = []
@@ -35,7 +37,7 @@ def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern,
 
 
 def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path,
-                playback: bool = True, progress=None) -> dict:
+                playback: bool = True, progress=None, scenario=None, fixed=frozenset()) -> dict:
     """Run the inspection and write report.json, playback.html and PNGs into `out`; the report."""
     from dexter_drake.experiments.inspection import Inspection
     from dexter_drake.figures import inspection_figure, save_atomically
@@ -47,7 +49,7 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
         start = time.perf_counter()
         meshcat = start_meshcat() if playback else None
         inspection = Inspection(pattern, pool, seed, meshcat=meshcat, on_progress=progress,
-                                stop_when_reliable=True)
+                                stop_when_reliable=True, scenario=scenario, fixed=fixed)
         recorder = None
         if meshcat is not None:
             recorder = Recorder(meshcat, inspection.station.visualizer)

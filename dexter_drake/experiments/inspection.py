@@ -23,6 +23,7 @@ conditions a point, which has no orientation.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -53,11 +54,12 @@ from dexter_drake.experiments.grasp import (
     reach_failure,
 )
 from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
+from dexter_drake.experiments.workspace import seeded_pose
 from dexter_drake.labelled_box import X_BQ
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.decision import reliable_px_per_period
 from dexter_drake.perception.decoder import decode_code39
-from dexter_drake.scenario import Scenario
+from dexter_drake.scenario import Scenario, ScenarioError
 from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label, localize_box
 
 TRACK = parse_law("track")
@@ -135,12 +137,21 @@ def json_safe(value):
     return value
 
 
-def inspection_scenario(pattern: str, seed: int) -> Scenario:
-    """The box at a seeded pose near the middle of the table, the label `pattern`, cameras on."""
-    rng = np.random.default_rng(seed)
-    scenario = Scenario(seed=seed, barcode=pattern, cameras=True)
-    x, y = rng.uniform([0.62, -0.03], [0.68, 0.03])
-    scenario.box_position = [float(x), float(y), scenario.box_position[2]]
+def inspection_scenario(pattern: str, seed: int, base: Scenario | None = None,
+                        fixed: frozenset[str] = frozenset(), candidates: tuple[str, ...] = ()) -> Scenario:
+    """The box with the label `pattern` (fitting `candidates` too), cameras on, at the pose that
+    `seed` draws from the stated workspace (`experiments.workspace`) — unless `base` (a scenario
+    file's, `fixed` naming the fields it sets) fixes box_position or box_yaw."""
+    if seed < 0:
+        raise ScenarioError(f"seed must be a non-negative integer, got {seed}")
+    scenario = dataclasses.replace(base) if base is not None else Scenario()
+    scenario.seed, scenario.barcode, scenario.cameras = seed, pattern, True
+    scenario.barcode_candidates = list(candidates)
+    x, y, yaw = seeded_pose(seed)
+    if "box_position" not in fixed:
+        scenario.box_position = [x, y, scenario.box_position[2]]
+    if "box_yaw" not in fixed:
+        scenario.box_yaw = yaw
     scenario.validate()
     return scenario
 
@@ -163,8 +174,10 @@ class Inspection:
 
     def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
-                 stop_when_reliable: bool = True):
-        self.scenario = inspection_scenario(pattern, seed)
+                 stop_when_reliable: bool = True, scenario: Scenario | None = None,
+                 fixed: frozenset[str] = frozenset()):
+        texts = tuple(p.text for p in pool if p.text) if pool else ()
+        self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts)
         self.meshcat = meshcat
         self.on_progress = on_progress or (lambda message: None)
         self.stop_when_reliable = stop_when_reliable

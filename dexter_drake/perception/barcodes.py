@@ -49,7 +49,12 @@ PAPER_SQUARE_MM = 100.0  # "Each pattern is 10 cm square" (Fig. 9)
 CODE39_QUIET_MODULES = 10  # ISO/IEC 16388 minimum quiet zone, in narrow modules (FACTS §4)
 MAX_LABEL_MM = 180.0  # the largest label the box's 200 mm robot-facing side carries
 MEDIUM_QUIET_MODULES = 6  # reduced so that "A" at a 3 mm module fits MAX_LABEL_MM
-CUSTOM_MODULE_MM = 1.0  # a custom text's default module: the high class's
+# A custom text's label: the face-filling MAX_LABEL_MM square, the largest module that fits the
+# longest text it must hold with the standard quiet zones, in steps of MODULE_STEP_MM, and never
+# below MIN_MODULE_MM (the high class's 1 mm, the finest module the cameras resolve, at the acute
+# stage, Fig. 10) — so at most `max_text_length()` = 8 characters.
+MIN_MODULE_MM = 1.0
+MODULE_STEP_MM = 0.2  # every element and quiet zone a whole number of the texture's 0.1 mm pixels
 LOW_QUIET_MM = 5.0
 LOW_GRID_MM = 5.0  # random widths are multiples of this, so textures stay pixel-exact
 BAR_HEIGHT_FRACTION = 0.8
@@ -256,21 +261,47 @@ def pattern_by_name(name: str) -> Pattern:
     raise ValueError(f"no pattern named {name!r}; expected one of {pattern_names()}")
 
 
-def label_pattern(text: str) -> Pattern:
+def max_text_length(size_mm: float = MAX_LABEL_MM, module_mm: float = MIN_MODULE_MM,
+                    quiet_modules: int = CODE39_QUIET_MODULES) -> int:
+    """The most Code 39 characters that fit a `size_mm` square at `module_mm` with the quiet
+    zones: a character is 16 modules (three wide elements, six narrow, the gap), and start/stop
+    add 32 less the last gap."""
+    return int((size_mm / module_mm - 2 * quiet_modules + 1) // 16) - 2
+
+
+def custom_label_module(texts: Sequence[str], size_mm: float = MAX_LABEL_MM) -> float:
+    """The module (mm) of a custom label that must hold every one of `texts` on a `size_mm`
+    square: the largest multiple of MODULE_STEP_MM at which the longest fits with its quiet zones.
+
+    Each text is checked the same way: a character Code 39 cannot encode, or more characters than
+    `max_text_length` — the longest that fits at MIN_MODULE_MM — is a one-line ValueError.
+    """
+    longest = 0
+    most = max_text_length(size_mm)
+    for text in texts:
+        modules = len(code39_modules(text))
+        if len(text) > most:
+            raise ValueError(f"Code 39 {text!r} has {len(text)} characters: at most {most} fit the "
+                             f"{size_mm:g} mm label (module >= {MIN_MODULE_MM:g} mm, "
+                             f"{CODE39_QUIET_MODULES}-module quiet zones)")
+        longest = max(longest, modules)
+    steps = math.floor(size_mm / (longest + 2 * CODE39_QUIET_MODULES) / MODULE_STEP_MM + 1e-9)
+    return round(steps * MODULE_STEP_MM, 6)
+
+
+def label_pattern(text: str, fit: Sequence[str] = ()) -> Pattern:
     """The pattern a scenario's ``barcode`` names: one of Fig. 9's nine, else Code 39 of `text`.
 
-    A custom text gets the high class's 1 mm module (T = 2 mm) with the standard quiet zone on the
-    smallest 10 mm multiple of square that holds it; a text too long for `MAX_LABEL_MM` at 1 mm gets
-    the largest module (a multiple of 0.05 mm) that fits. Raises ValueError naming a character that
-    Code 39 cannot encode.
+    A custom text fills the box's face: the MAX_LABEL_MM square with the standard quiet zones and
+    the module `custom_label_module` chooses for the longest of `text` and `fit` (the texts it is
+    classified among, which then share its module and square), so its period T = 2 × module
+    follows from the text. Raises ValueError naming a character that Code 39 cannot encode, or a
+    text longer than `max_text_length()`.
     """
     if text.upper() in pattern_names():
         return pattern_by_name(text)
-    n = len(code39_modules(text)) + 2 * CODE39_QUIET_MODULES
-    size = max(PAPER_SQUARE_MM, 10.0 * math.ceil(n * CUSTOM_MODULE_MM / 10.0 - 1e-9))
-    if size <= MAX_LABEL_MM:
-        return code39_pattern(text, CUSTOM_MODULE_MM, size)
-    return code39_pattern(text, None, MAX_LABEL_MM)
+    module = custom_label_module([text, *fit])
+    return code39_pattern(text, module, MAX_LABEL_MM)
 
 
 def _exact_px(length_mm: float, px_per_mm: float, what: str) -> int:

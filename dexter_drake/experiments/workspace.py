@@ -1,0 +1,80 @@
+"""Where Dexter can grasp and lift the box: the stated workspace, and the seeded draw from it.
+
+`WORKSPACE` is the region of box poses (centre x, y on the table, yaw about the vertical) that
+the seeded placements of `fig5`, `inspect --seed` and `sweep` draw from. Its bounds are the
+issue's required region, x ∈ [0.58, 0.72] m, y ∈ [−0.10, 0.10] m, yaw ∈ [−0.35, 0.35] rad, and
+`measure_workspace` checks them: a grid of grasp trials (reach R1, φ_wc, φ_cg; the true pose,
+isolating control from perception — the sweep measures the whole task with the stereo estimate)
+over a margin beyond them, each trial's verdict as in `grasp.run_grasp_trial` (held: lifted,
+both hands pressing, slip < 5 mm). The README shows the measured map
+(`scripts/measure_workspace.py`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Box poses on the table: centre x, y (m) and yaw (rad) in these closed ranges."""
+
+    x: tuple[float, float] = (0.58, 0.72)
+    y: tuple[float, float] = (-0.10, 0.10)
+    yaw: tuple[float, float] = (-0.35, 0.35)
+
+    def draw(self, rng: np.random.Generator) -> tuple[float, float, float]:
+        """One pose (x, y, yaw), uniform in the box of ranges."""
+        lo, hi = zip(self.x, self.y, self.yaw, strict=True)
+        x, y, yaw = rng.uniform(lo, hi)
+        return float(x), float(y), float(yaw)
+
+    def contains(self, x: float, y: float, yaw: float) -> bool:
+        return all(lo - 1e-12 <= v <= hi + 1e-12 for v, (lo, hi) in
+                   zip((x, y, yaw), (self.x, self.y, self.yaw), strict=True))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+WORKSPACE = Workspace()
+
+
+def seeded_pose(seed: int, workspace: Workspace = WORKSPACE) -> tuple[float, float, float]:
+    """The pose `seed` draws (the same seed, the same pose)."""
+    return workspace.draw(np.random.default_rng(seed))
+
+
+def workspace_grid(xs, ys, yaws) -> list[tuple[float, float, float]]:
+    """Every (x, y, yaw) of the three axes, x slowest."""
+    return [(float(x), float(y), float(yaw)) for x in xs for y in ys for yaw in yaws]
+
+
+def _grasp_job(args) -> dict:
+    from dexter_drake.experiments.grasp import run_grasp_trial, scenario_for
+
+    x, y, yaw, cg_duration = args
+    try:
+        trial = run_grasp_trial(scenario_for(x, y, yaw), cg_duration=cg_duration)
+        held, reason, slip, lift = trial.held, trial.reason, trial.max_slip_m, trial.lift_m
+    except Exception as e:  # a crashed trial is a failed trial with its reason
+        held, reason, slip, lift = False, f"crashed: {e}", float("nan"), float("nan")
+    return {"x": x, "y": y, "yaw": yaw, "held": held, "reason": reason, "max_slip_m": slip,
+            "lift_m": lift}
+
+
+def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: float = 2.0,
+                      jobs: int = 2, scheduler: str | None = None, progress: bool | str = True) -> dict:
+    """One grasp trial per pose (`grasp.run_grasp_trial`, `cg_duration` s of φ_cg): plain data
+    {"poses": [{x, y, yaw, held, reason, max_slip_m, lift_m}], "workspace": WORKSPACE bounds}."""
+    from dexter_drake.experiments.batch import make_executor, run_batch
+
+    work = [(*pose, cg_duration) for pose in poses]
+    if jobs <= 1 and scheduler is None:
+        results = run_batch(_grasp_job, work, None, label="workspace", progress=progress)
+    else:
+        with make_executor(jobs, scheduler) as executor:
+            results = run_batch(_grasp_job, work, executor, label="workspace", progress=progress)
+    return {"cg_duration_s": cg_duration, "workspace": WORKSPACE.to_dict(), "poses": results}

@@ -1,0 +1,30 @@
+"""Measure where Dexter grasps and lifts the box (experiments.workspace) and draw the map.
+
+    .venv/bin/python scripts/measure_workspace.py --out docs/   # docs/workspace.png, workspace.json
+
+A grid on and beyond the stated workspace's bounds (x 0.54-0.76 m, y -0.14-0.14 m, yaw +-0.35 rad), one
+grasp trial per pose with 2 s of phi_cg, two worker processes.
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+from dexter_drake.experiments.workspace import measure_workspace, workspace_grid
+from dexter_drake.figures import save_atomically, workspace_figure  # noqa: E402
+
+parser = argparse.ArgumentParser()
+parser.add_argument("--out", default="docs")
+parser.add_argument("--jobs", type=int, default=2)
+args = parser.parse_args()
+# The stated bounds and a margin beyond them on every side, at both extreme yaws.
+poses = workspace_grid((0.54, 0.58, 0.65, 0.72, 0.76), (-0.14, -0.10, 0.0, 0.10, 0.14), (-0.35, 0.35))
+data = measure_workspace(poses, jobs=args.jobs)
+out = Path(args.out)
+(out / "workspace.json").write_text(json.dumps(data, indent=1) + "\n")
+save_atomically(workspace_figure(data), out / "workspace.png")
+held = sum(p["held"] for p in data["poses"])
+print(f"{held}/{len(poses)} held; wrote {out / 'workspace.png'}")
+for p in data["poses"]:
+    if not p["held"]:
+        print(f"  x {p['x']:.3f} y {p['y']:+.3f} yaw {p['yaw']:+.2f}: {p['reason']}")
