@@ -311,6 +311,81 @@ def cmd_fig10(args) -> None:
         print(f"wrote {path}")
 
 
+def cmd_sweep(args) -> None:
+    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.sweep import run_sweep
+
+    _positive(args, "trials", "jobs")
+    seed = _seed(args)
+    if args.scheduler is not None and args.jobs_given:
+        raise CommandError("give --jobs or --scheduler, not both")
+    out = _output_dir(args.out) if args.out else None
+    partial = out / "sweep.partial.jsonl" if out is not None else None
+
+    def save_row(row: dict) -> None:  # a long sweep keeps what it has measured if it is stopped
+        with open(partial, "a") as f:
+            f.write(json.dumps(row, allow_nan=False) + "\n")
+    if partial is not None and partial.exists():
+        partial.unlink()
+    try:
+        data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
+                         on_row=save_row if partial is not None else None)
+    except SchedulerError as e:
+        raise CommandError(str(e)) from None
+    written = _write_sweep(data, out) if out is not None else []
+    if partial is not None and partial.exists():
+        partial.unlink()
+    if args.json:
+        print(json.dumps({"trials": data["trials"], "summary": data["summary"]}, allow_nan=False))
+        return
+    _print_sweep(data)
+    for path in written:
+        print(f"wrote {path}")
+
+
+def _failure_table(summary: dict) -> str:
+    rows = ["| trials | reason |", "|---:|---|"]
+    rows += [f"| {r['trials']} | {r['reason']} |" for r in summary["failure_reasons"]] or ["| 0 | (none) |"]
+    return "\n".join(rows) + "\n"
+
+
+def _write_sweep(data: dict, out: Path) -> list[Path]:
+    """sweep.json, sweep_map.png (held / not per placement) and failure_reasons.md in `out`."""
+    from dexter_drake.figures import save_atomically, success_map_figure
+
+    summary = data["summary"]
+    try:
+        paths = [_write_json_atomically({"trials": data["trials"], "summary": summary},
+                                        out / "sweep.json")]
+        title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
+        paths.append(save_atomically(success_map_figure(data["trials"], summary["workspace"], title),
+                                     out / "sweep_map.png"))
+        temporary = out / ".failure_reasons.md.tmp"
+        temporary.write_text(_failure_table(summary))
+        os.replace(temporary, out / "failure_reasons.md")
+        paths.append(out / "failure_reasons.md")
+    except OSError as e:
+        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    return paths
+
+
+def _print_sweep(data: dict) -> None:
+    s = data["summary"]
+    print(f"sweep: {s['trials']} seeded inspections (seed {data['seed']}), whole task every trial")
+    print(f"  {'seed':>7s} {'x m':>5s} {'y m':>6s} {'yaw':>6s} {'pattern':>9s} {'loc mm':>6s} "
+          f"{'yaw deg':>7s} {'held':>4s} {'slip mm':>7s} {'stage':>8s} {'read':>4s}  reason")
+    for r in data["trials"]:
+        yaw_err = None if r["yaw_error_rad"] is None else r["yaw_error_rad"] * 57.29577951308232
+        print(f"  {r['seed']:7d} {r['x']:5.3f} {r['y']:+6.3f} {r['yaw']:+6.3f} {r['pattern']:>9s} "
+              f"{_fmt(r['localization_error_m'], 1e3, '.1f'):>6s} {_fmt(yaw_err, spec='.2f'):>7s} "
+              f"{'yes' if r['held'] else 'NO':>4s} {_fmt(r['max_slip_m'], 1e3, '.1f'):>7s} "
+              f"{r['stage_reached']:>8s} {'yes' if r['read_correct'] else 'NO':>4s}  {r['reason']}")
+    print(f"held {100 * s['held_rate']:.0f} %, read correctly {100 * s['read_rate']:.0f} %, both "
+          f"{100 * s['success_rate']:.0f} %; median wall {s['median_wall_s']:.0f} s per trial")
+    for r in s["failure_reasons"]:
+        print(f"  {r['trials']:3d} x {r['reason']}")
+
+
 def cmd_fig6(args) -> None:
     from dexter_drake.experiments.fig6 import fig6
     from dexter_drake.figures import fig6_figure
@@ -498,6 +573,15 @@ def build_parser() -> argparse.ArgumentParser:
     f10.add_argument("--json", action="store_true", help="print the report as JSON")
     f10.add_argument("--out", metavar="DIR", help="folder for fig10.png and fig10.json")
     f10.set_defaults(func=cmd_fig10)
+    sw = sub.add_parser("sweep", help="the whole inspection over seeded placements: success rates, "
+                                      "failure reasons, a success map")
+    sw.add_argument("--trials", type=int, default=50, help="seeded trials (default 50)")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the placements and patterns (default 0)")
+    sw.add_argument("--jobs", type=int, default=None, help="worker processes (default 2)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    sw.add_argument("--json", action="store_true", help="print the trials and summary as JSON")
+    sw.add_argument("--out", metavar="DIR", help="write sweep.json, sweep_map.png, failure_reasons.md")
+    sw.set_defaults(func=cmd_sweep)
     f6 = sub.add_parser("fig6", help="Fig. 6: MoL under phi_R3 <| phi_wc, one- and two-handed")
     f6.add_argument("--json", action="store_true", help="print the report as JSON")
     f6.add_argument("--out", metavar="DIR", help="folder for fig6.png and fig6.json")
@@ -526,6 +610,8 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command == "sweep":
+        args.jobs_given, args.jobs = args.jobs is not None, 2 if args.jobs is None else args.jobs
     try:
         args.func(args)
     except (CommandError, ScenarioError, ModelError, LawError, ReachError, RobotModelError) as e:

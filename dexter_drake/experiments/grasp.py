@@ -187,8 +187,8 @@ def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: 
                                     control_period=control_period)
 
 
-def palm_error(pos: PositionController, plant_context, targets: list[RigidTransform]) -> float:
-    """The larger of the two palms' distances (m) from their reach targets."""
+def palm_error(pos, plant_context, targets: list[RigidTransform]) -> float:
+    """The larger of the two palms' distances (m) from their reach targets (`pos`: φ_pos)."""
     return max(float(np.linalg.norm(p - X.translation()))
                for p, X in zip(pos.point_positions(plant_context), targets, strict=True))
 
