@@ -15,6 +15,7 @@ from __future__ import annotations
 import atexit
 import hashlib
 import math
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -61,19 +62,28 @@ def label_mesh(pattern: Pattern) -> Path:
     return _cache[key]
 
 
-def box_sdf(pattern: Pattern) -> str:
-    """box.sdf's text with its label quad replaced by one textured with `pattern`."""
+def box_sdf(pattern: Pattern, mass_kg: float | None = None) -> str:
+    """box.sdf's text with its label quad replaced by one textured with `pattern`, and (given
+    `mass_kg`) its mass and inertia scaled to that mass (the same solid box, denser)."""
     text = BOX_SDF.read_text()
     if DEFAULT_LABEL_URI not in text:
         raise RuntimeError(f"{BOX_SDF} no longer references {DEFAULT_LABEL_URI}")
-    return text.replace(DEFAULT_LABEL_URI, label_mesh(pattern).as_uri())
+    text = text.replace(DEFAULT_LABEL_URI, label_mesh(pattern).as_uri())
+    if mass_kg is not None:
+        match = re.search(r"<mass>([0-9.eE+-]+)</mass>", text)
+        scale = mass_kg / float(match.group(1))
+        text = text.replace(match.group(0), f"<mass>{mass_kg!r}</mass>")
+        text = re.sub(r"<(i[xyz]{2})>([0-9.eE+-]+)</\1>",
+                      lambda m: f"<{m.group(1)}>{float(m.group(2)) * scale!r}</{m.group(1)}>", text)
+    return text
 
 
-def add_labelled_box(parser: Parser, pattern: Pattern) -> ModelInstanceIndex:
-    """Add the box carrying `pattern` on its robot-facing side; returns its model instance."""
-    if pattern.frequency_class == "high" and pattern.name == DEFAULT_LABEL:
+def add_labelled_box(parser: Parser, pattern: Pattern, mass_kg: float | None = None) -> ModelInstanceIndex:
+    """Add the box carrying `pattern` on its robot-facing side (of `mass_kg`, None: box.sdf's
+    0.6 kg); returns its model instance."""
+    if pattern.frequency_class == "high" and pattern.name == DEFAULT_LABEL and mass_kg is None:
         return parser.AddModels(url="package://dexter_models/box.sdf")[0]
-    return parser.AddModelsFromString(box_sdf(pattern), "sdf")[0]
+    return parser.AddModelsFromString(box_sdf(pattern, mass_kg), "sdf")[0]
 
 
 def label_corners_Q(pattern: Pattern) -> np.ndarray:

@@ -65,6 +65,10 @@ class Scenario:
     # Other Code 39 texts a custom label must also fit (the texts it is classified among): the
     # label's module is chosen for the longest (barcodes.label_pattern), so all share it.
     barcode_candidates: list[str] = field(default_factory=list)
+    # Faults a user may inject: the box's mass (None: box.sdf's 0.6 kg) and a factor on the
+    # table top's friction coefficients (models/sdf/table.sdf: mu 0.5 dynamic, 0.6 static).
+    box_mass_kg: float | None = None
+    table_friction_scale: float = 1.0
     small_object: bool = False
     # The 7 cm cube for one-handed grasps (experiments/one_handed.py): near the table's front edge
     # in front of the left hand, yawed to face the hand's natural approach (clear of the box).
@@ -85,6 +89,11 @@ class Scenario:
                     raise ScenarioError(f"scenario field '{f.name}' is not finite: {value}")
         if not self.robot_model.startswith("package://") and not Path(self.robot_model).is_file():
             raise ScenarioError(f"robot model file not found: {self.robot_model}")
+        if self.box_mass_kg is not None and not 0.05 <= self.box_mass_kg <= 6.0:
+            raise ScenarioError(f"box_mass_kg {self.box_mass_kg} is outside [0.05, 6] kg "
+                                "(the hands' payload)")
+        if not 0.05 <= self.table_friction_scale <= 2.0:
+            raise ScenarioError(f"table_friction_scale {self.table_friction_scale} is outside [0.05, 2]")
         if not 1e-4 <= self.time_step <= 1e-2:
             raise ScenarioError(f"time_step {self.time_step} s is outside [1e-4, 1e-2] s")
         for name, n in (("box_position", 3), ("small_object_position", 3), ("left_arm_q", 7),

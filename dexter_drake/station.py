@@ -23,6 +23,7 @@ The box carries the scenario's ``barcode`` on its robot-facing side (dexter_drak
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +56,7 @@ from pydrake.systems.primitives import (
 from dexter_drake.cameras import CAMERA_NAMES, add_camera
 from dexter_drake.labelled_box import add_labelled_box
 from dexter_drake.models import add_package
+from dexter_drake.paths import MODELS_DIR
 from dexter_drake.perception.barcodes import Pattern, label_pattern
 from dexter_drake.robot import (
     ARMS,
@@ -139,10 +141,19 @@ def _first_line(error: Exception) -> str:
     return text.splitlines()[0] if text else type(error).__name__
 
 
+def table_sdf(friction_scale: float) -> str:
+    """table.sdf's text with its friction coefficients multiplied by `friction_scale`."""
+    text = (MODELS_DIR / "table.sdf").read_text()
+    def scaled(m: re.Match) -> str:
+        return f"<drake:{m.group(1)}>{float(m.group(2)) * friction_scale!r}</drake:{m.group(1)}>"
+    return re.sub(r"<drake:(mu_dynamic|mu_static)>([0-9.eE+-]+)</drake:\1>", scaled, text)
+
+
 def _add_objects(plant: MultibodyPlant, scenario: Scenario) -> tuple[RigidBody | None, ...]:
     parser = Parser(plant)
     add_package(parser)
-    table = parser.AddModels(url="package://dexter_models/table.sdf")[0]
+    table = parser.AddModelsFromString(table_sdf(scenario.table_friction_scale), "sdf")[0] \
+        if scenario.table_friction_scale != 1.0 else parser.AddModels(url="package://dexter_models/table.sdf")[0]
     plant.WeldFrames(
         plant.world_frame(),
         plant.GetFrameByName("top", table),
@@ -150,7 +161,8 @@ def _add_objects(plant: MultibodyPlant, scenario: Scenario) -> tuple[RigidBody |
     )
     box = small = None
     if scenario.box:
-        instance = add_labelled_box(parser, label_pattern(scenario.barcode, scenario.barcode_candidates))
+        instance = add_labelled_box(parser, label_pattern(scenario.barcode, scenario.barcode_candidates),
+                                    scenario.box_mass_kg)
         box = plant.GetBodyByName("box", instance)
         plant.SetDefaultFloatingBaseBodyPose(
             box, RigidTransform(RotationMatrix.MakeZRotation(scenario.box_yaw),
