@@ -16,12 +16,26 @@ from dexter_drake.figures import save_atomically, workspace_figure  # noqa: E402
 parser = argparse.ArgumentParser()
 parser.add_argument("--out", default="docs")
 parser.add_argument("--jobs", type=int, default=2)
+parser.add_argument("--margin", type=int, default=32, help="how many poses beyond the bounds")
 args = parser.parse_args()
-# The stated bounds and a margin beyond them on every side, at both extreme yaws.
-poses = workspace_grid((0.54, 0.58, 0.65, 0.72, 0.76), (-0.14, -0.10, 0.0, 0.10, 0.14), (-0.35, 0.35))
-data = measure_workspace(poses, jobs=args.jobs)
+# The stated bounds at both extreme yaws first, then a margin beyond them on every side.
+stated = workspace_grid((0.58, 0.65, 0.72), (-0.10, 0.0, 0.10), (-0.35, 0.35))
+margin = [p for p in workspace_grid((0.54, 0.58, 0.65, 0.72, 0.76), (-0.14, -0.10, 0.0, 0.10, 0.14),
+                                    (-0.35, 0.35)) if p not in stated]
+poses = stated + margin[: args.margin]
 out = Path(args.out)
+partial = out / "workspace.partial.jsonl"
+partial.unlink(missing_ok=True)
+
+
+def save(result):  # keep what is measured if the run is stopped
+    with open(partial, "a") as f:
+        f.write(json.dumps(result) + "\n")
+
+
+data = measure_workspace(poses, jobs=args.jobs, on_pose=save)
 (out / "workspace.json").write_text(json.dumps(data, indent=1) + "\n")
+partial.unlink(missing_ok=True)
 save_atomically(workspace_figure(data), out / "workspace.png")
 held = sum(p["held"] for p in data["poses"])
 print(f"{held}/{len(poses)} held; wrote {out / 'workspace.png'}")

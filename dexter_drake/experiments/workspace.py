@@ -66,15 +66,19 @@ def _grasp_job(args) -> dict:
 
 
 def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: float = 2.0,
-                      jobs: int = 2, scheduler: str | None = None, progress: bool | str = True) -> dict:
+                      jobs: int = 2, scheduler: str | None = None, progress: bool | str = True,
+                      on_pose=None) -> dict:
     """One grasp trial per pose (`grasp.run_grasp_trial`, `cg_duration` s of φ_cg): plain data
-    {"poses": [{x, y, yaw, held, reason, max_slip_m, lift_m}], "workspace": WORKSPACE bounds}."""
+    {"poses": [{x, y, yaw, held, reason, max_slip_m, lift_m}], "workspace": WORKSPACE bounds};
+    `on_pose(result)` as each one finishes."""
     from dexter_drake.experiments.batch import make_executor, run_batch
 
     work = [(*pose, cg_duration) for pose in poses]
+    each = (lambda i, result: on_pose(result)) if on_pose else None
     if jobs <= 1 and scheduler is None:
-        results = run_batch(_grasp_job, work, None, label="workspace", progress=progress)
+        results = run_batch(_grasp_job, work, None, label="workspace", progress=progress, on_result=each)
     else:
         with make_executor(jobs, scheduler) as executor:
-            results = run_batch(_grasp_job, work, executor, label="workspace", progress=progress)
+            results = run_batch(_grasp_job, work, executor, label="workspace", progress=progress,
+                                on_result=each)
     return {"cg_duration_s": cg_duration, "workspace": WORKSPACE.to_dict(), "poses": results}
