@@ -142,7 +142,7 @@ def cmd_inspect(args) -> None:
         print(f"[inspect] {message}", file=sys.stderr, flush=True)
 
     report = run_inspect(pattern, candidates, seed, out, playback=not args.no_playback,
-                         progress=progress, scenario=base, fixed=fixed)
+                         progress=progress, scenario=base, fixed=fixed, workspace=args.seed is not None)
     print_summary(report)
     print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
 
@@ -532,8 +532,9 @@ def build_parser() -> argparse.ArgumentParser:
     inspect.add_argument("--candidates", metavar="A,B,C",
                          help="Code 39 texts to classify among (default: the pattern's paper class)")
     inspect.add_argument("--seed", type=int, default=None,
-                         help="box pose (from the stated workspace) and sensor noise seed (default: "
-                              "the scenario's, else 0)")
+                         help="sensor noise seed and, when given, the box pose drawn from the stated "
+                              "workspace (default: the scenario's seed, else 0, the box near the "
+                              "table's middle)")
     inspect.add_argument("--out", default="inspection", metavar="DIR", help="output folder")
     inspect.add_argument("--no-playback", action="store_true", help="skip the Meshcat recording")
     inspect.set_defaults(func=cmd_inspect)

@@ -30,11 +30,13 @@ def test_a_scenario_file_fixes_what_it_sets_and_the_seed_draws_the_rest(tmp_path
     path.write_text("box_position: [0.66, 0.05, 0.80]\nbarcode: DRAKE\n")
     base, fixed = load_scenario_and_fields(path)
     assert fixed == {"box_position", "barcode"}
-    scenario = inspection_scenario("DRAKE", 5, base, fixed)
+    scenario = inspection_scenario("DRAKE", 5, base, fixed, workspace=True)
     assert scenario.box_position == [0.66, 0.05, 0.80]
     assert scenario.box_yaw == seeded_pose(5)[2] and scenario.cameras
-    free = inspection_scenario("DRAKE", 5)
+    free = inspection_scenario("DRAKE", 5, workspace=True)
     assert free.box_position[:2] == list(seeded_pose(5)[:2])
+    near_centre = inspection_scenario("DRAKE", 5)  # the demonstration's default placement
+    assert near_centre.box_yaw == 0.0 and 0.62 <= near_centre.box_position[0] <= 0.68
     with pytest.raises(ScenarioError, match="non-negative"):
         inspection_scenario("DRAKE", -1)
 

@@ -37,7 +37,8 @@ def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern,
 
 
 def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path,
-                playback: bool = True, progress=None, scenario=None, fixed=frozenset()) -> dict:
+                playback: bool = True, progress=None, scenario=None, fixed=frozenset(),
+                workspace: bool = False) -> dict:
     """Run the inspection and write report.json, playback.html and PNGs into `out`; the report."""
     from dexter_drake.experiments.inspection import Inspection
     from dexter_drake.figures import inspection_figure, save_atomically
@@ -49,7 +50,8 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
         start = time.perf_counter()
         meshcat = start_meshcat() if playback else None
         inspection = Inspection(pattern, pool, seed, meshcat=meshcat, on_progress=progress,
-                                stop_when_reliable=True, scenario=scenario, fixed=fixed)
+                                stop_when_reliable=True, scenario=scenario, fixed=fixed,
+                                workspace=workspace)
         recorder = None
         if meshcat is not None:
             recorder = Recorder(meshcat, inspection.station.visualizer)

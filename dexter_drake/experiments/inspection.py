@@ -136,20 +136,27 @@ def json_safe(value):
 
 
 def inspection_scenario(pattern: str, seed: int, base: Scenario | None = None,
-                        fixed: frozenset[str] = frozenset(), candidates: tuple[str, ...] = ()) -> Scenario:
-    """The box with the label `pattern` (fitting `candidates` too), cameras on, at the pose that
-    `seed` draws from the stated workspace (`experiments.workspace`) — unless `base` (a scenario
+                        fixed: frozenset[str] = frozenset(), candidates: tuple[str, ...] = (),
+                        workspace: bool = False) -> Scenario:
+    """The box with the label `pattern` (fitting `candidates` too), cameras on, at a seeded pose:
+    with `workspace`, the one `seed` draws from the stated workspace (`experiments.workspace`;
+    ``inspect --seed``, ``sweep``), else near the middle of the table, unyawed (x 0.62–0.68 m,
+    y ±0.03 m: the demonstration's and the recorded inspection's) — unless `base` (a scenario
     file's, `fixed` naming the fields it sets) fixes box_position or box_yaw."""
     if seed < 0:
         raise ScenarioError(f"seed must be a non-negative integer, got {seed}")
     scenario = dataclasses.replace(base) if base is not None else Scenario()
     scenario.seed, scenario.barcode, scenario.cameras = seed, pattern, True
     scenario.barcode_candidates = list(candidates)
-    x, y, yaw = seeded_pose(seed)
+    if workspace:
+        x, y, yaw = seeded_pose(seed)
+    else:
+        x, y = np.random.default_rng(seed).uniform([0.62, -0.03], [0.68, 0.03])
+        yaw = base.box_yaw if base is not None else 0.0
     if "box_position" not in fixed:
-        scenario.box_position = [x, y, scenario.box_position[2]]
+        scenario.box_position = [float(x), float(y), scenario.box_position[2]]
     if "box_yaw" not in fixed:
-        scenario.box_yaw = yaw
+        scenario.box_yaw = float(yaw)
     scenario.validate()
     return scenario
 
@@ -173,9 +180,9 @@ class Inspection:
     def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
                  stop_when_reliable: bool = True, scenario: Scenario | None = None,
-                 fixed: frozenset[str] = frozenset()):
+                 fixed: frozenset[str] = frozenset(), workspace: bool = False):
         texts = tuple(p.text for p in pool if p.text) if pool else ()
-        self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts)
+        self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts, workspace)
         self.meshcat = meshcat
         self.on_progress = on_progress or (lambda message: None)
         self.stop_when_reliable = stop_when_reliable

@@ -96,7 +96,8 @@ def _trial_job(plan: dict) -> dict:
     start = time.perf_counter()
     try:
         pool = candidate_pool(plan["pattern"], plan["candidates"])
-        inspection = Inspection(plan["pattern"], pool, plan["seed"], stop_when_reliable=False)
+        inspection = Inspection(plan["pattern"], pool, plan["seed"], stop_when_reliable=False,
+                                workspace=True)
         report = inspection.run().to_dict()
     except Exception as e:  # a crashed trial is a failed trial with its reason, never a traceback
         return {**{k: plan[k] for k in ("seed", "x", "y", "yaw", "pattern", "candidates")},
