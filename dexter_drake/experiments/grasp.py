@@ -356,12 +356,16 @@ def _verdict(trial: GraspTrial, context, cs: ControlledStation, rest_z: float, h
 
 
 def fig5_poses(trials: int, seed: int) -> list[tuple[int, float, float, float]]:
-    """Seeded box poses (seed_i, x, y, yaw), drawn in turn from one generator seeded with `seed`
-    in the stated workspace (`experiments.workspace.WORKSPACE`)."""
-    from dexter_drake.experiments.workspace import WORKSPACE
+    """Seeded box poses (seed_i, x, y, yaw) for Fig. 5, drawn in turn from one generator seeded with
+    `seed` in x ∈ [0.60, 0.70], y ∈ [−0.05, 0.05], yaw ∈ [−0.2, 0.2] rad, the part
+    of the stated workspace (`experiments.workspace`) that both arms reach at every yaw. Fig. 5 is
+    about conditioning a grasp that closed; `sweep` measures the whole workspace, where the far,
+    strongly yawed corner is out of one arm's reach (README, "Across the workspace")."""
+    from dexter_drake.experiments.workspace import Workspace
 
+    region = Workspace(x=(0.60, 0.70), y=(-0.05, 0.05), yaw=(-0.2, 0.2))
     rng = np.random.default_rng(seed)
-    return [(seed * 1000 + i, *WORKSPACE.draw(rng)) for i in range(trials)]
+    return [(seed * 1000 + i, *region.draw(rng)) for i in range(trials)]
 
 
 def scenario_for(x: float, y: float, yaw: float) -> Scenario:

@@ -1,7 +1,8 @@
 """Where Dexter can grasp and lift the box: the stated workspace, and the seeded draw from it.
 
 `WORKSPACE` is the region of box poses (centre x, y on the table, yaw about the vertical) that
-the seeded placements of `fig5`, `inspect --seed` and `sweep` draw from. Its bounds are the
+the seeded placements of `inspect --seed` and `sweep` draw from (`fig5` draws from the part of it
+that both arms reach at every yaw, `grasp.fig5_poses`). Its bounds are the
 issue's required region, x ∈ [0.58, 0.72] m, y ∈ [−0.10, 0.10] m, yaw ∈ [−0.35, 0.35] rad, and
 `measure_workspace` checks them: a grid of grasp trials (reach R1, φ_wc, φ_cg; the true pose,
 isolating control from perception — the sweep measures the whole task with the stereo estimate)
