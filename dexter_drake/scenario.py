@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from dexter_drake.dh import WAM_Q_MAX, WAM_Q_MIN
 from dexter_drake.perception.barcodes import label_pattern
@@ -60,8 +60,15 @@ class Scenario:
     )
     box_yaw: float = 0.0
     # The label on the box's robot-facing side: one of Fig. 9's nine names (LOW-1 … LOW-3, A, B, C,
-    # ROBOT, DEXTER, AMHERST) or any Code 39 text (1 mm module; barcodes.label_pattern).
+    # ROBOT, DEXTER, AMHERST) or any Code 39 text of up to 8 characters (barcodes.label_pattern).
     barcode: str = "ROBOT"
+    # Other Code 39 texts a custom label must also fit (the texts it is classified among): the
+    # label's module is chosen for the longest (barcodes.label_pattern), so all share it.
+    barcode_candidates: list[str] = field(default_factory=list)
+    # Faults a user may inject: the box's mass (None: box.sdf's 0.6 kg) and a factor on the
+    # table top's friction coefficients (models/sdf/table.sdf: mu 0.5 dynamic, 0.6 static).
+    box_mass_kg: float | None = None
+    table_friction_scale: float = 1.0
     small_object: bool = False
     # The 7 cm cube for one-handed grasps (experiments/one_handed.py): near the table's front edge
     # in front of the left hand, yawed to face the hand's natural approach (clear of the box).
@@ -82,6 +89,11 @@ class Scenario:
                     raise ScenarioError(f"scenario field '{f.name}' is not finite: {value}")
         if not self.robot_model.startswith("package://") and not Path(self.robot_model).is_file():
             raise ScenarioError(f"robot model file not found: {self.robot_model}")
+        if self.box_mass_kg is not None and not 0.05 <= self.box_mass_kg <= 6.0:
+            raise ScenarioError(f"box_mass_kg {self.box_mass_kg} is outside [0.05, 6] kg "
+                                "(the hands' payload)")
+        if not 0.05 <= self.table_friction_scale <= 2.0:
+            raise ScenarioError(f"table_friction_scale {self.table_friction_scale} is outside [0.05, 2]")
         if not 1e-4 <= self.time_step <= 1e-2:
             raise ScenarioError(f"time_step {self.time_step} s is outside [1e-4, 1e-2] s")
         for name, n in (("box_position", 3), ("small_object_position", 3), ("left_arm_q", 7),
@@ -90,7 +102,7 @@ class Scenario:
                 raise ScenarioError(f"scenario field '{name}' needs {n} numbers, "
                                     f"got {len(getattr(self, name))}")
         try:
-            label_pattern(self.barcode)
+            label_pattern(self.barcode, self.barcode_candidates)
         except ValueError as e:
             raise ScenarioError(f"barcode {self.barcode!r}: {e}") from None
         for name in ("left_arm_q", "right_arm_q"):
@@ -103,6 +115,12 @@ class Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file; any problem is a one-line ScenarioError."""
+    return load_scenario_and_fields(path)[0]
+
+
+def load_scenario_and_fields(path: str | Path) -> tuple[Scenario, frozenset[str]]:
+    """`load_scenario` and the names of the fields the file sets (the others keep their defaults,
+    e.g. so that a seed may draw the box pose the file leaves open)."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
@@ -112,4 +130,5 @@ def load_scenario(path: str | Path) -> Scenario:
         first_line = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ScenarioError(f"malformed scenario {path}: {first_line}") from None
     scenario.validate()
-    return scenario
+    data = yaml_load(filename=str(path))
+    return scenario, frozenset(data) if isinstance(data, dict) else frozenset()
