@@ -246,10 +246,10 @@ def _write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
     return [png, out / f"{name}.json"]
 
 
-def cmd_fig10(args) -> None:
+def _batch_command(args, experiment):
+    """Check --trials/--jobs/--out, run `experiment(trials, seed, jobs, scheduler, progress)`;
+    (the output folder or None, its result). An unreachable scheduler is a CommandError."""
     from dexter_drake.experiments.batch import SchedulerError
-    from dexter_drake.experiments.fig10 import STAGES, fig10, paper_claims
-    from dexter_drake.figures import fig10_figure
 
     if args.trials < 1:
         raise CommandError(f"--trials must be at least 1, got {args.trials}")
@@ -257,9 +257,16 @@ def cmd_fig10(args) -> None:
         raise CommandError(f"--jobs must be at least 1, got {args.jobs}")
     out = _output_dir(args.out) if args.out else None
     try:
-        report = fig10(args.trials, args.seed, args.jobs, args.scheduler, progress=not args.json)
+        return out, experiment(args.trials, args.seed, args.jobs, args.scheduler, progress=not args.json)
     except SchedulerError as e:
         raise CommandError(str(e)) from None
+
+
+def cmd_fig10(args) -> None:
+    from dexter_drake.experiments.fig10 import STAGES, fig10, paper_claims
+    from dexter_drake.figures import fig10_figure
+
+    out, report = _batch_command(args, fig10)
     written = _write_figure(fig10_figure, report, out, "fig10") if out else []
     if args.json:
         print(json.dumps(report, indent=2))
@@ -294,6 +301,59 @@ def cmd_fig10(args) -> None:
         print(f"wrote {path}")
 
 
+def _mm(value, spec: str = "6.2f") -> str:
+    return "   n/a" if value is None else format(1e3 * value, spec)
+
+
+def cmd_fusion(args) -> None:
+    from dexter_drake.experiments.fusion import ESTIMATORS, fusion
+    from dexter_drake.fusion_figure import fusion_figure
+
+    out, (report, images) = _batch_command(args, fusion)
+    written = _write_figure(lambda data: fusion_figure(data, images), report, out, "fusion") if out else []
+    if args.json:  # the per-sample logs stay in fusion.json
+        trials = [{k: v for k, v in t.items() if k != "samples"} for t in report["trials"]]
+        brief = {**report, "trials": trials}
+        print(json.dumps(brief, indent=2))
+        return
+    summary = report["summary"]
+    print(f"Eyes-and-hands fusion of M (the label's right-side midpoint), {summary['trials_ok']} of "
+          f"{len(report['trials'])} inspections (seeds {args.seed}..{args.seed + args.trials - 1})")
+    print("  position error, mm: median / 95th percentile over trials")
+    print(f"  {'stage':12s} {'visual':>15s} {'kinematic':>15s} {'fused':>15s} {'sigma_fused':>12s} "
+          f"{'fused<=best':>11s}")
+    for name, row in summary["stages"].items():
+        cells = [f"{_mm(row[e]['median'])} / {_mm(row[e]['p95'])}" for e in ESTIMATORS]
+        better = row["fused_no_worse_than_best"]
+        print(f"  {name:12s} " + " ".join(f"{c:>15s}" for c in cells)
+              + f" {_mm(row['sigma_fused_m']['median'], '12.3f')} "
+              + ("        n/a" if better is None else f"{100 * better:10.0f}%"))
+    lo, hi = summary["nees_bounds_95"] or (float("nan"), float("nan"))
+    print(f"  NEES (3 dof) mean over {min(summary['nees_count'].values())} stage samples, 95% bounds "
+          f"[{lo:.2f}, {hi:.2f}]: " + ", ".join(
+              f"{e} {summary['nees_mean'][e]:.2f}" if summary["nees_mean"][e] is not None else f"{e} n/a"
+              for e in ESTIMATORS))
+    size = summary["size_error_m"]
+    print(f"  width along the squeeze axis, |error| mm median / p95: fused {_mm(size['median'])} / "
+          f"{_mm(size['p95'])} (sigma {_mm(summary['size_sigma_m']['median'], '.3f')}); eyes "
+          f"{_mm(summary['size_error_eyes_m']['median'])}, "
+          f"hands {_mm(summary['size_error_hands_m']['median'])}")
+    v, k = summary["visual_sigma_vs_mol"], summary["kinematic_sigma_vs_mom"]
+
+    def ratio(x):
+        return "n/a" if x is None else f"x{x:.2f}"
+    print(f"  manipulable -> acute: MoL {ratio(v['mol_ratio_acute_over_manipulable'])}, "
+          f"visual sigma {ratio(v['sigma_ratio_acute_over_manipulable'])}")
+    print(f"  grasp -> manipulable: kappa_m {ratio(k['mom_ratio_manipulable_over_grasp'])}, "
+          f"kinematic (encoder) sigma {ratio(k['sigma_ratio_manipulable_over_grasp'])}")
+    failures = [t for t in report["trials"] if t["failure"]]
+    if failures:
+        print(f"  {len(failures)} trial(s) failed: "
+              + "; ".join(f"seed {t['seed']}: {t['failure']}" for t in failures))
+    for path in written:
+        print(f"wrote {path}")
+
+
 def cmd_fig6(args) -> None:
     from dexter_drake.experiments.fig6 import fig6
     from dexter_drake.figures import fig6_figure
@@ -322,6 +382,16 @@ def cmd_fig6(args) -> None:
               f"vs x{rises['two_handed']:.2f})")
     for path in written:
         print(f"wrote {path}")
+
+
+def _batch_arguments(parser, name: str, trials: int, json_help: str) -> None:
+    """--trials, --seed, --jobs, --scheduler, --json, --out of a batch command."""
+    parser.add_argument("--trials", type=int, default=trials, help=f"seeded trials (default {trials})")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    parser.add_argument("--json", action="store_true", help=json_help)
+    parser.add_argument("--out", metavar="DIR", help=f"folder for {name}.png and {name}.json")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -375,13 +445,11 @@ def build_parser() -> argparse.ArgumentParser:
     f4.add_argument("--duration", type=float, default=6.0, help="seconds of phi_cg (default 6)")
     f4.set_defaults(func=cmd_fig4)
     f10 = sub.add_parser("fig10", help="Fig. 10: classification error per class at the three stages")
-    f10.add_argument("--trials", type=int, default=10, help="seeded trials (default 10)")
-    f10.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
-    f10.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    f10.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
-    f10.add_argument("--json", action="store_true", help="print the report as JSON")
-    f10.add_argument("--out", metavar="DIR", help="folder for fig10.png and fig10.json")
+    _batch_arguments(f10, "fig10", trials=10, json_help="print the report as JSON")
     f10.set_defaults(func=cmd_fig10)
+    fu = sub.add_parser("fusion", help="Kalman fusion of eyes and hands over seeded inspections (Sec. VII)")
+    _batch_arguments(fu, "fusion", trials=20, json_help="print the report as JSON (without per-sample logs)")
+    fu.set_defaults(func=cmd_fusion)
     f6 = sub.add_parser("fig6", help="Fig. 6: MoL under phi_R3 <| phi_wc, one- and two-handed")
     f6.add_argument("--json", action="store_true", help="print the report as JSON")
     f6.add_argument("--out", metavar="DIR", help="folder for fig6.png and fig6.json")

@@ -107,6 +107,7 @@ class InspectionReport:
     series: dict = field(default_factory=dict)  # t, mom_left, mom_right, mom_mean, mol, phase
     failure: str = ""
     wall_s: float = 0.0
+    fusion: dict = field(default_factory=dict)  # eyes, hands and their Kalman fusion (when run)
 
     def to_dict(self) -> dict:
         return json_safe(asdict(self))
@@ -153,7 +154,7 @@ class Inspection:
 
     def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
-                 stop_when_reliable: bool = True):
+                 stop_when_reliable: bool = True, fusion: bool = False):
         self.scenario = inspection_scenario(pattern, seed)
         self.meshcat = meshcat
         self.on_progress = on_progress or (lambda message: None)
@@ -181,6 +182,13 @@ class Inspection:
         self.images: dict[str, np.ndarray] = {}
         self.stage_positions: dict[str, np.ndarray] = {}  # the plant's q at each read
         self.phase_starts: list[tuple[str, float]] = []
+        self.box_fix = None  # the table's stereo fix of the box (Sec. VI-A), once taken
+        # Eyes-and-hands fusion rides along (estimation/, Sec. VII); it never acts on the plant.
+        self.fusion = None
+        if fusion:
+            from dexter_drake.experiments.fusion_observer import FusionObserver
+
+            self.fusion = FusionObserver(self)
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
@@ -189,6 +197,8 @@ class Inspection:
         self.stage_positions[stage] = cs.plant.GetPositions(plant_context).copy()
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
+        if self.fusion is not None:
+            self.fusion.on_read(stage)
         result = classify_label(station, context, rgb_L, pool=self.pool)
         view = barcode_scanline(station, context)
         decoded = None
@@ -253,11 +263,13 @@ class Inspection:
         def finish(failure: str = "") -> InspectionReport:
             report.failure = failure
             report.series = self._series()
+            if self.fusion is not None:
+                report.fusion = self.fusion.report()
             report.wall_s = time.perf_counter() - wall0
             return report
 
         self.on_progress("localizing the box (stereo, background subtraction)")
-        fix = localize_box(self.scenario)
+        fix = self.box_fix = localize_box(self.scenario)
         report.localization_error_m = float(fix.error_m)
         self.simulator.Initialize()
         self.on_progress("reading on the table")
@@ -302,10 +314,14 @@ class Inspection:
         cs.primitives["orient"].hold_current(plant_context)
         X_PB0 = X_PB
         slip = [0.0]
+        if self.fusion is not None:
+            self.fusion.on_grasp()
 
         def track_slip():
             X = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
             slip[0] = max(slip[0], float(np.linalg.norm(X.translation() - X_PB0.translation())))
+            if self.fusion is not None:
+                self.fusion.on_sample(self.phase_starts[-1][0])
             return False
 
         self.on_progress("conditioning the grasp (φ_cg = R2 ◁ φ_wc)")

@@ -1,0 +1,134 @@
+"""`dexter-drake fusion`: eyes, hands and their Kalman fusion over seeded inspections (Sec. VII).
+
+Trial k runs one inspection (label "ROBOT", every stage read, ``stop_when_reliable=False``) with
+seed ``seed + k`` and the fusion observer on (experiments.fusion_observer); the trials run through
+experiments.batch (a process pool or a dask cluster). Same seed, same report.
+
+Summary, over the trials whose inspection held the box:
+- ``median_error_m`` / ``p95_error_m``: the position error of M for each estimator, over the
+  stage samples of φ_cg's end ("manipulable") and φ_R3's end ("acute"), and per stage;
+- ``nees_mean``: the mean NEES of each estimator against its own covariance over the same samples,
+  with ``nees_bounds_95`` the two-sided 95 % region of the mean of that many independent χ²(3)
+  values (one per trial and stage: trials are independent, two stages of one trial are not quite);
+- ``size_error_m``: |estimate − true| of the box's width along the squeeze axis (fused), and each
+  sensor's;
+- ``visual_sigma_vs_mol``: how σ_v changes from "manipulable" to "acute" as φ_R3 raises the MoL,
+  and ``kinematic_sigma_vs_mom``: how the encoder part of σ_k changes from the grasp to the end of
+  φ_cg as φ_kc raises κ_m (medians of per-trial ratios).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dexter_drake.estimation.kalman import nees_bounds
+from dexter_drake.experiments.batch import make_executor, run_batch
+from dexter_drake.experiments.inspection import Inspection, json_safe
+
+ESTIMATORS = ("visual", "kinematic", "fused")
+FUSED_STAGES = ("manipulable", "acute")
+PATTERN = "ROBOT"
+
+
+def fusion_trial(job: tuple[int, bool]) -> dict:
+    """One inspection with the fusion observer; `job` = (seed, keep the left camera's images)."""
+    seed, keep_images = job
+    inspection = Inspection(PATTERN, seed=seed, stop_when_reliable=False, fusion=True)
+    report = inspection.run()
+    trial = {"seed": seed, "failure": report.failure, "held": report.grasp.get("held"),
+             "max_slip_m": report.grasp.get("max_slip_m"), "wall_s": report.wall_s, **report.fusion}
+    if keep_images:
+        trial["_images"] = dict(inspection.images)
+    return trial
+
+
+def _percentiles(values) -> dict:
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    if not values:
+        return {"median": None, "p95": None, "n": 0}
+    return {"median": float(np.median(values)), "p95": float(np.percentile(values, 95)), "n": len(values)}
+
+
+def _ratio(a, b):
+    return a / b if a is not None and b not in (None, 0.0) else None
+
+
+def summarize(trials: list[dict]) -> dict:
+    ok = [t for t in trials if not t["failure"] and t.get("started")]
+    stage_rows = [s for t in ok for s in t["stages"] if s["name"] in FUSED_STAGES]
+    per_estimator = {e: _percentiles([s[f"error_{e}_m"] for s in stage_rows]) for e in ESTIMATORS}
+    per_stage = {}
+    for name in ("table", *FUSED_STAGES):
+        rows = [s for t in trials for s in t["stages"] if s["name"] == name]
+        per_stage[name] = {e: _percentiles([s[f"error_{e}_m"] for s in rows]) for e in ESTIMATORS}
+        per_stage[name]["sigma_fused_m"] = _percentiles([s["sigma_fused_m"] for s in rows])
+        per_stage[name]["fused_no_worse_than_best"] = _fraction(
+            [s["error_fused_m"] <= min(s["error_visual_m"], s["error_kinematic_m"]) for s in rows
+             if None not in (s["error_fused_m"], s["error_visual_m"], s["error_kinematic_m"])])
+    nees_values = {e: [s[f"nees_{e}"] for s in stage_rows if s[f"nees_{e}"] is not None] for e in ESTIMATORS}
+    counts = {e: len(v) for e, v in nees_values.items()}
+    n = min(counts.values()) if counts else 0
+    sizes = [t["size"] for t in ok]
+
+    def size_errors(key):
+        if key is None:
+            return [abs(s["estimate_m"] - s["true_m"]) for s in sizes if s["estimate_m"] is not None]
+        return [abs(s[key]["estimate_m"] - s["true_m"]) for s in sizes if s.get(key)]
+
+    mol_rows = [(_stage(t, "manipulable"), _stage(t, "acute")) for t in ok]
+    grasp_rows = [(t.get("grasp"), _stage(t, "manipulable")) for t in ok]
+    return {
+        "trials_ok": len(ok),
+        "median_error_m": {e: per_estimator[e]["median"] for e in ESTIMATORS},
+        "p95_error_m": {e: per_estimator[e]["p95"] for e in ESTIMATORS},
+        "stages": per_stage,
+        "nees_mean": {e: float(np.mean(v)) if v else None for e, v in nees_values.items()},
+        "nees_median": {e: float(np.median(v)) if v else None for e, v in nees_values.items()},
+        "nees_count": counts,
+        "nees_bounds_95": list(nees_bounds(3, n)) if n else None,
+        "size_error_m": _percentiles(size_errors(None)),
+        "size_error_eyes_m": _percentiles(size_errors("eyes")),
+        "size_error_hands_m": _percentiles(size_errors("hands")),
+        "size_sigma_m": _percentiles([s["sigma_m"] for s in sizes]),
+        "visual_sigma_vs_mol": {
+            "sigma_ratio_acute_over_manipulable": _median(
+                [_ratio(a["sigma_visual_m"], m["sigma_visual_m"]) for m, a in mol_rows if m and a]),
+            "mol_ratio_acute_over_manipulable": _median(
+                [_ratio(a["mol"], m["mol"]) for m, a in mol_rows if m and a]),
+        },
+        "kinematic_sigma_vs_mom": {
+            "sigma_ratio_manipulable_over_grasp": _median(
+                [_ratio(m["sigma_kinematic_encoder_m"], g["sigma_kinematic_encoder_m"])
+                 for g, m in grasp_rows if g and m]),
+            "mom_ratio_manipulable_over_grasp": _median(
+                [_ratio(m["mom_mean"], g["mom_mean"]) for g, m in grasp_rows if g and m]),
+        },
+    }
+
+
+def _stage(trial: dict, name: str) -> dict | None:
+    return next((s for s in trial["stages"] if s["name"] == name), None)
+
+
+def _median(values):
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.median(values)) if values else None
+
+
+def _fraction(flags):
+    return sum(flags) / len(flags) if flags else None
+
+
+def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None = None,
+           progress=True) -> tuple[dict, dict]:
+    """The batch (module doc): (report, the first trial's left-camera images per stage)."""
+    if trials < 1:
+        raise ValueError(f"trials must be at least 1, got {trials}")
+    jobs_in = [(seed + k, k == 0) for k in range(trials)]
+    with make_executor(jobs, scheduler) as executor:
+        results = run_batch(fusion_trial, jobs_in, executor if trials > 1 else None, "inspections", progress)
+    images = results[0].pop("_images", {}) if results else {}
+    report = {"pattern": PATTERN, "seed": seed, "trials": results, "summary": summarize(results)}
+    return json_safe(report), images
