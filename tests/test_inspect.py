@@ -87,3 +87,69 @@ def test_a_low_frequency_pattern_is_read_on_the_table_and_the_robot_goes_no_furt
     assert [s["name"] for s in report["stages"]] == ["table"]
     assert report["stages"][0]["classified_as"] == "LOW-2" and report["stages"][0]["reliable"]
     assert report["grasp"]["attempted"] is False
+
+
+def test_report_has_the_fusion_block_of_eyes_and_hands(run):
+    """Sec. VII's future work: each stage's error of eyes, hands and their fusion, and the width."""
+    _, report = run
+    fusion = report["fusion"]
+    assert fusion["started"]
+    stages = {s["name"]: s for s in fusion["stages"]}
+    assert list(stages) == ["table", "manipulable", "acute"]
+    keys = {"name", "error_visual_m", "error_kinematic_m", "error_fused_m", "sigma_fused_m"}
+    assert all(keys <= set(s) for s in stages.values())
+    assert stages["table"]["error_kinematic_m"] is None  # nothing in the hands yet
+    for name in ("manipulable", "acute"):
+        s = stages[name]
+        assert 0 < s["error_kinematic_m"] < 0.01 and 0 < s["error_fused_m"] < 0.005
+        assert 0 < s["sigma_fused_m"] < s["sigma_kinematic_m"]
+    size = fusion["size"]
+    assert size["true_m"] == pytest.approx(0.20)
+    assert abs(size["estimate_m"] - size["true_m"]) < 0.02 and size["sigma_m"] > 0
+    # Every sample carries the plant's M only as "true", for scoring.
+    assert all("true" in s for s in fusion["samples"])
+
+
+def test_fused_error_is_no_worse_than_the_better_sensor_at_every_stage(run):
+    """The closed loop: at the end of φ_cg and of φ_R3 ◁ φ_wc, the fused estimate of M is at least
+    as good as the better of eyes and hands alone — within the fused estimate's own 1σ, since the
+    eyes' calibrated bias is shared by every fix and no filter can average it away. Where the
+    eyes miss the final read, the fused estimate must beat the hands alone outright."""
+    _, report = run
+    for s in report["fusion"]["stages"]:
+        if s["name"] == "table":
+            continue
+        alone = [e for e in (s["error_visual_m"], s["error_kinematic_m"]) if e is not None]
+        assert s["error_fused_m"] <= min(alone) + s["sigma_fused_m"], s
+        if s["error_visual_m"] is None:
+            assert s["error_fused_m"] < s["error_kinematic_m"]
+
+
+def test_fusion_command_prints_the_table_and_writes_figure_and_json(run, tmp_path, capsys, monkeypatch):
+    """`dexter-drake fusion` on the inspect run's own fusion block (the batch itself is what
+    `experiments.fusion.fusion` does with N such runs; its summary is computed here for real)."""
+    import dexter_drake.experiments.fusion as fusion_module
+    from dexter_drake.experiments.fusion import summarize
+
+    _, report = run
+    trial = {"seed": 0, "failure": report["failure"], **report["fusion"]}
+
+    def one_trial(trials, seed, jobs, scheduler, progress):
+        return {"pattern": "ROBOT", "seed": seed, "trials": [trial], "summary": summarize([trial])}, {}
+    monkeypatch.setattr(fusion_module, "fusion", one_trial)
+    assert main(["fusion", "--trials", "1", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "manipulable" in out and "NEES" in out and "width along the squeeze axis" in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fusion.json", "fusion.png"]
+    data = json.loads((tmp_path / "fusion.json").read_text())
+    summary = data["summary"]
+    assert set(summary["median_error_m"]) == {"visual", "kinematic", "fused"}
+    lo, hi = summary["nees_bounds_95"]
+    assert 0 < lo < 3 < hi
+    assert {"median", "p95"} <= set(summary["size_error_m"])
+
+
+@pytest.mark.parametrize("args", [["--trials", "0"], ["--jobs", "0"]])
+def test_fusion_bad_counts_are_exit_2(args, capsys):
+    assert main(["fusion", *args]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1

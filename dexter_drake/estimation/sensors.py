@@ -24,7 +24,8 @@ predictions, Σ_k = ¼ Σ_arms J_a Σ_q J_aᵀ with J_a the 3 × 7 translational
 fixed in palm a w.r.t. arm a's joints (the position rows of Eq. 1's J). The recorded offset's own
 error is common to every later sample — a bias, which the filter carries as a state
 (estimation.fusion). The width along the squeeze axis (hands): the palms' separation along the
-left palm's approach axis, σ² = nᵀ(Σ_a J_a Σ_q J_aᵀ)n at the palm_surface frames.
+left palm's approach axis less the two palms' contact offsets (their own geometry), s = n·(p_r −
+p_l) − 2δ, σ² = σ_q² Σ_a |∂s/∂q_a|² (the left palm's turn moves n too).
 """
 
 from __future__ import annotations
@@ -60,10 +61,12 @@ class PointFix:
 
 @dataclass(frozen=True)
 class SizeFix:
-    """A measured width (m) with its standard deviation."""
+    """A measured width (m) with its standard deviation; `sigma_bias_m` of it is systematic
+    (shared by every reading, so averaging readings does not reduce it)."""
 
     value_m: float
     sigma_m: float
+    sigma_bias_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -71,8 +74,10 @@ class VisualFix:
     point: PointFix  # M
     size: SizeFix | None  # the box's width (left view)
     pixels: dict  # camera → (u_TR, v_TR, u_BR, v_BR), px
-    pixel_cov: dict  # camera → 4 × 4 measured covariance of it (px²)
+    pixel_cov: dict  # camera → 4 × 4 measured covariance of it (px², the noise draws)
     corners: dict  # camera → 4 × 2 label corners (px)
+    R_noise: np.ndarray  # the part of point.R from the noise draws (white from fix to fix)
+    R_bias: np.ndarray  # the part from the calibrated detector bias (shared by nearby fixes)
 
 
 def _roi(K, X_WC, p_WF, half_size_m) -> tuple[float, float, float, float] | None:
@@ -106,6 +111,23 @@ def tracked_point_in_box(label) -> np.ndarray:
 _NEED = {"left_camera": (0, 1, 2, 3), "right_camera": (1, 2)}
 # Where each view's px vector sits in γ = (γ_T; γ_B), γ_X = (u_L, v_L, u_R, v_R) of corner X.
 _GAMMA_INDEX = {"left_camera": [0, 1, 4, 5], "right_camera": [2, 3, 6, 7]}
+
+
+def stereo_midpoint(px: dict, px_cov: dict, X: dict, K: np.ndarray) -> PointFix:
+    """M = (T + B)/2 from the corners' pixels in both views, px[camera] = (u_TR, v_TR, u_BR, v_BR),
+    and Σ_v = ¼ [J_T J_B] Σ_γ [J_T J_B]ᵀ with J_X = G(X)⁺ (Eq. 3) and Σ_γ the pixel covariances
+    px_cov[camera] (4 × 4) mapped to image angles; X[camera] = X_WC (4 × 4)."""
+    left, right = CAMERA_NAMES
+    T = triangulate(px[left][0:2], px[right][0:2], K, X[left], X[right])
+    B = triangulate(px[left][2:4], px[right][2:4], K, X[left], X[right])
+    poses = [(X[n][:3, :3], X[n][:3, 3]) for n in CAMERA_NAMES]
+    J = np.hstack([np.linalg.pinv(image_angle_jacobian(P, poses)) for P in (T, B)])  # 3 × 8, Eq. 3
+    Sigma_gamma = np.zeros((8, 8))
+    for name in CAMERA_NAMES:
+        D = np.diag(np.concatenate([_angle_scale(px[name][0:2]), _angle_scale(px[name][2:4])]))
+        i = _GAMMA_INDEX[name]
+        Sigma_gamma[np.ix_(i, i)] = D @ px_cov[name] @ D
+    return PointFix(0.5 * (T + B), 0.25 * J @ Sigma_gamma @ J.T)
 
 
 class EyeSensor:
@@ -157,23 +179,14 @@ class EyeSensor:
             if found is None:
                 return None
             px[name], px_cov[name], corners[name], w = found
-            if self.calibration is not None:
-                px_cov[name] = px_cov[name] + self.calibration.sigma_bias_px**2 * np.eye(4)
-                if w is not None:
-                    w = SizeFix(w.value_m, float(np.hypot(w.sigma_m, self.calibration.sigma_width_bias_m)))
+            if self.calibration is not None and w is not None:
+                bias = self.calibration.sigma_width_bias_m
+                w = SizeFix(w.value_m, float(np.hypot(w.sigma_m, bias)), bias)
             width = width if w is None else w
-        left, right = CAMERA_NAMES
-        T = triangulate(px[left][0:2], px[right][0:2], self.K, X[left], X[right])
-        B = triangulate(px[left][2:4], px[right][2:4], self.K, X[left], X[right])
-        poses = [(X[n][:3, :3], X[n][:3, 3]) for n in CAMERA_NAMES]
-        J = np.hstack([np.linalg.pinv(image_angle_jacobian(P, poses)) for P in (T, B)])  # 3 × 8, Eq. 3
-        Sigma_gamma = np.zeros((8, 8))
-        for name in CAMERA_NAMES:
-            D = np.diag(np.concatenate([_angle_scale(px[name][0:2]), _angle_scale(px[name][2:4])]))
-            i = _GAMMA_INDEX[name]
-            Sigma_gamma[np.ix_(i, i)] = D @ px_cov[name] @ D
-        Sigma_v = 0.25 * J @ Sigma_gamma @ J.T
-        return VisualFix(PointFix(0.5 * (T + B), Sigma_v), width, px, px_cov, corners)
+        noise = stereo_midpoint(px, px_cov, X, self.K)
+        sigma_bias = 0.0 if self.calibration is None else self.calibration.sigma_bias_px
+        R_bias = stereo_midpoint(px, {n: sigma_bias**2 * np.eye(4) for n in CAMERA_NAMES}, X, self.K).R
+        return VisualFix(PointFix(noise.p_W, noise.R + R_bias), width, px, px_cov, corners, noise.R, R_bias)
 
     def roi(self, X_WC: np.ndarray, p_WQo: np.ndarray):
         """The search region around the label's predicted image (label centre p_WQo)."""
@@ -226,8 +239,12 @@ class EyeSensor:
 class HandSensor:
     """Both arms' forward kinematics as a sensor of M and of the palms' separation (module doc)."""
 
-    def __init__(self, plant, indices, seed: int, sigma_q: float = ENCODER_SIGMA_RAD):
+    def __init__(self, plant, indices, seed: int, sigma_q: float = ENCODER_SIGMA_RAD,
+                 contact_offset_m: float = 0.0):
+        """`contact_offset_m`: how far the hand's contact surface stands proud of palm_surface along
+        its approach axis (the hand's own geometry, `palm_contact_offset`)."""
         self.plant = plant
+        self.contact_offset_m = contact_offset_m
         self.scratch = plant.CreateDefaultContext()
         self.sigma_q = sigma_q
         self.rng = np.random.default_rng([seed, 13])
@@ -280,6 +297,33 @@ class HandSensor:
         self._set(q_read)
         X_left, X_right = self._palm_pose(0), self._palm_pose(1)
         n = X_left.rotation().matrix()[:, 2]
-        value = float(n @ (X_right.translation() - X_left.translation()))
-        Sigma = sum(self._arm_covariance(k, np.zeros(3)) for k in (0, 1))
-        return SizeFix(value, float(np.sqrt(n @ Sigma @ n)))
+        d = X_right.translation() - X_left.translation()
+        # s = n·d: ds = (ω_l × n)·d + n·(v_r − v_l) = (n × d)·ω_l − n·v_l + n·v_r
+        J_left, J_right = (self.plant.CalcJacobianSpatialVelocity(
+            self.scratch, JacobianWrtVariable.kV, self.palms[k], np.zeros(3), self.plant.world_frame(),
+            self.plant.world_frame())[:, self.arm_v[k]] for k in (0, 1))
+        g_left = np.cross(n, d) @ J_left[:3] - n @ J_left[3:]
+        g_right = n @ J_right[3:]
+        value = float(n @ d) - 2.0 * self.contact_offset_m
+        return SizeFix(value, float(self.sigma_q * np.sqrt(g_left @ g_left + g_right @ g_right)))
+
+
+def palm_contact_offset(plant, scene_graph, hand_instance) -> float:
+    """How far the palm's contact patches stand proud of the palm_surface frame along its z (m):
+    the highest top of the palm body's box-shaped collision geometries (the pad's face and the
+    rubber-topped knuckles 5.4 mm proud of it, models/sdf/barrett_hand.sdf) — what a flat face
+    squeezed by the palm touches."""
+    inspector = scene_graph.model_inspector()
+    surface = plant.GetFrameByName("palm_surface", hand_instance)
+    body = surface.body()
+    X_BS = surface.GetFixedPoseInBodyFrame()
+    tops = []
+    for geometry in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(geometry)
+        if type(shape).__name__ != "Box":
+            continue
+        X_SG = X_BS.inverse() @ inspector.GetPoseInFrame(geometry)
+        if abs(X_SG.rotation().matrix()[2, 2]) < 0.999:
+            continue
+        tops.append(X_SG.translation()[2] + 0.5 * shape.height())
+    return max(tops) if tops else 0.0

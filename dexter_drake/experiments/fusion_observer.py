@@ -2,24 +2,29 @@
 
 `FusionObserver` rides along an `experiments.inspection.Inspection` (the run calls it at each
 read, when the grasp closes and at every control step of the held phases); it never touches the
-simulation. The filter's state is x = (p_WM, v_WM, b_W): M (estimation.sensors: the label's right-side
-midpoint), its velocity and the
-hands' bias — the error of the grasp-time record of M in the palms, which every later kinematic
-measurement shares (estimation.sensors).
+simulation. The filter's state is x = (p, v, b, c): M (estimation.sensors: the label's right-side
+midpoint) in the world, its velocity, the hands' bias b — the error of the grasp-time record of M
+in the palms, which every later kinematic reading shares — and the eyes' bias c — the detector's
+systematic error (estimation.calibration), which fixes of nearly the same view share.
 
-- Process: constant velocity, white acceleration σ_a = `SIGMA_A` (the box under φ_cg and φ_R3
-  accelerates at a few tenths of m/s²); the bias is a random walk of `SIGMA_BIAS` m/√s (slip in
-  the palms; the inspections slip a few mm at most).
-- Eyes: z_v = p + w_v, R = Σ_v (Eq. 3), every `VISUAL_PERIOD` s of simulated time and at each
-  read; a fix whose innovation's NIS exceeds χ²₃(0.999) is logged but not fused (a wrong match).
-  Hands: z_k = p + b + w_k, R = Σ_k (Eq. 1), every `KINEMATIC_PERIOD` s.
-- Start (grasp closed): the eyes' fix p̂_0 (Σ_v0) is recorded in the palms (encoder part Σ_e0).
-  Then the bias b = e_v0 − e_e0 (to first order), so P_0 = [[Σ_v0, 0, Σ_v0], [0, σ_v0² I, 0],
-  [Σ_v0, 0, Σ_v0 + Σ_e0]] and the hands' first reading, a copy of p̂_0, is not fused.
+- Process: constant velocity, white acceleration σ_a = `SIGMA_A`: the held box's acceleration,
+  measured on seed 0's inspection at the 0.1 s samples, has an RMS of 0.10–0.16 m/s² per axis and
+  peaks of ~1 m/s² where the law switches; σ_a = 0.3 m/s² covers the first with margin. b is a
+  random walk of `SIGMA_BIAS` m/√s (slip in the palms; the inspections slip a few mm at most);
+  c a first-order Gauss-Markov process that decorrelates over `TAU_EYE_BIAS` s as the view
+  changes, stationary at the latest fix's calibrated bias covariance Σ_c (c ← a c + w,
+  a = exp(−dt/τ), Q_c = (1 − a²) Σ_c): on seed 0 the eyes' error drifts by ~0.1 mm over 10 s.
+- Eyes: z_v = p + c + w_v, R = the noise part of Σ_v (Eq. 3), every `VISUAL_PERIOD` s of simulated
+  time and at each read; a fix whose innovation's NIS exceeds χ²₃(0.999) is logged but not fused
+  (a wrong match). Hands: z_k = p + b + w_k, R = Σ_k (Eq. 1), every `KINEMATIC_PERIOD` s.
+- Start (grasp closed): the eyes' fix p̂_0 = p + c + w_0 is recorded in the palms (encoder error
+  e_0, Σ_e0), so b = c + w_0 − e_0 to first order. With estimates p̂_0, b̂ = ĉ = 0 the errors are
+  e_p = c + w_0, e_c = −c, e_b = −b: P_pp = Σ_c + Σ_w, P_pc = −Σ_c, P_pb = −(Σ_c + Σ_w), P_cc = Σ_c,
+  P_cb = Σ_c, P_bb = Σ_c + Σ_w + Σ_e0; the hands' first reading, a copy of p̂_0, is not fused.
 
-Each sensor alone is scored too, against its own covariance: the eyes' fix with Σ_v; the hands'
-reading with Σ_k + Σ_b0 (the bias's covariance at the grasp: a lone hands estimate has no eyes to
-learn the bias from). The plant's pose of M is read only to score (errors, NEES).
+Each sensor alone is scored too, against its own covariance: the eyes' fix with Σ_v (noise and
+bias); the hands' reading with Σ_k + P_bb(0) (a lone hands estimate has no eyes to learn its bias
+from). The plant's pose of M is read only to score (errors, NEES).
 """
 
 from __future__ import annotations
@@ -30,19 +35,21 @@ import numpy as np
 
 from dexter_drake.conditioning import localizability_3d
 from dexter_drake.estimation.kalman import KalmanFilter, chi2_quantile, constant_velocity, nees
-from dexter_drake.estimation.sensors import EyeSensor, HandSensor, tracked_point_in_box
+from dexter_drake.estimation.sensors import EyeSensor, HandSensor, palm_contact_offset, tracked_point_in_box
 from dexter_drake.experiments.grasp import box_half_extents
 from dexter_drake.labelled_box import X_BQ
 
-SIGMA_A = 0.5  # m/s², white acceleration of the held box (process noise)
+SIGMA_A = 0.3  # m/s², white acceleration of the held box (process noise; see the module doc)
 SIGMA_BIAS = 1e-3  # m/√s, random walk of the hands' bias (slip)
 SIGMA_V0 = 0.05  # m/s, the box's speed when the grasp closes (prior)
+TAU_EYE_BIAS = 5.0  # s over which the eyes' bias decorrelates as the view changes (Gauss-Markov)
 KINEMATIC_PERIOD = 0.1  # s of simulated time between joint readings
 VISUAL_PERIOD = 0.5  # s between stereo fixes: each costs two renders (~0.5 s wall each, 1920×1440)
 GATE = chi2_quantile(0.999, 3)  # innovations beyond it are rejected (a fix on the wrong thing)
-P, V, B = slice(0, 3), slice(3, 6), slice(6, 9)
-H_EYES = np.hstack((np.eye(3), np.zeros((3, 6))))
-H_HANDS = np.hstack((np.eye(3), np.zeros((3, 3)), np.eye(3)))
+P, V, B, C = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12)
+I3, Z3 = np.eye(3), np.zeros((3, 3))
+H_EYES = np.hstack((I3, Z3, Z3, I3))
+H_HANDS = np.hstack((I3, Z3, I3, Z3))
 
 
 def _sigma(R) -> float:
@@ -59,12 +66,14 @@ class FusionObserver:
         station = inspection.station
         self.plant = station.plant
         self.eyes = EyeSensor(station, seed)
-        self.hands = HandSensor(self.plant, station.indices, seed)
+        offset = palm_contact_offset(self.plant, station.scene_graph, station.indices.left_hand)
+        self.hands = HandSensor(self.plant, station.indices, seed, contact_offset_m=offset)
         self.p_BM = tracked_point_in_box(station.label)
         self.p_MQo = X_BQ.translation() - self.p_BM  # M to the label's centre, in the box frame
         self.kf: KalmanFilter | None = None
         self.t_filter = self.t_visual = self.t_kinematic = -math.inf
         self.bias0 = None
+        self.eye_bias_cov = np.zeros((3, 3))
         self.grasp: dict | None = None
         self.samples: list[dict] = []
         self.stages: dict[str, dict] = {}
@@ -111,12 +120,16 @@ class FusionObserver:
             return  # no fix, no fusion: the report says so
         q_read = self.hands.read(self._q())
         Sigma_e0 = self.hands.record_grasp(q_read, fix.point.p_W)
-        Sv = fix.point.R
-        P0 = np.zeros((9, 9))
-        P0[P, P] = P0[P, B] = P0[B, P] = Sv
-        P0[B, B] = Sv + Sigma_e0
-        P0[V, V] = SIGMA_V0**2 * np.eye(3)
-        self.kf = KalmanFilter(np.concatenate((fix.point.p_W, np.zeros(6))), P0)
+        Sc, Sw = fix.R_bias, fix.R_noise
+        P0 = np.zeros((12, 12))
+        P0[P, P] = Sc + Sw
+        P0[P, C] = P0[C, P] = -Sc
+        P0[P, B] = P0[B, P] = -(Sc + Sw)
+        P0[C, C] = P0[C, B] = P0[B, C] = Sc
+        P0[B, B] = Sc + Sw + Sigma_e0
+        P0[V, V] = SIGMA_V0**2 * I3
+        self.eye_bias_cov = Sc
+        self.kf = KalmanFilter(np.concatenate((fix.point.p_W, np.zeros(9))), P0)
         self.bias0 = P0[B, B].copy()
         self.t_filter = self.t_visual = self.t_kinematic = self._time()
         sample = self._record(fix, self.hands.measure(q_read), "grasp", fused=True)
@@ -131,10 +144,14 @@ class FusionObserver:
     # The filter ----------------------------------------------------------------------------------
     def _sample(self, phase: str, force_visual: bool = False) -> dict:
         t = self._time()
-        F, Q = constant_velocity(t - self.t_filter, SIGMA_A)
-        Phi, Qx = np.eye(9), np.zeros((9, 9))
+        dt = t - self.t_filter
+        F, Q = constant_velocity(dt, SIGMA_A)
+        Phi, Qx = np.eye(12), np.zeros((12, 12))
         Phi[:6, :6], Qx[:6, :6] = F, Q
-        Qx[B, B] = SIGMA_BIAS**2 * (t - self.t_filter) * np.eye(3)
+        Qx[B, B] = SIGMA_BIAS**2 * dt * I3
+        a = math.exp(-dt / TAU_EYE_BIAS)  # c: first-order Gauss-Markov, stationary at the latest Σ_c
+        Phi[C, C] = a * I3
+        Qx[C, C] = (1.0 - a * a) * self.eye_bias_cov
         self.kf.predict(Phi, Qx)
         self.t_filter = t
         q_read = self.hands.read(self._q())
@@ -142,17 +159,17 @@ class FusionObserver:
         self.kf.update(hands.p_W, H_HANDS, hands.R)
         self.t_kinematic = t
         w = self.hands.width(q_read)
-        self.sizes["hands"].append((w.value_m, w.sigma_m))
+        self.sizes["hands"].append((w.value_m, w.sigma_m, w.sigma_bias_m))
         eyes = None
         if force_visual or t - self.t_visual >= VISUAL_PERIOD - 1e-9:
             eyes = self.eyes.measure(self.inspection.context, *self._prior())
             self.t_visual = t
             if eyes is not None:
-                nu = eyes.point.p_W - self.kf.x[P]
-                S = self.kf.P[P, P] + eyes.point.R
-                gated = nees(nu, S) > GATE
+                nu = eyes.point.p_W - H_EYES @ self.kf.x
+                gated = nees(nu, H_EYES @ self.kf.P @ H_EYES.T + eyes.R_noise) > GATE
                 if not gated:
-                    self.kf.update(eyes.point.p_W, H_EYES, eyes.point.R)
+                    self.kf.update(eyes.point.p_W, H_EYES, eyes.R_noise)
+                    self.eye_bias_cov = eyes.R_bias
         sample = self._record(eyes, hands, phase, fused=True)
         if eyes is not None:
             sample["visual"]["gated"] = bool(gated)
@@ -170,7 +187,7 @@ class FusionObserver:
             if eyes.size is not None:
                 sample["size_visual"] = [eyes.size.value_m, eyes.size.sigma_m]
                 if phase != "table":
-                    self.sizes["eyes"].append((eyes.size.value_m, eyes.size.sigma_m))
+                    self.sizes["eyes"].append((eyes.size.value_m, eyes.size.sigma_m, eyes.size.sigma_bias_m))
         if hands is not None:
             sample["kinematic"] = _scored(hands.p_W, hands.R + self.bias0, truth)
             sample["kinematic"]["R_encoder"] = hands.R.tolist()
@@ -200,22 +217,24 @@ class FusionObserver:
                 "mom_mean": float(np.mean(sample["mom"])) if "mom" in sample else None}
 
     def size_estimate(self) -> dict:
-        """The width along the squeeze axis: each sensor's readings fused as independent
-        measurements of a constant (information-weighted mean), and the whole fused."""
+        """The width along the squeeze axis: each sensor's readings averaged with weights 1/σ_noise²
+        (σ_noise² = σ² − σ_bias²), σ² = 1/Σ σ_noise⁻² + σ_bias² (the systematic part does not
+        average away); then the two sensors' estimates fused by their information."""
         out = {"true_m": self.true_width_m}
         fused_info = fused_sum = 0.0
         for name in ("eyes", "hands"):
-            readings = [(v, s) for v, s in self.sizes[name] if s > 0 and math.isfinite(v)]
+            readings = [r for r in self.sizes[name] if r[1] > r[2] and math.isfinite(r[0])]
             if not readings:
                 out[name] = None
                 continue
-            values, sigmas = np.array(readings).T
-            info = np.sum(1.0 / sigmas**2)
-            mean = float(np.sum(values / sigmas**2) / info)
-            out[name] = {"estimate_m": mean, "sigma_m": float(1.0 / math.sqrt(info)), "readings": len(values),
+            values, sigmas, biases = np.array(readings).T
+            weights = 1.0 / (sigmas**2 - biases**2)
+            mean = float(np.sum(weights * values) / np.sum(weights))
+            sigma = math.sqrt(1.0 / np.sum(weights) + float(np.max(biases)) ** 2)
+            out[name] = {"estimate_m": mean, "sigma_m": sigma, "readings": len(values),
                          "scatter_m": float(np.std(values, ddof=1)) if len(values) > 1 else None}
-            fused_info += info
-            fused_sum += mean * info
+            fused_info += 1.0 / sigma**2
+            fused_sum += mean / sigma**2
         out["estimate_m"] = fused_sum / fused_info if fused_info else None
         out["sigma_m"] = 1.0 / math.sqrt(fused_info) if fused_info else None
         return out

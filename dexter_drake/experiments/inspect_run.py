@@ -47,7 +47,7 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
         start = time.perf_counter()
         meshcat = start_meshcat() if playback else None
         inspection = Inspection(pattern, pool, seed, meshcat=meshcat, on_progress=progress,
-                                stop_when_reliable=True)
+                                stop_when_reliable=True, fusion=True)
         recorder = None
         if meshcat is not None:
             recorder = Recorder(meshcat, inspection.station.visualizer)
@@ -95,4 +95,23 @@ def print_summary(report: dict, file=sys.stdout) -> None:
               file=file)
     else:
         print("no stage gave a reliable read", file=file)
+    print_fusion(report.get("fusion") or {}, file)
     print(f"wall time {report['wall_s']:.1f} s", file=file)
+
+
+def print_fusion(fusion: dict, file=sys.stdout) -> None:
+    """The eyes-and-hands block of the report (experiments.fusion_observer), one line per stage."""
+    if not fusion.get("stages"):
+        return
+
+    def mm(value):
+        return "   n/a" if value is None else f"{1e3 * value:6.2f}"
+    print("eyes-and-hands estimate of M (label's right-side midpoint), error mm (sigma mm):", file=file)
+    for s in fusion["stages"]:
+        print(f"  {s['name']:12s} eyes {mm(s['error_visual_m'])} ({mm(s['sigma_visual_m'])})  hands "
+              f"{mm(s['error_kinematic_m'])} ({mm(s['sigma_kinematic_m'])})  fused {mm(s['error_fused_m'])} "
+              f"({mm(s['sigma_fused_m'])})", file=file)
+    size = fusion["size"]
+    if size.get("estimate_m") is not None:
+        print(f"  box width along the squeeze axis: {mm(size['estimate_m'])} +- {mm(size['sigma_m'])} mm "
+              f"(true {mm(size['true_m'])})", file=file)

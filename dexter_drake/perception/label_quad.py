@@ -126,17 +126,26 @@ def label_quad(image: np.ndarray, roi: tuple[float, float, float, float],
         return None
     corners = _order_corners(approx.reshape(4, 2).astype(float) + [u0, v0])
     centre = corners.mean(axis=0)
-    lines = [_refine_side(signal, corners[i], corners[(i + 1) % 4], centre) for i in range(4)]
+    lines = [None if _on_border(corners[i], corners[(i + 1) % 4], width, height)
+             else _refine_side(signal, corners[i], corners[(i + 1) % 4], centre) for i in range(4)]
     refined = np.full((4, 2), np.nan)
     for i in range(4):  # corner i lies on side i − 1 (from corner i − 1) and side i (to corner i + 1)
         if lines[(i - 1) % 4] is not None and lines[i] is not None:
             refined[i] = _intersect(lines[(i - 1) % 4], lines[i])
+            if np.linalg.norm(refined[i] - corners[i]) > 4.0:
+                refined[i] = np.nan  # the refinement ran off: not a clean corner
     if any(np.isnan(refined[i]).any() for i in need):
         return None
-    ok = ~np.isnan(refined[:, 0])
-    if np.max(np.linalg.norm(refined[ok] - corners[ok], axis=1)) > 4.0:
-        return None  # the refinement ran off: not a clean square
     return refined
+
+
+def _on_border(a: np.ndarray, b: np.ndarray, width: int, height: int, tolerance: float = 1.5) -> bool:
+    """Both ends of a side on the same image border: the border, not an edge of the square."""
+    for axis, limit in ((0, width - 1), (1, height - 1)):
+        for edge in (0.0, limit):
+            if abs(a[axis] - edge) <= tolerance and abs(b[axis] - edge) <= tolerance:
+                return True
+    return False
 
 
 def quad_centre(corners: np.ndarray) -> np.ndarray:
