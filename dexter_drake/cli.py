@@ -342,10 +342,12 @@ def cmd_fusion(args) -> None:
 
     def ratio(x):
         return "n/a" if x is None else f"x{x:.2f}"
-    print(f"  manipulable -> acute: MoL {ratio(v['mol_ratio_acute_over_manipulable'])}, "
-          f"visual sigma {ratio(v['sigma_ratio_acute_over_manipulable'])}")
-    print(f"  grasp -> manipulable: kappa_m {ratio(k['mom_ratio_manipulable_over_grasp'])}, "
-          f"kinematic (encoder) sigma {ratio(k['sigma_ratio_manipulable_over_grasp'])}")
+    print(f"  manipulable -> acute: MoL {ratio(v['mol_ratio_acute_over_manipulable'])}, visual sigma "
+          f"{ratio(v['sigma_ratio_acute_over_manipulable'])}, ellipsoid volume "
+          f"{ratio(v['volume_ratio_acute_over_manipulable'])}")
+    print(f"  grasp -> manipulable: kappa_m {ratio(k['mom_ratio_manipulable_over_grasp'])}, kinematic "
+          f"(encoder) sigma {ratio(k['sigma_ratio_manipulable_over_grasp'])}, ellipsoid volume "
+          f"{ratio(k['volume_ratio_manipulable_over_grasp'])}")
     failures = [t for t in report["trials"] if t["failure"]]
     if failures:
         print(f"  {len(failures)} trial(s) failed: "

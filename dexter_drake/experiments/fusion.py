@@ -12,9 +12,10 @@ Summary, over the trials whose inspection held the box:
   values (one per trial and stage: trials are independent, two stages of one trial are not quite);
 - ``size_error_m``: |estimate − true| of the box's width along the squeeze axis (fused), and each
   sensor's;
-- ``visual_sigma_vs_mol``: how σ_v changes from "manipulable" to "acute" as φ_R3 raises the MoL,
-  and ``kinematic_sigma_vs_mom``: how the encoder part of σ_k changes from the grasp to the end of
-  φ_cg as φ_kc raises κ_m (medians of per-trial ratios).
+- ``visual_sigma_vs_mol``: how σ_v = sqrt(trace Σ_v) and the ellipsoid's volume sqrt(det Σ_v)
+  change from "manipulable" to "acute" as φ_R3 raises the MoL (for an isotropic Σ_γ = σ²I the
+  volume is σ³/MoL exactly), and ``kinematic_sigma_vs_mom``: how the encoder part of Σ_k changes
+  from the grasp to the end of φ_cg as φ_kc raises κ_m (medians of per-trial ratios).
 """
 
 from __future__ import annotations
@@ -79,6 +80,9 @@ def summarize(trials: list[dict]) -> dict:
 
     mol_rows = [(_stage(t, "manipulable"), _stage(t, "acute")) for t in ok]
     grasp_rows = [(t.get("grasp"), _stage(t, "manipulable")) for t in ok]
+    volumes = [(_volume(t, "manipulable", "visual", "R"), _volume(t, "acute", "visual", "R")) for t in ok]
+    k_volumes = [tuple(_volume(t, read, "kinematic", "R_encoder") for read in ("grasp", "manipulable"))
+                 for t in ok]
     return {
         "trials_ok": len(ok),
         "median_error_m": {e: per_estimator[e]["median"] for e in ESTIMATORS},
@@ -97,6 +101,7 @@ def summarize(trials: list[dict]) -> dict:
                 [_ratio(a["sigma_visual_m"], m["sigma_visual_m"]) for m, a in mol_rows if m and a]),
             "mol_ratio_acute_over_manipulable": _median(
                 [_ratio(a["mol"], m["mol"]) for m, a in mol_rows if m and a]),
+            "volume_ratio_acute_over_manipulable": _median([_ratio(a, m) for m, a in volumes]),
         },
         "kinematic_sigma_vs_mom": {
             "sigma_ratio_manipulable_over_grasp": _median(
@@ -104,8 +109,19 @@ def summarize(trials: list[dict]) -> dict:
                  for g, m in grasp_rows if g and m]),
             "mom_ratio_manipulable_over_grasp": _median(
                 [_ratio(m["mom_mean"], g["mom_mean"]) for g, m in grasp_rows if g and m]),
+            "volume_ratio_manipulable_over_grasp": _median([_ratio(m, g) for g, m in k_volumes]),
         },
     }
+
+
+def _volume(trial: dict, read: str, estimator: str, key: str) -> float | None:
+    """sqrt(det R) of `estimator`'s covariance at the sample of `read` (a stage, or "grasp"): the
+    error ellipsoid's volume up to 4π/3 — what 1/MoL (Eq. 3) and 1/κ_m-like measures scale."""
+    sample = next((s for s in trial.get("samples", ()) if s.get("read") == read or
+                   (read == "grasp" and s["phase"] == "grasp")), None)
+    if sample is None or estimator not in sample:
+        return None
+    return float(np.sqrt(max(np.linalg.det(np.array(sample[estimator][key])), 0.0)))
 
 
 def _stage(trial: dict, name: str) -> dict | None:

@@ -80,7 +80,7 @@ class FusionObserver:
         self.sizes = {"eyes": [], "hands": []}
         self.true_width_m = 2.0 * float(_half_width(station))
 
-    # What the robot believes F is, for the eyes' search region -----------------------------
+    # What the robot believes M is, for the eyes' search region -----------------------------
     def _prior(self) -> tuple[np.ndarray, np.ndarray]:
         """The robot's estimates of M and of the label's centre (box orientation as grasped: the
         held box keeps the table's orientation under φ_orient)."""
@@ -198,9 +198,9 @@ class FusionObserver:
         self.samples.append(sample)
         return sample
 
-    def _mol(self, p_WF: np.ndarray) -> float:
+    def _mol(self, p_WM: np.ndarray) -> float:
         X = self.eyes.camera_poses(self.inspection.context)
-        return localizability_3d(p_WF, [(m[:3, :3], m[:3, 3]) for m in X.values()])
+        return localizability_3d(p_WM, [(m[:3, :3], m[:3, 3]) for m in X.values()])
 
     # Report ----------------------------------------------------------------------------------------
     def _stage_entry(self, stage: str, sample: dict) -> dict:
