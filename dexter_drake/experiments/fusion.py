@@ -7,6 +7,8 @@ experiments.batch (a process pool or a dask cluster). Same seed, same report.
 Summary, over the trials whose inspection held the box:
 - ``median_error_m`` / ``p95_error_m``: the position error of M for each estimator, over the
   stage samples of φ_cg's end ("manipulable") and φ_R3's end ("acute"), and per stage;
+- ``stages.every_sample``: the same over every 10 Hz sample of the held phases (the eyes only at
+  their 2 Hz fixes): between fixes the fused estimate leans on the hands;
 - ``nees_mean``: the mean NEES of each estimator against its own covariance over the same samples,
   with ``nees_bounds_95`` the two-sided 95 % region of the mean of that many independent χ²(3)
   values (one per trial and stage: trials are independent, two stages of one trial are not quite);
@@ -30,6 +32,7 @@ from dexter_drake.experiments.inspection import Inspection, json_safe
 
 ESTIMATORS = ("visual", "kinematic", "fused")
 FUSED_STAGES = ("manipulable", "acute")
+HELD_PHASES = ("cg", "acute", "wc", "manipulable")  # the samples' phases while the box is held
 PATTERN = "ROBOT"
 
 
@@ -68,6 +71,13 @@ def summarize(trials: list[dict]) -> dict:
         per_stage[name]["fused_no_worse_than_best"] = _fraction(
             [s["error_fused_m"] <= min(s["error_visual_m"], s["error_kinematic_m"]) for s in rows
              if None not in (s["error_fused_m"], s["error_visual_m"], s["error_kinematic_m"])])
+    held = [s for t in ok for s in t.get("samples", ()) if s["phase"] in HELD_PHASES]
+    every = per_stage["every_sample"] = {
+        e: _percentiles([s[e]["error_m"] for s in held if e in s]) for e in ESTIMATORS}
+    every["sigma_fused_m"] = _percentiles([s["fused"]["sigma_m"] for s in held if "fused" in s])
+    every["fused_no_worse_than_best"] = _fraction(
+        [s["fused"]["error_m"] <= min(s["visual"]["error_m"], s["kinematic"]["error_m"]) for s in held
+         if "visual" in s and "kinematic" in s])
     nees_values = {e: [s[f"nees_{e}"] for s in stage_rows if s[f"nees_{e}"] is not None] for e in ESTIMATORS}
     counts = {e: len(v) for e, v in nees_values.items()}
     n = min(counts.values()) if counts else 0
