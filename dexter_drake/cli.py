@@ -313,7 +313,10 @@ def cmd_fusion(args) -> None:
     from dexter_drake.experiments.fusion import ESTIMATORS, fusion
     from dexter_drake.fusion_figure import fusion_figure
 
-    out, (report, images) = _batch_command(args, fusion)
+    def run(trials, seed, jobs, scheduler, progress):  # trials saved under --out as they finish
+        checkpoint = Path(args.out) / "fusion_trials" if args.out else None
+        return fusion(trials, seed, jobs, scheduler, progress, checkpoint=checkpoint)
+    out, (report, images) = _batch_command(args, run)
     written = _write_figure(lambda data: fusion_figure(data, images), report, out, "fusion") if out else []
     if args.json:  # the per-sample logs stay in fusion.json
         trials = [{k: v for k, v in t.items() if k != "samples"} for t in report["trials"]]

@@ -134,7 +134,7 @@ def test_fusion_command_prints_the_table_and_writes_figure_and_json(run, tmp_pat
     _, report = run
     trial = {"seed": 0, "failure": report["failure"], **report["fusion"]}
 
-    def one_trial(trials, seed, jobs, scheduler, progress):
+    def one_trial(trials, seed, jobs, scheduler, progress, checkpoint=None):
         return {"pattern": "ROBOT", "seed": seed, "trials": [trial], "summary": summarize([trial])}, {}
     monkeypatch.setattr(fusion_module, "fusion", one_trial)
     assert main(["fusion", "--trials", "1", "--out", str(tmp_path)]) == 0

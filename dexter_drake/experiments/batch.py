@@ -41,11 +41,13 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
 
 
 def run_batch(function: Callable[[Any], Any], inputs: Sequence[Any], executor: Executor | None,
-              label: str = "trials", progress: bool = True) -> list[Any]:
+              label: str = "trials", progress: bool = True,
+              on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
     """`function(x)` for every x in `inputs` (in `executor`, or here when None), in input order.
 
     Shows a progress bar on stderr while it runs (tqdm) when `progress` and stderr is a terminal
-    or `progress` is forced with the string "always".
+    or `progress` is forced with the string "always". `on_result(i, result)` is called as each
+    input's result arrives (in completion order), e.g. to save it before the batch ends.
     """
     show = progress == "always" or (progress and sys.stderr.isatty())
     bar = _progress_bar(len(inputs), label) if show else None
@@ -53,12 +55,16 @@ def run_batch(function: Callable[[Any], Any], inputs: Sequence[Any], executor: E
     if executor is None:
         for i, x in enumerate(inputs):
             results[i] = function(x)
+            if on_result:
+                on_result(i, results[i])
             if bar:
                 bar.update(1)
     else:
         futures = {executor.submit(function, x): i for i, x in enumerate(inputs)}
         for future in as_completed(futures):
             results[futures[future]] = future.result()
+            if on_result:
+                on_result(futures[future], results[futures[future]])
             if bar:
                 bar.update(1)
     if bar:

@@ -22,7 +22,10 @@ Summary, over the trials whose inspection held the box:
 
 from __future__ import annotations
 
+import json
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 
@@ -148,13 +151,37 @@ def _fraction(flags):
 
 
 def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None = None,
-           progress=True) -> tuple[dict, dict]:
-    """The batch (module doc): (report, the first trial's left-camera images per stage)."""
+           progress=True, checkpoint: Path | None = None) -> tuple[dict, dict]:
+    """The batch (module doc): (report, the first trial's left-camera images per stage).
+
+    `checkpoint`: a folder where each finished trial is saved (``trial_<seed>.json``) as it
+    arrives; a trial already saved there is read back instead of run again, so an interrupted
+    batch resumes where it stopped (the first trial's images are then not redrawn).
+    """
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
-    jobs_in = [(seed + k, k == 0) for k in range(trials)]
+    seeds = [seed + k for k in range(trials)]
+    results: list[dict | None] = [None] * trials
+    if checkpoint is not None:
+        checkpoint.mkdir(parents=True, exist_ok=True)
+        for k, s in enumerate(seeds):
+            saved = checkpoint / f"trial_{s}.json"
+            if saved.exists():
+                results[k] = json.loads(saved.read_text())
+    todo = [k for k in range(trials) if results[k] is None]
+
+    def save(i: int, trial: dict) -> None:
+        if checkpoint is not None:
+            temporary = checkpoint / f".trial_{trial['seed']}.json.tmp"
+            temporary.write_text(json.dumps(json_safe({k: v for k, v in trial.items() if k != "_images"})))
+            os.replace(temporary, checkpoint / f"trial_{trial['seed']}.json")
+
+    jobs_in = [(seeds[k], k == 0) for k in todo]
     with make_executor(jobs, scheduler) as executor:
-        results = run_batch(fusion_trial, jobs_in, executor if trials > 1 else None, "inspections", progress)
-    images = results[0].pop("_images", {}) if results else {}
+        ran = run_batch(fusion_trial, jobs_in, executor if len(todo) > 1 else None, "inspections", progress,
+                        on_result=save)
+    for k, trial in zip(todo, ran, strict=True):
+        results[k] = trial
+    images = results[0].pop("_images", {}) if results and "_images" in results[0] else {}
     report = {"pattern": PATTERN, "seed": seed, "trials": results, "summary": summarize(results)}
     return json_safe(report), images
