@@ -86,8 +86,8 @@ class FusionObserver:
         held box keeps the table's orientation under φ_orient)."""
         if self.kf is not None:
             p_WM = self.kf.x[P].copy()
-        else:  # the table's stereo fix of the box, upright and unyawed
-            p_WM = np.asarray(self.inspection.box_fix.p_WBo_estimate, dtype=float) + self.p_BM
+        else:  # the inspection's belief before the grasp: the table's stereo fix of the box
+            p_WM = self.inspection.X_WB_estimate @ self.p_BM
         return p_WM, p_WM + self.p_MQo
 
     def _truth(self) -> np.ndarray:
