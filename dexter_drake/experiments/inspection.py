@@ -147,6 +147,7 @@ class InspectionReport:
     failure: str = ""  # the failed stage and why ("" when the run went through)
     stage_reached: str = ""  # the last of RUN_STAGES that completed
     wall_s: float = 0.0
+    fusion: dict = field(default_factory=dict)  # eyes, hands and their Kalman fusion (when run)
 
     def to_dict(self) -> dict:
         return json_safe(asdict(self))
@@ -220,7 +221,7 @@ class Inspection:
     def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
                  stop_when_reliable: bool = True, scenario: Scenario | None = None,
-                 fixed: frozenset[str] = frozenset(), workspace: bool = False):
+                 fixed: frozenset[str] = frozenset(), workspace: bool = False, fusion: bool = False):
         texts = tuple(p.text for p in pool if p.text) if pool else ()
         self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts, workspace)
         self.meshcat = meshcat
@@ -255,6 +256,12 @@ class Inspection:
         self.palm = self.cs.plant.GetFrameByName("palm_surface", self.station.indices.left_hand)
         self.X_WB_estimate: RigidTransform | None = None
         self.X_PB_estimate: RigidTransform | None = None
+        # Eyes-and-hands fusion rides along (estimation/, Sec. VII); it never acts on the plant.
+        self.fusion = None
+        if fusion:
+            from dexter_drake.experiments.fusion_observer import FusionObserver
+
+            self.fusion = FusionObserver(self)
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
@@ -265,6 +272,8 @@ class Inspection:
         self.stage_positions[stage] = cs.plant.GetPositions(plant_context).copy()
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
+        if self.fusion is not None:
+            self.fusion.on_read(stage)
         X_WC = camera_pose(station, context, "left_camera")  # the head's forward kinematics
         X_WB_believed = self.believed_box_pose(plant_context)
         self.stage_beliefs[stage] = X_WB_believed.GetAsMatrix4()
@@ -356,6 +365,8 @@ class Inspection:
         def finish(failure: str = "") -> InspectionReport:
             report.failure = failure
             report.series = self._series()
+            if self.fusion is not None:
+                report.fusion = self.fusion.report()
             report.wall_s = time.perf_counter() - wall0
             return report
 
@@ -419,10 +430,14 @@ class Inspection:
         X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
         X_PB0 = X_PB
         slip = [0.0]
+        if self.fusion is not None:
+            self.fusion.on_grasp()
 
         def track_slip():
             X = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
             slip[0] = max(slip[0], float(np.linalg.norm(X.translation() - X_PB0.translation())))
+            if self.fusion is not None:
+                self.fusion.on_sample(self.phase_starts[-1][0])
             return False
 
         self.on_progress("conditioning the grasp (φ_cg = R2 ◁ φ_wc)")
