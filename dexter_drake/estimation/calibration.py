@@ -60,6 +60,10 @@ def calibration_pose(X_WL: RigidTransform, rng: np.random.Generator) -> RigidTra
     return X_WQ @ X_BQ.inverse()
 
 
+class CalibrationError(RuntimeError):
+    """The detector cannot be calibrated on this label: the eyes cannot take part in fusion."""
+
+
 @functools.cache
 def detector_calibration(label_text: str) -> DetectorCalibration:
     """The calibration of the module doc for the label `label_text` (a scenario barcode)."""
@@ -103,7 +107,8 @@ def detector_calibration(label_text: str) -> DetectorCalibration:
                 width_errors.append(width.value_m - BOX_SIZE[1])
                 width_var.append(width.sigma_m**2)
     if not errors:
-        raise RuntimeError("the detector found the label at no calibration pose")
+        raise CalibrationError(f"the eyes' label detector found the {label_text} label at none of the "
+                               f"{CALIBRATION_POSES} calibration poses")
     mse, noise = float(np.mean(np.square(errors))), float(np.mean(noise_var))
     width_mse = float(np.mean(np.square(width_errors))) if width_errors else 0.0
     return DetectorCalibration(

@@ -112,6 +112,8 @@ def print_summary(report: dict, file=sys.stdout) -> None:
 def print_fusion(fusion: dict, file=sys.stdout) -> None:
     """The eyes-and-hands block of the report (experiments.fusion_observer), one line per stage."""
     if not fusion.get("stages"):
+        if fusion.get("reason"):
+            print(f"eyes-and-hands fusion not run: {fusion['reason']}", file=file)
         return
 
     def mm(value):

@@ -258,10 +258,15 @@ class Inspection:
         self.X_PB_estimate: RigidTransform | None = None
         # Eyes-and-hands fusion rides along (estimation/, Sec. VII); it never acts on the plant.
         self.fusion = None
+        self.fusion_unavailable = ""
         if fusion:
+            from dexter_drake.estimation.calibration import CalibrationError
             from dexter_drake.experiments.fusion_observer import FusionObserver
 
-            self.fusion = FusionObserver(self)
+            try:
+                self.fusion = FusionObserver(self)
+            except CalibrationError as e:  # fusion rides along: the inspection goes on without it
+                self.fusion_unavailable = str(e)
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
@@ -367,6 +372,8 @@ class Inspection:
             report.series = self._series()
             if self.fusion is not None:
                 report.fusion = self.fusion.report()
+            elif self.fusion_unavailable:
+                report.fusion = {"started": False, "stages": [], "reason": self.fusion_unavailable}
             report.wall_s = time.perf_counter() - wall0
             return report
 
