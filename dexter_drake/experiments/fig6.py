@@ -19,8 +19,11 @@ within `ACUTE_DISTANCE_M` of the feature (the field-of-view limit of experiments
   (φ_vc on the arms' 14 joints, φ_track on the head);
 - one-handed: the 7 cm cube grasped in the left hand, lifted and reconditioned by the one-handed
   grasp experiment (`experiments.one_handed`), then φ_R3 ◁ φ_wc = rom ◁ kc ◁ vc ◁ obs ◁ wc of
-  that experiment (left arm; its φ_vc may also move the head, and it has no φ_track). If the grasp
-  fails, the series is empty with ``available: false`` and the reason.
+  that experiment (left arm; its φ_vc may also move the head, and it has no φ_track). The grasp
+  aims at the cube's stereo estimate and φ_vc's feature is that estimate fixed in the palm at
+  closure (what the robot knows); ``localization_error_m`` and ``yaw_error_deg`` score the
+  estimate, ``feature_error_m`` the believed feature against the cube's true centre at the end.
+  If the grasp fails, the series is empty with ``available: false`` and the reason.
 """
 
 from __future__ import annotations
@@ -70,22 +73,26 @@ def two_handed(seed: int = 0) -> dict:
 
 
 def _one_handed_session():
-    """The grasped cube's live simulation (cs, context, simulator), or (None, why it failed).
+    """The grasp's trial record and its live simulation (cs, context, simulator), or None and why
+    it failed.
 
-    The law "R3wc" is added to the one-handed grasp's diagram; "vc" is its φ_vc on the cube's centre.
+    The law "R3wc" is added to the one-handed grasp's diagram; "vc" is its φ_vc on the cube's
+    believed centre.
     """
     trial = run_one_handed_grasp(move_duration=ONE_HANDED_MOVE_S, extra_laws={"R3wc": ONE_HANDED_R3},
                                  keep_simulation=True)
     if not trial.held or trial.grasped is None:
-        return None, f"the one-handed grasp failed: {trial.reason}"
-    return trial.grasped, ""
+        return trial, None, f"the one-handed grasp failed: {trial.reason}"
+    return trial, trial.grasped, ""
 
 
 def one_handed() -> dict:
     """Fig. 6(a): MoL of the cube's centre under the one-handed φ_R3 ◁ φ_wc."""
-    grasped, note = _one_handed_session()
+    trial, grasped, note = _one_handed_session()
+    scores = {"localization_error_m": trial.localization_error_m,
+              "yaw_error_deg": math.degrees(trial.yaw_error_rad)}
     if grasped is None:
-        return _summary([], [], "", available=False, note=note)
+        return _summary([], [], "", available=False, note=note, **scores)
     cs, context, simulator = grasped.cs, grasped.context, grasped.simulator
     plant, station = cs.plant, cs.station
     plant_context = cs.plant_context(context)
@@ -108,8 +115,12 @@ def one_handed() -> dict:
             stopped_by = "distance"
             break
     held = bool(cs.primitives["wc"].grasp_state(context).in_contact["left"])
+    p_WF = plant.CalcPointsPositions(plant_context, vc.feature_frame, vc.p_BF[:, None],
+                                     plant.world_frame())[:, 0]
+    p_WO = plant.EvalBodyPoseInWorld(plant_context, station.small_object).translation()  # scoring
     return _summary(t, mol, stopped_by, available=True, final_distance_m=distance(), held=held,
-                    final_p_HF_m=vc.feature_in_head(plant_context).tolist())
+                    final_p_HF_m=vc.feature_in_head(plant_context).tolist(),
+                    feature_error_m=float(np.linalg.norm(p_WF - p_WO)), **scores)
 
 
 def fig6(seed: int = 0) -> dict:

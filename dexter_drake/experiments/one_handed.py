@@ -7,17 +7,20 @@ does not say how that object was grasped. Our reading, as plain data out:
    scenario's default pose, (0.41, 0.25) m, 6 cm behind the table's front edge in front of the LEFT
    hand, yawed −0.52 rad (−30°) so that the hand meets it along the left forearm's natural
    direction (pointing straight forward, yaw 0, drives the wrist's j6 into its limit);
-2. the reach (R1 = φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_obs, Eq. 9, on the left arm only: φ_pos on the left
+2. the robot localizes the cube from rendered stereo images (`small_object_fix`: position and yaw,
+   the head looking around until the cube is whole in both views); the reach aims at that
+   estimate, never at the plant's pose of the cube (which only scores it: ``localization_error_m``);
+3. the reach (R1 = φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_obs, Eq. 9, on the left arm only: φ_pos on the left
    hand's grasp frame G, φ_kc on the left arm's κ_m, φ_rom on the left arm's joints, so the right
    arm's command is zero and it holds still) to a pre-grasp `PREGRASP_HEIGHT` above the grasp
    pose, then straight down onto it. The hand's approach axis is the cube's +x axis (horizontal),
    its x axis up, so F1 (above) and F2 (below) oppose F3 across the cube's ±y faces and all
    three close in horizontal planes;
-3. φ_wc with ``hands="left"`` (`WrenchClosure`): the fingers close (spread 0) under the hand's
+4. φ_wc with ``hands="left"`` (`WrenchClosure`): the fingers close (spread 0) under the hand's
    position PD saturated at its joint effort (≈ 14 N per fingertip); its task is one zero row, so
    while it alone is active the arm holds still; wrench closure is its ``closed`` for
    `CLOSED_HOLD_S`, with ρ_f ≤ `RESIDUAL_BOUND_N` (10% of the grip, as bimanually);
-4. the arm moves for `move_duration` s carrying the object: `LIFT` up under R1 ◁ φ_wc (φ_pos on a
+5. the arm moves for `move_duration` s carrying the object: `LIFT` up under R1 ◁ φ_wc (φ_pos on a
    lifted target), then φ_rom ◁ φ_kc ◁ φ_obs ◁ φ_wc (as φ_cg, Eq. 12, one-handed) reconditions the
    arm. Held: the cube moved less than `SLIP_BOUND` relative to the palm and is off the table.
 
@@ -30,7 +33,9 @@ above the table); its other settings are the standard ones.
 
 Continuing from the grasped state: `grasp_small_object(extra_laws=...)` builds the diagram with
 further laws (e.g. ``{"R3wc": "rom <| kc <| vc <| obs <| wc"}``, φ_R3 ◁ φ_wc for Fig. 6a; φ_vc's
-feature is the cube's nominal centre in the hand, `GRASP_DEPTH` along the approach axis), reaches
+feature is what the robot believes of the cube once it holds it: the grasp-time stereo estimate
+of its centre, fixed in the left palm when wrench closure is reached, as the two-handed
+inspection fixes the box's), reaches
 and closes, and returns a `GraspedSmallObject` (station, context, simulator) to select a law on and
 advance; `run_one_handed_grasp(..., extra_laws=..., keep_simulation=True)` returns it too, in
 `.grasped`, after the move phase.
@@ -52,6 +57,7 @@ from pydrake.systems.framework import Context
 from dexter_drake.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.controllers.law import parse_law
 from dexter_drake.experiments.grasp import KC_GAIN, advance_until, advance_until_closed
+from dexter_drake.experiments.small_object_fix import localize_small_object
 from dexter_drake.scenario import Scenario
 
 GRASP_DEPTH = 0.155  # m from the hand's mount along its approach axis to the cube's centre
@@ -135,7 +141,12 @@ class OneHandedTrial:
 
     held: bool = False
     reason: str = ""
-    object_position: list[float] = field(default_factory=list)
+    object_position: list[float] = field(default_factory=list)  # true, at the start (scoring)
+    object_position_estimate: list[float] = field(default_factory=list)  # stereo, what it reached for
+    object_yaw_estimate: float = math.nan  # rad
+    localization_error_m: float = math.nan  # |estimate − true| (scoring)
+    yaw_error_rad: float = math.nan  # modulo a quarter turn (scoring)
+    p_PO_believed: list[float] = field(default_factory=list)  # the estimate in the palm at closure
     reach_time: float = math.nan
     closure_time: float = math.nan
     residual_N: float = math.nan
@@ -170,8 +181,17 @@ class GraspFailed(RuntimeError):
 
 def grasp_small_object(scenario: Scenario | None = None, extra_laws: Mapping[str, str] | None = None,
                        trial: OneHandedTrial | None = None, **kwargs) -> GraspedSmallObject:
-    """Steps 2–3: reach to the cube and close the left hand on it; raise GraspFailed otherwise."""
+    """Steps 2–4: localize the cube, reach to the estimate and close the left hand on it; raise
+    GraspFailed otherwise. Then φ_vc's feature is the estimate fixed in the palm."""
     trial = trial if trial is not None else OneHandedTrial()
+    scenario = scenario or one_handed_scenario()
+    try:
+        fix = localize_small_object(scenario)
+    except ValueError as e:
+        raise GraspFailed(str(e)) from e
+    trial.object_position_estimate = fix.p_WO_estimate.tolist()
+    trial.object_yaw_estimate = fix.yaw_estimate
+    trial.localization_error_m, trial.yaw_error_rad = fix.error_m, fix.yaw_error_rad
     cs = build_one_handed_station(scenario, extra_laws, **kwargs)
     context = cs.create_context()
     plant, station = cs.plant, cs.station
@@ -179,8 +199,10 @@ def grasp_small_object(scenario: Scenario | None = None, extra_laws: Mapping[str
     pos, wc = cs.primitives["pos"], cs.primitives["wc"]
     pos_context = pos.GetMyMutableContextFromRoot(context)
     wc.set_closing(context, False)
-    X_WO = plant.EvalBodyPoseInWorld(plant_context, station.small_object)
-    trial.object_position = X_WO.translation().tolist()
+    # Scoring only: the plant's pose of the cube.
+    X_WO_true = plant.EvalBodyPoseInWorld(plant_context, station.small_object)
+    trial.object_position = X_WO_true.translation().tolist()
+    X_WO = fix.X_WO_estimate  # what the robot reaches for
     simulator = Simulator(cs.diagram, context)
     cs.select(context, "reach")
     for height in (PREGRASP_HEIGHT, 0.0):
@@ -204,6 +226,13 @@ def grasp_small_object(scenario: Scenario | None = None, extra_laws: Mapping[str
     g = wc.grasp_state(context)
     trial.closure_time = context.get_time()
     trial.residual_N, trial.residual_Nm = g.residual_N, g.residual_Nm
+    # From now on the robot believes the cube moves with the left palm P, where the stereo estimate
+    # was when the grasp closed.
+    palm = plant.GetFrameByName("palm_surface", station.indices.hand("left"))
+    p_PO = plant.CalcRelativeTransform(plant_context, plant.world_frame(), palm).inverse() @ fix.p_WO_estimate
+    trial.p_PO_believed = p_PO.tolist()
+    if "vc" in cs.primitives:
+        cs.primitives["vc"].set_feature(palm, p_PO)
     return GraspedSmallObject(cs, context, simulator, context.get_time())
 
 
