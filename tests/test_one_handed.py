@@ -32,6 +32,18 @@ def test_grasps_and_holds_the_cube_while_the_arm_moves(trial):
     assert min(np.array(trial.object_z) - trial.object_position[2]) > -0.005  # never pressed into the table
 
 
+def test_the_reach_aims_at_the_stereo_estimate_and_vc_follows_it_in_the_palm(trial):
+    # Measured: 0.4 mm and 0.2 deg from the rendered stereo pair (README).
+    assert trial.localization_error_m < 0.003, trial.localization_error_m
+    assert np.degrees(trial.yaw_error_rad) < 2.0
+    assert np.linalg.norm(np.subtract(trial.object_position_estimate, trial.object_position)) \
+        == pytest.approx(trial.localization_error_m)
+    g = trial.grasped
+    vc = g.cs.primitives["vc"]
+    assert vc.feature_frame.name() == "palm_surface"
+    np.testing.assert_allclose(vc.p_BF, trial.p_PO_believed)  # the grasp-time estimate, fixed
+
+
 def test_record_is_plain_data(trial):
     d = trial.to_dict()
     assert "grasped" not in d
