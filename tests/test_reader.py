@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 
 import barcode
 import cv2
@@ -127,3 +128,17 @@ def test_read_command_exit_codes_and_json(tmp_path, capsys, medium_view):
     for args in ([str(tmp_path / "missing.png")], [str(text)], [str(found), "--candidates", " , "]):
         assert main(["read", *args]) == 2
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_the_edge_walk_does_not_run_into_the_hand_beside_the_label():
+    """Fig. 10's seed-1 "ROBOT" read at the manipulable stage (left image, sensor noise seed
+    (1, 6, 1), saved by fig10's read phase): the left hand is dark beside the box's face. Before the
+    reader's hysteresis (65fc27c) noise split the hand's grey into "bars" and the left edge walked
+    past the quiet zone and the box face into the hand: corners 157 px off, unreadable."""
+    data = Path(__file__).parent / "data"
+    image = cv2.cvtColor(cv2.imread(str(data / "robot_seed1_manipulable_left.png")), cv2.COLOR_BGR2RGB)
+    meta = json.loads((data / "robot_seed1_manipulable_left.json").read_text())
+    truth = np.array(meta["true_corners_px"])
+    reading = read_barcode(image, candidates("high"), prior=tuple(meta["prior_px"]))
+    assert reading.found and reading.classified_as == "ROBOT", reading.reason
+    assert np.max(np.linalg.norm(reading.corners_px - truth, axis=1)) < CORNER_TOLERANCE_PX
