@@ -134,7 +134,9 @@ def test_the_edge_walk_does_not_run_into_the_hand_beside_the_label():
     """Fig. 10's seed-1 "ROBOT" read at the manipulable stage (left image, sensor noise seed
     (1, 6, 1), saved by fig10's read phase): the left hand is dark beside the box's face. Before the
     reader's hysteresis (65fc27c) noise split the hand's grey into "bars" and the left edge walked
-    past the quiet zone and the box face into the hand: corners 157 px off, unreadable."""
+    past the quiet zone and the box face into the hand: corners 157 px off, unreadable. (Now: the
+    prior region's 61-px-window group still walks into the hand, its quadrilateral is implausible,
+    and the whole-image search finds the 15-px-window group's, 1.04 px off.)"""
     data = Path(__file__).parent / "data"
     image = cv2.cvtColor(cv2.imread(str(data / "robot_seed1_manipulable_left.png")), cv2.COLOR_BGR2RGB)
     meta = json.loads((data / "robot_seed1_manipulable_left.json").read_text())
