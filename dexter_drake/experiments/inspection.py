@@ -38,6 +38,7 @@ conditions a point, which has no orientation.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -59,14 +60,20 @@ from dexter_drake.experiments.grasp import (
     advance_until,
     advance_until_closed,
     box_half_extents,
+    closure_failure,
+    contact_centre_P,
+    hold_failure,
+    palm_error,
     palm_targets,
+    reach_failure,
 )
 from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
 from dexter_drake.experiments.read_reliability import rendered_reliable_px_per_period
+from dexter_drake.experiments.workspace import seeded_pose
 from dexter_drake.labelled_box import X_BQ
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.reader import read_barcode
-from dexter_drake.scenario import BOX_SIZE, Scenario
+from dexter_drake.scenario import BOX_SIZE, Scenario, ScenarioError
 from dexter_drake.vision import (
     barcode_corners_px,
     barcode_scanline,
@@ -85,6 +92,9 @@ LAWS = {
     "acute": parse_law("rom <| kc <| vc <| orient <| obs <| wc <| track"),
 }
 STAGES = ("table", "manipulable", "acute")
+# The run's steps in order; a report's stage_reached is the last one completed ("read": a reliable
+# read, or the acute stage's read).
+RUN_STAGES = ("localize", "reach", "grasp", "cg", "acute", "read")
 CG_DURATION = 5.0  # s of φ_cg before the "manipulable" read
 ACUTE_TIMEOUT = 8.0  # s of φ_R3 ◁ φ_wc at most before the "acute" read
 # The field of view ends the ascent: MoL of a point grows without bound as it nears a camera, but
@@ -129,11 +139,15 @@ class InspectionReport:
     box_position: list[float]
     localization_error_m: float
     grasp: dict
+    box_yaw: float = 0.0  # rad, the true yaw (scoring only)
+    yaw_error_rad: float = math.nan  # |stereo yaw estimate − true yaw|
     stages: list[StageRead] = field(default_factory=list)
     stopped_after: str = ""
     series: dict = field(default_factory=dict)  # t, mom_left, mom_right, mom_mean, mol, phase
-    failure: str = ""
+    failure: str = ""  # the failed stage and why ("" when the run went through)
+    stage_reached: str = ""  # the last of RUN_STAGES that completed
     wall_s: float = 0.0
+    fusion: dict = field(default_factory=dict)  # eyes, hands and their Kalman fusion (when run)
 
     def to_dict(self) -> dict:
         return json_safe(asdict(self))
@@ -152,21 +166,37 @@ def json_safe(value):
     return value
 
 
-def inspection_scenario(pattern: str, seed: int) -> Scenario:
-    """The box at a seeded pose near the middle of the table, the label `pattern`, cameras on."""
-    rng = np.random.default_rng(seed)
-    scenario = Scenario(seed=seed, barcode=pattern, cameras=True)
-    x, y = rng.uniform([0.62, -0.03], [0.68, 0.03])
-    scenario.box_position = [float(x), float(y), scenario.box_position[2]]
+def inspection_scenario(pattern: str, seed: int, base: Scenario | None = None,
+                        fixed: frozenset[str] = frozenset(), candidates: tuple[str, ...] = (),
+                        workspace: bool = False) -> Scenario:
+    """The box with the label `pattern` (fitting `candidates` too), cameras on, at a seeded pose:
+    with `workspace`, the one `seed` draws from the stated workspace (`experiments.workspace`;
+    ``inspect --seed``, ``sweep``), else near the middle of the table, unyawed (x 0.62–0.68 m,
+    y ±0.03 m: the demonstration's and the recorded inspection's) — unless `base` (a scenario
+    file's, `fixed` naming the fields it sets) fixes box_position or box_yaw."""
+    if seed < 0:
+        raise ScenarioError(f"seed must be a non-negative integer, got {seed}")
+    scenario = dataclasses.replace(base) if base is not None else Scenario()
+    scenario.seed, scenario.barcode, scenario.cameras = seed, pattern, True
+    scenario.barcode_candidates = list(candidates)
+    if workspace:
+        x, y, yaw = seeded_pose(seed)
+    else:
+        x, y = np.random.default_rng(seed).uniform([0.62, -0.03], [0.68, 0.03])
+        yaw = base.box_yaw if base is not None else 0.0
+    if "box_position" not in fixed:
+        scenario.box_position = [float(x), float(y), scenario.box_position[2]]
+    if "box_yaw" not in fixed:
+        scenario.box_yaw = float(yaw)
     scenario.validate()
     return scenario
 
 
 def stereo_estimate(fix) -> RigidTransform:
     """X_WB as stereo localization estimates it (`vision.BoxFix`): what the reach aims at, and
-    what the robot believes of the box until the grasp closes (then fixed in the palm). The box
-    upright, as `localize_box` assumes; when it estimates the yaw too, this is its pose."""
-    return RigidTransform(fix.p_WBo_estimate)
+    what the robot believes of the box until the grasp closes (then fixed in the palm): upright,
+    at the estimated centre, turned by the estimated yaw."""
+    return fix.X_WB_estimate
 
 
 def make_primitive(name: str, station):
@@ -190,8 +220,10 @@ class Inspection:
 
     def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
-                 stop_when_reliable: bool = True):
-        self.scenario = inspection_scenario(pattern, seed)
+                 stop_when_reliable: bool = True, scenario: Scenario | None = None,
+                 fixed: frozenset[str] = frozenset(), workspace: bool = False, fusion: bool = False):
+        texts = tuple(p.text for p in pool if p.text) if pool else ()
+        self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts, workspace)
         self.meshcat = meshcat
         self.on_progress = on_progress or (lambda message: None)
         self.stop_when_reliable = stop_when_reliable
@@ -224,6 +256,12 @@ class Inspection:
         self.palm = self.cs.plant.GetFrameByName("palm_surface", self.station.indices.left_hand)
         self.X_WB_estimate: RigidTransform | None = None
         self.X_PB_estimate: RigidTransform | None = None
+        # Eyes-and-hands fusion rides along (estimation/, Sec. VII); it never acts on the plant.
+        self.fusion = None
+        if fusion:
+            from dexter_drake.experiments.fusion_observer import FusionObserver
+
+            self.fusion = FusionObserver(self)
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
@@ -234,6 +272,8 @@ class Inspection:
         self.stage_positions[stage] = cs.plant.GetPositions(plant_context).copy()
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
+        if self.fusion is not None:
+            self.fusion.on_read(stage)
         X_WC = camera_pose(station, context, "left_camera")  # the head's forward kinematics
         X_WB_believed = self.believed_box_pose(plant_context)
         self.stage_beliefs[stage] = X_WB_believed.GetAsMatrix4()
@@ -325,12 +365,20 @@ class Inspection:
         def finish(failure: str = "") -> InspectionReport:
             report.failure = failure
             report.series = self._series()
+            if self.fusion is not None:
+                report.fusion = self.fusion.report()
             report.wall_s = time.perf_counter() - wall0
             return report
 
+        report.box_yaw = float(self.scenario.box_yaw)
         self.on_progress("localizing the box (stereo, background subtraction)")
-        fix = localize_box(self.scenario)
+        try:
+            fix = localize_box(self.scenario)
+        except ValueError as e:
+            return finish(str(e) if str(e).startswith("localization") else f"localization: {e}")
         report.localization_error_m = float(fix.error_m)
+        report.yaw_error_rad = float(fix.yaw_error_rad)
+        report.stage_reached = "localize"
         self.simulator.Initialize()
         self.on_progress("reading on the table")
         self.X_WB_estimate = stereo_estimate(fix)  # what the robot believes from now on
@@ -338,33 +386,32 @@ class Inspection:
         report.stages.append(self.read("table"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "table"
+            report.stage_reached = "read"
             return finish()
 
-        # The reach to the stereo estimate (the box upright, as localize_box assumes).
+        # The reach to the stereo estimate of the box's pose (centre and yaw; never the plant's).
         half = box_half_extents(station)
-        X_WB_estimate = RigidTransform(fix.p_WBo_estimate)
-        targets = palm_targets(X_WB_estimate, half)
+        targets = palm_targets(self.X_WB_estimate, half, contact_centre_P(station))
         pos = cs.primitives["pos"]
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
         self.on_progress("reaching (R1)")
         report.grasp.update(attempted=True, held=False)
         self._phase("reach")
-
-        def reached():
-            points = pos.point_positions(plant_context)
-            return max(np.linalg.norm(p - X.translation())
-                       for p, X in zip(points, targets, strict=True)) < REACH_TOLERANCE
-        if not self._advance_until(reached, REACH_TIMEOUT):
-            return finish("the reach (R1) did not bring the palms to the box")
+        if not self._advance_until(lambda: palm_error(pos, plant_context, targets) < REACH_TOLERANCE,
+                                   REACH_TIMEOUT):
+            return finish(reach_failure(palm_error(pos, plant_context, targets), REACH_TIMEOUT))
+        report.stage_reached = "reach"
 
         self.on_progress("grasping (wrench closure)")
         self._phase("wc")
         wc = cs.primitives["wc"]
         if not advance_until_closed(self.simulator, wc, CLOSE_TIMEOUT):
-            return finish("no wrench closure")
+            return finish(closure_failure(wc.grasp_state(context), CLOSE_TIMEOUT))
         g = wc.grasp_state(context)
         report.grasp["residual_N"] = g.residual_N
         report.grasp["residual_Nm"] = g.residual_Nm
+        report.stage_reached = "grasp"
+        rest_z = cs.plant.EvalBodyPoseInWorld(plant_context, station.box).translation()[2]
 
         # From now on the robot believes the box moves with the left palm P, where the stereo
         # estimate was when the grasp closed: φ_vc's and φ_track's feature, φ_obs's held box.
@@ -383,22 +430,28 @@ class Inspection:
         X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
         X_PB0 = X_PB
         slip = [0.0]
+        if self.fusion is not None:
+            self.fusion.on_grasp()
 
         def track_slip():
             X = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
             slip[0] = max(slip[0], float(np.linalg.norm(X.translation() - X_PB0.translation())))
+            if self.fusion is not None:
+                self.fusion.on_sample(self.phase_starts[-1][0])
             return False
 
         self.on_progress("conditioning the grasp (φ_cg = R2 ◁ φ_wc)")
         self._phase("cg")
         self._advance_until(track_slip, CG_DURATION, step=0.1)
-        held = all(wc.grasp_state(context).in_contact.values())
-        report.grasp.update(held=held, max_slip_m=slip[0])
-        if not held:
-            return finish("the box slipped out of the hands under φ_cg")
+        failure = self._hold_failure(rest_z, slip[0], "φ_cg")
+        report.grasp.update(held=not failure, max_slip_m=slip[0])
+        if failure:
+            return finish(failure)
+        report.stage_reached = "cg"
         report.stages.append(self.read("manipulable"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "manipulable"
+            report.stage_reached = "read"
             return finish()
 
         self.on_progress("bringing the label to the visual sweet spot (φ_R3 ◁ φ_wc)")
@@ -410,13 +463,22 @@ class Inspection:
         self._advance_until(close_enough, ACUTE_TIMEOUT, step=0.05)
         self._phase("wc")  # hold the box where the ascent stopped
         self._advance_until(track_slip, 0.3, step=0.1)
-        held = all(wc.grasp_state(context).in_contact.values())
-        report.grasp.update(held=held, max_slip_m=slip[0])
-        if not held:
-            return finish("the box slipped out of the hands under φ_R3 ◁ φ_wc")
+        failure = self._hold_failure(rest_z, slip[0], "φ_R3 ◁ φ_wc")
+        report.grasp.update(held=not failure, max_slip_m=slip[0])
+        if failure:
+            return finish(failure)
+        report.stage_reached = "acute"
         report.stages.append(self.read("acute"))
         report.stopped_after = "acute"
+        report.stage_reached = "read"
         return finish()
+
+    def _hold_failure(self, rest_z: float, max_slip_m: float, phase: str) -> str:
+        """`grasp.hold_failure` now: both hands pressing, the box lifted, slip below SLIP_MAX."""
+        plant_context = self.cs.plant_context(self.context)
+        lift = self.cs.plant.EvalBodyPoseInWorld(plant_context, self.station.box).translation()[2] - rest_z
+        in_contact = all(self.cs.primitives["wc"].grasp_state(self.context).in_contact.values())
+        return hold_failure(in_contact, lift, max_slip_m, phase)
 
     def label_localizability(self, plant_context) -> float:
         """The 3-D MoL of the label's centre (fixed in the box) at `plant_context`'s configuration."""
