@@ -17,8 +17,9 @@ with the box's size and yaw). The yaw is the ψ (on a `YAW_STEP_DEG` grid over a
 cube's faces repeat every 90°) whose projected box, at c(ψ), overlaps both silhouettes best
 (intersection over union).
 
-When issue 10's `stereo.fit_box_pose` (a joint fit of a known box's centre and yaw to both
-silhouettes) is on main, `fit_pose` is where it plugs in. Nothing here reads the plant's pose of
+That grid estimate starts issue 10's `stereo.fit_box_pose` (Levenberg–Marquardt of the known
+box's centre and yaw to both silhouettes' hulls, `stereo.silhouette_hull`), whose result is the
+estimate; the grid is its initializer. Nothing here reads the plant's pose of
 the object except `ObjectFix`'s scoring fields (``*_true``, ``*_error*``).
 """
 
@@ -33,8 +34,14 @@ import cv2
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from dexter_drake.cameras import CAMERA_NAMES, intrinsics
-from dexter_drake.perception.stereo import blob_centroid, project, triangulate
+from dexter_drake.cameras import CAMERA_NAMES, HEIGHT_PX, WIDTH_PX, intrinsics
+from dexter_drake.perception.stereo import (
+    blob_centroid,
+    fit_box_pose,
+    project,
+    silhouette_hull,
+    triangulate,
+)
 from dexter_drake.scenario import Scenario
 from dexter_drake.station import build_station
 from dexter_drake.vision import camera_pose, capture_stereo
@@ -101,7 +108,7 @@ def _filled_hull(mask: np.ndarray) -> np.ndarray:
 class PoseFit:
     p_WO: np.ndarray
     yaw: float
-    iou: float  # the mean over the views of the projected box's overlap with the silhouette
+    iou: float  # the grid's: the mean over the views of the projected box's overlap with the silhouette
 
 
 def fit_pose(silhouettes: list[np.ndarray], pixels: list[np.ndarray], K: np.ndarray,
@@ -170,12 +177,15 @@ def localize_small_object(scenario: Scenario, size=SMALL_OBJECT_SIZE) -> ObjectF
                          "head posture of the scan")
     X_WCs = [camera_pose(station, context, n).GetAsMatrix4() for n in CAMERA_NAMES]
     pixels = [blob_centroid(m, convex=True) for m in masks]
-    fit = fit_pose([_filled_hull(m) for m in masks], pixels, K, X_WCs, size)
+    start = fit_pose([_filled_hull(m) for m in masks], pixels, K, X_WCs, size)
+    refined = fit_box_pose([silhouette_hull(m) for m in masks], K, X_WCs, size, start.p_WO, start.yaw,
+                           (WIDTH_PX, HEIGHT_PX))
+    quarter = 0.5 * math.pi
+    fit = PoseFit(refined.p_WBo, (refined.yaw + quarter / 2) % quarter - quarter / 2, start.iou)
     plant = station.plant
     X_WO_true = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.small_object)
     R = X_WO_true.rotation().matrix()
     yaw_true = math.atan2(R[1, 0], R[0, 0])
-    quarter = 0.5 * math.pi
     yaw_error = abs((fit.yaw - yaw_true + quarter / 2) % quarter - quarter / 2)
     p_true = X_WO_true.translation().copy()
     return ObjectFix(fit.p_WO, fit.yaw, fit.iou, p_true, yaw_true,
