@@ -33,7 +33,7 @@ def test_grasps_and_holds_the_cube_while_the_arm_moves(trial):
 
 
 def test_the_reach_aims_at_the_stereo_estimate_and_vc_follows_it_in_the_palm(trial):
-    # Measured: 0.4 mm and 0.2 deg from the rendered stereo pair (README).
+    # Measured: 0.5 mm and 0.07 deg from the rendered stereo pair (README).
     assert trial.localization_error_m < 0.003, trial.localization_error_m
     assert np.degrees(trial.yaw_error_rad) < 2.0
     assert np.linalg.norm(np.subtract(trial.object_position_estimate, trial.object_position)) \
