@@ -280,3 +280,37 @@ def test_a_held_box_is_the_believed_one_fixed_in_the_palm(station):
     plant.SetPositions(plant_context, q0)
     pairs = obs.monitored_pairs(plant_context, port.Eval(sg_context))
     assert not any(p.name_A.startswith("believed") for p in pairs)
+
+
+def test_the_believed_box_broad_phase_finds_what_querying_every_point_finds(station):
+    """`_nearest_to_lattice` (a broad phase, then only the lattice points near an obstacle) gives
+    the per-point query's answer exactly — same geometries in the same order, same nearest point,
+    same distance — at random believed poses near the table, the arms and the head."""
+    from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+    from dexter_drake.scenario import BOX_SIZE
+
+    plant, idx = station.plant, station.indices
+    context = station.create_context()
+    plant_context = plant.GetMyContextFromRoot(context)
+    query = station.scene_graph.get_query_output_port().Eval(
+        station.scene_graph.GetMyContextFromRoot(context))
+    palm = plant.GetFrameByName("palm_surface", idx.left_hand)
+    hands = [plant.get_body(b) for h in (idx.left_hand, idx.right_hand) for b in plant.GetBodyIndices(h)]
+    X_PW = plant.CalcRelativeTransform(plant_context, palm, plant.world_frame())
+    rng = np.random.default_rng(7)
+    queried = 0
+    for _ in range(40):
+        p_WB = rng.uniform([0.3, -0.4, TABLE_TOP_Z], [0.8, 0.4, TABLE_TOP_Z + 0.7])
+        R = RotationMatrix(RollPitchYaw(rng.uniform(-np.pi, np.pi, 3)))
+        obs = DexterControl(plant).obs()
+        obs.hold(station.box, palm, hands, X_FB=X_PW @ RigidTransform(R, p_WB), size=BOX_SIZE)
+        frame, p_FS, skipped = next(iter(obs._believed.values()))
+        p_WS = plant.CalcPointsPositions(plant_context, frame, p_FS.T, plant.world_frame()).T
+        inspector = query.inspector()
+        fast = obs._nearest_to_lattice(query, inspector, p_WS, skipped)
+        full = obs._nearest_to_lattice_exhaustive(query, inspector, p_WS, skipped)
+        assert list(fast) == list(full)
+        assert all(fast[g][0] == full[g][0] and fast[g][1].distance == full[g][1].distance for g in full)
+        queried += bool(full)
+    assert queried >= 10  # most poses have some obstacle within d0

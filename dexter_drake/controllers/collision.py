@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject
+from pydrake.geometry import Box, Capsule, Cylinder, HalfSpace, QueryObject, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, RigidBody
@@ -56,6 +56,7 @@ from pydrake.systems.framework import Context
 from dexter_drake.controllers.primitive import Primitive, Task
 
 BELIEVED_SURFACE_POINTS = 4  # per edge of a believed held box's surface lattice (`hold`)
+BROAD_PHASE_MARGIN = 1e-6  # m: slack on the believed box's broad-phase bounds (rounding)
 
 
 def has_collision_geometry(plant: MultibodyPlant) -> bool:
@@ -130,6 +131,7 @@ class CollisionAvoidance(Primitive):
         )
         self._query: QueryObject | None = None
         self._geometries: dict = {}
+        self._lattice_geometries: dict = {}  # geometry id → `_lattice_geometry`
         self._pairs: dict = {}  # (id_A, id_B) → `_pair`; cleared when hold, release, ignore change
         commanded = [j for j in plant.GetJointIndices() if plant.get_joint(j).num_velocities() == 1
                      and plant.get_joint(j).velocity_start() in set(self.joints.v.tolist())]
@@ -203,16 +205,9 @@ class CollisionAvoidance(Primitive):
         pairs = []
         for frame, p_FS, skipped in self._believed.values():
             p_WS = self.plant.CalcPointsPositions(plant_context, frame, p_FS.T, world).T
-            nearest: dict = {}
-            for k, p in enumerate(p_WS):
-                for result in query.ComputeSignedDistanceToPoint(p, self.d0):
-                    best = nearest.get(result.id_G)
-                    if best is None or result.distance < best[1].distance:
-                        nearest[result.id_G] = (k, result)
+            nearest = self._nearest_to_lattice(query, inspector, p_WS, skipped)
             for id_G, (k, result) in nearest.items():
                 body_G, X_BG, name_G = self._geometry(inspector, id_G)
-                if body_G.index() in skipped or body_G.index() in self.ignored_bodies:
-                    continue
                 name = f"believed_{frame.name()}/{k}"
                 if gradient_within is not None and result.distance >= gradient_within:
                     pairs.append(MonitoredPair(name, name_G, float(result.distance), None))
@@ -223,6 +218,66 @@ class CollisionAvoidance(Primitive):
                 gradient = np.asarray(result.grad_W).ravel() @ self.commanded_columns(J_WS - J_WN)
                 pairs.append(MonitoredPair(name, name_G, float(result.distance), gradient))
         return pairs
+
+    def _nearest_to_lattice(self, query: QueryObject, inspector, p_WS: np.ndarray, skipped) -> dict:
+        """Per obstacle geometry G within d0 of some lattice point S (p_WS, m × 3): (k, result)
+        of the first nearest point, `QueryObject.ComputeSignedDistanceToPoint`'s result at p_WS[k].
+
+        The same answer as querying every point (`_nearest_to_lattice_exhaustive`), with a
+        broad phase that queries only the points some obstacle may be within d0 of. One query at
+        the lattice's centre c (radius r) with threshold d0 + r finds every obstacle G that can
+        be (the signed distance φ_G is 1-Lipschitz: φ_G(c) ≤ φ_G(p) + |p − c|), and bounds φ_G
+        at each point from below by φ_G(c) − |p − c| and, for a convex G (a box, sphere,
+        cylinder, capsule or half-space; φ_G is then convex), by the supporting plane
+        φ_G(c) + ∇φ_G(c)·(p − c) — exact for a face parallel to the table. A point whose bound is
+        ≥ d0 (+ 1 µm for rounding) against every obstacle would report none of them.
+        """
+        c = p_WS.mean(axis=0)
+        p_CS = p_WS - c
+        distance_CS = np.sqrt(np.einsum("ij,ij->i", p_CS, p_CS))
+        r = float(distance_CS.max())
+        lower = np.full(len(p_WS), np.inf)
+        for result in query.ComputeSignedDistanceToPoint(c, self.d0 + r + BROAD_PHASE_MARGIN):
+            body_index, convex = self._lattice_geometry(inspector, result.id_G)
+            if body_index in skipped or body_index in self.ignored_bodies:
+                continue
+            bound = result.distance - distance_CS
+            if convex:
+                bound = np.maximum(bound, result.distance + p_CS @ np.asarray(result.grad_W).ravel())
+            np.minimum(lower, bound, out=lower)
+        near = np.flatnonzero(lower < self.d0 + BROAD_PHASE_MARGIN)
+        return self._nearest_to_points(query, inspector, p_WS, near, skipped)
+
+    def _nearest_to_lattice_exhaustive(self, query: QueryObject, inspector, p_WS: np.ndarray,
+                                       skipped) -> dict:
+        """`_nearest_to_lattice` by querying every point (the reference; benchmarks, tests)."""
+        return self._nearest_to_points(query, inspector, p_WS, range(len(p_WS)), skipped)
+
+    def _nearest_to_points(self, query: QueryObject, inspector, p_WS: np.ndarray, points,
+                           skipped) -> dict:
+        nearest: dict = {}
+        for k in points:
+            for result in query.ComputeSignedDistanceToPoint(p_WS[k], self.d0):
+                id_G, distance = result.id_G, result.distance  # each a pybind call: once
+                best = nearest.get(id_G)
+                if best is None or distance < best[0]:
+                    nearest[id_G] = (distance, k, result)
+        found = {}
+        for id_G, (_, k, result) in nearest.items():
+            body_index = self._lattice_geometry(inspector, id_G)[0]
+            if body_index not in skipped and body_index not in self.ignored_bodies:
+                found[id_G] = (k, result)
+        return found
+
+    def _lattice_geometry(self, inspector, geometry_id) -> tuple:
+        """(body index, convex) of a geometry: convex when its shape is one whose signed
+        distance Drake computes exactly and that is convex (so is its signed-distance function)."""
+        found = self._lattice_geometries.get(geometry_id)
+        if found is None:
+            found = self._lattice_geometries[geometry_id] = (
+                self._geometry(inspector, geometry_id)[0].index(),
+                isinstance(inspector.GetShape(geometry_id), (Box, Sphere, Cylinder, Capsule, HalfSpace)))
+        return found
 
     def _skip(self, body_A: RigidBody, body_B: RigidBody) -> bool:
         a, b = body_A.index(), body_B.index()
