@@ -10,7 +10,8 @@ criterion are `decision.reliable_from_sweep`'s (depths 0.35 … 1.5 m, `trials` 
 depth, the farthest depth up to which the error rate stays ≤ `max_error`), searched from the far
 end (``from_far``: a render costs ~0.3 s, so a failing depth stops at its first wrong read). A
 render is deterministic, so each (pattern, depth) is rendered once and only the noise differs
-between reads.
+between reads; the whole measurement is too, so its value is kept on disk across processes
+(`measurement_cache.disk_cached`, keyed by the arguments and a fingerprint of the code and models).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import functools
 import numpy as np
 
 from dexter_drake.experiments.table1 import LabelCamera
+from dexter_drake.measurement_cache import disk_cached
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.camera_model import apply_camera_model
 from dexter_drake.perception.decision import reliable_from_sweep
@@ -28,6 +30,7 @@ from dexter_drake.vision import DEXTER_CAMERA
 
 
 @functools.cache
+@disk_cached
 def rendered_reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials: int = 6,
                                     seed: int = 0) -> float:
     """ρ* of `frequency_class` from rendered views read by the pixels-only reader (module doc)."""

@@ -10,7 +10,9 @@ seeded synthetic views (the camera model included) over a sweep of depths (0.35 
 the label fits the image) and returning f·T/Z* for the farthest depth Z* at which the error rate,
 there and at every closer depth swept, is at most `max_error` (so Z* is capped at 1.5 m).
 `choose_stage` then picks the first stage of the policy (table → manipulable → acute) whose
-camera distance is within Z*.
+camera distance is within Z*. The measurement is seeded, so its value is kept on disk across
+processes (`measurement_cache.disk_cached`, keyed by the arguments and a fingerprint of the code
+and models).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from functools import cache
 
 import numpy as np
 
+from dexter_drake.measurement_cache import disk_cached
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.classifier import classify_barcode
 from dexter_drake.perception.synthetic import synthesize_view
@@ -77,6 +80,7 @@ def reliable_from_sweep(frequency_class: str, read_correctly: Callable[[Pattern,
 
 
 @cache
+@disk_cached
 def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials: int = 6,
                            seed: int = 0, f_px: float = F_PX) -> float:
     """Smallest ρ = f·T/Z from which classification of `frequency_class` errs ≤ max_error, on
