@@ -10,3 +10,13 @@ from dexter_drake.station import build_station
 @pytest.fixture(scope="module")
 def station():
     return build_station()
+
+
+def pytest_collection_modifyitems(items):
+    """Under pytest-xdist's ``--dist loadgroup`` (pyproject.toml), a module without an
+    ``xdist_group`` mark is a group of its own, as under ``--dist loadscope`` (its module fixtures
+    built once); the modules that share `recorded_inspection`, a per-process cache, carry one group
+    mark so that one worker runs them and the inspection once."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))

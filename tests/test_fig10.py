@@ -8,6 +8,11 @@ import pytest
 from dexter_drake.experiments.fig10 import fig10, paper_claims
 from dexter_drake.perception.barcodes import pattern_names
 
+# One worker runs the modules that share `recorded_inspection` (a per-process cache): see
+# pyproject.toml's --dist loadgroup.
+pytestmark = pytest.mark.xdist_group("recorded_inspection")
+
+
 STAGES = ("table", "manipulable", "acute")
 CLASSES = ("low", "medium", "high")
 

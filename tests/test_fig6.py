@@ -6,10 +6,16 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from dexter_drake.cli import main
 from dexter_drake.experiments.fig6 import two_handed
 from dexter_drake.experiments.inspection import ACUTE_TIMEOUT
+
+# One worker runs the modules that share `recorded_inspection` (a per-process cache): see
+# pyproject.toml's --dist loadgroup.
+pytestmark = pytest.mark.xdist_group("recorded_inspection")
+
 
 
 def test_two_handed_mol_rises_under_r3():

@@ -21,6 +21,11 @@ from dexter_drake.scenario import Scenario
 from dexter_drake.station import build_station
 from dexter_drake.vision import barcode_corners_px, camera_pose, capture_stereo
 
+# One worker runs the modules that share `recorded_inspection` (a per-process cache): see
+# pyproject.toml's --dist loadgroup.
+pytestmark = pytest.mark.xdist_group("recorded_inspection")
+
+
 CORNER_TOLERANCE_PX = 1.5  # measured: ≤ 1.05 px on the rendered views (README)
 
 
