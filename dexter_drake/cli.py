@@ -116,14 +116,24 @@ def cmd_fig2(args) -> None:
           f"{len(data['ellipses'])} J_v J_v^T ellipses)")
 
 
+def _seed(args, default: int = 0) -> int:
+    """--seed, a non-negative integer (numpy's generators take no negative seeds)."""
+    seed = default if args.seed is None else args.seed
+    if seed < 0:
+        raise CommandError(f"--seed must be a non-negative integer, got {seed}")
+    return seed
+
+
 def cmd_inspect(args) -> None:
     from dexter_drake.experiments.inspect_run import candidate_pool, print_summary, run_inspect
-    from dexter_drake.perception.barcodes import label_pattern
+    from dexter_drake.scenario import load_scenario_and_fields
 
+    base, fixed = load_scenario_and_fields(args.scenario) if args.scenario else (None, frozenset())
+    pattern = args.pattern or (base.barcode if base is not None else "ROBOT")
+    seed = _seed(args, base.seed if base is not None and "seed" in fixed else 0)
     try:
-        label_pattern(args.pattern)
         candidates = args.candidates.split(",") if args.candidates else None
-        candidate_pool(args.pattern, candidates)
+        candidate_pool(pattern, candidates)
     except ValueError as e:
         raise CommandError(str(e)) from None
     out = _output_dir(args.out)
@@ -131,8 +141,8 @@ def cmd_inspect(args) -> None:
     def progress(message: str) -> None:
         print(f"[inspect] {message}", file=sys.stderr, flush=True)
 
-    report = run_inspect(args.pattern, candidates, args.seed, out, playback=not args.no_playback,
-                         progress=progress)
+    report = run_inspect(pattern, candidates, seed, out, playback=not args.no_playback,
+                         progress=progress, scenario=base, fixed=fixed, workspace=args.seed is not None)
     print_summary(report)
     print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
 
@@ -170,9 +180,10 @@ def cmd_fig5(args) -> None:
     from dexter_drake.experiments.fig5 import fig5, without_nan
 
     _positive(args, "trials", "jobs", "duration")
+    seed = _seed(args)
     out = _output_dir(args.out) if args.out else None
     try:
-        data = fig5(args.trials, args.seed, args.jobs, args.duration, args.scheduler, progress=True)
+        data = fig5(args.trials, seed, args.jobs, args.duration, args.scheduler, progress=True)
     except SchedulerError as e:
         raise CommandError(str(e)) from None
     data = without_nan(data)
@@ -225,8 +236,9 @@ def cmd_fig4(args) -> None:
     from dexter_drake.figures import fig4_figure, save_atomically
 
     _positive(args, "duration", "jobs")
+    seed = _seed(args)
     out = _output_dir(args.out)
-    data = fig4(args.seed, trials=2, jobs=args.jobs, cg_duration=args.duration, progress=True)
+    data = fig4(seed, trials=2, jobs=args.jobs, cg_duration=args.duration, progress=True)
     try:
         path = save_atomically(fig4_figure(data), out / "fig4.png")
     except OSError as e:
@@ -250,20 +262,28 @@ def _write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
     return [png, out / f"{name}.json"]
 
 
-def cmd_fig10(args) -> None:
+def _batch_command(args, experiment):
+    """Check --trials/--jobs/--out, run `experiment(trials, seed, jobs, scheduler, progress)`;
+    (the output folder or None, its result). An unreachable scheduler is a CommandError."""
     from dexter_drake.experiments.batch import SchedulerError
-    from dexter_drake.experiments.fig10 import STAGES, fig10, paper_claims
-    from dexter_drake.figures import fig10_figure
 
     if args.trials < 1:
         raise CommandError(f"--trials must be at least 1, got {args.trials}")
     if args.jobs < 1:
         raise CommandError(f"--jobs must be at least 1, got {args.jobs}")
+    seed = _seed(args)
     out = _output_dir(args.out) if args.out else None
     try:
-        report = fig10(args.trials, args.seed, args.jobs, args.scheduler, progress=not args.json)
+        return out, experiment(args.trials, seed, args.jobs, args.scheduler, progress=not args.json)
     except SchedulerError as e:
         raise CommandError(str(e)) from None
+
+
+def cmd_fig10(args) -> None:
+    from dexter_drake.experiments.fig10 import STAGES, fig10, paper_claims
+    from dexter_drake.figures import fig10_figure
+
+    out, report = _batch_command(args, fig10)
     written = _write_figure(fig10_figure, report, out, "fig10") if out else []
     if args.json:
         print(json.dumps(report, indent=2))
@@ -298,6 +318,139 @@ def cmd_fig10(args) -> None:
         print(f"wrote {path}")
 
 
+def cmd_sweep(args) -> None:
+    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.sweep import run_sweep
+
+    _positive(args, "trials", "jobs")
+    seed = _seed(args)
+    if args.scheduler is not None and args.jobs_given:
+        raise CommandError("give --jobs or --scheduler, not both")
+    out = _output_dir(args.out) if args.out else None
+    partial = out / "sweep.partial.jsonl" if out is not None else None
+
+    def save_row(row: dict) -> None:  # a long sweep keeps what it has measured if it is stopped
+        with open(partial, "a") as f:
+            f.write(json.dumps(row, allow_nan=False) + "\n")
+    if partial is not None and partial.exists():
+        partial.unlink()
+    try:
+        data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
+                         on_row=save_row if partial is not None else None)
+    except SchedulerError as e:
+        raise CommandError(str(e)) from None
+    written = _write_sweep(data, out) if out is not None else []
+    if partial is not None and partial.exists():
+        partial.unlink()
+    if args.json:
+        print(json.dumps({"trials": data["trials"], "summary": data["summary"]}, allow_nan=False))
+        return
+    _print_sweep(data)
+    for path in written:
+        print(f"wrote {path}")
+
+
+def _mm(value, spec: str = "6.2f") -> str:
+    return "   n/a" if value is None else format(1e3 * value, spec)
+
+
+def cmd_fusion(args) -> None:
+    from dexter_drake.experiments.fusion import ESTIMATORS, fusion
+    from dexter_drake.fusion_figure import fusion_figure
+
+    def run(trials, seed, jobs, scheduler, progress):  # trials saved under --out as they finish
+        checkpoint = Path(args.out) / "fusion_trials" if args.out else None
+        return fusion(trials, seed, jobs, scheduler, progress, checkpoint=checkpoint)
+    out, (report, images) = _batch_command(args, run)
+    written = _write_figure(lambda data: fusion_figure(data, images), report, out, "fusion") if out else []
+    if args.json:  # the per-sample logs stay in fusion.json
+        trials = [{k: v for k, v in t.items() if k != "samples"} for t in report["trials"]]
+        brief = {**report, "trials": trials}
+        print(json.dumps(brief, indent=2))
+        return
+    summary = report["summary"]
+    print(f"Eyes-and-hands fusion of M (the label's right-side midpoint), {summary['trials_ok']} of "
+          f"{len(report['trials'])} inspections (seeds {args.seed}..{args.seed + args.trials - 1})")
+    print("  position error, mm: median / 95th percentile over trials")
+    print(f"  {'stage':12s} {'visual':>15s} {'kinematic':>15s} {'fused':>15s} {'sigma_fused':>12s} "
+          f"{'fused<=best':>11s}")
+    for name, row in summary["stages"].items():
+        cells = [f"{_mm(row[e]['median'])} / {_mm(row[e]['p95'])}" for e in ESTIMATORS]
+        better = row["fused_no_worse_than_best"]
+        print(f"  {name:12s} " + " ".join(f"{c:>15s}" for c in cells)
+              + f" {_mm(row['sigma_fused_m']['median'], '12.3f')} "
+              + ("        n/a" if better is None else f"{100 * better:10.0f}%"))
+    lo, hi = summary["nees_bounds_95"] or (float("nan"), float("nan"))
+    print(f"  NEES (3 dof) mean over {min(summary['nees_count'].values())} stage samples, 95% bounds "
+          f"[{lo:.2f}, {hi:.2f}]: " + ", ".join(
+              f"{e} {summary['nees_mean'][e]:.2f}" if summary["nees_mean"][e] is not None else f"{e} n/a"
+              for e in ESTIMATORS))
+    size = summary["size_error_m"]
+    print(f"  width along the squeeze axis, |error| mm median / p95: fused {_mm(size['median'])} / "
+          f"{_mm(size['p95'])} (sigma {_mm(summary['size_sigma_m']['median'], '.3f')}); eyes "
+          f"{_mm(summary['size_error_eyes_m']['median'])}, "
+          f"hands {_mm(summary['size_error_hands_m']['median'])}")
+    v, k = summary["visual_sigma_vs_mol"], summary["kinematic_sigma_vs_mom"]
+
+    def ratio(x):
+        return "n/a" if x is None else f"x{x:.2f}"
+    print(f"  manipulable -> acute: MoL {ratio(v['mol_ratio_acute_over_manipulable'])}, visual sigma "
+          f"{ratio(v['sigma_ratio_acute_over_manipulable'])}, ellipsoid volume "
+          f"{ratio(v['volume_ratio_acute_over_manipulable'])}")
+    print(f"  grasp -> manipulable: kappa_m {ratio(k['mom_ratio_manipulable_over_grasp'])}, kinematic "
+          f"(encoder) sigma {ratio(k['sigma_ratio_manipulable_over_grasp'])}, ellipsoid volume "
+          f"{ratio(k['volume_ratio_manipulable_over_grasp'])}")
+    failures = [t for t in report["trials"] if t["failure"]]
+    if failures:
+        print(f"  {len(failures)} trial(s) failed: "
+              + "; ".join(f"seed {t['seed']}: {t['failure']}" for t in failures))
+    for path in written:
+        print(f"wrote {path}")
+
+
+def _failure_table(summary: dict) -> str:
+    rows = ["| trials | reason |", "|---:|---|"]
+    rows += [f"| {r['trials']} | {r['reason']} |" for r in summary["failure_reasons"]] or ["| 0 | (none) |"]
+    return "\n".join(rows) + "\n"
+
+
+def _write_sweep(data: dict, out: Path) -> list[Path]:
+    """sweep.json, sweep_map.png (held / not per placement) and failure_reasons.md in `out`."""
+    from dexter_drake.figures import save_atomically, success_map_figure
+
+    summary = data["summary"]
+    try:
+        paths = [_write_json_atomically({"trials": data["trials"], "summary": summary},
+                                        out / "sweep.json")]
+        title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
+        paths.append(save_atomically(success_map_figure(data["trials"], summary["workspace"], title),
+                                     out / "sweep_map.png"))
+        temporary = out / ".failure_reasons.md.tmp"
+        temporary.write_text(_failure_table(summary))
+        os.replace(temporary, out / "failure_reasons.md")
+        paths.append(out / "failure_reasons.md")
+    except OSError as e:
+        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    return paths
+
+
+def _print_sweep(data: dict) -> None:
+    s = data["summary"]
+    print(f"sweep: {s['trials']} seeded inspections (seed {data['seed']}), whole task every trial")
+    print(f"  {'seed':>7s} {'x m':>5s} {'y m':>6s} {'yaw':>6s} {'pattern':>9s} {'loc mm':>6s} "
+          f"{'yaw deg':>7s} {'held':>4s} {'slip mm':>7s} {'stage':>8s} {'read':>4s}  reason")
+    for r in data["trials"]:
+        yaw_err = None if r["yaw_error_rad"] is None else r["yaw_error_rad"] * 57.29577951308232
+        print(f"  {r['seed']:7d} {r['x']:5.3f} {r['y']:+6.3f} {r['yaw']:+6.3f} {r['pattern']:>9s} "
+              f"{_fmt(r['localization_error_m'], 1e3, '.1f'):>6s} {_fmt(yaw_err, spec='.2f'):>7s} "
+              f"{'yes' if r['held'] else 'NO':>4s} {_fmt(r['max_slip_m'], 1e3, '.1f'):>7s} "
+              f"{r['stage_reached']:>8s} {'yes' if r['read_correct'] else 'NO':>4s}  {r['reason']}")
+    print(f"held {100 * s['held_rate']:.0f} %, read correctly {100 * s['read_rate']:.0f} %, both "
+          f"{100 * s['success_rate']:.0f} %; median wall {s['median_wall_s']:.0f} s per trial")
+    for r in s["failure_reasons"]:
+        print(f"  {r['trials']:3d} x {r['reason']}")
+
+
 def cmd_fig6(args) -> None:
     from dexter_drake.experiments.fig6 import fig6
     from dexter_drake.figures import fig6_figure
@@ -326,6 +479,16 @@ def cmd_fig6(args) -> None:
               f"vs x{rises['two_handed']:.2f})")
     for path in written:
         print(f"wrote {path}")
+
+
+def _batch_arguments(parser, name: str, trials: int, json_help: str) -> None:
+    """--trials, --seed, --jobs, --scheduler, --json, --out of a batch command."""
+    parser.add_argument("--trials", type=int, default=trials, help=f"seeded trials (default {trials})")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    parser.add_argument("--json", action="store_true", help=json_help)
+    parser.add_argument("--out", metavar="DIR", help=f"folder for {name}.png and {name}.json")
 
 
 def _floats(text: str, what: str) -> list[float]:
@@ -478,11 +641,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     inspect = sub.add_parser(
         "inspect", help="the inspection task: localize, grasp, condition, read the barcode")
-    inspect.add_argument("--pattern", default="ROBOT",
-                         help="any Code 39 text, or one of the paper's nine patterns (default ROBOT)")
+    inspect.add_argument("--pattern", default=None,
+                         help="any Code 39 text of up to 8 characters, or one of the paper's nine "
+                              "patterns (default: the scenario's barcode, else ROBOT)")
+    inspect.add_argument("--scenario", metavar="FILE",
+                         help="scenario YAML (as for hold); --seed draws the box pose it leaves open")
     inspect.add_argument("--candidates", metavar="A,B,C",
                          help="Code 39 texts to classify among (default: the pattern's paper class)")
-    inspect.add_argument("--seed", type=int, default=0, help="box pose and sensor noise seed")
+    inspect.add_argument("--seed", type=int, default=None,
+                         help="sensor noise seed and, when given, the box pose drawn from the stated "
+                              "workspace (default: the scenario's seed, else 0, the box near the "
+                              "table's middle)")
     inspect.add_argument("--out", default="inspection", metavar="DIR", help="output folder")
     inspect.add_argument("--no-playback", action="store_true", help="skip the Meshcat recording")
     inspect.set_defaults(func=cmd_inspect)
@@ -522,13 +691,20 @@ def build_parser() -> argparse.ArgumentParser:
     f4.add_argument("--duration", type=float, default=6.0, help="seconds of phi_cg (default 6)")
     f4.set_defaults(func=cmd_fig4)
     f10 = sub.add_parser("fig10", help="Fig. 10: classification error per class at the three stages")
-    f10.add_argument("--trials", type=int, default=10, help="seeded trials (default 10)")
-    f10.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
-    f10.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    f10.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
-    f10.add_argument("--json", action="store_true", help="print the report as JSON")
-    f10.add_argument("--out", metavar="DIR", help="folder for fig10.png and fig10.json")
+    _batch_arguments(f10, "fig10", trials=10, json_help="print the report as JSON")
     f10.set_defaults(func=cmd_fig10)
+    sw = sub.add_parser("sweep", help="the whole inspection over seeded placements: success rates, "
+                                      "failure reasons, a success map")
+    sw.add_argument("--trials", type=int, default=50, help="seeded trials (default 50)")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the placements and patterns (default 0)")
+    sw.add_argument("--jobs", type=int, default=None, help="worker processes (default 2)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    sw.add_argument("--json", action="store_true", help="print the trials and summary as JSON")
+    sw.add_argument("--out", metavar="DIR", help="write sweep.json, sweep_map.png, failure_reasons.md")
+    sw.set_defaults(func=cmd_sweep)
+    fu = sub.add_parser("fusion", help="Kalman fusion of eyes and hands over seeded inspections (Sec. VII)")
+    _batch_arguments(fu, "fusion", trials=20, json_help="print the report as JSON (without per-sample logs)")
+    fu.set_defaults(func=cmd_fusion)
     f6 = sub.add_parser("fig6", help="Fig. 6: MoL under phi_R3 <| phi_wc, one- and two-handed")
     f6.add_argument("--json", action="store_true", help="print the report as JSON")
     f6.add_argument("--out", metavar="DIR", help="folder for fig6.png and fig6.json")
@@ -557,6 +733,8 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command == "sweep":
+        args.jobs_given, args.jobs = args.jobs is not None, 2 if args.jobs is None else args.jobs
     try:
         code = args.func(args)
     except (CommandError, ScenarioError, ModelError, LawError, ReachError, RobotModelError) as e:
