@@ -176,7 +176,7 @@ FIG5_JSON_KEYS = ("seed", "held", "reason", "max_slip_m", "residual_N", "residua
 
 
 def cmd_fig5(args) -> None:
-    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.batch import BatchError
     from dexter_drake.experiments.fig5 import fig5, without_nan
 
     _positive(args, "trials", "jobs", "duration")
@@ -184,7 +184,7 @@ def cmd_fig5(args) -> None:
     out = _output_dir(args.out) if args.out else None
     try:
         data = fig5(args.trials, seed, args.jobs, args.duration, args.scheduler, progress=True)
-    except SchedulerError as e:
+    except BatchError as e:
         raise CommandError(str(e)) from None
     data = without_nan(data)
     if out is not None:
@@ -265,7 +265,7 @@ def _write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
 def _batch_command(args, experiment):
     """Check --trials/--jobs/--out, run `experiment(trials, seed, jobs, scheduler, progress)`;
     (the output folder or None, its result). An unreachable scheduler is a CommandError."""
-    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.batch import BatchError
 
     if args.trials < 1:
         raise CommandError(f"--trials must be at least 1, got {args.trials}")
@@ -275,7 +275,7 @@ def _batch_command(args, experiment):
     out = _output_dir(args.out) if args.out else None
     try:
         return out, experiment(args.trials, seed, args.jobs, args.scheduler, progress=not args.json)
-    except SchedulerError as e:
+    except BatchError as e:
         raise CommandError(str(e)) from None
 
 
@@ -319,7 +319,7 @@ def cmd_fig10(args) -> None:
 
 
 def cmd_sweep(args) -> None:
-    from dexter_drake.experiments.batch import SchedulerError
+    from dexter_drake.experiments.batch import BatchError
     from dexter_drake.experiments.sweep import run_sweep
 
     _positive(args, "trials", "jobs")
@@ -337,7 +337,7 @@ def cmd_sweep(args) -> None:
     try:
         data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
                          on_row=save_row if partial is not None else None)
-    except SchedulerError as e:
+    except BatchError as e:
         raise CommandError(str(e)) from None
     written = _write_sweep(data, out) if out is not None else []
     if partial is not None and partial.exists():

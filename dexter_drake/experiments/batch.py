@@ -12,18 +12,28 @@ import contextlib
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 
-class SchedulerError(RuntimeError):
+class BatchError(RuntimeError):
+    """A batch cannot run or finish: the scheduler, or a worker process that died."""
+
+
+class SchedulerError(BatchError):
     """The dask scheduler cannot be reached or dask is not installed."""
 
 
 @contextlib.contextmanager
-def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float = 10.0) -> Iterator[Executor]:
-    """A process pool of `jobs` workers, or the executor of the dask cluster at `scheduler`."""
+def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float = 10.0,
+                  tasks_per_worker: int | None = None) -> Iterator[Executor]:
+    """A process pool of `jobs` workers, or the executor of the dask cluster at `scheduler`.
+
+    `tasks_per_worker`: a pool worker is replaced after that many tasks (spawned afresh) — for
+    whole inspections, whose stations and renderers a long-lived worker would accumulate (a
+    50-trial sweep's worker grew past 12 GB and was killed by the kernel)."""
     if scheduler is None:
-        with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        with ProcessPoolExecutor(max_workers=max(1, jobs), max_tasks_per_child=tasks_per_worker) as pool:
             yield pool
         return
     try:
@@ -62,7 +72,10 @@ def run_batch(function: Callable[[Any], Any], inputs: Sequence[Any], executor: E
     else:
         futures = {executor.submit(function, x): i for i, x in enumerate(inputs)}
         for future in as_completed(futures):
-            results[futures[future]] = future.result()
+            try:
+                results[futures[future]] = future.result()
+            except BrokenProcessPool as e:
+                raise BatchError(f"a worker process died ({e}); out of memory? try fewer --jobs") from None
             if on_result:
                 on_result(futures[future], results[futures[future]])
             if bar:

@@ -177,7 +177,7 @@ def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None
             os.replace(temporary, checkpoint / f"trial_{trial['seed']}.json")
 
     jobs_in = [(seeds[k], k == 0) for k in todo]
-    with make_executor(jobs, scheduler) as executor:
+    with make_executor(jobs, scheduler, tasks_per_worker=1) as executor:
         ran = run_batch(fusion_trial, jobs_in, executor if len(todo) > 1 else None, "inspections", progress,
                         on_result=save)
     for k, trial in zip(todo, ran, strict=True):

@@ -149,6 +149,6 @@ def run_sweep(trials: int, seed: int, jobs: int = 2, scheduler: str | None = Non
     if jobs <= 1 and scheduler is None:
         rows = run_batch(_trial_job, plan, None, label="sweep", progress=progress, on_result=each)
     else:
-        with make_executor(jobs, scheduler) as executor:
+        with make_executor(jobs, scheduler, tasks_per_worker=1) as executor:
             rows = run_batch(_trial_job, plan, executor, label="sweep", progress=progress, on_result=each)
     return {"seed": seed, "trials": rows, "summary": summarize(rows)}
