@@ -35,7 +35,9 @@ def task_stacks(draw, min_tasks=2, max_tasks=5, exponents=(-6, 6)):
             J = np.outer(rng.normal(size=m), rng.normal(size=n))
         elif kind == "conflict" and tasks:
             superior = tasks[rng.integers(len(tasks))][0]
-            J = superior[rng.integers(superior.shape[0], size=m)] * rng.normal()
+            rows = superior[rng.integers(superior.shape[0], size=m)]
+            # the superior's row directions, unscaled (its scale times J_scale could overflow)
+            J = rows / max(float(np.max(np.abs(rows))), 1e-300) * rng.normal()
         J_scale, e_scale = (10.0 ** draw(st.integers(*exponents)) for _ in range(2))
         tasks.append((J * J_scale, rng.normal(size=m) * e_scale))
     return tasks
