@@ -15,7 +15,8 @@ else ``~/.cache/dexter_drake``), keyed by
 so a value computed by other code or other models is never read: any edit makes a new key. A
 cache that cannot be read or written is silently bypassed (the value is computed as without it);
 ``DEXTER_DRAKE_NO_CACHE=1`` turns it off. Values are JSON floats (``inf`` included), written
-atomically (a temporary file renamed), so parallel workers never read half a file.
+atomically (a temporary file renamed), so parallel workers never read half a file;
+`disk_cached_json` keeps any JSON value the same way (the eyes' detector calibration).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import tempfile
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 MODELS_ROOT = PACKAGE_DIR.parent / "models"
@@ -70,23 +72,32 @@ def cache_key(func: Callable, args: tuple, kwargs: dict) -> str:
 
 def disk_cached(func: Callable[..., float]) -> Callable[..., float]:
     """`func` (deterministic, float-valued) with its values kept on disk across processes."""
+    return disk_cached_json(func, decode=float)
+
+
+def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any], Any] = lambda value: value
+                     ) -> Callable[..., Any]:
+    """`func` (deterministic, its value made of JSON types: numbers, strings, lists, dicts) with
+    its values kept on disk across processes, as `disk_cached` keeps floats (the detector's
+    calibration, estimation.calibration, is a dict of them). `decode` checks and converts a value,
+    read or computed (a value it rejects on reading is computed again)."""
 
     @functools.wraps(func)
-    def cached(*args, **kwargs) -> float:
+    def cached(*args, **kwargs):
         if os.environ.get("DEXTER_DRAKE_NO_CACHE") == "1":
             return func(*args, **kwargs)
         path = cache_dir() / f"{cache_key(func, args, kwargs)}.json"
         try:
-            return float(json.loads(path.read_text())["value"])
+            return decode(json.loads(path.read_text())["value"])
         except (OSError, ValueError, KeyError, TypeError):
             pass
-        value = float(func(*args, **kwargs))
+        value = decode(func(*args, **kwargs))
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             with tempfile.NamedTemporaryFile("w", dir=path.parent, suffix=".tmp", delete=False) as f:
                 json.dump({"value": value, "function": f"{func.__module__}.{func.__qualname__}"}, f)
             os.replace(f.name, path)
-        except OSError:
+        except (OSError, TypeError, ValueError):
             pass
         return value
 

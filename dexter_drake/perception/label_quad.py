@@ -17,6 +17,9 @@ the label is — never from the plant's pose):
    the face's own luma (the median of the margin next to the label) and what lies beyond (a palm,
    the side face, the background). Used, in both views of the rectified stereo pair, for the box's
    width along the squeeze axis.
+
+The sampling, the crossings, the line fit and the intersections are the barcode reader's own
+(perception.subpixel): one implementation of sub-pixel edges for both.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import cv2
 import numpy as np
 
 from dexter_drake.perception.camera_model import luma
+from dexter_drake.perception.subpixel import fit_line, intersect, rising_crossing, sample
 
 SIDE_SAMPLES = 15
 PROFILE_HALF_PX = 5.0
@@ -37,29 +41,11 @@ def _channel_min(image: np.ndarray) -> np.ndarray:
     return image.astype(np.float32) if image.ndim == 2 else image[..., :3].min(axis=2).astype(np.float32)
 
 
-def _sample(image: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Bilinear samples of a float image at (u, v) points (..., 2), replicating the border."""
-    pts = np.asarray(points, dtype=np.float32)
-    shape = pts.shape[:-1]
-    flat = pts.reshape(1, -1, 2)
-    values = cv2.remap(image, flat[..., 0], flat[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return values.reshape(shape)
-
-
 def _order_corners(corners: np.ndarray) -> np.ndarray:
     """TL, TR, BR, BL of four points (u right, v down)."""
     c = np.asarray(corners, dtype=float)
     s, d = c.sum(axis=1), c[:, 1] - c[:, 0]
     return np.array([c[np.argmin(s)], c[np.argmin(d)], c[np.argmax(s)], c[np.argmax(d)]])
-
-
-def _crossing(profile: np.ndarray, level: float) -> float | None:
-    """First index (fractional) where `profile` falls through `level`, or None."""
-    above = profile >= level
-    for i in range(profile.size - 1):
-        if above[i] and not above[i + 1]:
-            return i + (profile[i] - level) / (profile[i] - profile[i + 1])
-    return None
 
 
 def _refine_side(signal: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.ndarray):
@@ -70,28 +56,18 @@ def _refine_side(signal: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.nd
         n = -n  # outward
     s = np.arange(-PROFILE_HALF_PX, PROFILE_HALF_PX + 1e-9, PROFILE_STEP_PX)
     base = a[None, :] + np.linspace(0.2, 0.8, SIDE_SAMPLES)[:, None] * (b - a)[None, :]
-    profiles = _sample(signal, base[:, None, :] + s[None, :, None] * n[None, None, :])
+    profiles = sample(signal, base[:, None, :] + s[None, :, None] * n[None, None, :])
     points = []
     for p0, profile in zip(base, profiles, strict=True):
         inside, outside = np.median(profile[s < -3]), np.median(profile[s > 3])
         if inside - outside < 20.0:
             continue
-        i = _crossing(profile, 0.5 * (inside + outside))
+        i = rising_crossing(-profile, -0.5 * (inside + outside))  # white inside → face outside
         if i is not None:
             points.append(p0 + (s[0] + i * PROFILE_STEP_PX) * n)
     if len(points) < SIDE_SAMPLES // 2:
         return None
-    points = np.array(points)
-    mean = points.mean(axis=0)
-    direction = np.linalg.svd(points - mean)[2][0]
-    return mean, direction
-
-
-def _intersect(line1, line2) -> np.ndarray:
-    (p1, d1), (p2, d2) = line1, line2
-    A = np.column_stack((d1, -d2))
-    s = np.linalg.solve(A, p2 - p1)
-    return p1 + s[0] * d1
+    return fit_line(np.array(points), robust=False)  # total least squares
 
 
 def label_quad(image: np.ndarray, roi: tuple[float, float, float, float],
@@ -131,7 +107,7 @@ def label_quad(image: np.ndarray, roi: tuple[float, float, float, float],
     refined = np.full((4, 2), np.nan)
     for i in range(4):  # corner i lies on side i − 1 (from corner i − 1) and side i (to corner i + 1)
         if lines[(i - 1) % 4] is not None and lines[i] is not None:
-            refined[i] = _intersect(lines[(i - 1) % 4], lines[i])
+            refined[i] = intersect(lines[(i - 1) % 4], lines[i])
             if np.linalg.norm(refined[i] - corners[i]) > 4.0:
                 refined[i] = np.nan  # the refinement ran off: not a clean corner
     if any(np.isnan(refined[i]).any() for i in need):
@@ -151,7 +127,7 @@ def _on_border(a: np.ndarray, b: np.ndarray, width: int, height: int, tolerance:
 def quad_centre(corners: np.ndarray) -> np.ndarray:
     """The intersection of the diagonals TL–BR and TR–BL (px)."""
     c = np.asarray(corners, dtype=float)
-    return _intersect((c[0], c[2] - c[0]), (c[1], c[3] - c[1]))
+    return intersect((c[0], c[2] - c[0]), (c[1], c[3] - c[1]))
 
 
 def face_edges(image: np.ndarray, corners: np.ndarray, row: float, reach_px: float) -> np.ndarray | None:
@@ -166,7 +142,7 @@ def face_edges(image: np.ndarray, corners: np.ndarray, row: float, reach_px: flo
     edges = []
     for start, direction in ((side_u(c[0], c[3]), -1.0), (side_u(c[1], c[2]), 1.0)):
         s = np.arange(3.0, 3.0 + reach_px, PROFILE_STEP_PX)
-        profile = _sample(signal, np.column_stack((start + direction * s, np.full(s.size, row))))
+        profile = sample(signal, np.column_stack((start + direction * s, np.full(s.size, row))))
         face = float(np.median(profile[: max(4, int(2.0 / PROFILE_STEP_PX))]))
         away = np.abs(profile - face)
         beyond = np.nonzero(away > FACE_STEP_DN)[0]
@@ -174,7 +150,7 @@ def face_edges(image: np.ndarray, corners: np.ndarray, row: float, reach_px: flo
             return None
         k = beyond[0]
         past = min(k + int(2.0 / PROFILE_STEP_PX), away.size - 1)
-        i = _crossing(0.5 * away[past] - away[: past + 1], 0.0)  # half-way up the step
+        i = rising_crossing(away[: past + 1], 0.5 * away[past])  # half-way up the step
         if i is None:
             return None
         edges.append(start + direction * (s[0] + i * PROFILE_STEP_PX))

@@ -51,6 +51,10 @@ from dexter_drake.perception.barcodes import Pattern, code39_modules
 from dexter_drake.perception.camera_model import luma
 from dexter_drake.perception.classifier import NYQUIST_PX_PER_PERIOD, UNREADABLE, match_intervals
 from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.perception.subpixel import fit_line as _fit_line
+from dexter_drake.perception.subpixel import intersect as _intersect
+from dexter_drake.perception.subpixel import rising_crossing as _crossing
+from dexter_drake.perception.subpixel import sample as _sample
 
 NOT_FOUND = "not_found"
 WINDOWS_PX = (15, 61)
@@ -185,28 +189,6 @@ def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
 
 
 # 2. Corners ------------------------------------------------------------------------------------
-def _sample(gray: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Bilinear samples of `gray` at `points` (... × 2), replicating beyond the border."""
-    flat = points.reshape(-1, 2).astype(np.float32)
-    n, cols = len(flat), 1024  # remap's maps are limited to 32767 columns
-    padded = np.zeros((-(-n // cols) * cols, 2), np.float32)
-    padded[:n] = flat
-    grid = padded.reshape(-1, cols, 2)
-    values = cv2.remap(gray, grid[..., 0], grid[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return values.reshape(-1)[:n].reshape(points.shape[:-1])
-
-
-def _crossing(profile: np.ndarray, level: float) -> float | None:
-    """Sub-sample index of the first rise of `profile` through `level` (dark → light), or None."""
-    above = profile >= level
-    rises = np.flatnonzero(~above[:-1] & above[1:])
-    if len(rises) == 0:
-        return None
-    i = rises[0]
-    a, b = profile[i] - level, profile[i + 1] - level
-    return float(i + a / (a - b))
-
-
 def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, reach: float,
                  step: float = 0.25) -> np.ndarray:
     """Sub-pixel dark → light edge points along `direction` from each of `starts` (inside a bar):
@@ -225,19 +207,6 @@ def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, re
         if s is not None:
             found.append(starts[k] + (darkest + s) * step * direction)
     return np.array(found).reshape(-1, 2)
-
-
-def _fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    if len(points) < 2:
-        return None
-    vx, vy, x0, y0 = cv2.fitLine(points.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
-    return np.array([x0, y0], float), np.array([vx, vy], float)
-
-
-def _intersect(l1, l2) -> np.ndarray:
-    (p, d), (q, e) = l1, l2
-    s = np.linalg.solve(np.column_stack([d, -e]), q - p)
-    return p + s[0] * d
 
 
 def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | None:
