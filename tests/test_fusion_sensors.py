@@ -111,3 +111,78 @@ def test_hands_know_nothing_before_the_grasp(station):
     hands = HandSensor(station.plant, station.indices, seed=0)
     with pytest.raises(RuntimeError):
         hands.measure(station.plant.GetPositions(station.plant.CreateDefaultContext()))
+
+
+def test_stereo_midpoint_carries_the_views_cross_covariance():
+    """A pixel error shared by both views (the calibrated detector bias is) moves T and B alike:
+    Σ_v with the cross block matches Monte Carlo; without it, it does not."""
+    K = intrinsics()
+    X = {}
+    for name, y in zip(CAMERA_NAMES, (0.12, -0.12), strict=True):
+        X_WC = np.eye(4)
+        X_WC[:3, :3] = np.column_stack(([0, -1, 0], [0, 0, -1], [1, 0, 0]))
+        X_WC[:3, 3] = [0.0, y, 1.2]
+        X[name] = X_WC
+    T, B = np.array([0.6, -0.05, 1.3]), np.array([0.61, -0.05, 1.1])
+    left, right = CAMERA_NAMES
+    px = {n: np.concatenate([project(K, X[n], T), project(K, X[n], B)]) for n in CAMERA_NAMES}
+    # The same shift of every corner in both views, plus a little independent noise.
+    shared = np.kron(np.ones((4, 4)), np.eye(2))[:8, :8] * 0.02
+    full = shared + 0.002 * np.eye(8)
+    cov = {left: full[:4, :4], right: full[4:, 4:], (left, right): full[:4, 4:]}
+    fix = stereo_midpoint(px, cov, X, K)
+    blind = stereo_midpoint(px, {left: full[:4, :4], right: full[4:, 4:]}, X, K)
+    rng = np.random.default_rng(8)
+    draws = []
+    for e in rng.multivariate_normal(np.zeros(8), full, size=4000):
+        noisy = {left: px[left] + e[:4], right: px[right] + e[4:]}
+        t = triangulate(noisy[left][:2], noisy[right][:2], K, X[left], X[right])
+        b = triangulate(noisy[left][2:], noisy[right][2:], K, X[left], X[right])
+        draws.append(0.5 * (t + b) - fix.p_W)
+    lo, hi = nees_bounds(3, len(draws))
+    assert lo < np.mean([nees(e, fix.R) for e in draws]) < hi
+    assert np.mean([nees(e, blind.R) for e in draws]) > hi  # ignoring the shared part lies
+
+
+def test_calibration_subtracts_the_mean_error_and_keeps_the_rest_as_its_covariance(tmp_path, monkeypatch):
+    """estimation.calibration's statistics on synthetic pose errors of known mean and covariance:
+    ē recovered, Σ_b = k [(S − N̄)₊ + S/n], the width's mean and σ; computed once, then read from disk."""
+    from dexter_drake.estimation import calibration
+
+    monkeypatch.setenv("DEXTER_DRAKE_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("DEXTER_DRAKE_NO_CACHE", raising=False)
+    rng = np.random.default_rng(3)
+    mean = np.array([-0.15, -0.17] * 4)
+    A = rng.normal(size=(8, 8))
+    systematic = 0.002 * (A @ A.T / 8 + 0.5 * np.eye(8))
+    noise = 0.0004 * np.eye(8)
+    n = 400
+    errors = list(rng.multivariate_normal(mean, systematic + noise, size=n))
+    widths = list(-0.0005 + rng.normal(0, 1e-4, n))
+    calls = []
+
+    def fake_pose_errors(label_text):
+        calls.append(label_text)
+        return errors, [noise] * n, widths, [0.25e-8] * n, 7
+
+    monkeypatch.setattr(calibration, "_pose_errors", fake_pose_errors)
+    first = calibration._measure("SYNTH")
+    assert calibration._measure("SYNTH") == first and calls == ["SYNTH"]  # read from disk
+    left, right = CAMERA_NAMES
+    np.testing.assert_allclose(first["bias_px"][left] + first["bias_px"][right], mean, atol=0.01)
+    Sigma_b = np.array(first["bias_cov_px"])
+    assert np.linalg.eigvalsh(Sigma_b).min() >= 0
+    k = calibration.upper_confidence_factor(n)  # the 95 % upper bound of a variance from n samples
+    assert 1.1 < k < 1.2
+    expected = np.sqrt(k * np.diag(systematic * (1 + 1 / n)))
+    np.testing.assert_allclose(np.sqrt(np.diag(Sigma_b)), expected, rtol=0.12)
+    assert first["width_bias_m"] == pytest.approx(-0.0005, abs=2e-5)
+    assert first["sigma_width_bias_m"] == pytest.approx(np.sqrt(k * (1e-8 - 0.25e-8)), rel=0.15)
+    assert first["poses_used"] == n and first["outliers"] == 7
+    # Too few usable poses is no calibration: CalibrationError, and that outcome is cached too.
+    monkeypatch.setattr(calibration, "_pose_errors", lambda label: (errors[:3], [noise] * 3, [], [], 57))
+    assert "3 of" in calibration._measure("FEW")["error"]
+    calibration.detector_calibration.cache_clear()
+    with pytest.raises(calibration.CalibrationError):
+        calibration.detector_calibration("FEW")
+    calibration.detector_calibration.cache_clear()

@@ -13,7 +13,8 @@ the G whose sqrt(det(GᵀG)) is the MoL. Σ_γ is **measured** at every visual s
 so `noise_draws` further seeded draws of it on the same render go through the same detector, and
 the scatter of the detected corners (pixels, mapped to angles by ∂atan(x/f)/∂x) is Σ_γ's noise
 part. The detector's systematic error, which no draw shows, is measured once on a calibration
-target of known pose (estimation.calibration) and added to Σ_γ's diagonal.
+target of known pose (estimation.calibration): its mean is subtracted from every detection and
+the covariance of what remains (8 × 8, correlated across corners and views) is Σ_γ's bias part.
 
 **Hands** (`HandSensor`, Eq. 1). The joint readings the estimator sees are the plant's arm angles
 plus seeded Gaussian encoder noise σ_q (`ENCODER_SIGMA_RAD`, per joint, independent per sample
@@ -49,6 +50,7 @@ NOISE_DRAWS = 16  # camera-model draws per visual sample that measure Σ_γ
 ROI_SCALE = 1.4  # the region searched: the predicted label square scaled about its centre
 CROP_MARGIN_PX = 12  # beyond the region, so the blur sees real neighbours (4σ ≈ 4 px)
 FACE_REACH = 0.35  # search for the face's edge up to this fraction of the label's width beyond it
+WRONG_MATCH_PX = 2.0  # corners this far from where they should be found something else
 
 
 @dataclass(frozen=True)
@@ -116,17 +118,24 @@ _GAMMA_INDEX = {"left_camera": [0, 1, 4, 5], "right_camera": [2, 3, 6, 7]}
 def stereo_midpoint(px: dict, px_cov: dict, X: dict, K: np.ndarray) -> PointFix:
     """M = (T + B)/2 from the corners' pixels in both views, px[camera] = (u_TR, v_TR, u_BR, v_BR),
     and Σ_v = ¼ [J_T J_B] Σ_γ [J_T J_B]ᵀ with J_X = G(X)⁺ (Eq. 3) and Σ_γ the pixel covariances
-    px_cov[camera] (4 × 4) mapped to image angles; X[camera] = X_WC (4 × 4)."""
+    px_cov[camera] (4 × 4) mapped to image angles — and px_cov[(left, right)], the 4 × 4 cross
+    covariance of the two views, where there is one (zero if absent: independent noise);
+    X[camera] = X_WC (4 × 4)."""
     left, right = CAMERA_NAMES
     T = triangulate(px[left][0:2], px[right][0:2], K, X[left], X[right])
     B = triangulate(px[left][2:4], px[right][2:4], K, X[left], X[right])
     poses = [(X[n][:3, :3], X[n][:3, 3]) for n in CAMERA_NAMES]
     J = np.hstack([np.linalg.pinv(image_angle_jacobian(P, poses)) for P in (T, B)])  # 3 × 8, Eq. 3
+    D = {n: np.diag(np.concatenate([_angle_scale(px[n][0:2]), _angle_scale(px[n][2:4])]))
+         for n in CAMERA_NAMES}
     Sigma_gamma = np.zeros((8, 8))
     for name in CAMERA_NAMES:
-        D = np.diag(np.concatenate([_angle_scale(px[name][0:2]), _angle_scale(px[name][2:4])]))
         i = _GAMMA_INDEX[name]
-        Sigma_gamma[np.ix_(i, i)] = D @ px_cov[name] @ D
+        Sigma_gamma[np.ix_(i, i)] = D[name] @ px_cov[name] @ D[name]
+    if (left, right) in px_cov:
+        cross = D[left] @ px_cov[(left, right)] @ D[right]
+        Sigma_gamma[np.ix_(_GAMMA_INDEX[left], _GAMMA_INDEX[right])] = cross
+        Sigma_gamma[np.ix_(_GAMMA_INDEX[right], _GAMMA_INDEX[left])] = cross.T
     return PointFix(0.5 * (T + B), 0.25 * J @ Sigma_gamma @ J.T)
 
 
@@ -147,8 +156,10 @@ class EyeSensor:
     """
 
     def __init__(self, station, seed: int, noise_draws: int = NOISE_DRAWS, calibration="measure"):
-        """`calibration`: the detector's systematic error (estimation.calibration) added to every
-        fix's Σ_γ — "measure" it for this label (once per process), or None for the noise alone."""
+        """`calibration`: the detector's systematic error (estimation.calibration), its mean
+        subtracted from every fix and its covariance added to Σ_γ — "measure" it for this label
+        (read from the disk cache once measured), or None for the raw detections and the noise
+        alone."""
         self.station = station
         if calibration == "measure":
             from dexter_drake.estimation.calibration import detector_calibration
@@ -179,13 +190,18 @@ class EyeSensor:
             if found is None:
                 return None
             px[name], px_cov[name], corners[name], w = found
-            if self.calibration is not None and w is not None:
-                bias = self.calibration.sigma_width_bias_m
-                w = SizeFix(w.value_m, float(np.hypot(w.sigma_m, bias)), bias)
+            if self.calibration is not None:  # the calibrated mean error, subtracted
+                px[name] = px[name] - self.calibration.bias_px[name]
+                if w is not None:
+                    bias = self.calibration.sigma_width_bias_m
+                    value = w.value_m - self.calibration.width_bias_m
+                    w = SizeFix(value, float(np.hypot(w.sigma_m, bias)), bias)
             width = width if w is None else w
         noise = stereo_midpoint(px, px_cov, X, self.K)
-        sigma_bias = 0.0 if self.calibration is None else self.calibration.sigma_bias_px
-        R_bias = stereo_midpoint(px, {n: sigma_bias**2 * np.eye(4) for n in CAMERA_NAMES}, X, self.K).R
+        if self.calibration is None:
+            R_bias = np.zeros((3, 3))
+        else:
+            R_bias = stereo_midpoint(px, self.calibration.bias_cov_blocks(), X, self.K).R
         return VisualFix(PointFix(noise.p_W, noise.R + R_bias), width, px, px_cov, corners, noise.R, R_bias)
 
     def roi(self, X_WC: np.ndarray, p_WQo: np.ndarray):
@@ -216,14 +232,20 @@ class EyeSensor:
                 first = (vector, quad + offset, width)
             else:
                 vectors.append(vector)
-                if width is not None:
-                    widths.append(width)
+                widths.append(np.nan if width is None else width)
+        # A draw whose corners are WRONG_MATCH_PX from the draws' median found something else:
+        # a wrong match (the filter's gate handles those), not noise to scale Σ_γ by.
+        vectors, widths = np.array(vectors).reshape(-1, 4), np.array(widths)
+        if len(vectors):
+            keep = np.all(np.abs(vectors - np.median(vectors, axis=0)) <= WRONG_MATCH_PX, axis=1)
+            vectors, widths = vectors[keep], widths[keep]
+        widths = widths[np.isfinite(widths)]
         if len(vectors) < max(4, self.noise_draws // 2):
             return None
         size = None
         if with_width and first[2] is not None and len(widths) >= 4:
             size = SizeFix(first[2], float(np.std(widths, ddof=1)))
-        return first[0], np.cov(np.array(vectors).T), first[1], size
+        return first[0], np.cov(vectors.T), first[1], size
 
     def _width(self, image: np.ndarray, quad: np.ndarray) -> float | None:
         """The box face's width along the label's x axis, the label square as the ruler."""

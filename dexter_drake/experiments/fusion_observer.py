@@ -13,7 +13,8 @@ systematic error (estimation.calibration), which fixes of nearly the same view s
   random walk of `SIGMA_BIAS` m/√s (slip in the palms; the inspections slip a few mm at most);
   c a first-order Gauss-Markov process that decorrelates over `TAU_EYE_BIAS` s as the view
   changes, stationary at the latest fix's calibrated bias covariance Σ_c (c ← a c + w,
-  a = exp(−dt/τ), Q_c = (1 − a²) Σ_c): on seed 0 the eyes' error drifts by ~0.1 mm over 10 s.
+  a = exp(−dt/τ), Q_c = (1 − a²) Σ_c): what remains of the detector's error after the
+  calibration's mean is subtracted changes with the view.
 - Eyes: z_v = p + c + w_v, R = the noise part of Σ_v (Eq. 3), every `VISUAL_PERIOD` s of simulated
   time and at each read; a fix whose innovation's NIS exceeds χ²₃(0.999) is logged but not fused
   (a wrong match). Hands: z_k = p + b + w_k, R = Σ_k (Eq. 1), every `KINEMATIC_PERIOD` s.
@@ -37,7 +38,8 @@ from dexter_drake.conditioning import localizability_3d
 from dexter_drake.estimation.kalman import KalmanFilter, chi2_quantile, constant_velocity, nees
 from dexter_drake.estimation.sensors import EyeSensor, HandSensor, palm_contact_offset, tracked_point_in_box
 from dexter_drake.experiments.grasp import box_half_extents
-from dexter_drake.labelled_box import X_BQ
+from dexter_drake.labelled_box import X_BQ, label_corners_Q
+from dexter_drake.perception.stereo import project
 
 SIGMA_A = 0.3  # m/s², white acceleration of the held box (process noise; see the module doc)
 SIGMA_BIAS = 1e-3  # m/√s, random walk of the hands' bias (slip)
@@ -94,6 +96,16 @@ class FusionObserver:
         """M in the world from the plant — for scoring only."""
         plant_context = self.inspection.cs.plant_context(self.inspection.context)
         return self.plant.EvalBodyPoseInWorld(plant_context, self.inspection.station.box) @ self.p_BM
+
+    def _pixel_errors(self, eyes) -> dict:
+        """camera → the fix's (u_TR, v_TR, u_BR, v_BR) less the corners' exact projections from the
+        plant's box pose — for scoring only, as the calibration scores its poses."""
+        plant_context = self.inspection.cs.plant_context(self.inspection.context)
+        X_WQ = self.plant.EvalBodyPoseInWorld(plant_context, self.inspection.station.box) @ X_BQ
+        corners_W = [X_WQ @ p for p in label_corners_Q(self.inspection.station.label)[[1, 2]]]
+        X = self.eyes.camera_poses(self.inspection.context)
+        exact = {n: np.concatenate([project(self.eyes.K, X[n], p) for p in corners_W]) for n in eyes.pixels}
+        return {n: (np.asarray(eyes.pixels[n]) - exact[n]).tolist() for n in eyes.pixels}
 
     def _q(self) -> np.ndarray:
         return self.plant.GetPositions(self.inspection.cs.plant_context(self.inspection.context))
@@ -184,6 +196,7 @@ class FusionObserver:
             sample["X_WL"] = self.eyes.camera_poses(self.inspection.context)["left_camera"].tolist()
             sample["pixel_sigma_px"] = {n: np.sqrt(np.diag(c)).tolist() for n, c in eyes.pixel_cov.items()}
             sample["corners_left_px"] = eyes.corners["left_camera"].tolist()
+            sample["pixel_error_px"] = self._pixel_errors(eyes)
             if eyes.size is not None:
                 sample["size_visual"] = [eyes.size.value_m, eyes.size.sigma_m]
                 if phase != "table":
@@ -244,7 +257,9 @@ class FusionObserver:
         return {"stages": stages, "size": self.size_estimate(), "grasp": self.grasp, "samples": self.samples,
                 "model": {"sigma_a_m_s2": SIGMA_A, "sigma_bias_m_sqrt_s": SIGMA_BIAS,
                           "encoder_sigma_rad": self.hands.sigma_q, "visual_period_s": VISUAL_PERIOD,
-                          "kinematic_period_s": KINEMATIC_PERIOD, "noise_draws": self.eyes.noise_draws},
+                          "kinematic_period_s": KINEMATIC_PERIOD, "noise_draws": self.eyes.noise_draws,
+                          "detector_calibration": None if self.eyes.calibration is None
+                          else self.eyes.calibration.summary()},
                 "started": self.kf is not None}
 
 
