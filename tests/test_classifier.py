@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from dexter_drake.perception.barcodes import candidates, pattern_by_name, pattern_names
+from dexter_drake.perception.barcodes import (
+    candidates,
+    label_pattern,
+    pattern_by_name,
+    pattern_names,
+    texture_image,
+)
 from dexter_drake.perception.camera_model import (
     IDEAL_CAMERA,
     CameraModel,
@@ -16,7 +22,7 @@ from dexter_drake.perception.classifier import (
     interval_mse,
     scanline_from_corners,
 )
-from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.perception.decoder import decode_code39, symbol_characters
 from dexter_drake.perception.synthetic import synthesize_view
 
 CLOSE_ENOUGH_M = {"low": 1.0, "medium": 0.75, "high": 0.5}  # Fig. 10's acute stage for each
@@ -106,3 +112,12 @@ def test_zxing_reads_high_patterns_at_45_cm(text):
 def test_zxing_fails_rather_than_guesses_at_one_metre():
     assert decode_code39(synthesize_view(pattern_by_name("AMHERST"), 1.0).image) is None
     assert decode_code39(synthesize_view(pattern_by_name("B"), 1.0).image) == "B"
+
+
+@pytest.mark.parametrize("text", ["%L17BSF", "+RVQC3", "$A", "A/B", "2-0ID%S+", "ROBOT"])
+def test_decoder_returns_the_printed_symbol_characters_not_full_ascii(text):
+    """zxing-cpp reads `%L`, `+R`, `$A`, `/B` as full-ASCII escapes (a backslash, "r", SOH, a
+    quote); the labels print plain Code 39, so the decoder gives back the characters printed."""
+    pattern = label_pattern(text)
+    assert decode_code39(texture_image(pattern, px_per_mm=10.0)) == text
+    assert symbol_characters("\\17BSF") == "%L17BSF" and symbol_characters("rVQC3") == "+RVQC3"

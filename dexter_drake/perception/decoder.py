@@ -2,6 +2,11 @@
 
 The paper classifies by least MSE among known candidates; a decoder instead reads the text with no
 candidates, and fails rather than guesses. FACTS §7 measured where zxing-cpp reads a 1 mm module.
+
+zxing-cpp always tries Code 39's *full ASCII* reading, in which the pairs `$X`, `%X`, `/X`, `+X`
+stand for one ASCII character (`+R` is "r", `%L` is a backslash); it says so by the symbology
+identifier `]A4` (ISO/IEC 16388's modifier 4). Our labels print plain Code 39, so a full-ASCII
+decode is turned back into the symbol characters it was read from (`symbol_characters`).
 """
 
 from __future__ import annotations
@@ -10,6 +15,46 @@ import numpy as np
 import zxingcpp
 
 from dexter_drake.perception.camera_model import luma
+
+
+def _full_ascii_pairs() -> dict[str, str]:
+    """ASCII character → the Code 39 pair (or single character) that encodes it in full ASCII."""
+    pairs = {chr(0): "%U", chr(127): "%T", " ": " ", "-": "-", ".": ".", "@": "%V", "`": "%W",
+             ":": "/Z"}
+    for i in range(26):
+        letter = chr(ord("A") + i)
+        pairs[chr(1 + i)] = "$" + letter  # SOH … SUB
+        pairs[letter] = letter
+        pairs[chr(ord("a") + i)] = "+" + letter
+    for character, letter in zip("\x1b\x1c\x1d\x1e\x1f", "ABCDE"):
+        pairs[character] = "%" + letter
+    for character, letter in zip(";<=>?", "FGHIJ"):
+        pairs[character] = "%" + letter
+    for character, letter in zip("[\\]^_", "KLMNO"):
+        pairs[character] = "%" + letter
+    for character, letter in zip("{|}~", "PQRS"):
+        pairs[character] = "%" + letter
+    for character, letter in zip("!\"#$%&'()*+,", "ABCDEFGHIJKL"):
+        pairs[character] = "/" + letter
+    pairs["/"] = "/O"
+    for digit in "0123456789":
+        pairs[digit] = digit
+    return pairs
+
+
+FULL_ASCII_PAIRS = _full_ascii_pairs()
+
+
+def symbol_characters(full_ascii_text: str) -> str:
+    """The plain Code 39 characters a full-ASCII decode was read from. Where full ASCII has two
+    spellings of a character the plain one is returned ("-" for `/M`, "0" for `/P`; DEL, which
+    `%T` and `%X`–`%Z` all encode, as `%T`)."""
+    return "".join(FULL_ASCII_PAIRS[character] for character in full_ascii_text)
+
+
+def _is_full_ascii(result) -> bool:
+    identifier = result.symbology_identifier
+    return len(identifier) == 3 and identifier[:2] == "]A" and int(identifier[2], 16) & 4 != 0
 
 
 def decode_code39(
@@ -30,7 +75,8 @@ def decode_code39(
         if gray.size == 0:
             return None
     gray = np.ascontiguousarray(np.clip(np.rint(gray), 0, 255).astype(np.uint8))
-    for result in zxingcpp.read_barcodes(gray, formats=zxingcpp.BarcodeFormat.Code39):
+    for result in zxingcpp.read_barcodes(gray, formats=zxingcpp.BarcodeFormat.Code39,
+                                          text_mode=zxingcpp.TextMode.Plain):
         if result.valid:
-            return result.text
+            return symbol_characters(result.text) if _is_full_ascii(result) else result.text
     return None
