@@ -26,16 +26,10 @@ def _full_ascii_pairs() -> dict[str, str]:
         pairs[chr(1 + i)] = "$" + letter  # SOH … SUB
         pairs[letter] = letter
         pairs[chr(ord("a") + i)] = "+" + letter
-    for character, letter in zip("\x1b\x1c\x1d\x1e\x1f", "ABCDE"):
-        pairs[character] = "%" + letter
-    for character, letter in zip(";<=>?", "FGHIJ"):
-        pairs[character] = "%" + letter
-    for character, letter in zip("[\\]^_", "KLMNO"):
-        pairs[character] = "%" + letter
-    for character, letter in zip("{|}~", "PQRS"):
-        pairs[character] = "%" + letter
-    for character, letter in zip("!\"#$%&'()*+,", "ABCDEFGHIJKL"):
-        pairs[character] = "/" + letter
+    for shift, characters, letters in (("%", "\x1b\x1c\x1d\x1e\x1f;<=>?[\\]^_{|}~", "ABCDEFGHIJKLMNOPQRS"),
+                                       ("/", "!\"#$%&'()*+,", "ABCDEFGHIJKL")):
+        for character, letter in zip(characters, letters, strict=True):
+            pairs[character] = shift + letter
     pairs["/"] = "/O"
     for digit in "0123456789":
         pairs[digit] = digit
