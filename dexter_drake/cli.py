@@ -320,7 +320,7 @@ def cmd_fig10(args) -> None:
 
 def cmd_sweep(args) -> None:
     from dexter_drake.experiments.batch import BatchError
-    from dexter_drake.experiments.sweep import run_sweep
+    from dexter_drake.experiments.sweep import REGIONS, run_sweep
 
     _positive(args, "trials", "jobs")
     seed = _seed(args)
@@ -336,7 +336,7 @@ def cmd_sweep(args) -> None:
         partial.unlink()
     try:
         data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
-                         on_row=save_row if partial is not None else None)
+                         on_row=save_row if partial is not None else None, region=REGIONS[args.region])
     except BatchError as e:
         raise CommandError(str(e)) from None
     written = _write_sweep(data, out) if out is not None else []
@@ -699,6 +699,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seed", type=int, default=0, help="seed of the placements and patterns (default 0)")
     sw.add_argument("--jobs", type=int, default=None, help="worker processes (default 2)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    sw.add_argument("--region", choices=("reachable", "required"), default="reachable",
+                    help="draw placements from the stated workspace (default: the required region "
+                         "less the poses out of the arms' reach) or the whole required region")
     sw.add_argument("--json", action="store_true", help="print the trials and summary as JSON")
     sw.add_argument("--out", metavar="DIR", help="write sweep.json, sweep_map.png, failure_reasons.md")
     sw.set_defaults(func=cmd_sweep)

@@ -6,6 +6,12 @@ localizability of a point, which has no orientation), so under φ_cg and φ_R3 t
 of view of its own label. φ_orient keeps R_WF at its reference R_WT: J = J_ω of F (3 × n),
 e = k·θ·a with θ·a the angle-axis of R_WT·R_WFᵀ. Its reference is the frame's orientation when
 `hold_current` is called (at wrench closure, when the label still faces the robot upright).
+
+`face(normal_F, point_F, toward)` then turns that reference about the world's vertical, every
+tick, so that a face of the held object (outward normal n_F through point p_F, fixed in F) looks
+horizontally at the mean of the `toward` frames' origins (e.g. both cameras): a box grasped
+yawed on the table is turned to show its label square to the eyes, while its tilt stays as
+grasped (the label upright).
 """
 
 from __future__ import annotations
@@ -28,17 +34,41 @@ class OrientationController(Primitive):
         self.frame = frame
         self.gain = gain
         self.R_WT = RotationMatrix()
+        self._facing = None  # (n_F, p_F, frames): `face`
 
     def hold_current(self, plant_context) -> None:
-        """Make the frame's current orientation the reference."""
+        """Make the frame's current orientation the reference (and stop facing)."""
         self.R_WT = self.plant.CalcRelativeTransform(plant_context, self.plant.world_frame(),
                                                      self.frame).rotation()
+        self._facing = None
         self._memo_key = None
+
+    def face(self, normal_F, point_F, toward) -> None:
+        """Turn the held reference about the vertical so that the face (outward unit normal
+        `normal_F` through `point_F`, both in this controller's frame F) looks horizontally at the
+        mean origin of the frames `toward`."""
+        self._facing = (np.asarray(normal_F, dtype=float), np.asarray(point_F, dtype=float),
+                        list(toward))
+        self._memo_key = None
+
+    def reference(self, plant_context) -> RotationMatrix:
+        """R_WT now: the held orientation, turned about the vertical when facing."""
+        if self._facing is None:
+            return self.R_WT
+        normal_F, point_F, toward = self._facing
+        W = self.plant.world_frame()
+        X_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame)
+        target = np.mean([self.plant.CalcRelativeTransform(plant_context, W, f).translation()
+                          for f in toward], axis=0)
+        n_W = self.R_WT @ normal_F  # the face's normal if F had its held orientation
+        to_target = target - X_WF @ point_F
+        turn = np.arctan2(to_target[1], to_target[0]) - np.arctan2(n_W[1], n_W[0])
+        return RotationMatrix.MakeZRotation(float(np.angle(np.exp(1j * turn)))) @ self.R_WT
 
     def compute_task(self, plant_context) -> Task:
         W = self.plant.world_frame()
         J_w = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W))[:3]
         R_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame).rotation()
-        error = orientation_error(self.R_WT, R_WF)
+        error = orientation_error(self.reference(plant_context), R_WF)
         return Task(J_w, self.gain * error, value=float(np.linalg.norm(error)))

@@ -47,6 +47,7 @@ from dexter_drake.controllers.law import CG, R1, parse_law
 from dexter_drake.controllers.manipulability import ManipulabilityController
 from dexter_drake.controllers.wrench_closure import WrenchClosure
 from dexter_drake.dexter_control import DexterControl
+from dexter_drake.experiments.arm_reach import GraspHeight, arm_reach_of, grasp_height
 from dexter_drake.scenario import TABLE_TOP_Z, Scenario
 
 REACH_LAW = str(R1)  # Eq. 9: rom <| kc <| pos <| obs
@@ -104,10 +105,11 @@ def contact_centre_P(station, side: str = "left") -> np.ndarray:
     return p_PC
 
 
-def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None = None
-                 ) -> list[RigidTransform]:
+def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None = None,
+                 raise_m: float = 0.0) -> list[RigidTransform]:
     """X_WT of the left and right palm_surface: `STANDOFF` outside the box's +y and −y faces, with
-    the point p_PC of each palm (`contact_centre_P`; None: the palm's origin) on the face's centre.
+    the point p_PC of each palm (`contact_centre_P`; None: the palm's origin) on the face's centre,
+    or `raise_m` above it (`arm_reach.grasp_height`).
 
     Only the box's yaw is used (it rests on the table). The left palm's z (approach) is −y_B, its
     x is −z_W; the right palm's z is +y_B, its x +z_W — both hands' y then point along +x_B.
@@ -116,7 +118,7 @@ def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None
     R_WB = RotationMatrix.MakeZRotation(yaw)
     x_B, y_B = R_WB.matrix()[:, 0], R_WB.matrix()[:, 1]
     z_W = np.array([0.0, 0.0, 1.0])
-    p_WB = X_WB.translation()
+    p_WB = X_WB.translation() + raise_m * np.array([0.0, 0.0, 1.0])
     offset = (half[1] + STANDOFF) * y_B
     left = RotationMatrix(np.column_stack([-z_W, x_B, -y_B]))
     right = RotationMatrix(np.column_stack([z_W, x_B, y_B]))
@@ -124,6 +126,14 @@ def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None
     # p_WP = p_WFace − R_WP p_PC: the contact centre C, not the palm's origin, meets the face.
     return [RigidTransform(left, p_WB + offset - left @ p_PC),
             RigidTransform(right, p_WB - offset - right @ p_PC)]
+
+
+def grasp_targets(X_WB: RigidTransform, station) -> GraspHeight:
+    """The palms' targets on the box at X_WB at the lowest height on its faces that both arms
+    reach (`arm_reach.grasp_height`)."""
+    half, p_PC = box_half_extents(station), contact_centre_P(station)
+    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h),
+                        arm_reach_of(station.plant, station.indices))
 
 
 def make_primitive(name: str, station, kc_gain: float = KC_GAIN):
@@ -175,6 +185,7 @@ class GraspTrial:
     grasp_wall_s: float = 0.0  # the same, wall clock (the diagram's build excluded)
     grasp_cpu_s: float = 0.0  # the same, this process's CPU time
     cg_cpu_s: float = 0.0
+    grasp_raise_m: float = 0.0  # the palms' height above the faces' centres (`arm_reach`)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -257,7 +268,9 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     pos, wc = cs.primitives["pos"], cs.primitives["wc"]
     half = box_half_extents(station)
     X_WB0 = box_position_source(station, plant_context)
-    targets = palm_targets(X_WB0, half, contact_centre_P(station))
+    height = grasp_targets(X_WB0, station)
+    targets = height.targets
+    trial.grasp_raise_m = height.raise_m
     pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
     simulator = Simulator(cs.diagram, context)
     rest_z = TABLE_TOP_Z + half[2]
@@ -269,7 +282,9 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
         trial.wall_s = time.perf_counter() - wall0
         return trial
 
-    # 3. The reach.
+    # 3. The reach (none where a wrist target lies beyond the arm).
+    if not height.reachable:
+        return finish(height.failure())
     cs.select(context, "reach")
 
     if not advance_until(simulator, lambda: palm_error(pos, plant_context, targets) < REACH_TOLERANCE,

@@ -59,12 +59,10 @@ from dexter_drake.experiments.grasp import (
     REACH_TOLERANCE,
     advance_until,
     advance_until_closed,
-    box_half_extents,
     closure_failure,
-    contact_centre_P,
+    grasp_targets,
     hold_failure,
     palm_error,
-    palm_targets,
     reach_failure,
 )
 from dexter_drake.experiments.grasp import make_primitive as grasp_primitive
@@ -397,12 +395,14 @@ class Inspection:
             return finish()
 
         # The reach to the stereo estimate of the box's pose (centre and yaw; never the plant's).
-        half = box_half_extents(station)
-        targets = palm_targets(self.X_WB_estimate, half, contact_centre_P(station))
+        height = grasp_targets(self.X_WB_estimate, station)
+        targets = height.targets
+        report.grasp.update(attempted=True, held=False, raise_m=height.raise_m)
+        if not height.reachable:
+            return finish(height.failure())
         pos = cs.primitives["pos"]
         pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
         self.on_progress("reaching (R1)")
-        report.grasp.update(attempted=True, held=False)
         self._phase("reach")
         if not self._advance_until(lambda: palm_error(pos, plant_context, targets) < REACH_TOLERANCE,
                                    REACH_TIMEOUT):
@@ -433,6 +433,10 @@ class Inspection:
                  for b in cs.plant.GetBodyIndices(h)]
         cs.primitives["obs"].hold(station.box, palm, hands, X_FB=self.X_PB_estimate, size=BOX_SIZE)
         cs.primitives["orient"].hold_current(plant_context)
+        # ... and turns it about the vertical until the label looks at the eyes (a box grasped
+        # yawed shows its label square to the cameras, its tilt kept as grasped).
+        cs.primitives["orient"].face(self.X_PB_estimate.rotation() @ X_BQ.rotation().col(2), p_PF,
+                                     DexterControl(cs.plant).cameras())
         # Scoring only: the box's true pose in the palm, for the slip.
         X_PB = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
         X_PB0 = X_PB

@@ -4,7 +4,8 @@ benchmark (success rates, failure reasons, a success map).
 Trial i of a sweep with seed S is the inspection (`experiments.inspection`: localize → reach →
 grasp → φ_cg → φ_R3 → read, every stage run, ``stop_when_reliable=False``) with seed
 s_i = 1000·S + i — the box at `workspace.seeded_pose(s_i)` (the pose ``inspect --seed s_i``
-draws) — and a pattern drawn from one generator seeded with S: half the trials one of Fig. 9's
+draws; with ``region=REQUIRED`` the draw from the issue's whole box of ranges, reachable or not)
+— and a pattern drawn from one generator seeded with S: half the trials one of Fig. 9's
 nine patterns (classified among its class), half a random Code 39 text of 1–8 characters
 classified among itself and two random distractor texts (the label's module fits the longest,
 `barcodes.label_pattern`). The same seed gives the same report.
@@ -25,7 +26,7 @@ from collections import Counter
 
 import numpy as np
 
-from dexter_drake.experiments.workspace import WORKSPACE, seeded_pose
+from dexter_drake.experiments.workspace import REQUIRED, WORKSPACE, Workspace, seeded_pose
 from dexter_drake.perception.barcodes import pattern_names
 
 SWEEP_KEYS = ("seed", "x", "y", "yaw", "pattern", "candidates", "localization_error_m", "yaw_error_rad",
@@ -44,7 +45,10 @@ def random_text(rng: np.random.Generator) -> str:
             return text
 
 
-def sweep_plan(trials: int, seed: int) -> list[dict]:
+REGIONS = {"reachable": WORKSPACE, "required": REQUIRED}
+
+
+def sweep_plan(trials: int, seed: int, region: Workspace = WORKSPACE) -> list[dict]:
     """The trials' seeds, poses and patterns (plain data), drawn as the module docstring says."""
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
@@ -54,7 +58,7 @@ def sweep_plan(trials: int, seed: int) -> list[dict]:
     plan = []
     for i in range(trials):
         seed_i = 1000 * seed + i
-        x, y, yaw = seeded_pose(seed_i)
+        x, y, yaw = seeded_pose(seed_i, region)
         if rng.random() < 0.5:
             pattern, candidates = str(rng.choice(pattern_names())), None
         else:
@@ -92,12 +96,16 @@ def trial_verdict(plan: dict, report: dict, wall_s: float) -> dict:
 def _trial_job(plan: dict) -> dict:
     from dexter_drake.experiments.inspect_run import candidate_pool
     from dexter_drake.experiments.inspection import Inspection
+    from dexter_drake.scenario import Scenario
 
     start = time.perf_counter()
     try:
         pool = candidate_pool(plan["pattern"], plan["candidates"])
+        base = Scenario()
+        base.box_position = [plan["x"], plan["y"], base.box_position[2]]
+        base.box_yaw = plan["yaw"]
         inspection = Inspection(plan["pattern"], pool, plan["seed"], stop_when_reliable=False,
-                                workspace=True)
+                                scenario=base, fixed=frozenset({"box_position", "box_yaw"}))
         report = inspection.run().to_dict()
     except Exception as e:  # a crashed trial is a failed trial with its reason, never a traceback
         return {**{k: plan[k] for k in ("seed", "x", "y", "yaw", "pattern", "candidates")},
@@ -114,7 +122,7 @@ def reason_kind(reason: str) -> str:
     return re.sub(r"-?\d+(\.\d+)?", "#", reason) if reason else ""
 
 
-def summarize(rows: list[dict]) -> dict:
+def summarize(rows: list[dict], region: Workspace = WORKSPACE) -> dict:
     """Rates, medians and the failure-reason table of a sweep's rows."""
     n = len(rows)
 
@@ -134,21 +142,21 @@ def summarize(rows: list[dict]) -> dict:
         "max_slip_m": {"median": float(np.median(slip)), "max": float(max(slip))} if slip else None,
         "stage_reached": dict(Counter(r["stage_reached"] for r in rows)),
         "failure_reasons": [{"reason": k, "trials": v} for k, v in reasons.most_common()],
-        "workspace": WORKSPACE.to_dict(),
+        "workspace": region.to_dict(),
     }
 
 
 def run_sweep(trials: int, seed: int, jobs: int = 2, scheduler: str | None = None,
-              progress: bool | str = True, on_row=None) -> dict:
+              progress: bool | str = True, on_row=None, region: Workspace = WORKSPACE) -> dict:
     """{"trials": rows in seed order, "summary": `summarize`} on a process pool of `jobs` workers
     or the dask cluster at `scheduler` (`experiments.batch`); `on_row(row)` as each one finishes."""
     from dexter_drake.experiments.batch import make_executor, run_batch
 
-    plan = sweep_plan(trials, seed)
+    plan = sweep_plan(trials, seed, region)
     each = (lambda i, row: on_row(row)) if on_row else None
     if jobs <= 1 and scheduler is None:
         rows = run_batch(_trial_job, plan, None, label="sweep", progress=progress, on_result=each)
     else:
         with make_executor(jobs, scheduler, tasks_per_worker=1) as executor:
             rows = run_batch(_trial_job, plan, executor, label="sweep", progress=progress, on_result=each)
-    return {"seed": seed, "trials": rows, "summary": summarize(rows)}
+    return {"seed": seed, "trials": rows, "summary": summarize(rows, region)}

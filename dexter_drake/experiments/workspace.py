@@ -1,18 +1,22 @@
 """Where Dexter can grasp and lift the box: the stated workspace, and the seeded draw from it.
 
 `WORKSPACE` is the region of box poses (centre x, y on the table, yaw about the vertical) that
-the seeded placements of `inspect --seed` and `sweep` draw from (`fig5` draws from the part of it
-that both arms reach at every yaw, `grasp.fig5_poses`). Its bounds are the
-issue's required region, x ∈ [0.58, 0.72] m, y ∈ [−0.10, 0.10] m, yaw ∈ [−0.35, 0.35] rad, and
-`measure_workspace` checks them: a grid of grasp trials (reach R1, φ_wc, φ_cg; the true pose,
-isolating control from perception — the sweep measures the whole task with the stereo estimate)
-over a margin beyond them, each trial's verdict as in `grasp.run_grasp_trial` (held: lifted,
-both hands pressing, slip < 5 mm). The README shows the measured map
+the seeded placements of `inspect --seed` and `sweep` draw from (`fig5` draws from a narrower part
+of it, `grasp.fig5_poses`): the required region x ∈ [0.58, 0.72] m, y ∈ [−0.10, 0.10] m,
+yaw ∈ [−0.35, 0.35] rad (`REQUIRED`) less the poses that no grasp height brings within both
+arms' reach (`arm_reach`: a wrist target beyond the WAM's 0.855 m shoulder-to-wrist reach, the
+far, strongly yawed corner). Draws are rejection-sampled, so a seed whose first draw is within
+reach keeps its pose. `measure_workspace` checks the region: a grid of grasp trials (reach R1,
+φ_wc, φ_cg; the true pose, isolating control from perception — the sweep measures the whole
+task with the stereo estimate) over a margin beyond them, each trial's verdict as in
+`grasp.run_grasp_trial` (held: lifted, both hands pressing, slip < 5 mm). The README shows the
+measured map
 (`scripts/measure_workspace.py`).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -20,27 +24,61 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Workspace:
-    """Box poses on the table: centre x, y (m) and yaw (rad) in these closed ranges."""
+    """Box poses on the table: centre x, y (m) and yaw (rad) in these closed ranges and, with
+    `within_reach`, only those at which both arms reach the box (`grasp_height_at`)."""
 
     x: tuple[float, float] = (0.58, 0.72)
     y: tuple[float, float] = (-0.10, 0.10)
     yaw: tuple[float, float] = (-0.35, 0.35)
+    within_reach: bool = True
 
     def draw(self, rng: np.random.Generator) -> tuple[float, float, float]:
-        """One pose (x, y, yaw), uniform in the box of ranges."""
+        """One pose (x, y, yaw), uniform in the region (the box of ranges, rejection-sampled
+        within reach)."""
         lo, hi = zip(self.x, self.y, self.yaw, strict=True)
-        x, y, yaw = rng.uniform(lo, hi)
-        return float(x), float(y), float(yaw)
+        while True:
+            x, y, yaw = (float(v) for v in rng.uniform(lo, hi))
+            if not self.within_reach or grasp_height_at(x, y, yaw).reachable:
+                return x, y, yaw
 
     def contains(self, x: float, y: float, yaw: float) -> bool:
-        return all(lo - 1e-12 <= v <= hi + 1e-12 for v, (lo, hi) in
-                   zip((x, y, yaw), (self.x, self.y, self.yaw), strict=True))
+        in_ranges = all(lo - 1e-12 <= v <= hi + 1e-12 for v, (lo, hi) in
+                        zip((x, y, yaw), (self.x, self.y, self.yaw), strict=True))
+        return in_ranges and (not self.within_reach or grasp_height_at(x, y, yaw).reachable)
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
 WORKSPACE = Workspace()
+REQUIRED = Workspace(within_reach=False)  # the issue's required box of ranges, reachable or not
+
+
+@functools.cache
+def _dexter_grasp_geometry():
+    """Dexter's arm reach, the box's half size, the palms' contact centre and the box's resting
+    height, from the default station's models (built once per process)."""
+    from dexter_drake.experiments.arm_reach import arm_reach_of
+    from dexter_drake.experiments.grasp import box_half_extents, contact_centre_P
+    from dexter_drake.scenario import Scenario
+    from dexter_drake.station import build_station
+
+    scenario = Scenario()
+    station = build_station(scenario)
+    return (arm_reach_of(station.plant, station.indices), box_half_extents(station),
+            contact_centre_P(station), float(scenario.box_position[2]))
+
+
+def grasp_height_at(x: float, y: float, yaw: float):
+    """`arm_reach.GraspHeight` of the box resting at (x, y) turned by yaw."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from dexter_drake.experiments.arm_reach import grasp_height
+    from dexter_drake.experiments.grasp import palm_targets
+
+    reach, half, p_PC, z = _dexter_grasp_geometry()
+    X_WB = RigidTransform(RotationMatrix.MakeZRotation(yaw), [x, y, z])
+    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h), reach)
 
 
 def seeded_pose(seed: int, workspace: Workspace = WORKSPACE) -> tuple[float, float, float]:
