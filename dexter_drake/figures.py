@@ -218,6 +218,10 @@ def success_map_figure(points: list[dict], workspace: dict, title: str, key: str
             axis.plot([p["y"], p["y"] + 0.015 * np.sin(p["yaw"])],
                       [p["x"], p["x"] + 0.015 * np.cos(p["yaw"])], color=colour, lw=1.5)
         axis.plot([y0, y1, y1, y0, y0], [x0, x0, x1, x1, x0], "k--", lw=1, label="stated workspace")
+        panel_yaws = sorted({round(p["yaw"], 6) for p in group})
+        for yaw in panel_yaws if len(panel_yaws) == 1 else (workspace["yaw"][0], workspace["yaw"][1]):
+            _draw_out_of_reach(axis, yaw, (x0 - 0.05, x1 + 0.05), (y0 - 0.05, y1 + 0.05),
+                               filled=len(panel_yaws) == 1)
         axis.set_xlabel("y (m, robot's left +)")
         axis.set_ylabel("x (m, away from the robot)")
         axis.invert_xaxis()
@@ -229,6 +233,27 @@ def success_map_figure(points: list[dict], workspace: dict, title: str, key: str
     figure.suptitle(f"{title}: {held}/{len(points)} {key}")
     figure.tight_layout()
     return figure
+
+
+def _draw_out_of_reach(axis, yaw: float, xs: tuple[float, float], ys: tuple[float, float],
+                       filled: bool) -> None:
+    """Where no grasp height brings both wrists within reach at this yaw (`arm_reach`), shaded
+    (or its boundary only, labelled with the yaw)."""
+    from dexter_drake.experiments.workspace import grasp_height_at
+
+    x, y = np.meshgrid(np.linspace(*xs, 36), np.linspace(*ys, 36), indexing="ij")
+    out = np.array([[0.0 if grasp_height_at(float(a), float(b), yaw).reachable else 1.0
+                     for a, b in zip(row_x, row_y, strict=True)] for row_x, row_y in zip(x, y, strict=True)])
+    if not out.any():
+        return
+    if filled:
+        axis.contourf(y, x, out, levels=[0.5, 1.5], colors=["0.6"], alpha=0.35)
+        axis.contour(y, x, out, levels=[0.5], colors=["0.4"], linewidths=1)
+        axis.text(ys[0] + 0.005, xs[1] - 0.01, "out of reach", fontsize=8, color="0.3", ha="left", va="top")
+    else:
+        axis.contour(y, x, out, levels=[0.5], colors=["0.4"], linewidths=1, linestyles=":")
+        axis.plot([], [], ":", color="0.4", lw=1, label=f"beyond: out of reach at yaw {yaw:+.2f}")
+        axis.legend(loc="lower left", fontsize=7)
 
 
 def workspace_figure(data: dict):

@@ -26,12 +26,14 @@ def make_primitive(name, station):
         return dexter.pos([PointTarget(dexter.flange("left"))])
     if name == "vc":
         return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0, 0, 0])
+    if name == "orient":
+        return dexter.orient(dexter.hand_frame("left", "palm_surface"))
     raise KeyError(name)
 
 
 @pytest.fixture(scope="module")
 def controlled():
-    laws = {n: parse_law(n) for n in ("kc", "rom", "pos", "vc")}
+    laws = {n: parse_law(n) for n in ("kc", "rom", "pos", "vc", "orient")}
     laws["kc_pos"] = parse_law("kc <| pos")
     return build_controlled_station(laws, make_primitive, references={"pos.reference": [TARGET]})
 
@@ -87,3 +89,30 @@ def test_vc_alone_raises_the_localizability_of_a_hand_held_point(controlled):
     _, mol = controlled.log(context, "vc")
     assert mol[-1] > 1.5 * mol[0]
     assert np.all(np.diff(mol) > -1e-9)
+
+
+def test_orient_facing_turns_a_face_about_the_vertical_toward_the_cameras(controlled):
+    """φ_orient's `face`: a direction fixed in the palm (a held label's normal) ends looking
+    horizontally at the cameras' midpoint, its tilt from the horizontal kept."""
+    context = controlled.create_context()
+    plant = controlled.plant
+    plant_context = controlled.plant_context(context)
+    orient = controlled.primitives["orient"]
+    W = plant.world_frame()
+    R_WF = plant.CalcRelativeTransform(plant_context, W, orient.frame).rotation()
+    n_W0 = np.array([-0.9, -0.4, 0.15]) / np.linalg.norm([-0.9, -0.4, 0.15])  # away from the eyes
+    p_F = np.array([0.0, 0.0, 0.1])
+    cameras = DexterControl(plant).cameras()
+    orient.hold_current(plant_context)
+    orient.face(R_WF.inverse() @ n_W0, p_F, cameras)
+    controlled.select(context, "orient")
+    Simulator(controlled.diagram, context).AdvanceTo(3.0)
+    X_WF = plant.CalcRelativeTransform(plant_context, W, orient.frame)
+    n_W = X_WF.rotation() @ (R_WF.inverse() @ n_W0)
+    eyes = np.mean([plant.CalcRelativeTransform(plant_context, W, c).translation() for c in cameras], axis=0)
+    to_eyes = eyes - X_WF @ p_F
+    turn = np.arctan2(to_eyes[1], to_eyes[0]) - np.arctan2(n_W[1], n_W[0])
+    assert abs(np.angle(np.exp(1j * turn))) < np.radians(1.0)
+    assert n_W[2] == pytest.approx(n_W0[2], abs=0.01)  # the tilt as held
+    start = np.arctan2(to_eyes[1], to_eyes[0]) - np.arctan2(n_W0[1], n_W0[0])
+    assert abs(np.angle(np.exp(1j * start))) > np.radians(15)  # it had to turn
