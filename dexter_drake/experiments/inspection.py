@@ -25,14 +25,16 @@ prior use it. When the grasp closes the robot records that estimate in the left 
 X_PB = X_WP⁻¹·X_WB_estimate, and from then on believes the box is at X_WP(q)·X_PB — carried by the
 arms' forward kinematics, so a slip is unknown to it except through what the cameras see. φ_vc and
 φ_track condition and centre the believed label centre, φ_obs keeps the believed box off the robot
-and the table (`CollisionAvoidance.hold(..., X_FB=X_PB)`), φ_orient holds the palm's (hence the
-believed box's) orientation, and φ_R3 stops on the believed distance. Each stage reports the true
-and the believed label position.
+and the table (`CollisionAvoidance.hold(..., X_FB=X_PB)`), φ_orient turns the palm (hence the
+believed box) about the vertical until the believed label faces the cameras, and φ_R3 stops on
+the believed distance. Each stage reports the true and the believed label position.
 
 Two additions to the paper's laws, both ours: throughout, φ_track (head joints only,
 controllers/gaze.py) keeps the label in view — the paper's head follows the object without
 saying how; and while the box is held, φ_orient (controllers/orientation.py), just below φ_obs,
-keeps the box turned as it was grasped so that its label keeps facing the cameras — φ_vc
+keeps the box's tilt as it was grasped and turns it about the vertical until its label looks at
+the cameras (a box grasped yawed on the table otherwise shows its label obliquely: at yaw
+0.2–0.3 rad zxing-cpp could not decode it at the acute stage, 2.8 px per period) — φ_vc
 conditions a point, which has no orientation.
 """
 
@@ -422,7 +424,7 @@ class Inspection:
 
         # From now on the robot believes the box moves with the left palm P, where the stereo
         # estimate was when the grasp closed: φ_vc's and φ_track's feature, φ_obs's held box.
-        # (φ_orient holds the palm's orientation, so the believed box's too.)
+        # (φ_orient holds the palm's tilt, so the believed box's too, and turns it to face the eyes.)
         palm = self.palm
         X_WP = cs.plant.CalcRelativeTransform(plant_context, cs.plant.world_frame(), palm)
         self.X_PB_estimate = X_WP.inverse() @ self.X_WB_estimate
