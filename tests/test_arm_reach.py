@@ -35,7 +35,8 @@ def test_a_far_yawed_box_is_grasped_higher_on_its_face_or_refused_with_numbers()
     out = grasp_height_at(0.712, 0.002, 0.333)
     assert not out.reachable and out.raise_m == pytest.approx(RAISE_MAX)
     reason = out.failure()
-    assert reason.startswith("out of reach: the right wrist would be 0.8") and "reaches 0.855 m" in reason
+    assert reason.startswith("out of reach: the right wrist would be 0.8") and "at most 0.852 m" in reason
+    assert "the WAM reaches 0.855 m" in reason
     assert REQUIRED.contains(0.712, 0.002, 0.333) and not WORKSPACE.contains(0.712, 0.002, 0.333)
     assert WORKSPACE.contains(0.669, -0.046, -0.321)
 

@@ -100,7 +100,8 @@ class GraspHeight:
             return ""
         side, distance = max(self.wrist_distances.items(), key=lambda item: item[1])
         return (f"out of reach: the {side} wrist would be {distance:.3f} m from its shoulder with the "
-                f"palm {1e3 * self.raise_m:.0f} mm up the face (the WAM reaches {self.radius:.3f} m)")
+                f"palm {1e3 * self.raise_m:.0f} mm up the face (at most {self.radius - REACH_MARGIN:.3f} m: "
+                f"the WAM reaches {self.radius:.3f} m, less a {1e3 * REACH_MARGIN:.0f} mm margin)")
 
 
 def grasp_height(targets_at, reach: ArmReach) -> GraspHeight:
