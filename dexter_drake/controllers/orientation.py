@@ -29,10 +29,11 @@ class OrientationController(Primitive):
     """φ_orient on `frame` (e.g. the left palm, which carries the grasped box)."""
 
     def __init__(self, plant: MultibodyPlant, joints, frame, gain: float = 2.0,
-                 name: str = "orient"):
+                 max_rate: float = float("inf"), name: str = "orient"):
         super().__init__(plant, joints, name)
         self.frame = frame
         self.gain = gain
+        self.max_rate = max_rate  # rad/s: the commanded turn's rate at most
         self.R_WT = RotationMatrix()
         self._facing = None  # (n_F, p_F, frames): `face`
 
@@ -71,4 +72,7 @@ class OrientationController(Primitive):
             plant_context, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W))[:3]
         R_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame).rotation()
         error = orientation_error(self.reference(plant_context), R_WF)
-        return Task(J_w, self.gain * error, value=float(np.linalg.norm(error)))
+        angle = float(np.linalg.norm(error))
+        if self.gain * angle <= self.max_rate:
+            return Task(J_w, self.gain * error, value=angle)
+        return Task(J_w, (self.max_rate / angle) * error, value=angle)

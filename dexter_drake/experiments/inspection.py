@@ -96,6 +96,7 @@ STAGES = ("table", "manipulable", "acute")
 # read, or the acute stage's read).
 RUN_STAGES = ("localize", "reach", "grasp", "cg", "acute", "read")
 CG_DURATION = 5.0  # s of φ_cg before the "manipulable" read
+FACING_RATE = 0.1  # rad/s: φ_orient turns the held box toward the cameras no faster (a faster turn slipped)
 ACUTE_TIMEOUT = 8.0  # s of φ_R3 ◁ φ_wc at most before the "acute" read
 # The field of view ends the ascent: MoL of a point grows without bound as it nears a camera, but
 # the label must stay whole in the image. φ_R3 stops once the box's 0.20 m face would span half
@@ -211,7 +212,7 @@ def make_primitive(name: str, station):
     if name == "track":
         return dexter.track(world, np.zeros(3), cameras=("left_camera",))
     if name == "orient":
-        return dexter.orient(dexter.hand_frame("left", "palm_surface"))
+        return dexter.orient(dexter.hand_frame("left", "palm_surface"), max_rate=FACING_RATE)
     return grasp_primitive(name, station)
 
 
