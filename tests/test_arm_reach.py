@@ -69,3 +69,9 @@ def test_the_raised_footprint_stays_on_the_face(station):
             corners = [X_WP @ X_PG @ (half * (2 * np.array(index) - 1)) for index in np.ndindex(2, 2, 2)]
             assert max(c[2] for c in corners) <= top - 0.010, (side, body_name)
     assert height.targets[0].translation()[2] == pytest.approx(height.targets[1].translation()[2])
+
+
+def test_fig5_poses_need_no_raise_so_fig5_is_the_paper_grasp():
+    from dexter_drake.experiments.grasp import fig5_poses
+
+    assert all(grasp_height_at(x, y, yaw).raise_m == 0.0 for _, x, y, yaw in fig5_poses(30, 0))
