@@ -394,7 +394,14 @@ def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | N
     corners = bar_quadrilateral(crop, best)
     if corners is None or not _plausible(corners, best):
         return None
+    if region is not None and not _inside(corners, crop.shape):
+        return None  # an edge walked out of the region searched: not the symbol found in it
     return corners + [u0, v0], len(best), max(b.width for b in best)
+
+
+def _inside(corners: np.ndarray, shape: tuple[int, int]) -> bool:
+    """Every corner within the image of `shape` (rows, columns)."""
+    return bool(np.all(corners >= -1.0) and np.all(corners <= np.array(shape[::-1]) + 1.0))
 
 
 def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
