@@ -30,6 +30,9 @@ SIDES = ("left", "right")
 RAISE_MAX = 0.05  # m: the footprint's top edge (35 mm above its centroid) stays 15 mm below the face's
 RAISE_STEP = 0.001  # m
 REACH_MARGIN = 0.003  # m short of the straight-elbow reach: the reach converges slowly at the singularity
+# m more for a pose to count as inside the stated workspace: the reach aims at the stereo estimate,
+# off by up to 2.8 mm over the 2026-12-15 sweep, so a pose at the limit may be out of reach as seen
+ESTIMATE_MARGIN = 0.003
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,7 @@ class GraspHeight:
     wrist_distances: dict[str, float]
     reachable: bool
     radius: float  # m, `ArmReach.radius`
+    margin: float  # m short of it that counted as reachable
 
     def failure(self) -> str:
         """The `reason` when out of reach ("" when reachable)."""
@@ -100,17 +104,17 @@ class GraspHeight:
             return ""
         side, distance = max(self.wrist_distances.items(), key=lambda item: item[1])
         return (f"out of reach: the {side} wrist would be {distance:.3f} m from its shoulder with the "
-                f"palm {1e3 * self.raise_m:.0f} mm up the face (at most {self.radius - REACH_MARGIN:.3f} m: "
-                f"the WAM reaches {self.radius:.3f} m, less a {1e3 * REACH_MARGIN:.0f} mm margin)")
+                f"palm {1e3 * self.raise_m:.0f} mm up the face (at most {self.radius - self.margin:.3f} m: "
+                f"the WAM reaches {self.radius:.3f} m, less a {1e3 * self.margin:.0f} mm margin)")
 
 
-def grasp_height(targets_at, reach: ArmReach) -> GraspHeight:
+def grasp_height(targets_at, reach: ArmReach, margin: float = REACH_MARGIN) -> GraspHeight:
     """The lowest raise h ∈ [0, RAISE_MAX] (RAISE_STEP apart) at which both wrists lie within
-    ``reach.radius − REACH_MARGIN``; `targets_at(h)` gives the palms' targets at h."""
-    limit = reach.radius - REACH_MARGIN
+    ``reach.radius − margin``; `targets_at(h)` gives the palms' targets at h."""
+    limit = reach.radius - margin
     for h in np.arange(0.0, RAISE_MAX + 0.5 * RAISE_STEP, RAISE_STEP):
         targets = targets_at(float(h))
         distances = reach.wrist_distances(targets)
         if max(distances.values()) <= limit:
-            return GraspHeight(targets, float(h), distances, True, reach.radius)
-    return GraspHeight(targets, float(h), distances, False, reach.radius)
+            return GraspHeight(targets, float(h), distances, True, reach.radius, margin)
+    return GraspHeight(targets, float(h), distances, False, reach.radius, margin)

@@ -21,11 +21,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from dexter_drake.experiments.arm_reach import ESTIMATE_MARGIN, REACH_MARGIN
+
 
 @dataclass(frozen=True)
 class Workspace:
     """Box poses on the table: centre x, y (m) and yaw (rad) in these closed ranges and, with
-    `within_reach`, only those at which both arms reach the box (`grasp_height_at`)."""
+    `within_reach`, only those at which both arms reach the box with `ESTIMATE_MARGIN` to spare
+    for the stereo estimate's error (`grasp_height_at`)."""
 
     x: tuple[float, float] = (0.58, 0.72)
     y: tuple[float, float] = (-0.10, 0.10)
@@ -38,13 +41,14 @@ class Workspace:
         lo, hi = zip(self.x, self.y, self.yaw, strict=True)
         while True:
             x, y, yaw = (float(v) for v in rng.uniform(lo, hi))
-            if not self.within_reach or grasp_height_at(x, y, yaw).reachable:
+            if not self.within_reach or grasp_height_at(x, y, yaw, ESTIMATE_MARGIN).reachable:
                 return x, y, yaw
 
     def contains(self, x: float, y: float, yaw: float) -> bool:
         in_ranges = all(lo - 1e-12 <= v <= hi + 1e-12 for v, (lo, hi) in
                         zip((x, y, yaw), (self.x, self.y, self.yaw), strict=True))
-        return in_ranges and (not self.within_reach or grasp_height_at(x, y, yaw).reachable)
+        return in_ranges and (not self.within_reach or
+                              grasp_height_at(x, y, yaw, ESTIMATE_MARGIN).reachable)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -69,8 +73,9 @@ def _dexter_grasp_geometry():
             contact_centre_P(station), float(scenario.box_position[2]))
 
 
-def grasp_height_at(x: float, y: float, yaw: float):
-    """`arm_reach.GraspHeight` of the box resting at (x, y) turned by yaw."""
+def grasp_height_at(x: float, y: float, yaw: float, extra_margin: float = 0.0):
+    """`arm_reach.GraspHeight` of the box resting at (x, y) turned by yaw (`extra_margin` m more
+    than the reach's own `REACH_MARGIN` to spare)."""
     from pydrake.math import RigidTransform, RotationMatrix
 
     from dexter_drake.experiments.arm_reach import grasp_height
@@ -78,7 +83,7 @@ def grasp_height_at(x: float, y: float, yaw: float):
 
     reach, half, p_PC, z = _dexter_grasp_geometry()
     X_WB = RigidTransform(RotationMatrix.MakeZRotation(yaw), [x, y, z])
-    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h), reach)
+    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h), reach, REACH_MARGIN + extra_margin)
 
 
 def seeded_pose(seed: int, workspace: Workspace = WORKSPACE) -> tuple[float, float, float]:
