@@ -627,8 +627,16 @@ def cmd_read(args) -> int:
     return 0 if reading.found else EXIT_NOT_FOUND
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """A usage error is one line on stderr (no usage block) and exit code 2."""
+
+    def error(self, message: str):
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="dexter-drake",
         description="Hart & Grupen's conditioning-based control of Dexter, simulated in Drake.",
     )
@@ -735,7 +743,10 @@ def main(argv: list[str] | None = None) -> int:
     if argv is None and hasattr(signal, "SIGPIPE"):  # `dexter-drake table1 | head` ends quietly
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error (2), already printed
+        return int(e.code or 0)
     if args.command == "sweep":
         args.jobs_given, args.jobs = args.jobs is not None, 2 if args.jobs is None else args.jobs
     try:

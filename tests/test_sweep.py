@@ -27,6 +27,17 @@ def test_the_plan_is_seeded_in_the_workspace_with_any_text():
         assert label.module_mm >= 1.0 and p["pattern"] == p["candidates"][0]
 
 
+def test_the_required_region_keeps_the_poses_out_of_reach():
+    from dexter_drake.experiments.workspace import REQUIRED, grasp_height_at
+
+    reachable, required = sweep_plan(50, 0), sweep_plan(50, 0, REQUIRED)
+    assert [p["pattern"] for p in reachable] == [p["pattern"] for p in required]
+    moved = [a["seed"] for a, b in zip(reachable, required, strict=True) if a["x"] != b["x"]]
+    assert moved and len(moved) < 10  # only the seeds whose first draw is out of reach
+    assert all(not WORKSPACE.contains(p["x"], p["y"], p["yaw"]) for p in required if p["seed"] in moved)
+    assert any(not grasp_height_at(p["x"], p["y"], p["yaw"]).reachable for p in required)
+
+
 def test_a_row_from_a_real_inspection_and_the_summary():
     from dexter_drake.experiments.inspection import recorded_inspection
 
@@ -51,6 +62,7 @@ def test_a_row_from_a_real_inspection_and_the_summary():
     (["--trials", "2", "--seed", "-1"], "--seed must be a non-negative integer"),
     (["--trials", "2", "--jobs", "2", "--scheduler", "tcp://127.0.0.1:1"], "not both"),
     (["--trials", "2", "--scheduler", "tcp://127.0.0.1:1"], "cannot reach the dask scheduler"),
+    (["--trials", "2", "--region", "everywhere"], "--region"),
 ])
 def test_sweep_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
     out = tmp_path / "out"
