@@ -9,7 +9,9 @@ The sequence of one trial, as plain data out:
 3. the reach (R1, Eq. 9) brings both ``palm_surface`` frames to `STANDOFF` outside the box's ±y
    faces (in the box's frame, so a yawed box is met square), palms facing the box, each hand's x
    axis down/up so the curled fingers stay clear of the table, and the hand's contact bars
-   centred on the face (`palm_targets`, below);
+   centred on the face (`palm_targets`, below) — or up to 50 mm above its centre where a wrist
+   would otherwise lie beyond the arm's reach; a box no height brings within reach is not
+   reached for (`arm_reach`, `grasp_targets`);
 4. φ_wc alone until wrench closure (`WrenchClosure.closed` for `CLOSED_HOLD_S`);
 5. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) for `cg_duration` s, logging κ_m of each arm and their mean.
 
