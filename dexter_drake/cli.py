@@ -320,7 +320,7 @@ def cmd_fig10(args) -> None:
 
 def cmd_sweep(args) -> None:
     from dexter_drake.experiments.batch import BatchError
-    from dexter_drake.experiments.sweep import run_sweep
+    from dexter_drake.experiments.sweep import REGIONS, run_sweep
 
     _positive(args, "trials", "jobs")
     seed = _seed(args)
@@ -336,7 +336,7 @@ def cmd_sweep(args) -> None:
         partial.unlink()
     try:
         data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
-                         on_row=save_row if partial is not None else None)
+                         on_row=save_row if partial is not None else None, region=REGIONS[args.region])
     except BatchError as e:
         raise CommandError(str(e)) from None
     written = _write_sweep(data, out) if out is not None else []
@@ -627,8 +627,16 @@ def cmd_read(args) -> int:
     return 0 if reading.found else EXIT_NOT_FOUND
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """A usage error is one line on stderr (no usage block) and exit code 2."""
+
+    def error(self, message: str):
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="dexter-drake",
         description="Hart & Grupen's conditioning-based control of Dexter, simulated in Drake.",
     )
@@ -699,6 +707,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seed", type=int, default=0, help="seed of the placements and patterns (default 0)")
     sw.add_argument("--jobs", type=int, default=None, help="worker processes (default 2)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    sw.add_argument("--region", choices=("reachable", "required"), default="reachable",
+                    help="draw placements from the stated workspace (default: the required region "
+                         "less the poses out of the arms' reach) or the whole required region")
     sw.add_argument("--json", action="store_true", help="print the trials and summary as JSON")
     sw.add_argument("--out", metavar="DIR", help="write sweep.json, sweep_map.png, failure_reasons.md")
     sw.set_defaults(func=cmd_sweep)
@@ -732,7 +743,10 @@ def main(argv: list[str] | None = None) -> int:
     if argv is None and hasattr(signal, "SIGPIPE"):  # `dexter-drake table1 | head` ends quietly
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error (2), already printed
+        return int(e.code or 0)
     if args.command == "sweep":
         args.jobs_given, args.jobs = args.jobs is not None, 2 if args.jobs is None else args.jobs
     try:
