@@ -108,6 +108,12 @@ def test_report_has_the_fusion_block_of_eyes_and_hands(run):
     assert abs(size["estimate_m"] - size["true_m"]) < 0.02 and size["sigma_m"] > 0
     # Every sample carries the plant's M only as "true", for scoring.
     assert all("true" in s for s in fusion["samples"])
+    # The eyes' calibrated mean corner error (≈ −0.15 px in u and v, estimation.calibration) is
+    # subtracted: what is left at the held fixes is centred on zero, not on that shift.
+    assert fusion["model"]["detector_calibration"]["poses_used"] >= 10
+    errors = [e for s in fusion["samples"] if "pixel_error_px" in s and s["phase"] != "table"
+              for e in s["pixel_error_px"]["left_camera"] + s["pixel_error_px"]["right_camera"]]
+    assert len(errors) >= 40 and abs(sum(errors) / len(errors)) < 0.05
 
 
 def test_fused_error_is_no_worse_than_the_better_sensor_at_every_stage(run):
