@@ -9,7 +9,7 @@ from dexter_drake.cameras import CENTER_PX, FOCAL_PX
 from dexter_drake.figures import Ellipse, plt
 
 COLOURS = {"visual": "tab:blue", "kinematic": "tab:orange", "fused": "tab:green"}
-ELLIPSE_MAGNIFICATION = 20.0  # the 2σ ellipses are tiny at image scale (σ_v ≈ 0.2 px)
+ELLIPSE_MAGNIFICATION = 20.0  # the 2σ ellipses are tiny at image scale (the eyes: σ_v ≈ 0.05 px)
 
 
 def image_covariance(p_W: np.ndarray, R: np.ndarray, X_WC: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
