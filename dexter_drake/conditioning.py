@@ -446,11 +446,23 @@ def localization_covariance_3d(
 # --- Range-of-motion field (Sec. V-C; DESIGN.md §5) ----------------------------------------------
 
 
+def rom_constants(q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
+    """(q̄, π/(q_max − q_min)): the centre of each range (DESIGN.md §5) and dr_i/dq_i (Eq. 7)."""
+    q_min, q_max = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
+    return 0.5 * (q_max + q_min), np.pi / (q_max - q_min)
+
+
+def rom_field(q: np.ndarray, centre: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """(dc_rom/dq, c_rom) at q from `rom_constants` (Eqs. 6–8): one phase r(q) for both, the
+    values of `rom_gradient` and `rom_potential` bit for bit (a controller's every tick)."""
+    r = (q - centre) * scale
+    return scale * np.sin(r), float(-np.sum(np.cos(r)))
+
+
 def _rom_phase(q, q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
     """r_i(q_i) of Eq. 7 with q̄ = (q_max + q_min)/2 (DESIGN.md §5), and dr_i/dq_i."""
-    q, q_min, q_max = (np.asarray(a, dtype=float) for a in (q, q_min, q_max))
-    scale = np.pi / (q_max - q_min)
-    return (q - 0.5 * (q_max + q_min)) * scale, scale
+    centre, scale = rom_constants(q_min, q_max)
+    return (np.asarray(q, dtype=float) - centre) * scale, scale
 
 
 def rom_potential(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> float:

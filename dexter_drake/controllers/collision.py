@@ -57,6 +57,7 @@ from dexter_drake.controllers.primitive import Primitive, Task
 
 BELIEVED_SURFACE_POINTS = 4  # per edge of a believed held box's surface lattice (`hold`)
 BROAD_PHASE_MARGIN = 1e-6  # m: slack on the believed box's broad-phase bounds (rounding)
+D_FLOOR = 1e-3  # m: below it the repulsive potential continues as its tangent line
 
 
 def has_collision_geometry(plant: MultibodyPlant) -> bool:
@@ -66,7 +67,7 @@ def has_collision_geometry(plant: MultibodyPlant) -> bool:
         for i in range(plant.num_bodies()))
 
 
-def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = 1e-3):
+def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = D_FLOOR):
     """Latombe's first-order repulsive potential U(d) = ½η(1/d − 1/d0)² and dU/dd, elementwise.
 
     Zero for d ≥ d0; for d < d_floor the tangent line at d_floor (finite through penetration).
@@ -164,7 +165,7 @@ class CollisionAvoidance(Primitive):
                                 if max(abs(x), abs(y), abs(z)) == 1.0]) * half
             p_FS = np.array([X_FB.multiply(p) for p in lattice])
             self._believed[body.index()] = (frame, p_FS, holder_indices | {body.index()})
-        self._memo_key = None
+        self.forget()
         self._pairs.clear()
 
     def let_go(self, body: RigidBody) -> None:
@@ -172,7 +173,7 @@ class CollisionAvoidance(Primitive):
         (Not `release`: that name is the clearance margin's attribute.)"""
         self._held.pop(body.index(), None)
         self._believed.pop(body.index(), None)
-        self._memo_key = None
+        self.forget()
         self._pairs.clear()
 
     def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
@@ -193,7 +194,7 @@ class CollisionAvoidance(Primitive):
             if key not in self.ignored_pairs:
                 self.ignored_pairs.add(key)
                 ignored.append((body_A.name(), body_B.name()))
-        self._memo_key = None
+        self.forget()
         self._pairs.clear()
         return ignored
 
@@ -379,6 +380,22 @@ class CollisionAvoidance(Primitive):
         U, dU = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
         return float(np.sum(U)), dU @ np.array([p.gradient for p in pairs])
 
+    def _potential_value(self, distances: list[float]) -> float:
+        """ΣU of `repulsive_potential`, element by element in Python floats: the same operations
+        in the same order (so the same bits), without numpy's per-call cost on a few pairs."""
+        if not distances:
+            return 0.0
+        d0, eta, d_floor = self.d0, self.eta, D_FLOOR
+        U = []
+        for d in distances:
+            dc = d if d > d_floor else d_floor  # np.maximum (d is never NaN: a query's distance)
+            s = 1.0 / dc - 1.0 / d0 if dc < d0 else 0.0
+            u = 0.5 * eta * s * s
+            if d < d_floor:
+                u = u + (-eta * s / (dc * dc)) * (d - d_floor)
+            U.append(u)
+        return float(np.sum(U))  # numpy's pairwise sum, as np.sum(U) of the array
+
     # The task ----------------------------------------------------------------------------------
     def prepare(self, context: Context) -> None:
         self._query = self._query_port.Eval(context)
@@ -386,8 +403,7 @@ class CollisionAvoidance(Primitive):
     def compute_task(self, plant_context: Context) -> Task:
         pairs = self.monitored_pairs(plant_context, self._query, gradient_within=self.clearance)
         self._query = None
-        U, _ = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
-        value = float(np.sum(U))
+        value = self._potential_value([p.distance for p in pairs])
         inside = [p for p in pairs if p.distance < self.clearance]
         if not inside:
             return Task(np.zeros((1, self.num_joints)), np.zeros(1), value)

@@ -42,7 +42,7 @@ class GazeController(Primitive):
     def set_feature(self, feature_frame, p_BF) -> None:
         self.feature_frame = feature_frame
         self.p_BF = np.asarray(p_BF, dtype=float).copy()
-        self._memo_key = None
+        self.forget()
 
     def image_angles(self, plant_context) -> np.ndarray:
         """(ū, v̄): the feature's mean image angles over both cameras (rad)."""

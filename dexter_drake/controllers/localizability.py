@@ -53,7 +53,7 @@ class VisualConditioningController(PotentialField):
         """Attach the feature to another frame (e.g. when the hand grasps the object)."""
         self.feature_frame = feature_frame
         self.p_BF = np.asarray(p_BF, dtype=float).copy()
-        self._memo_key = None
+        self.forget()
 
     def feature_in_head(self, plant_context) -> np.ndarray:
         return self.plant.CalcPointsPositions(plant_context, self.feature_frame,

@@ -33,7 +33,7 @@ class OrientationController(Primitive):
         """Make the frame's current orientation the reference."""
         self.R_WT = self.plant.CalcRelativeTransform(plant_context, self.plant.world_frame(),
                                                      self.frame).rotation()
-        self._memo_key = None
+        self.forget()
 
     def compute_task(self, plant_context) -> Task:
         W = self.plant.world_frame()

@@ -11,6 +11,7 @@ one per target (the source is pluggable: constants, the stereo estimate of the b
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,11 @@ class PositionController(Primitive):
             raise ValueError("φ_pos needs at least one target")
         self.frames = [t.frame for t in self.targets]
         self.kp, self.kr, self.max_speed = kp, kr, max_speed
+        # Per target, fixed for the primitive's life: p_EP as an array, and whether P is E's
+        # origin (then p_WP is X_WE's translation, exactly: R·0 + p = p, with no pybind call).
+        self._points = [(frame, np.array(t.p_EP, dtype=float), not any(t.p_EP), t.orientation)
+                        for t, frame in zip(self.targets, self.frames, strict=True)]
+        self._world = plant.world_frame()
         default = [RigidTransform() for _ in self.targets]
         self._reference_port = self.DeclareAbstractInputPort(
             "reference", AbstractValue.Make(default))
@@ -62,13 +68,14 @@ class PositionController(Primitive):
         self._reference = list(references)
 
     def prepare(self, context) -> None:
-        self._reference = self._reference_port.Eval(context)
+        self._reference = self._evaluated_reference  # read by `_extra_key` just before
         if len(self._reference) != len(self.targets):
             raise ValueError(f"{self.get_name()}: reference has {len(self._reference)} poses for "
                              f"{len(self.targets)} targets")
 
     def _extra_key(self, context) -> bytes:
-        return b"".join(X.GetAsMatrix34().tobytes() for X in self._reference_port.Eval(context))
+        self._evaluated_reference = references = self._reference_port.Eval(context)
+        return b"".join([X.GetAsMatrix34().tobytes() for X in references])
 
     def point_positions(self, plant_context) -> list[np.ndarray]:
         W = self.plant.world_frame()
@@ -76,23 +83,36 @@ class PositionController(Primitive):
                                                W)[:, 0]
                 for t, frame in zip(self.targets, self.frames, strict=True)]
 
-    def compute_task(self, plant_context) -> Task:
-        W = self.plant.world_frame()
-        rows, errors, distance = [], [], 0.0
-        for t, frame, X_WT in zip(self.targets, self.frames, self._reference, strict=True):
-            J = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
-                plant_context, JacobianWrtVariable.kV, frame, np.array(t.p_EP), W, W))
+    def compute_value(self, plant_context) -> float:
+        """The largest distance of a point from its reference: `compute_task`'s value, without
+        the Jacobians (φ_pos is logged at every tick of the laws that do not use it)."""
+        W = self._world
+        distance = 0.0
+        for (frame, p_EP, at_origin, _), X_WT in zip(self._points, self._reference, strict=True):
             X_WE = self.plant.CalcRelativeTransform(plant_context, W, frame)
-            p_WP = X_WE @ np.array(t.p_EP)
+            dp = X_WT.translation() - (X_WE.translation() if at_origin else X_WE @ p_EP)
+            distance = max(distance, math.sqrt(dp.dot(dp)))
+        return distance
+
+    def compute_task(self, plant_context) -> Task:
+        W = self._world
+        columns = self.joints.v
+        rows, errors, distance = [], [], 0.0
+        for (frame, p_EP, at_origin, orientation), X_WT in zip(self._points, self._reference,
+                                                              strict=True):
+            J = self.plant.CalcJacobianSpatialVelocity(
+                plant_context, JacobianWrtVariable.kV, frame, p_EP, W, W)[:, columns]
+            X_WE = self.plant.CalcRelativeTransform(plant_context, W, frame)
+            p_WP = X_WE.translation() if at_origin else X_WE @ p_EP
             dp = X_WT.translation() - p_WP
-            distance = max(distance, float(np.linalg.norm(dp)))
+            distance = max(distance, math.sqrt(dp.dot(dp)))  # ‖dp‖, as np.linalg.norm computes it
             v = self.kp * dp
-            speed = np.linalg.norm(v)
+            speed = math.sqrt(v.dot(v))
             if speed > self.max_speed:
                 v *= self.max_speed / speed
-            if t.orientation:
+            if orientation:
                 rows.append(J[:3])
                 errors.append(self.kr * orientation_error(X_WT.rotation(), X_WE.rotation()))
             rows.append(J[3:])
             errors.append(v)
-        return Task(np.vstack(rows), np.concatenate(errors), value=distance)
+        return Task(np.concatenate(rows), np.concatenate(errors), value=distance)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import Context, LeafSystem
+from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from dexter_drake.controllers.joints import CommandedJoints
 
@@ -100,6 +100,14 @@ class Primitive(LeafSystem):
         self.num_joints = len(self.joints)
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         n = self.num_joints
+        # The task at the context's inputs, in Drake's cache: the jacobian and error ports (and
+        # the value port, where the task is computed) read it at one lookup instead of the
+        # memo's key. The memo below still computes a task once per distinct input.
+        self._task_entry = self.DeclareCacheEntry(
+            description="task", value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make(Task(np.zeros((0, n)), np.zeros(0))),
+                calc=self._calc_task),
+            prerequisites_of_calc={self.all_sources_ticket()})
         self.DeclareAbstractOutputPort(
             "jacobian", lambda: AbstractValue.Make(np.zeros((0, n))), self._calc_jacobian
         )
@@ -109,6 +117,9 @@ class Primitive(LeafSystem):
         self.DeclareVectorOutputPort("value", 1, self._calc_value)
         self._memo_key: bytes | None = None
         self._memo: Task | None = None
+        self._value_key: bytes | None = None  # `value`'s own memo, where the task is not computed
+        self._value = float("nan")
+        self._input_in_progress: bytes | None = None
 
     # Subclasses -------------------------------------------------------------------------------
     def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
@@ -119,16 +130,57 @@ class Primitive(LeafSystem):
         return J_full[..., self.joints.v]
 
     # Evaluation -------------------------------------------------------------------------------
+    def _input_key(self, context: Context) -> tuple[np.ndarray, bytes]:
+        """(x, key): the state input and the bytes of every input the task depends on."""
+        x = self._state_port.Eval(context)
+        return x, self._extra_key(context) + x.tobytes()
+
+    def _prepared(self, context: Context, x: np.ndarray, key: bytes) -> Context:
+        """The scratch plant context at x, the other inputs read (`prepare`); `key` is the input
+        being computed until the computation ends (`_input_in_progress`, for a subclass's own
+        memos; None outside `task` and `value`, e.g. for compute_task called directly)."""
+        plant_context = self.scratch.set_state(x)
+        self.prepare(context)
+        self._input_in_progress = key
+        return plant_context
+
     def task(self, context: Context) -> Task:
         """The task at the context's state; computed once per distinct input (ports share it)."""
-        x = self._state_port.Eval(context)
-        key = self._extra_key(context) + x.tobytes()
+        x, key = self._input_key(context)
         if key != self._memo_key:
-            plant_context = self.scratch.set_state(x)
-            self.prepare(context)
-            self._memo = self.compute_task(plant_context)
+            self._memo = self.compute_task(self._prepared(context, x, key))
             self._memo_key = key
+            self._input_in_progress = None
         return self._memo
+
+    def value(self, context: Context) -> float:
+        """The objective's value at the context's state (the ``value`` port, logged every control
+        tick whether or not a law in force uses this primitive): the task's where it is computed,
+        else `compute_value`'s, which a subclass may give without the task's Jacobians."""
+        x, key = self._input_key(context)
+        if key == self._memo_key:
+            return self._memo.value
+        if key != self._value_key:
+            plant_context = self._prepared(context, x, key)
+            value = self.compute_value(plant_context)
+            if value is None:  # no cheaper path: the task itself
+                self._memo = self.compute_task(plant_context)
+                self._memo_key = key
+            else:
+                self._value, self._value_key = value, key
+            self._input_in_progress = None
+            if value is None:
+                return self._memo.value
+        return self._value
+
+    def forget(self) -> None:
+        """Drop the memos: the task changed at the same inputs (a new feature, a held object)."""
+        self._memo_key = self._value_key = None
+
+    def compute_value(self, plant_context: Context) -> float | None:
+        """The task's ``value`` alone, bit for bit as `compute_task` gives it, where a subclass
+        computes it more cheaply; None (the default): compute the task."""
+        return None
 
     @property
     def plant_context(self) -> Context:
@@ -142,14 +194,20 @@ class Primitive(LeafSystem):
         """Bytes of the other inputs that the task depends on (for the memo)."""
         return b""
 
+    def _calc_task(self, context, value) -> None:
+        value.set_value(self.task(context))
+
     def _calc_jacobian(self, context, output) -> None:
-        output.set_value(self.task(context).jacobian)
+        output.set_value(self._task_entry.Eval(context).jacobian)
 
     def _calc_error(self, context, output) -> None:
-        output.set_value(self.task(context).error)
+        output.set_value(self._task_entry.Eval(context).error)
 
     def _calc_value(self, context, output) -> None:
-        output.SetAtIndex(0, self.task(context).value)
+        if self._task_entry.is_out_of_date(context):
+            output.SetAtIndex(0, self.value(context))
+        else:
+            output.SetAtIndex(0, self._task_entry.Eval(context).value)
 
 
 class PotentialField(Primitive):

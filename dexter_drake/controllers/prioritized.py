@@ -160,7 +160,8 @@ def _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n) -> Priorit
     """`prioritized_kernel.solve_kernel` on the stacked tasks, or None where it declines (and for
     an invalid damping, which the SVD path reports)."""
     K = len(jacobians)
-    dampings = [float(damping)] * K if np.ndim(damping) == 0 else [float(d) for d in damping]
+    scalar = isinstance(damping, (float, int)) or np.ndim(damping) == 0
+    dampings = [float(damping)] * K if scalar else [float(d) for d in damping]
     if len(dampings) != K or not all(0.0 <= d < math.inf for d in dampings):
         return None
     offsets = [0]
@@ -227,6 +228,10 @@ def _validated(tasks) -> tuple[list[np.ndarray], list[np.ndarray], int]:
 def _validated_limit(v_max, n: int) -> float | np.ndarray | None:
     if v_max is None:
         return None
+    if type(v_max) is np.ndarray and v_max.dtype == np.float64 and v_max.shape == (n,):
+        if not (v_max > 0).all():  # also rejects NaN
+            raise ValueError(f"v_max must be positive, got {v_max}")
+        return v_max  # np.asarray's own result for it: the array itself
     if np.ndim(v_max) == 0:
         v = float(v_max)
         positive = v > 0

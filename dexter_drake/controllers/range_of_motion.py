@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from dexter_drake.conditioning import rom_gradient, rom_potential
+from dexter_drake.conditioning import rom_constants, rom_field
 from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 
 
@@ -32,10 +32,12 @@ class RangeOfMotionController(PotentialField):
                      if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo)]
         if unlimited:
             raise ValueError(f"φ_rom needs finite joint limits; joint(s) without: {', '.join(unlimited)}")
+        # The field's constants once, and the positions' indices of the joints in the field.
+        self._centre, self._scale = rom_constants(self.q_min, self.q_max)
+        self._q_index = self.joints.q[self.mask]
 
     def compute_task(self, plant_context) -> Task:
-        q = self.plant.GetPositions(plant_context)[self.joints.q][self.mask]
+        q = self.plant.GetPositions(plant_context)[self._q_index]
         gradient = np.zeros(self.num_joints)
-        gradient[self.mask] = rom_gradient(q, self.q_min, self.q_max)
-        return potential_task(gradient, self.gain, ascend=False,
-                              value=rom_potential(q, self.q_min, self.q_max))
+        gradient[self.mask], value = rom_field(q, self._centre, self._scale)
+        return potential_task(gradient, self.gain, ascend=False, value=value)

@@ -54,6 +54,7 @@ preshape and closing; set it with `set_closing`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +78,11 @@ def cross(a, b) -> np.ndarray:
     """a × b of two 3-vectors: np.cross's arithmetic (bit for bit) without its per-call overhead
     (17 µs against 1 µs here; φ_wc takes one per contact per tick)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def norm(a) -> float:
+    """‖a‖ of a vector: np.linalg.norm's value (the square root of a·a) for a tenth of its cost."""
+    return math.sqrt(a.dot(a))  # x.dot(x), as np.linalg.norm computes it
 
 
 @dataclass(frozen=True)
@@ -140,7 +146,8 @@ class WrenchClosure(Primitive):
             prerequisites_of_calc={self.numeric_parameter_ticket(NumericParameterIndex(self._closing_index))})
         self.DeclareVectorOutputPort("grasp", 5, self._calc_grasp)
         self._contacts: ContactResults | None = None
-        self._state: GraspState | None = None
+        self._grasp_key: bytes | None = None  # the input `_grasp_memo` was computed at
+        self._grasp_memo: tuple[dict, GraspState] | None = None
 
     # Parameters and extra inputs ----------------------------------------------------------------
     def set_closing(self, root_context: Context, closing: bool) -> None:
@@ -210,8 +217,8 @@ class WrenchClosure(Primitive):
         return {s: _HandForces(*a) for s, a in acc.items()}
 
     def grasp_state_from(self, forces: dict[str, _HandForces]) -> GraspState:
-        residual_N = float(np.linalg.norm(sum(f.f_normal_W for f in forces.values())))
-        residual_Nm = float(np.linalg.norm(sum(f.moment_W for f in forces.values())))
+        residual_N = norm(sum(f.f_normal_W for f in forces.values()))
+        residual_Nm = norm(sum(f.moment_W for f in forces.values()))
         squeeze = {s: f.squeeze for s, f in forces.items()}
         in_contact = {s: f.squeeze > 0.25 * self.squeeze_target if self.bimanual else f.squeeze > 0.5
                       for s, f in forces.items()}
@@ -225,8 +232,28 @@ class WrenchClosure(Primitive):
 
     def grasp_state(self, context: Context) -> GraspState:
         """The grasp diagnostics at `context` (this system's context or the root one)."""
-        self.task(self._own_context(context))
-        return self._state
+        return self._grasp_at(self._own_context(context))[1]
+
+    def _grasp_at(self, context: Context) -> tuple[dict, GraspState]:
+        x, key = self._input_key(context)
+        if key != self._grasp_key:
+            self._grasp(self._prepared(context, x, key))
+            self._input_in_progress = None
+        return self._grasp_memo
+
+    def _grasp(self, plant_context) -> tuple[dict, GraspState]:
+        """(hand forces, grasp state) at the input being computed, once per input: the task,
+        the ``value`` and ``grasp`` ports and `grasp_state` share them."""
+        key = self._input_in_progress
+        if key is None or key != self._grasp_key:
+            forces = self.hand_forces(plant_context, self._contacts)
+            self._grasp_memo = (forces, self.grasp_state_from(forces))
+            self._grasp_key = key
+        return self._grasp_memo
+
+    def compute_value(self, plant_context) -> float:
+        """ρ_f, the task's value, from the contact forces alone (no Jacobians)."""
+        return self._grasp(plant_context)[1].residual_N
 
     def _own_context(self, context: Context) -> Context:
         try:
@@ -236,20 +263,19 @@ class WrenchClosure(Primitive):
 
     # The task -----------------------------------------------------------------------------------
     def compute_task(self, plant_context) -> Task:
-        forces = self.hand_forces(plant_context, self._contacts)
-        self._state = self.grasp_state_from(forces)
+        forces, state = self._grasp(plant_context)
         if not self.bimanual:
-            return Task(np.zeros((1, self.num_joints)), np.zeros(1), self._state.residual_N)
+            return Task(np.zeros((1, self.num_joints)), np.zeros(1), state.residual_N)
         W = self.plant.world_frame()
         L, R = self.palms["left"], self.palms["right"]
         X_WL = self.plant.CalcRelativeTransform(plant_context, W, L)
         X_WR = self.plant.CalcRelativeTransform(plant_context, W, R)
         z_L, z_R = X_WL.rotation().matrix()[:, 2], X_WR.rotation().matrix()[:, 2]
-        n = (z_L - z_R) / np.linalg.norm(z_L - z_R)
+        n = (z_L - z_R) / norm(z_L - z_R)
         t1 = cross(n, (0.0, 0.0, 1.0))
-        if np.linalg.norm(t1) < 0.1:
+        if norm(t1) < 0.1:
             t1 = cross(n, (1.0, 0.0, 0.0))
-        t1 /= np.linalg.norm(t1)
+        t1 /= norm(t1)
         t2 = cross(n, t1)
         # J_LR: spatial velocity of R's origin measured in L, expressed in W.
         J_LR = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
@@ -259,18 +285,21 @@ class WrenchClosure(Primitive):
         p_LR_W = X_WR.translation() - X_WL.translation()
         f_sq = 0.5 * sum(f.squeeze for f in forces.values())
         f_net = float(n @ sum(f.f_normal_W for f in forces.values()))
-        clip = lambda v: float(np.clip(v, -self.max_speed, self.max_speed))  # noqa: E731
+        m = self.max_speed
+        clip = lambda v: float(min(max(v, -m), m))  # noqa: E731  np.clip's value (NaN kept)
         # Before any contact, close at the approach speed; after, the force loop. Its gains are
         # bounded by stability of the sampled loop: k·K_contact·T < 2 at T = 5 ms, and the
         # palm-box stiffness K in series with the arms' PD is ~1e5 N/m (k_c = 4e-3 chattered).
         closing = -self.approach_speed if f_sq <= 0.0 else -self.k_f * (self.squeeze_target - f_sq)
-        J = np.vstack([J_LR[:3], t1 @ J_LR[3:], t2 @ J_LR[3:], n @ J_LR[3:],
-                       n @ (Jv_WL + Jv_WR) / 2])
+        J = np.empty((7, J_LR.shape[1]))  # np.vstack's rows, without its per-call cost
+        J[:3] = J_LR[:3]
+        J[3], J[4], J[5] = t1 @ J_LR[3:], t2 @ J_LR[3:], n @ J_LR[3:]
+        J[6] = n @ (Jv_WL + Jv_WR) / 2
         e = np.array([*(self.k_a * cross(z_R, -z_L)),
                       -self.k_a * (t1 @ p_LR_W), -self.k_a * (t2 @ p_LR_W),
                       clip(closing),
                       clip(-self.k_c * f_net)])
-        return Task(J, e, self._state.residual_N)
+        return Task(J, e, state.residual_N)
 
     # Outputs ------------------------------------------------------------------------------------
     def _calc_hand_command(self, context, output) -> None:
@@ -282,7 +311,6 @@ class WrenchClosure(Primitive):
         output.SetFromVector(np.array([*command["left"], *command["right"]]))
 
     def _calc_grasp(self, context, output) -> None:
-        self.task(context)
-        s = self._state
+        s = self._grasp_at(context)[1]
         output.SetFromVector([s.squeeze_N.get("left", 0.0), s.squeeze_N.get("right", 0.0),
                               s.residual_N, s.residual_Nm, float(s.closed)])
