@@ -382,8 +382,9 @@ def mol_2d_ahead(depth: float, baseline: float) -> float:
     return b * d / (d * d + b * b / 4.0) ** 2
 
 
-def _image_angle_derivatives_3d(p_W, camera_poses) -> tuple[np.ndarray, np.ndarray]:
-    """G = ∂(u, v)/∂p_W (2K × 3) and dG (3, 2K, 3), dG[j] = ∂G/∂p_W,j."""
+def _image_angle_derivatives_3d(p_W, camera_poses,
+                                hessian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """G = ∂(u, v)/∂p_W (2K × 3) and dG (3, 2K, 3), dG[j] = ∂G/∂p_W,j (None unless `hessian`)."""
     p_W = np.asarray(p_W, dtype=float)
     G_rows, dG_rows = [], []
     for R_WC, p_WC in camera_poses:
@@ -394,10 +395,13 @@ def _image_angle_derivatives_3d(p_W, camera_poses) -> tuple[np.ndarray, np.ndarr
             idx = [axis, 2]
             grad_C = np.zeros(3)
             grad_C[idx] = g[row]
-            hess_C = np.zeros((3, 3))
-            hess_C[np.ix_(idx, idx)] = h[row]
             G_rows.append(R_WC @ grad_C)
-            dG_rows.append(R_WC @ hess_C @ R_WC.T)
+            if hessian:
+                hess_C = np.zeros((3, 3))
+                hess_C[np.ix_(idx, idx)] = h[row]
+                dG_rows.append(R_WC @ hess_C @ R_WC.T)
+    if not hessian:
+        return np.array(G_rows), None
     return np.array(G_rows), np.array(dG_rows).transpose(1, 0, 2)
 
 
@@ -417,7 +421,7 @@ def image_angles(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
 
 def image_angle_jacobian(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
     """G = ∂(u_k, v_k)/∂p_W (2K × 3), the inverse of Eq. 3's oculomotor Jacobian J_v."""
-    return _image_angle_derivatives_3d(p_W, camera_poses)[0]
+    return _image_angle_derivatives_3d(p_W, camera_poses, hessian=False)[0]
 
 
 def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
@@ -431,8 +435,14 @@ def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
 
 def localizability_3d_gradient(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
     """∂MoL/∂p_W (3,), exact, from the image angles' analytic second derivatives."""
+    return localizability_3d_and_gradient(p_W, camera_poses)[1]
+
+
+def localizability_3d_and_gradient(p_W: np.ndarray, camera_poses: Sequence) -> tuple[float, np.ndarray]:
+    """(MoL, ∂MoL/∂p_W) of :func:`localizability_3d` and :func:`localizability_3d_gradient`
+    (Eqs. 3, 5) from one evaluation of G and its derivatives (φ_vc's every tick)."""
     G, dG = _image_angle_derivatives_3d(p_W, camera_poses)
-    return kappa_gradient(G.T, dG.transpose(0, 2, 1))
+    return kappa(G.T), kappa_gradient(G.T, dG.transpose(0, 2, 1))
 
 
 def localization_covariance_3d(

@@ -18,7 +18,13 @@ C++ step, each primitive's task, the prioritized solve, the rest of the Python p
 φ_cg, lift) of the first N seeded Fig. 5 poses (seed 0) with the compiled prioritized solve and
 with the numpy SVD recursion it replaced, side by side: the two differ in rounding only.
 
-Usage: python scripts/bench_grasp.py [--runs 3] [--duration 4] [--quick] [--profile] [--outcomes N]
+``--outcomes N --plant-steps 0.004 0.005`` prints the same outcomes at the default plant step
+(2 ms) and at each given step instead, with each trial's CPU time: the plant step is the lever
+left on the closed loop's real-time factor (Drake's step is most of its time), and a step is
+never reported without the grasp it gives.
+
+Usage: python scripts/bench_grasp.py [--runs 3] [--duration 4] [--quick] [--profile]
+       [--outcomes N [--plant-steps S ...]]
 """
 
 from __future__ import annotations
@@ -183,6 +189,41 @@ def print_outcomes(count: int, duration: float) -> None:
                   f"{t.closure_time:9.3f} {k0:10.7f} {k1:10.7f} {1e3 * t.lift_m:9.4f} {diff}")
 
 
+def print_step_outcomes(count: int, duration: float, steps: list[float]) -> None:
+    """Each pose at the default plant step (the scenario's, 2 ms) and at each of `steps`: the
+    outcome beside the CPU time it cost, and κ_m's largest difference from the default's series
+    over the samples both have (the φ_cg series, 5 ms apart)."""
+    default = scenario_for(0.65, 0.0, 0.0).time_step
+    print(f"\nGrasp outcome by plant step, first {count} seeded Fig. 5 poses (seed 0), {duration:g} s "
+          f"of φ_cg, control period 5 ms; CPU s of the trial (build excluded: grasp + φ_cg)")
+    print(f"  {'seed':>5s} {'step ms':>7s} {'held':>5s} {'slip mm':>9s} {'closure s':>9s} "
+          f"{'κ_m start':>10s} {'κ_m end':>10s} {'lift mm':>8s} {'max |Δκ_m|':>10s} {'CPU s':>6s} "
+          f"{'sim/CPU':>7s}  reason")
+    totals = {}
+    for seed_i, x, y, yaw in fig5_poses(count, 0):
+        reference = None
+        for step in [default, *steps]:
+            scenario = dataclasses.replace(scenario_for(x, y, yaw), time_step=step)
+            t = run_grasp_trial(scenario, seed=seed_i, cg_duration=duration)
+            series = np.array(t.mom_mean)
+            if reference is None:
+                reference, diff = series, ""
+            else:
+                k = min(len(series), len(reference))
+                diff = f"{np.abs(series[:k] - reference[:k]).max():10.1e}" if k else ""
+            k0, k1 = (t.mom_mean[0], t.mom_mean[-1]) if t.mom_mean else (float("nan"),) * 2
+            cpu = t.grasp_cpu_s + t.cg_cpu_s
+            sim = t.grasp_sim_s + t.cg_sim_s
+            held, cpus, sims = totals.get(step, (0, 0.0, 0.0))
+            totals[step] = (held + t.held, cpus + cpu, sims + sim)
+            print(f"  {seed_i:5d} {1e3 * step:7.1f} {str(t.held):>5s} {1e3 * t.max_slip_m:9.4f} "
+                  f"{t.closure_time:9.3f} {k0:10.7f} {k1:10.7f} {1e3 * t.lift_m:8.2f} {diff:>10s} "
+                  f"{cpu:6.2f} {sim / cpu if cpu else float('nan'):7.2f}  {t.reason}")
+    for step, (held, cpus, sims) in totals.items():
+        print(f"  plant step {1e3 * step:.1f} ms: held {held}/{count}, {cpus:.1f} CPU s for "
+              f"{sims:.1f} simulated s ({sims / cpus:.2f} sim s per CPU s)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
@@ -190,6 +231,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="the default setting only")
     parser.add_argument("--profile", action="store_true", help="print a cProfile breakdown")
     parser.add_argument("--outcomes", type=int, default=0, help="Fig. 5 poses to print outcomes of")
+    parser.add_argument("--plant-steps", type=float, nargs="+", default=None, metavar="S",
+                        help="with --outcomes: compare the outcomes at these plant steps (s) with "
+                             "the default step's, instead of the two prioritized solves")
     args = parser.parse_args()
     print(f"Grasp + φ_cg real-time factor, median of {args.runs} runs, {args.duration:g} s of φ_cg, "
           f"{os.cpu_count()} CPU(s), no rendering (sim s / wall s, and sim s / CPU s); "
@@ -205,7 +249,9 @@ def main() -> None:
     print("  targets: φ_cg ≥ 1.0, grasp ≥ 2.0 (sim s / wall s); controllers / plant in φ_cg ≤ 0.3")
     if args.profile:
         profile_breakdown(args.duration)
-    if args.outcomes:
+    if args.outcomes and args.plant_steps:
+        print_step_outcomes(args.outcomes, args.duration, args.plant_steps)
+    elif args.outcomes:
         print_outcomes(args.outcomes, args.duration)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from dexter_drake.conditioning import localizability_3d, localizability_3d_gradient
+from dexter_drake.conditioning import localizability_3d, localizability_3d_and_gradient
 from dexter_drake.controllers.primitive import PotentialField, Task, potential_task
 
 
@@ -62,12 +62,16 @@ class VisualConditioningController(PotentialField):
     def localizability(self, plant_context) -> float:
         return localizability_3d(self.feature_in_head(plant_context), self.camera_poses)
 
+    def compute_value(self, plant_context) -> float:
+        """MoL alone (no Jacobian, no second derivatives): the task's value."""
+        return self.localizability(plant_context)
+
     def compute_task(self, plant_context) -> Task:
         p_HF = self.feature_in_head(plant_context)
         J_HF = self.commanded_columns(self.plant.CalcJacobianTranslationalVelocity(
             plant_context, JacobianWrtVariable.kV, self.feature_frame, self.p_BF[:, None],
             self.H, self.H))
-        gradient = localizability_3d_gradient(p_HF, self.camera_poses) @ J_HF
+        value, gradient_p = localizability_3d_and_gradient(p_HF, self.camera_poses)
+        gradient = gradient_p @ J_HF
         gradient[~self.mask] = 0.0
-        return potential_task(gradient, self.gain, ascend=True,
-                              value=localizability_3d(p_HF, self.camera_poses))
+        return potential_task(gradient, self.gain, ascend=True, value=value)
