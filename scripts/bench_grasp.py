@@ -154,7 +154,8 @@ def profile_breakdown(duration: float) -> None:
     rows = {"Drake C++ (plant step, SAP, geometry, systems)": sum(v[2] for v in advance)}
     for (path, _, name), v in stats.items():
         module = os.path.basename(path).removesuffix(".py")
-        if name == "compute_task" and "controllers" in path:
+        if name in ("compute_task", "compute_value") and "controllers" in path:
+            # compute_value: a primitive outside the law in force, its logged value alone
             rows[f"primitive task: {module}"] = rows.get(f"primitive task: {module}", 0.0) + v[3]
         elif name == "prioritized_solve":
             rows["prioritized_solve"] = v[3]

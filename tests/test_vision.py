@@ -123,7 +123,9 @@ def test_label_sits_on_the_robot_facing_side(station):
     np.testing.assert_allclose(R[:, 0], [0, -1, 0], atol=1e-12)
 
 
-def test_table1_json_schema(capsys):
+def test_table1_json_schema(capsys, monkeypatch, table):
+    # The command's JSON of the module's Table I (computed once: ~14 s of rendering).
+    monkeypatch.setattr("dexter_drake.experiments.table1.table1", lambda: table)
     assert main(["table1", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert {r["depth_m"] for r in report["rows"]} == {1.0, 0.75, 0.5}

@@ -174,19 +174,23 @@ class WrenchClosure(Primitive):
             info = contacts.hydroelastic_contact_info(i)
             surface = info.contact_surface()
             body_A, body_B = self._body(surface.id_M()), self._body(surface.id_N())
-            f_Ac_W = info.F_Ac_W().translational()  # on body A (geometry M's body)
+            # The force on body A (geometry M's body), read only for a hand–object contact.
             if body_A == target and body_B in self._hand_of_body:
-                out.append((self._hand_of_body[body_B], body_B, f_Ac_W, surface.centroid()))
+                out.append((self._hand_of_body[body_B], body_B, info.F_Ac_W().translational(),
+                            surface.centroid()))
             elif body_B == target and body_A in self._hand_of_body:
-                out.append((self._hand_of_body[body_A], body_A, -f_Ac_W, surface.centroid()))
+                out.append((self._hand_of_body[body_A], body_A, -info.F_Ac_W().translational(),
+                            surface.centroid()))
         for i in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(i)
             body_A, body_B = info.bodyA_index(), info.bodyB_index()
-            f_Bc_W = info.contact_force()  # on body B
+            # The force on body B, read only for a hand–object contact.
             if body_B == target and body_A in self._hand_of_body:
-                out.append((self._hand_of_body[body_A], body_A, f_Bc_W, info.contact_point()))
+                out.append((self._hand_of_body[body_A], body_A, info.contact_force(),
+                            info.contact_point()))
             elif body_A == target and body_B in self._hand_of_body:
-                out.append((self._hand_of_body[body_B], body_B, -f_Bc_W, info.contact_point()))
+                out.append((self._hand_of_body[body_B], body_B, -info.contact_force(),
+                            info.contact_point()))
         return out
 
     def _normal_W(self, plant_context, side: str, body_index) -> np.ndarray:
