@@ -27,6 +27,9 @@ def test_the_plan_is_seeded_in_the_workspace_with_any_text():
         assert label.module_mm >= 1.0 and p["pattern"] == p["candidates"][0]
 
 
+# On the worker that runs the modules sharing `recorded_inspection` (a per-process cache,
+# tests/conftest.py): elsewhere this test would simulate the whole inspection again.
+@pytest.mark.xdist_group("recorded_inspection")
 def test_a_row_from_a_real_inspection_and_the_summary():
     from dexter_drake.experiments.inspection import recorded_inspection
 
