@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -39,5 +41,8 @@ def test_cg_raises_mean_manipulability_monotonically(trial):
 
 def test_unreachable_box_is_a_failed_trial():
     far = run_grasp_trial(scenario_for(1.05, 0.0, 0.0), cg_duration=1.0, reach_timeout=1.5)
-    assert not far.held
-    assert far.reason.startswith("reach not completed")
+    assert not far.held and far.sim_s == 0.0  # refused before any motion
+    assert re.match(r"out of reach: the (left|right) wrist would be 1\.1\d\d m from its shoulder", far.reason)
+    assert "(at most 0.852 m: the WAM reaches 0.855 m" in far.reason
+    slow = run_grasp_trial(scenario_for(0.65, 0.0, 0.0), cg_duration=1.0, reach_timeout=0.3)
+    assert not slow.held and slow.reason.startswith("reach not completed: a palm is")
