@@ -382,8 +382,9 @@ def mol_2d_ahead(depth: float, baseline: float) -> float:
     return b * d / (d * d + b * b / 4.0) ** 2
 
 
-def _image_angle_derivatives_3d(p_W, camera_poses) -> tuple[np.ndarray, np.ndarray]:
-    """G = ∂(u, v)/∂p_W (2K × 3) and dG (3, 2K, 3), dG[j] = ∂G/∂p_W,j."""
+def _image_angle_derivatives_3d(p_W, camera_poses,
+                                hessian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """G = ∂(u, v)/∂p_W (2K × 3) and dG (3, 2K, 3), dG[j] = ∂G/∂p_W,j (None unless `hessian`)."""
     p_W = np.asarray(p_W, dtype=float)
     G_rows, dG_rows = [], []
     for R_WC, p_WC in camera_poses:
@@ -394,10 +395,13 @@ def _image_angle_derivatives_3d(p_W, camera_poses) -> tuple[np.ndarray, np.ndarr
             idx = [axis, 2]
             grad_C = np.zeros(3)
             grad_C[idx] = g[row]
-            hess_C = np.zeros((3, 3))
-            hess_C[np.ix_(idx, idx)] = h[row]
             G_rows.append(R_WC @ grad_C)
-            dG_rows.append(R_WC @ hess_C @ R_WC.T)
+            if hessian:
+                hess_C = np.zeros((3, 3))
+                hess_C[np.ix_(idx, idx)] = h[row]
+                dG_rows.append(R_WC @ hess_C @ R_WC.T)
+    if not hessian:
+        return np.array(G_rows), None
     return np.array(G_rows), np.array(dG_rows).transpose(1, 0, 2)
 
 
@@ -417,7 +421,7 @@ def image_angles(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
 
 def image_angle_jacobian(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
     """G = ∂(u_k, v_k)/∂p_W (2K × 3), the inverse of Eq. 3's oculomotor Jacobian J_v."""
-    return _image_angle_derivatives_3d(p_W, camera_poses)[0]
+    return _image_angle_derivatives_3d(p_W, camera_poses, hessian=False)[0]
 
 
 def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
@@ -431,8 +435,14 @@ def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
 
 def localizability_3d_gradient(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
     """∂MoL/∂p_W (3,), exact, from the image angles' analytic second derivatives."""
+    return localizability_3d_and_gradient(p_W, camera_poses)[1]
+
+
+def localizability_3d_and_gradient(p_W: np.ndarray, camera_poses: Sequence) -> tuple[float, np.ndarray]:
+    """(MoL, ∂MoL/∂p_W) of :func:`localizability_3d` and :func:`localizability_3d_gradient`
+    (Eqs. 3, 5) from one evaluation of G and its derivatives (φ_vc's every tick)."""
     G, dG = _image_angle_derivatives_3d(p_W, camera_poses)
-    return kappa_gradient(G.T, dG.transpose(0, 2, 1))
+    return kappa(G.T), kappa_gradient(G.T, dG.transpose(0, 2, 1))
 
 
 def localization_covariance_3d(
@@ -446,11 +456,23 @@ def localization_covariance_3d(
 # --- Range-of-motion field (Sec. V-C; DESIGN.md §5) ----------------------------------------------
 
 
+def rom_constants(q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
+    """(q̄, π/(q_max − q_min)): the centre of each range (DESIGN.md §5) and dr_i/dq_i (Eq. 7)."""
+    q_min, q_max = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
+    return 0.5 * (q_max + q_min), np.pi / (q_max - q_min)
+
+
+def rom_field(q: np.ndarray, centre: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """(dc_rom/dq, c_rom) at q from `rom_constants` (Eqs. 6–8): one phase r(q) for both, the
+    values of `rom_gradient` and `rom_potential` bit for bit (a controller's every tick)."""
+    r = (q - centre) * scale
+    return scale * np.sin(r), float(-np.sum(np.cos(r)))
+
+
 def _rom_phase(q, q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
     """r_i(q_i) of Eq. 7 with q̄ = (q_max + q_min)/2 (DESIGN.md §5), and dr_i/dq_i."""
-    q, q_min, q_max = (np.asarray(a, dtype=float) for a in (q, q_min, q_max))
-    scale = np.pi / (q_max - q_min)
-    return (q - 0.5 * (q_max + q_min)) * scale, scale
+    centre, scale = rom_constants(q_min, q_max)
+    return (np.asarray(q, dtype=float) - centre) * scale, scale
 
 
 def rom_potential(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray) -> float:

@@ -42,7 +42,7 @@ class OrientationController(Primitive):
         self.R_WT = self.plant.CalcRelativeTransform(plant_context, self.plant.world_frame(),
                                                      self.frame).rotation()
         self._facing = None
-        self._memo_key = None
+        self.forget()
 
     def face(self, normal_F, point_F, toward) -> None:
         """Turn the held reference about the vertical so that the face (outward unit normal
@@ -50,7 +50,7 @@ class OrientationController(Primitive):
         mean origin of the frames `toward`."""
         self._facing = (np.asarray(normal_F, dtype=float), np.asarray(point_F, dtype=float),
                         list(toward))
-        self._memo_key = None
+        self.forget()
 
     def reference(self, plant_context) -> RotationMatrix:
         """R_WT now: the held orientation, turned about the vertical when facing."""
