@@ -52,13 +52,13 @@ class OrientationController(Primitive):
                         list(toward))
         self.forget()
 
-    def reference(self, plant_context) -> RotationMatrix:
-        """R_WT now: the held orientation, turned about the vertical when facing."""
+    def reference(self, plant_context, X_WF) -> RotationMatrix:
+        """R_WT now (X_WF: the frame's pose at plant_context): the held orientation, turned about
+        the vertical when facing."""
         if self._facing is None:
             return self.R_WT
         normal_F, point_F, toward = self._facing
         W = self.plant.world_frame()
-        X_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame)
         target = np.mean([self.plant.CalcRelativeTransform(plant_context, W, f).translation()
                           for f in toward], axis=0)
         n_W = self.R_WT @ normal_F  # the face's normal if F had its held orientation
@@ -70,8 +70,8 @@ class OrientationController(Primitive):
         W = self.plant.world_frame()
         J_w = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W))[:3]
-        R_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame).rotation()
-        error = orientation_error(self.reference(plant_context), R_WF)
+        X_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame)
+        error = orientation_error(self.reference(plant_context, X_WF), X_WF.rotation())
         angle = float(np.linalg.norm(error))
         if self.gain * angle <= self.max_rate:
             return Task(J_w, self.gain * error, value=angle)

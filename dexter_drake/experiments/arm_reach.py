@@ -20,7 +20,6 @@ that made the box swing, `grasp` module docstring). `grasp_height` takes the low
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,20 +70,6 @@ def arm_reach_of(plant, indices) -> ArmReach:
         radius = max(radius, float(np.linalg.norm(
             plant.CalcRelativeTransform(context, shoulder, wrist).translation())))
     return ArmReach(p_WS, p_PC, radius)
-
-
-@functools.cache
-def dexter_reach() -> ArmReach:
-    """`ArmReach` of the Dexter model (built once per process, without the station)."""
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from dexter_drake.robot import DexterIndices
-    from dexter_drake.station import add_dexter
-
-    plant = MultibodyPlant(0.0)
-    add_dexter(plant)
-    plant.Finalize()
-    return arm_reach_of(plant, DexterIndices.from_plant(plant))
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,13 @@ from dexter_drake.controllers.law import CG, R1, parse_law
 from dexter_drake.controllers.manipulability import ManipulabilityController
 from dexter_drake.controllers.wrench_closure import WrenchClosure
 from dexter_drake.dexter_control import DexterControl
-from dexter_drake.experiments.arm_reach import GraspHeight, arm_reach_of, grasp_height
+from dexter_drake.experiments.arm_reach import (
+    REACH_MARGIN,
+    ArmReach,
+    GraspHeight,
+    arm_reach_of,
+    grasp_height,
+)
 from dexter_drake.scenario import TABLE_TOP_Z, Scenario
 
 REACH_LAW = str(R1)  # Eq. 9: rom <| kc <| pos <| obs
@@ -120,7 +126,7 @@ def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None
     R_WB = RotationMatrix.MakeZRotation(yaw)
     x_B, y_B = R_WB.matrix()[:, 0], R_WB.matrix()[:, 1]
     z_W = np.array([0.0, 0.0, 1.0])
-    p_WB = X_WB.translation() + raise_m * np.array([0.0, 0.0, 1.0])
+    p_WB = X_WB.translation() + raise_m * z_W
     offset = (half[1] + STANDOFF) * y_B
     left = RotationMatrix(np.column_stack([-z_W, x_B, -y_B]))
     right = RotationMatrix(np.column_stack([z_W, x_B, y_B]))
@@ -130,12 +136,20 @@ def palm_targets(X_WB: RigidTransform, half: np.ndarray, p_PC: np.ndarray | None
             RigidTransform(right, p_WB - offset - right @ p_PC)]
 
 
-def grasp_targets(X_WB: RigidTransform, station) -> GraspHeight:
+def grasp_geometry(station) -> tuple[ArmReach, np.ndarray, np.ndarray]:
+    """What `grasp_targets` needs from the station's models: the arms' reach, the box's half size
+    and the palms' contact centre p_PC."""
+    return (arm_reach_of(station.plant, station.indices), box_half_extents(station),
+            contact_centre_P(station))
+
+
+def grasp_targets(X_WB: RigidTransform, station, geometry=None, margin: float = REACH_MARGIN
+                  ) -> GraspHeight:
     """The palms' targets on the box at X_WB at the lowest height on its faces that both arms
-    reach (`arm_reach.grasp_height`)."""
-    half, p_PC = box_half_extents(station), contact_centre_P(station)
-    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h),
-                        arm_reach_of(station.plant, station.indices))
+    reach with `margin` to spare (`arm_reach.grasp_height`); `geometry`: `grasp_geometry(station)`
+    when already computed."""
+    reach, half, p_PC = geometry if geometry is not None else grasp_geometry(station)
+    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h), reach, margin)
 
 
 def make_primitive(name: str, station, kc_gain: float = KC_GAIN):

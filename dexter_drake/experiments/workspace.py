@@ -60,17 +60,15 @@ REQUIRED = Workspace(within_reach=False)  # the issue's required box of ranges, 
 
 @functools.cache
 def _dexter_grasp_geometry():
-    """Dexter's arm reach, the box's half size, the palms' contact centre and the box's resting
-    height, from the default station's models (built once per process)."""
-    from dexter_drake.experiments.arm_reach import arm_reach_of
-    from dexter_drake.experiments.grasp import box_half_extents, contact_centre_P
+    """The default station (built once per process), its `grasp.grasp_geometry` and the box's
+    resting height."""
+    from dexter_drake.experiments.grasp import grasp_geometry
     from dexter_drake.scenario import Scenario
     from dexter_drake.station import build_station
 
     scenario = Scenario()
     station = build_station(scenario)
-    return (arm_reach_of(station.plant, station.indices), box_half_extents(station),
-            contact_centre_P(station), float(scenario.box_position[2]))
+    return station, grasp_geometry(station), float(scenario.box_position[2])
 
 
 def grasp_height_at(x: float, y: float, yaw: float, extra_margin: float = 0.0):
@@ -78,12 +76,11 @@ def grasp_height_at(x: float, y: float, yaw: float, extra_margin: float = 0.0):
     than the reach's own `REACH_MARGIN` to spare)."""
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from dexter_drake.experiments.arm_reach import grasp_height
-    from dexter_drake.experiments.grasp import palm_targets
+    from dexter_drake.experiments.grasp import grasp_targets
 
-    reach, half, p_PC, z = _dexter_grasp_geometry()
+    station, geometry, z = _dexter_grasp_geometry()
     X_WB = RigidTransform(RotationMatrix.MakeZRotation(yaw), [x, y, z])
-    return grasp_height(lambda h: palm_targets(X_WB, half, p_PC, h), reach, REACH_MARGIN + extra_margin)
+    return grasp_targets(X_WB, station, geometry, REACH_MARGIN + extra_margin)
 
 
 def seeded_pose(seed: int, workspace: Workspace = WORKSPACE) -> tuple[float, float, float]:
