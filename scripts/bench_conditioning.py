@@ -34,7 +34,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake import dh
-from dexter_drake.conditioning import (
+from dexter_drake.control.conditioning import (
     _gradient_from_weight,
     kappa_gradient,
     kappa_weight,
@@ -42,12 +42,12 @@ from dexter_drake.conditioning import (
     manipulability_gradient,
     manipulability_gradient_from_jacobian,
 )
-from dexter_drake.controllers.prioritized import _svd_solve, _validated, prioritized_solve
-from dexter_drake.dexter_control import arm_chain
-from dexter_drake.dh_plant import add_dh_chain
-from dexter_drake.kinematics import ChainKinematics, revolute_chain_hessian
-from dexter_drake.robot import DexterIndices
-from dexter_drake.station import add_dexter
+from dexter_drake.control.kinematics import ChainKinematics, revolute_chain_hessian
+from dexter_drake.control.prioritized import _svd_solve, _validated, prioritized_solve
+from dexter_drake.dexter.control import arm_chain
+from dexter_drake.dexter.dh_plant import add_dh_chain
+from dexter_drake.dexter.robot import DexterIndices
+from dexter_drake.dexter.station import add_dexter
 
 
 def interleaved_medians(methods: dict, inputs: list, calls: int, repeats: int) -> dict[str, float]:
@@ -288,9 +288,9 @@ def gradient_table(args) -> None:
 
 
 def r1_table(args) -> None:
-    from dexter_drake.controlled_station import build_controlled_station
-    from dexter_drake.controllers.law import R1
-    from dexter_drake.dexter_control import standard_primitive
+    from dexter_drake.control.law import R1
+    from dexter_drake.dexter.control import standard_primitive
+    from dexter_drake.dexter.controlled_station import build_controlled_station
 
     probe = build_controlled_station({"R1": R1}, standard_primitive)
     probe_context = probe.create_context()

@@ -43,10 +43,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-import dexter_drake.controllers.prioritized as prioritized
-import dexter_drake.experiments.grasp as grasp
-from dexter_drake.experiments.grasp import fig5_poses, run_grasp_trial, scenario_for
-from dexter_drake.station import build_station
+import dexter_drake.control.prioritized as prioritized
+import dexter_drake.phases.grasp as grasp
+from dexter_drake.dexter.station import build_station
+from dexter_drake.phases.grasp import fig5_poses, run_grasp_trial, scenario_for
 
 SETTINGS = (  # (label, control period s, plant time step s)
     ("default: control 5 ms, plant 2 ms", 0.005, 0.002),

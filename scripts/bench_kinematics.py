@@ -19,8 +19,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake import dh
-from dexter_drake.dh_plant import add_dh_chain
-from dexter_drake.kinematics import ChainKinematics, revolute_chain_hessian
+from dexter_drake.control.kinematics import ChainKinematics, revolute_chain_hessian
+from dexter_drake.dexter.dh_plant import add_dh_chain
 
 
 def median_us(f, calls: int, repeats: int = 7) -> float:

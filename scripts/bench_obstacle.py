@@ -18,9 +18,9 @@ import numpy as np
 from bench_conditioning import interleaved_medians
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from dexter_drake.dexter_control import DexterControl
-from dexter_drake.scenario import BOX_SIZE, READY, TABLE_TOP_Z, Scenario
-from dexter_drake.station import build_station
+from dexter_drake.dexter.control import DexterControl
+from dexter_drake.dexter.scenario import BOX_SIZE, READY, TABLE_TOP_Z, Scenario
+from dexter_drake.dexter.station import build_station
 
 # Believed box poses X_WB: on the table where the grasp closes, tilted 2 cm above it, lifted.
 BELIEVED = {

@@ -41,18 +41,18 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 
-from dexter_drake.conditioning import manipulability
-from dexter_drake.controllers import (
+from dexter_drake.control import (
     CommandedJoints,
     ManipulabilityController,
     PointTarget,
     PositionController,
     RangeOfMotionController,
 )
-from dexter_drake.controllers.joint_limits import limit_clamped_solve
-from dexter_drake.kinematics import ChainKinematics
-from dexter_drake.reach import ReachConfig, ReachTask, build_reach, run_reach
-from dexter_drake.robot_models import example_robot, load_robot
+from dexter_drake.control.conditioning import manipulability
+from dexter_drake.control.joint_limits import limit_clamped_solve
+from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
+from dexter_drake.robots.loading import example_robot, load_robot
 
 DT = 0.01
 KP = 4.0

@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import build_station
-from dexter_drake.vision import capture_stereo, classify_label, render
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import build_station
+from dexter_drake.dexter.vision import capture_stereo, classify_label, render
 
 
 def median_ms(call, frames: int) -> float:

@@ -20,7 +20,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-from dexter_drake.controllers import (
+from dexter_drake.app.playback import Recorder, start_meshcat
+from dexter_drake.control import (
     CommandedJoints,
     ManipulabilityController,
     PointTarget,
@@ -29,9 +30,8 @@ from dexter_drake.controllers import (
     add_law,
     parse_law,
 )
-from dexter_drake.playback import Recorder, start_meshcat
-from dexter_drake.reach import CommandIntegrator
-from dexter_drake.robot_models import example_robot, load_robot
+from dexter_drake.experiments.reach import CommandIntegrator
+from dexter_drake.robots.loading import example_robot, load_robot
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", default="panda_reach.html", help="playback HTML to write")

@@ -9,10 +9,10 @@ nullspace of that reach (the paper's Sec. IV, Eq. 9 without its other levels).
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.controlled_station import build_controlled_station
-from dexter_drake.controllers.law import parse_law
-from dexter_drake.controllers.position import PointTarget
-from dexter_drake.dexter_control import DexterControl
+from dexter_drake.control.law import parse_law
+from dexter_drake.control.position import PointTarget
+from dexter_drake.dexter.control import DexterControl
+from dexter_drake.dexter.controlled_station import build_controlled_station
 
 kc, pos = parse_law("kc"), parse_law("pos")
 law = kc << pos  # the same as parse_law("kc <| pos"): pos is superior

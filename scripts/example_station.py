@@ -6,8 +6,8 @@
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import build_station
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import build_station
 
 station = build_station(Scenario(box_position=[0.62, 0.02, 0.80]))
 context = station.create_context()

@@ -8,7 +8,7 @@ tests/test_diagrams.py checks that the committed .dot files are what this writes
 import argparse
 from pathlib import Path
 
-from dexter_drake.diagrams import paper_laws, write_law_diagram
+from dexter_drake.app.diagrams import paper_laws, write_law_diagram
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "diagrams"))

@@ -10,8 +10,8 @@ import argparse
 import json
 from pathlib import Path
 
+from dexter_drake.app.plots import save_atomically, workspace_figure  # noqa: E402
 from dexter_drake.experiments.workspace import measure_workspace, workspace_grid
-from dexter_drake.figures import save_atomically, workspace_figure  # noqa: E402
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--out", default="docs")

@@ -22,10 +22,10 @@ from pydrake.geometry import ClippingRange, ColorRenderCamera, RenderCameraCore
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.sensors import CameraInfo
 
-from dexter_drake.cameras import RENDERER
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import build_station
-from dexter_drake.vision import render
+from dexter_drake.dexter.cameras import RENDERER
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import build_station
+from dexter_drake.dexter.vision import render
 
 EYE_W = np.array([2.1, -1.3, 1.8])  # in front of the robot (+x) and to its right (-y)
 TARGET_W = np.array([0.45, 0.0, 1.05])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from dexter_drake.station import build_station
+from dexter_drake.dexter.station import build_station
 
 
 @pytest.fixture(scope="module")

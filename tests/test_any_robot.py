@@ -1,7 +1,7 @@
 """The control basis on robot models nobody here wrote: Franka Panda, UR5 and Baxter (issue 9 §5).
 
 Needs the optional extra ``[robots]`` (example-robot-data); skipped cleanly without it. All runs are
-kinematic (`dexter_drake.reach`: Euler-integrated joint velocities at T = 10 ms), a few seconds.
+kinematic (`dexter_drake.experiments.reach`: Euler-integrated joint velocities at T = 10 ms), a few seconds.
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ import pytest
 from pydrake.geometry import SceneGraph
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.cli import main
-from dexter_drake.conditioning import manipulability, manipulability_gradient_from_jacobian
-from dexter_drake.controllers import CommandedJoints, ManipulabilityController
-from dexter_drake.kinematics import ChainKinematics
-from dexter_drake.reach import ReachConfig, ReachTask, build_reach, default_joints, run_reach
-from dexter_drake.robot_models import example_robot, example_robot_data_dir, load_robot
+from dexter_drake.app.cli import main
+from dexter_drake.control import CommandedJoints, ManipulabilityController
+from dexter_drake.control.conditioning import manipulability, manipulability_gradient_from_jacobian
+from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, default_joints, run_reach
+from dexter_drake.robots.loading import example_robot, example_robot_data_dir, load_robot
 
 pytestmark = pytest.mark.skipif(example_robot_data_dir() is None,
                                 reason="example-robot-data not installed (pip install -e '.[robots]')")

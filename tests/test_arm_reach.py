@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
-from dexter_drake.experiments.arm_reach import RAISE_MAX
-from dexter_drake.experiments.grasp import CONTACT_GEOMETRIES, grasp_targets
+from dexter_drake.dexter.arm_reach import RAISE_MAX
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import build_station
 from dexter_drake.experiments.workspace import REQUIRED, WORKSPACE, grasp_height_at
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import build_station
+from dexter_drake.phases.grasp import CONTACT_GEOMETRIES, grasp_targets
 
 
 @pytest.fixture(scope="module")
@@ -72,6 +72,6 @@ def test_the_raised_footprint_stays_on_the_face(station):
 
 
 def test_fig5_poses_need_no_raise_so_fig5_is_the_paper_grasp():
-    from dexter_drake.experiments.grasp import fig5_poses
+    from dexter_drake.phases.grasp import fig5_poses
 
     assert all(grasp_height_at(x, y, yaw).raise_m == 0.0 for _, x, y, yaw in fig5_poses(30, 0))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from dexter_drake.experiments.batch import SchedulerError, make_executor, run_batch
+from dexter_drake.batch import SchedulerError, make_executor, run_batch
 
 
 def _square_after_sleep(x: int) -> int:

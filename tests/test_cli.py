@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from dexter_drake.cli import main
+from dexter_drake.app.cli import main
 
 
 def test_hold_prints_json_report(capsys):

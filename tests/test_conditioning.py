@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dexter_drake import conditioning as cond
-from dexter_drake.dh import WAM_Q_MAX, WAM_Q_MIN, geometric_jacobian
+from dexter_drake.dexter.dh import WAM_Q_MAX, WAM_Q_MIN, geometric_jacobian
 
 N_SAMPLES = 1000
 STEP = 1e-6

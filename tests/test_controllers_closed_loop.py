@@ -7,11 +7,11 @@ import pytest
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.controlled_station import build_controlled_station
-from dexter_drake.controllers.law import parse_law
-from dexter_drake.controllers.position import PointTarget
-from dexter_drake.dexter_control import DexterControl
-from dexter_drake.robot import find_model_instance
+from dexter_drake.control.law import parse_law
+from dexter_drake.control.position import PointTarget
+from dexter_drake.dexter.control import DexterControl
+from dexter_drake.dexter.controlled_station import build_controlled_station
+from dexter_drake.dexter.robot import find_model_instance
 
 TARGET = RigidTransform([0.55, 0.35, 1.0])  # reachable by the left flange
 

@@ -21,7 +21,7 @@ def test_the_robot_goes_only_as_far_as_the_pattern_needs():
 
 def test_rho_star_from_rendered_views_read_from_pixels():
     """ρ* as the inspection uses it: rendered views, the pixels-only reader (read_reliability)."""
-    from dexter_drake.experiments.read_reliability import rendered_reliable_px_per_period
+    from dexter_drake.dexter.read_reliability import rendered_reliable_px_per_period
 
     rho = rendered_reliable_px_per_period("high")
     assert rho >= 2.0  # Nyquist

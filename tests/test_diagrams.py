@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from dexter_drake.cli import main
-from dexter_drake.diagrams import law_graphviz, paper_laws
+from dexter_drake.app.cli import main
+from dexter_drake.app.diagrams import law_graphviz, paper_laws
 
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from dexter_drake.experiments.grasp import run_grasp_trial, scenario_for
+from dexter_drake.dexter.scenario import Scenario, ScenarioError
+from dexter_drake.dexter.vision import localize_box
 from dexter_drake.perception.camera_model import CameraModel
-from dexter_drake.scenario import Scenario, ScenarioError
-from dexter_drake.vision import localize_box
+from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
 
 
 def _grasp(**faults):

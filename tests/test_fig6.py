@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from dexter_drake.cli import main
+from dexter_drake.app.cli import main
 from dexter_drake.experiments.fig6 import two_handed
-from dexter_drake.experiments.inspection import ACUTE_TIMEOUT
+from dexter_drake.phases.inspection import ACUTE_TIMEOUT
 
 # One worker runs the modules that share `recorded_inspection` (a per-process cache): see
 # pyproject.toml's --dist loadgroup.

@@ -7,9 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from dexter_drake.cameras import CAMERA_NAMES, intrinsics
+from dexter_drake.dexter.cameras import CAMERA_NAMES, intrinsics
+from dexter_drake.dexter.sensors import HandSensor, stereo_midpoint
 from dexter_drake.estimation.kalman import nees, nees_bounds
-from dexter_drake.estimation.sensors import HandSensor, stereo_midpoint
 from dexter_drake.perception.label_quad import label_quad, quad_centre
 from dexter_drake.perception.stereo import project, triangulate
 

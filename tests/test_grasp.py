@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from dexter_drake.experiments.grasp import LIFT_MIN, SETTLE_S, run_grasp_trial, scenario_for
+from dexter_drake.phases.grasp import LIFT_MIN, SETTLE_S, run_grasp_trial, scenario_for
 
 MOM_TOLERANCE = 1e-5  # per 5 ms sample: numerical noise of κ_m under φ_cg
 

@@ -12,8 +12,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from dexter_drake.models import BARRETT_HAND_URL, add_package
-from dexter_drake.paths import MODELS_DIR, package_xml
+from dexter_drake.dexter.models import BARRETT_HAND_URL, add_package
+from dexter_drake.dexter.paths import MODELS_DIR, package_xml
 
 JOINTS = (
     "f1_spread", "f2_spread",

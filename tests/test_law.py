@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from dexter_drake.controllers.law import CG, R1, R2, R3, LawError, parse_law
+from dexter_drake.control.law import CG, R1, R2, R3, LawError, parse_law
 
 
 def test_paper_laws():
@@ -40,11 +40,11 @@ def test_bad_laws_name_the_problem(text, message):
 
 
 def test_the_public_api_and_no_robot_names_in_controllers():
-    """`from dexter_drake.controllers import …` gives the law and composer API and the primitive
-    classes; no module of controllers/ imports Dexter's names (dexter_drake.robot)."""
+    """`from dexter_drake.control import …` gives the law and composer API and the primitive
+    classes; no module of controllers/ imports Dexter's names (dexter_drake.dexter.robot)."""
     from pathlib import Path
 
-    import dexter_drake.controllers as api
+    import dexter_drake.control as api
 
     for name in ("parse_law", "add_law", "NullspaceComposer", "prioritized_velocity", "prioritized_solve",
                  "ManipulabilityController", "PositionController", "RangeOfMotionController",
@@ -53,5 +53,5 @@ def test_the_public_api_and_no_robot_names_in_controllers():
     for module in Path(api.__file__).parent.glob("*.py"):
         imports = [line.strip() for line in module.read_text().splitlines()
                    if line.strip().startswith(("from dexter_drake", "import dexter_drake"))]
-        assert all(line.startswith(("from dexter_drake.controllers", "from dexter_drake.conditioning",
-                                    "from dexter_drake.kinematics")) for line in imports), module.name
+        assert all(line.startswith(("from dexter_drake.control", "from dexter_drake.control.conditioning",
+                                    "from dexter_drake.control.kinematics")) for line in imports), module.name

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from dexter_drake import measurement_cache
-from dexter_drake.measurement_cache import cache_dir, disk_cached
+from dexter_drake.cache import cache_dir, disk_cached
 
 
 @pytest.fixture

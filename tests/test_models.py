@@ -9,9 +9,9 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from dexter_drake.dh import WAM_DH, WAM_Q_MAX, WAM_Q_MIN, forward_kinematics
-from dexter_drake.paths import MODELS_DIR
-from dexter_drake.robot import ARM_JOINTS, ARMS, HANDS, HEAD_JOINTS, find_model_instance
+from dexter_drake.dexter.dh import WAM_DH, WAM_Q_MAX, WAM_Q_MIN, forward_kinematics
+from dexter_drake.dexter.paths import MODELS_DIR
+from dexter_drake.dexter.robot import ARM_JOINTS, ARMS, HANDS, HEAD_JOINTS, find_model_instance
 
 # FACTS §1 (libbarrett wam7w.conf): link masses, kg; continuous joint torques, N·m.
 WAM_MASSES = [10.7677, 3.8749, 1.8023, 2.1727, 0.3566, 0.4092, 0.0755]
@@ -62,7 +62,7 @@ def test_degrees_of_freedom(plant):
 
 def test_hands_have_four_actuated_dofs_in_a_sap_plant():
     """The 8 hand joints are moved by 4 actuators (the mimic couplers need a SAP plant)."""
-    from dexter_drake.station import build_station
+    from dexter_drake.dexter.station import build_station
 
     station = build_station()
     for hand in HANDS:
@@ -123,7 +123,7 @@ def test_camera_frames_follow_drake_convention(plant):
 
 
 def test_box_sits_about_a_metre_from_the_cameras(plant):
-    from dexter_drake.scenario import Scenario
+    from dexter_drake.dexter.scenario import Scenario
 
     context = plant.CreateDefaultContext()
     head = find_model_instance(plant, "head")

@@ -12,13 +12,13 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
-from dexter_drake.controllers.collision import CollisionAvoidance, repulsive_potential
-from dexter_drake.controllers.primitive import Primitive, Task
-from dexter_drake.controllers.prioritized import prioritized_velocity
-from dexter_drake.dexter_control import DexterControl
-from dexter_drake.robot import commanded_velocity_limits
-from dexter_drake.scenario import READY, TABLE_TOP_Z, Scenario
-from dexter_drake.station import build_station
+from dexter_drake.control.collision import CollisionAvoidance, repulsive_potential
+from dexter_drake.control.primitive import Primitive, Task
+from dexter_drake.control.prioritized import prioritized_velocity
+from dexter_drake.dexter.control import DexterControl
+from dexter_drake.dexter.robot import commanded_velocity_limits
+from dexter_drake.dexter.scenario import READY, TABLE_TOP_Z, Scenario
+from dexter_drake.dexter.station import build_station
 
 THRESHOLD = 0.01  # m: no monitored pair may come closer than this with φ_obs superior
 
@@ -242,7 +242,7 @@ def test_a_held_box_is_the_believed_one_fixed_in_the_palm(station):
 
     from pydrake.math import RigidTransform, RollPitchYaw
 
-    from dexter_drake.scenario import BOX_SIZE
+    from dexter_drake.dexter.scenario import BOX_SIZE
 
     plant, idx = station.plant, station.indices
     context = station.create_context()
@@ -288,7 +288,7 @@ def test_the_believed_box_broad_phase_finds_what_querying_every_point_finds(stat
     same distance — at random believed poses near the table, the arms and the head."""
     from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-    from dexter_drake.scenario import BOX_SIZE
+    from dexter_drake.dexter.scenario import BOX_SIZE
 
     plant, idx = station.plant, station.indices
     context = station.create_context()

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from dexter_drake.experiments.one_handed import (
+from dexter_drake.phases.one_handed import (
     LIFT_MIN,
     RESIDUAL_BOUND_N,
     SLIP_BOUND,

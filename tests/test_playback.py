@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.controlled_station import build_controlled_station
-from dexter_drake.controllers.law import R2
-from dexter_drake.dexter_control import standard_primitive
-from dexter_drake.playback import Recorder, start_meshcat
+from dexter_drake.app.playback import Recorder, start_meshcat
+from dexter_drake.control.law import R2
+from dexter_drake.dexter.control import standard_primitive
+from dexter_drake.dexter.controlled_station import build_controlled_station
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 
-from dexter_drake.controlled_station import build_controlled_station
-from dexter_drake.controllers.law import CG, R1, R3
-from dexter_drake.dexter_control import standard_primitive
+from dexter_drake.control.law import CG, R1, R3
+from dexter_drake.dexter.control import standard_primitive
+from dexter_drake.dexter.controlled_station import build_controlled_station
 
 
 @pytest.fixture(scope="module")

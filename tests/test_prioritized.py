@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dexter_drake.controllers import prioritized_solve, prioritized_velocity
+from dexter_drake.control import prioritized_solve, prioritized_velocity
 
 RANK_TOL = 1e-10  # prioritized_solve's default
 EPS = np.finfo(float).eps
@@ -194,7 +194,7 @@ def test_invalid_limits_are_rejected():
 def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
     """The compiled solve (QR where certified) and the numpy SVD recursion give the same command
     and diagnostics to rounding; where the kernel declines, prioritized_solve is the SVD path."""
-    from dexter_drake.controllers.prioritized import _compiled_solve, _svd_solve, _validated
+    from dexter_drake.control.prioritized import _compiled_solve, _svd_solve, _validated
 
     jacobians, errors, n = _validated(tasks)
     damping = damping if np.ndim(damping) == 0 else damping[: len(tasks)]
@@ -209,7 +209,7 @@ def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
 
 
 def test_compiled_path_is_taken_when_certified_and_declines_near_a_singularity():
-    from dexter_drake.controllers.prioritized import _compiled_solve, _validated
+    from dexter_drake.control.prioritized import _compiled_solve, _validated
 
     rng = np.random.default_rng(5)
     tasks = [(rng.normal(size=(1, 16)), np.ones(1)), (rng.normal(size=(12, 16)), rng.normal(size=12)),

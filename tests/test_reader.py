@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from barcode.writer import ImageWriter
 
-from dexter_drake.cli import main
-from dexter_drake.experiments.inspection import STAGES, recorded_inspection
+from dexter_drake.app.cli import main
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import build_station
+from dexter_drake.dexter.vision import barcode_corners_px, camera_pose, capture_stereo
 from dexter_drake.perception.barcodes import candidates, label_pattern
 from dexter_drake.perception.reader import read_barcode
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import build_station
-from dexter_drake.vision import barcode_corners_px, camera_pose, capture_stereo
+from dexter_drake.phases.inspection import STAGES, recorded_inspection
 
 # One worker runs the modules that share `recorded_inspection` (a per-process cache): see
 # pyproject.toml's --dist loadgroup.

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import SceneGraph
 
-from dexter_drake.robot_models import RobotModelError, load_robot, read_stl
+from dexter_drake.robots.loading import RobotModelError, load_robot, read_stl
 
 TRIANGLES = np.array([[[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], [[0, 0, 0], [0, 0.1, 0], [0, 0, 0.1]],
                       [[0, 0, 0], [0, 0, 0.1], [0.1, 0, 0]], [[0.1, 0, 0], [0, 0, 0.1], [0, 0.1, 0]]])

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from dexter_drake.robot_models import example_robot_data_dir
+from dexter_drake.robots.loading import example_robot_data_dir
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 

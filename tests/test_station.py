@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from dexter_drake.dexter.robot import HANDS, find_model_instance
 from dexter_drake.experiments.hold import arm_kinematics
-from dexter_drake.robot import HANDS, find_model_instance
 
 
 def _simulate(station, duration, velocity=None, hands=None):

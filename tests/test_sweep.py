@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from dexter_drake.cli import main
+from dexter_drake.app.cli import main
 from dexter_drake.experiments.sweep import SWEEP_KEYS, summarize, sweep_plan, trial_verdict
 from dexter_drake.experiments.workspace import WORKSPACE, seeded_pose
 from dexter_drake.perception.barcodes import label_pattern, pattern_names
@@ -42,7 +42,7 @@ def test_the_required_region_keeps_the_poses_out_of_reach():
 # tests/conftest.py): elsewhere this test would simulate the whole inspection again.
 @pytest.mark.xdist_group("recorded_inspection")
 def test_a_row_from_a_real_inspection_and_the_summary():
-    from dexter_drake.experiments.inspection import recorded_inspection
+    from dexter_drake.phases.inspection import recorded_inspection
 
     report, _ = recorded_inspection("ROBOT", 0)
     plan = {"seed": 0, "x": report["box_position"][0], "y": report["box_position"][1],

@@ -8,14 +8,14 @@ import json
 import numpy as np
 import pytest
 
-from dexter_drake.cli import main
+from dexter_drake.app.cli import main
+from dexter_drake.dexter.labelled_box import X_BQ, label_mesh
+from dexter_drake.dexter.paths import MODELS_DIR
+from dexter_drake.dexter.scenario import Scenario, ScenarioError
+from dexter_drake.dexter.station import build_station
+from dexter_drake.dexter.vision import barcode_scanline, capture_stereo, classify_label, localize_box
 from dexter_drake.experiments.table1 import table1
-from dexter_drake.labelled_box import X_BQ, label_mesh
-from dexter_drake.paths import MODELS_DIR
 from dexter_drake.perception.barcodes import pattern_by_name, texture_image
-from dexter_drake.scenario import Scenario, ScenarioError
-from dexter_drake.station import build_station
-from dexter_drake.vision import barcode_scanline, capture_stereo, classify_label, localize_box
 
 
 @pytest.fixture(scope="module")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from dexter_drake.cli import main
-from dexter_drake.experiments.grasp import fig5_poses
-from dexter_drake.experiments.inspection import inspection_scenario
+from dexter_drake.app.cli import main
+from dexter_drake.dexter.scenario import ScenarioError, load_scenario_and_fields
 from dexter_drake.experiments.workspace import WORKSPACE, seeded_pose
-from dexter_drake.scenario import ScenarioError, load_scenario_and_fields
+from dexter_drake.phases.grasp import fig5_poses
+from dexter_drake.phases.inspection import inspection_scenario
 
 
 def test_the_workspace_covers_the_required_region():

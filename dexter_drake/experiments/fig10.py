@@ -37,21 +37,21 @@ import math
 import numpy as np
 from pydrake.math import RigidTransform
 
-from dexter_drake.cameras import FOCAL_PX
-from dexter_drake.experiments.batch import make_executor, run_batch
-from dexter_drake.experiments.inspection import STAGES, json_safe, recorded_inspection
-from dexter_drake.perception.barcodes import FREQUENCY_CLASSES, candidates, pattern_names
-from dexter_drake.perception.classifier import UNREADABLE
-from dexter_drake.perception.reader import read_barcode
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import Station, build_station
-from dexter_drake.vision import (
+from dexter_drake.batch import make_executor, run_batch
+from dexter_drake.dexter.cameras import FOCAL_PX
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import Station, build_station
+from dexter_drake.dexter.vision import (
     barcode_corners_px,
     barcode_scanline,
     camera_pose,
     capture_stereo,
     predicted_region,
 )
+from dexter_drake.perception.barcodes import FREQUENCY_CLASSES, candidates, pattern_names
+from dexter_drake.perception.classifier import UNREADABLE
+from dexter_drake.perception.reader import read_barcode
+from dexter_drake.phases.inspection import STAGES, json_safe, recorded_inspection
 
 MOTION_PATTERN = "ROBOT"  # the label on the box during the recorded motion (it does not steer it)
 

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from dexter_drake.experiments.grasp import SETTLE_S, run_fig5
+from dexter_drake.phases.grasp import SETTLE_S, run_fig5
 
 MOM_TOLERANCE = 1e-5  # per 5 ms sample: the largest decrease of mean κ_m counted as noise
 

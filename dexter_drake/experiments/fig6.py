@@ -32,13 +32,13 @@ import math
 
 import numpy as np
 
-from dexter_drake.experiments.inspection import (
+from dexter_drake.phases.inspection import (
     ACUTE_DISTANCE_M,
     ACUTE_TIMEOUT,
     json_safe,
     recorded_inspection,
 )
-from dexter_drake.experiments.one_handed import run_one_handed_grasp
+from dexter_drake.phases.one_handed import run_one_handed_grasp
 
 ONE_HANDED_R3 = "rom <| kc <| vc <| obs <| wc"  # φ_R3 ◁ φ_wc with the one-handed primitives
 ONE_HANDED_MOVE_S = 5.0  # s of lift and one-handed φ_cg before φ_R3 ◁ φ_wc

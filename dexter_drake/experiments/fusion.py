@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
+from dexter_drake.batch import make_executor, run_batch
 from dexter_drake.estimation.kalman import nees_bounds
-from dexter_drake.experiments.batch import make_executor, run_batch
-from dexter_drake.experiments.inspection import Inspection, json_safe
+from dexter_drake.phases.inspection import Inspection, json_safe
 
 ESTIMATORS = ("visual", "kinematic", "fused")
 FUSED_STAGES = ("manipulable", "acute")

@@ -15,11 +15,11 @@ import numpy as np
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.conditioning import manipulability
-from dexter_drake.kinematics import ChainKinematics
-from dexter_drake.robot import ARM_JOINTS
-from dexter_drake.scenario import Scenario
-from dexter_drake.station import Station, build_station
+from dexter_drake.control.conditioning import manipulability
+from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.dexter.robot import ARM_JOINTS
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import Station, build_station
 
 
 @dataclass

@@ -94,9 +94,9 @@ def trial_verdict(plan: dict, report: dict, wall_s: float) -> dict:
 
 
 def _trial_job(plan: dict) -> dict:
-    from dexter_drake.experiments.inspect_run import candidate_pool
-    from dexter_drake.experiments.inspection import Inspection
-    from dexter_drake.scenario import Scenario
+    from dexter_drake.app.inspect_run import candidate_pool
+    from dexter_drake.dexter.scenario import Scenario
+    from dexter_drake.phases.inspection import Inspection
 
     start = time.perf_counter()
     try:
@@ -150,7 +150,7 @@ def run_sweep(trials: int, seed: int, jobs: int = 2, scheduler: str | None = Non
               progress: bool | str = True, on_row=None, region: Workspace = WORKSPACE) -> dict:
     """{"trials": rows in seed order, "summary": `summarize`} on a process pool of `jobs` workers
     or the dask cluster at `scheduler` (`experiments.batch`); `on_row(row)` as each one finishes."""
-    from dexter_drake.experiments.batch import make_executor, run_batch
+    from dexter_drake.batch import make_executor, run_batch
 
     plan = sweep_plan(trials, seed, region)
     each = (lambda i, row: on_row(row)) if on_row else None

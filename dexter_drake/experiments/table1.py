@@ -39,9 +39,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from dexter_drake.cameras import FOCAL_PX, add_camera, area_average
-from dexter_drake.conditioning import localizability_2d
-from dexter_drake.labelled_box import X_BQ, label_mesh
+from dexter_drake.control.conditioning import localizability_2d
+from dexter_drake.dexter.cameras import FOCAL_PX, add_camera, area_average
+from dexter_drake.dexter.labelled_box import X_BQ, label_mesh
 from dexter_drake.perception.barcodes import Pattern, pattern_by_name
 from dexter_drake.perception.reader import read_barcode
 

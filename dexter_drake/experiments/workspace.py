@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from dexter_drake.experiments.arm_reach import ESTIMATE_MARGIN, REACH_MARGIN
+from dexter_drake.dexter.arm_reach import ESTIMATE_MARGIN, REACH_MARGIN
 
 
 @dataclass(frozen=True)
@@ -62,9 +62,9 @@ REQUIRED = Workspace(within_reach=False)  # the issue's required box of ranges, 
 def _dexter_grasp_geometry():
     """The default station (built once per process), its `grasp.grasp_geometry` and the box's
     resting height."""
-    from dexter_drake.experiments.grasp import grasp_geometry
-    from dexter_drake.scenario import Scenario
-    from dexter_drake.station import build_station
+    from dexter_drake.dexter.scenario import Scenario
+    from dexter_drake.dexter.station import build_station
+    from dexter_drake.phases.grasp import grasp_geometry
 
     scenario = Scenario()
     station = build_station(scenario)
@@ -76,7 +76,7 @@ def grasp_height_at(x: float, y: float, yaw: float, extra_margin: float = 0.0):
     than the reach's own `REACH_MARGIN` to spare)."""
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from dexter_drake.experiments.grasp import grasp_targets
+    from dexter_drake.phases.grasp import grasp_targets
 
     station, geometry, z = _dexter_grasp_geometry()
     X_WB = RigidTransform(RotationMatrix.MakeZRotation(yaw), [x, y, z])
@@ -94,7 +94,7 @@ def workspace_grid(xs, ys, yaws) -> list[tuple[float, float, float]]:
 
 
 def _grasp_job(args) -> dict:
-    from dexter_drake.experiments.grasp import run_grasp_trial, scenario_for
+    from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
 
     x, y, yaw, cg_duration = args
     try:
@@ -112,7 +112,7 @@ def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: floa
     """One grasp trial per pose (`grasp.run_grasp_trial`, `cg_duration` s of φ_cg): plain data
     {"poses": [{x, y, yaw, held, reason, max_slip_m, lift_m}], "workspace": WORKSPACE bounds};
     `on_pose(result)` as each one finishes."""
-    from dexter_drake.experiments.batch import make_executor, run_batch
+    from dexter_drake.batch import make_executor, run_batch
 
     work = [(*pose, cg_duration) for pose in poses]
     each = (lambda i, result: on_pose(result)) if on_pose else None

@@ -23,7 +23,7 @@ from functools import cache
 
 import numpy as np
 
-from dexter_drake.measurement_cache import disk_cached
+from dexter_drake.cache import disk_cached
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.classifier import classify_barcode
 from dexter_drake.perception.synthetic import synthesize_view

@@ -1,0 +1,55 @@
+"""The control basis for any MultibodyPlant: primitives φ_i as (Jacobian, error) pairs, composed
+with the paper's subject-to operator ◁ by strict priority.
+
+    from dexter_drake.control import parse_law, add_law, ManipulabilityController, ...
+
+A primitive is built from a plant, the joints it commands (in a stated order: the columns of every
+J) and the frames it needs; nothing here knows a particular robot (Dexter's configuration is
+`dexter_drake.dexter.control`).
+"""
+
+from dexter_drake.control.collision import CollisionAvoidance
+from dexter_drake.control.composer import NullspaceComposer
+from dexter_drake.control.gaze import GazeController
+from dexter_drake.control.joint_limits import JointLimitedComposer, limit_clamped_solve
+from dexter_drake.control.joints import CommandedJoints
+from dexter_drake.control.law import Law, LawError, add_law, connect_primitive, parse_law
+from dexter_drake.control.localizability import VisualConditioningController
+from dexter_drake.control.manipulability import ManipulabilityController
+from dexter_drake.control.orientation import OrientationController
+from dexter_drake.control.position import PointTarget, PositionController
+from dexter_drake.control.primitive import PotentialField, Primitive, Task
+from dexter_drake.control.prioritized import (
+    PrioritizedResult,
+    prioritized_solve,
+    prioritized_velocity,
+)
+from dexter_drake.control.range_of_motion import RangeOfMotionController
+from dexter_drake.control.wrench_closure import WrenchClosure
+
+__all__ = [
+    "CollisionAvoidance",
+    "CommandedJoints",
+    "GazeController",
+    "JointLimitedComposer",
+    "Law",
+    "LawError",
+    "ManipulabilityController",
+    "NullspaceComposer",
+    "OrientationController",
+    "PointTarget",
+    "PositionController",
+    "PotentialField",
+    "Primitive",
+    "PrioritizedResult",
+    "RangeOfMotionController",
+    "Task",
+    "VisualConditioningController",
+    "WrenchClosure",
+    "add_law",
+    "connect_primitive",
+    "limit_clamped_solve",
+    "parse_law",
+    "prioritized_solve",
+    "prioritized_velocity",
+]

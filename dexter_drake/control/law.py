@@ -1,0 +1,131 @@
+"""Control laws: primitives composed with the paper's "subject-to" operator ◁ (Sec. IV).
+
+A law is written as in the paper, most subordinate first, the rightmost most superior:
+
+    R1 = parse_law("rom <| kc <| pos <| obs")        # φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_obs (Eq. 9)
+    R2 = parse_law("rom <| kc <| obs")               # Eq. 10
+    R3 = parse_law("rom <| kc <| vc <| obs")         # Eq. 11
+    CG = R2 << parse_law("wc")                       # φ_cg = φ_R2 ◁ φ_wc (Eq. 12)
+
+``a << b`` is the Python spelling of a ◁ b ("a subject to b"); it is left-associative, so
+``a << b << c`` = (a ◁ b) ◁ c puts c above b above a — strict priority in reading order.
+``◁`` itself is accepted in strings too.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from pydrake.systems.framework import DiagramBuilder
+
+from dexter_drake.control.composer import NullspaceComposer
+from dexter_drake.control.primitive import Primitive
+
+# The primitive names a law may use, and what they are (Sec. V).
+PRIMITIVE_NAMES = {
+    "kc": "φ_kc, kinematic conditioning (ascend κ_m)",
+    "vc": "φ_vc, visual conditioning (ascend the MoL)",
+    "rom": "φ_rom, range of motion (descend c_rom)",
+    "obs": "φ_obs, self-collision and table avoidance",
+    "pos": "φ_pos, operational-space position control",
+    "wc": "φ_wc, wrench-closure grasp control",
+    "track": "φ_track, gaze: the head keeps the inspected feature in view (not in the paper)",
+    "orient": "φ_orient, hold a held object's orientation (not in the paper)",
+}
+
+_OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
+_TOKEN = re.compile(r"[a-z][a-z0-9_]*")
+
+
+class LawError(ValueError):
+    """A malformed control-law string or an unknown controller name."""
+
+
+@dataclass(frozen=True)
+class Law:
+    """A control law: primitive names as written, most subordinate first."""
+
+    names: tuple[str, ...]
+
+    def __post_init__(self):
+        if not self.names:
+            raise LawError("a control law needs at least one controller")
+        for name in self.names:
+            if name not in PRIMITIVE_NAMES:
+                raise LawError(f"unknown controller '{name}' (known: {', '.join(PRIMITIVE_NAMES)})")
+        if len(set(self.names)) != len(self.names):
+            raise LawError(f"controller repeated in law '{self}'")
+
+    def __lshift__(self, superior: Law) -> Law:
+        """self ◁ superior: `superior` runs above every level of `self`."""
+        return Law(self.names + superior.names)
+
+    @property
+    def priority_order(self) -> tuple[str, ...]:
+        """The names most superior first — the composer's level order."""
+        return tuple(reversed(self.names))
+
+    def __str__(self) -> str:
+        return " <| ".join(self.names)
+
+
+def parse_law(text: str) -> Law:
+    """Parse "rom <| kc <| pos <| obs" (or with ◁) into a Law; errors name the bad token."""
+    if not isinstance(text, str) or not text.strip():
+        raise LawError("empty control law")
+    tokens = _OPERATOR.split(text.strip())
+    for token in tokens:
+        if not token:
+            raise LawError(f"malformed control law '{text}': missing controller around '<|'")
+        if not _TOKEN.fullmatch(token):
+            raise LawError(f"malformed control law '{text}': bad token '{token}'")
+    return Law(tuple(tokens))
+
+
+R1 = parse_law("rom <| kc <| pos <| obs")
+R2 = parse_law("rom <| kc <| obs")
+R3 = parse_law("rom <| kc <| vc <| obs")
+CG = R2 << parse_law("wc")
+LAWS = {"R1": R1, "R2": R2, "R3": R3, "cg": CG, "R3wc": R3 << parse_law("wc")}
+
+
+def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primitive) -> None:
+    """Wire a primitive's standard inputs (``state``, and ``query_object`` / ``contact_results``
+    where it has them) to the station's exported outputs of the same names."""
+    for name in ("state", "query_object", "contact_results"):
+        if primitive.HasInputPort(name):
+            builder.Connect(station_system.GetOutputPort(name), primitive.GetInputPort(name))
+
+
+def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitive],
+            v_max=None, name: str | None = None, joint_limits=None) -> NullspaceComposer:
+    """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
+
+    joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
+    (a `JointLimitedComposer`; the caller connects its ``positions`` input). Every primitive
+    must command the same joints in the same order.
+    """
+    missing = [n for n in law.names if n not in primitives]
+    if missing:
+        raise LawError(f"law '{law}' needs controller(s) {missing} that were not built")
+    order = law.priority_order
+    first = primitives[order[0]].joints
+    for n in order[1:]:
+        if [j.index() for j in primitives[n].joints.joints] != [j.index() for j in first.joints]:
+            raise LawError(f"law '{law}': '{n}' commands joints {primitives[n].joints.names}, "
+                           f"'{order[0]}' commands {first.names}")
+    kwargs = dict(v_max=v_max, damping=[primitives[n].damping for n in order], level_names=list(order))
+    if joint_limits is None:
+        composer = NullspaceComposer(len(first), len(order), **kwargs)
+    else:
+        from dexter_drake.control.joint_limits import JointLimitedComposer
+
+        composer = JointLimitedComposer(len(first), len(order), *joint_limits, **kwargs)
+    composer.set_name(name or f"composer[{law}]")
+    builder.AddSystem(composer)
+    for k, n in enumerate(order):
+        builder.Connect(primitives[n].GetOutputPort("jacobian"), composer.GetInputPort(f"jacobian_{k}"))
+        builder.Connect(primitives[n].GetOutputPort("error"), composer.GetInputPort(f"error_{k}"))
+    return composer

@@ -1,0 +1,43 @@
+"""φ_rom, the range-of-motion controller: descend c_rom toward the centre of each joint's range.
+
+c_rom(q) = −Σ cos(π (q_i − q̄_i)/(q_max − q_min)) (Eqs. 6–7, q̄ the range's centre as DESIGN.md §5
+reads it); φ_rom follows p_rom = −dc_rom/dq (Eq. 8).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from dexter_drake.control.conditioning import rom_constants, rom_field
+from dexter_drake.control.primitive import PotentialField, Task, potential_task
+
+
+class RangeOfMotionController(PotentialField):
+    """φ_rom: a 1 × n potential task descending c_rom over the commanded joints' limits.
+
+    subset: the commanded joints in the field (Joint objects or names; default all of them; the
+    other columns are zero). Every joint in it needs finite position limits.
+    """
+
+    def __init__(self, plant: MultibodyPlant, joints, subset=None, gain: float = 2.0,
+                 name: str = "rom"):
+        super().__init__(plant, joints, name)
+        self.mask = self.joints.mask(subset)
+        self.gain = gain
+        self.q_min = self.joints.lower_limits()[self.mask]
+        self.q_max = self.joints.upper_limits()[self.mask]
+        unlimited = [n for n, lo, hi in zip(np.array(self.joints.names)[self.mask], self.q_min,
+                                            self.q_max, strict=True)
+                     if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo)]
+        if unlimited:
+            raise ValueError(f"φ_rom needs finite joint limits; joint(s) without: {', '.join(unlimited)}")
+        # The field's constants once, and the positions' indices of the joints in the field.
+        self._centre, self._scale = rom_constants(self.q_min, self.q_max)
+        self._q_index = self.joints.q[self.mask]
+
+    def compute_task(self, plant_context) -> Task:
+        q = self.plant.GetPositions(plant_context)[self._q_index]
+        gradient = np.zeros(self.num_joints)
+        gradient[self.mask], value = rom_field(q, self._centre, self._scale)
+        return potential_task(gradient, self.gain, ascend=False, value=value)

@@ -1,0 +1,146 @@
+"""Dexter as one configuration of the control basis: its commanded joints and the frames it uses.
+
+`dexter_drake.control` knows no robot: a primitive is built from a plant, the joints it
+commands and the frames it needs. This module names Dexter's (`dexter_drake.dexter.robot`): the 16
+velocity-commanded joints in the station's command order (left arm j1..j7, right arm j1..j7, head
+pan, tilt), the WAM flanges, the hands' palm and grasp frames, the stereo cameras, the objects the
+hands may touch. `DexterControl(plant)` builds every primitive the paper's laws use with Dexter's
+settings; `standard_primitive(name, station)` is what a law string refers to.
+"""
+
+from __future__ import annotations
+
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, Joint
+
+from dexter_drake.control.collision import CollisionAvoidance
+from dexter_drake.control.gaze import GazeController
+from dexter_drake.control.joints import CommandedJoints
+from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.control.law import PRIMITIVE_NAMES, LawError
+from dexter_drake.control.localizability import VisualConditioningController
+from dexter_drake.control.manipulability import ManipulabilityController
+from dexter_drake.control.orientation import OrientationController
+from dexter_drake.control.position import PointTarget, PositionController
+from dexter_drake.control.primitive import Primitive
+from dexter_drake.control.range_of_motion import RangeOfMotionController
+from dexter_drake.dexter.robot import ARM_JOINTS, HEAD_JOINTS, DexterIndices
+
+SIDES = ("left", "right")
+CAMERAS = ("left_camera", "right_camera")
+# Bodies the hands must touch to grasp: not obstacles for φ_obs.
+GRASPED_BODIES = ("box", "small_object")
+
+
+def arm_chain(plant: MultibodyPlant, arm) -> ChainKinematics:
+    """The WAM's flange w.r.t. j1..j7, measured in the world (κ_m does not depend on the frame)."""
+    return ChainKinematics(
+        plant, plant.GetFrameByName("flange", arm), [plant.GetJointByName(j, arm) for j in ARM_JOINTS]
+    )
+
+
+class DexterControl:
+    """Dexter's joints and frames in `plant`, and its primitives with the paper's settings."""
+
+    def __init__(self, plant: MultibodyPlant):
+        self.plant = plant
+        self.indices = DexterIndices.from_plant(plant)
+        joints = [j for side in SIDES for j in self.arm_joints(side)] + self.head_joints()
+        self.joints = CommandedJoints.of(plant, joints)
+
+    # Names --------------------------------------------------------------------------------------
+    def arm_joints(self, side: str) -> list[Joint]:
+        return [self.plant.GetJointByName(j, self.indices.arm(side)) for j in ARM_JOINTS]
+
+    def head_joints(self) -> list[Joint]:
+        return [self.plant.GetJointByName(j, self.indices.head) for j in HEAD_JOINTS]
+
+    def flange(self, side: str) -> Frame:
+        return self.plant.GetFrameByName("flange", self.indices.arm(side))
+
+    def hand_frame(self, side: str, name: str) -> Frame:
+        """A frame of the `side` hand: "palm_surface", "grasp_point", "mount", …"""
+        return self.plant.GetFrameByName(name, self.indices.hand(side))
+
+    def cameras(self, names=CAMERAS) -> list[Frame]:
+        return [self.plant.GetFrameByName(c, self.indices.head) for c in names]
+
+    def palm_targets(self, sides=SIDES) -> list[PointTarget]:
+        """Both palms' poses (position and orientation): the bimanual reach's φ_pos targets."""
+        return [PointTarget(self.hand_frame(s, "palm_surface"), orientation=True) for s in sides]
+
+    def _sides(self, arms: str) -> tuple[str, ...]:
+        sides = {"both": SIDES, "left": ("left",), "right": ("right",)}
+        if arms not in sides:
+            raise ValueError(f"arms must be 'left', 'right' or 'both', got {arms!r}")
+        return sides[arms]
+
+    # Primitives ---------------------------------------------------------------------------------
+    def kc(self, arms: str = "both", gain: float = 5.0, name: str = "kc") -> ManipulabilityController:
+        """φ_kc on κ_m of one flange, or the mean of both (Sec. VI-B)."""
+        return ManipulabilityController(self.plant, self.joints,
+                                        [self.flange(s) for s in self._sides(arms)], gain, name)
+
+    def rom(self, arms: str = "both", gain: float = 2.0, name: str = "rom") -> RangeOfMotionController:
+        """φ_rom over the arm joints (the head is left to φ_vc)."""
+        subset = [j for s in self._sides(arms) for j in self.arm_joints(s)]
+        return RangeOfMotionController(self.plant, self.joints, subset, gain, name)
+
+    def pos(self, targets: list[PointTarget], **kwargs) -> PositionController:
+        return PositionController(self.plant, self.joints, targets, **kwargs)
+
+    def vc(self, feature_frame: Frame, p_BF, arms: str | None = None,
+           **kwargs) -> VisualConditioningController:
+        """φ_vc on the feature; `arms` None: every arm and head joint, else those arms' joints."""
+        subset = None if arms is None else [j for s in self._sides(arms) for j in self.arm_joints(s)]
+        return VisualConditioningController(self.plant, self.joints, feature_frame, p_BF,
+                                            self.cameras(), subset, **kwargs)
+
+    def track(self, feature_frame: Frame, p_BF, cameras=CAMERAS, **kwargs) -> GazeController:
+        """φ_track with the head's pan and tilt."""
+        return GazeController(self.plant, self.joints, feature_frame, p_BF, self.cameras(cameras),
+                              self.head_joints(), **kwargs)
+
+    def orient(self, frame: Frame, **kwargs) -> OrientationController:
+        return OrientationController(self.plant, self.joints, frame, **kwargs)
+
+    def obs(self, **kwargs) -> CollisionAvoidance:
+        """φ_obs; the box and the small object are not obstacles (the hands grasp them)."""
+        kwargs.setdefault("ignored_bodies", [self.plant.GetBodyByName(n) for n in GRASPED_BODIES
+                                             if self.plant.HasBodyNamed(n)])
+        return CollisionAvoidance(self.plant, self.joints, **kwargs)
+
+    def wc(self, scene_graph_inspector, object_body, hands: str = "both", **kwargs):
+        """φ_wc of the BarrettHands on `object_body`."""
+        from dexter_drake.control.wrench_closure import WrenchClosure
+
+        palms = {s: self.hand_frame(s, "palm_surface") for s in SIDES}
+        bodies = {s: self.plant.GetBodyIndices(self.indices.hand(s)) for s in SIDES}
+        return WrenchClosure(self.plant, self.joints, scene_graph_inspector, object_body, palms,
+                             bodies, hands=hands, **kwargs)
+
+
+def standard_primitive(name: str, station) -> Primitive:
+    """φ_name with the standard settings for `station`'s Dexter — what a law string refers to.
+
+    φ_kc on the mean κ_m of both arms, φ_rom on the 14 arm joints, φ_pos on both palms (reference
+    poses on its ``reference`` input), φ_vc on a point held in the left hand with every arm and
+    head joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box.
+    Experiments that need other settings call `DexterControl` directly.
+    """
+    dexter = DexterControl(station.plant)
+    if name == "kc":
+        return dexter.kc("both")
+    if name == "rom":
+        return dexter.rom()
+    if name == "pos":
+        return dexter.pos(dexter.palm_targets())
+    if name == "vc":
+        return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0])
+    if name == "obs":
+        return dexter.obs()
+    if name == "wc":
+        return dexter.wc(station.scene_graph.model_inspector(), station.box)
+    if name in PRIMITIVE_NAMES:
+        raise LawError(f"controller '{name}' has no standard construction")
+    raise LawError(f"unknown controller '{name}' (known: {', '.join(PRIMITIVE_NAMES)})")

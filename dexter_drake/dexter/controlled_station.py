@@ -1,0 +1,178 @@
+"""The station under a control law: primitives, composers, a law switch and a zero-order hold.
+
+One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc); a `PortSwitch`
+selects the active law's composer, a discrete first-order filter samples its command at the control rate
+(200 Hz by default — the Python primitives are evaluated only then), and the station integrates
+the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
+Each primitive's objective value (κ_m, MoL, c_rom, …) is logged at the control ticks by a `VectorLogSink`.
+
+The hands: if a primitive has a ``hand_command`` output (φ_wc closes the fingers), it drives the
+station's ``hand_position_command``; otherwise that input is exported and held at zero (open) by
+`create_context`. A primitive's ``grasp`` output (φ_wc's diagnostics) is logged too, as
+"<name>.grasp".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue, Value
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPortIndex
+from pydrake.systems.primitives import (
+    ConstantValueSource,
+    LinearSystem,
+    LogVectorOutput,
+    PortSwitch,
+    VectorLogSink,
+    ZeroOrderHold,
+)
+
+from dexter_drake.control.composer import NullspaceComposer
+from dexter_drake.control.law import Law, add_law, connect_primitive
+from dexter_drake.control.primitive import Primitive, share_kinematics
+from dexter_drake.dexter.robot import commanded_velocity_limits
+from dexter_drake.dexter.scenario import Scenario
+from dexter_drake.dexter.station import Station, build_station
+
+PrimitiveFactory = Callable[[str, Station], Primitive]
+
+
+@dataclass
+class ControlledStation:
+    diagram: Diagram
+    station: Station
+    station_system: Diagram
+    primitives: dict[str, Primitive]
+    composers: dict[str, NullspaceComposer]
+    switch: PortSwitch
+    law_names: list[str]
+    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    control_period: float = 0.005
+
+    @property
+    def plant(self):
+        return self.station.plant
+
+    def create_context(self) -> Context:
+        context = self.diagram.CreateDefaultContext()
+        self.station.reset_integrator(context)
+        self.select(context, self.law_names[0])
+        if self.diagram.HasInputPort("hand_position_command"):
+            self.diagram.GetInputPort("hand_position_command").FixValue(context, np.zeros(8))
+        return context
+
+    def select(self, context: Context, law_name: str) -> None:
+        """Make `law_name` the active law from now on."""
+        # The switch's input port 0 is the selector; law k is on port k + 1.
+        k = self.law_names.index(law_name) + 1
+        self.switch.get_port_selector_input_port().FixValue(
+            self.switch.GetMyMutableContextFromRoot(context), Value[InputPortIndex](InputPortIndex(k)))
+
+    def plant_context(self, context: Context) -> Context:
+        return self.plant.GetMyContextFromRoot(context)
+
+    def log(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(times, values) logged for primitive `name`'s objective value."""
+        times, data = self.log_matrix(context, name)
+        return times, data[0]
+
+    def log_matrix(self, context: Context, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(times, data (size × samples)) of logger `name` ("state", "wc.grasp", …).
+
+        "state" is the plant's state as published at each control tick, "command" the smoothed
+        joint-velocity command the station receives from that tick on. A primitive's logs are
+        its outputs at the control ticks t_k as the composer used them (`_log_at_control_ticks`);
+        the last tick's value is not in the log yet.
+        """
+        log = self.loggers[name].FindLog(context)
+        times, data = log.sample_times().copy(), log.data().copy()
+        if name in ("state", "command"):
+            return times, data
+        # The hold's sample of tick t_k is published at t_{k+1}.
+        return times[1:] - self.control_period, data[:, 1:]
+
+
+def _log_at_control_ticks(builder: DiagramBuilder, port, period: float) -> VectorLogSink:
+    """Log `port` as sampled by a ZeroOrderHold at the control ticks.
+
+    The hold samples in the same discrete update as the composer, from the same state, so a
+    primitive's memo serves both. A logger on the port itself publishes at a state the composer
+    did not see at every tick that coincides with a plant step, and made every primitive compute
+    its task a second time there (about one and a half evaluations per tick, measured).
+    """
+    hold = builder.AddSystem(ZeroOrderHold(period, port.size()))
+    builder.Connect(port, hold.get_input_port())
+    return LogVectorOutput(hold.get_output_port(), builder, period)
+
+
+def build_controlled_station(
+    laws: Mapping[str, Law],
+    make_primitive: PrimitiveFactory,
+    scenario: Scenario | None = None,
+    control_period: float = 0.005,
+    command_time_constant: float = 0.05,
+    meshcat: Meshcat | None = None,
+    references: Mapping[str, object] | None = None,
+) -> ControlledStation:
+    """Build the station with `laws` (name → Law); `make_primitive(name, station)` builds each
+    primitive the laws use. `references` gives constant values for primitives' extra abstract
+    inputs, keyed "primitive.port" (e.g. {"pos.reference": [X_WT_left, X_WT_right]})."""
+    builder = DiagramBuilder()
+    station = build_station(scenario, meshcat=meshcat)
+    station_system = builder.AddNamedSystem("station", station.diagram)
+    names = sorted({n for law in laws.values() for n in law.names})
+    primitives = {}
+    for n in names:
+        primitive = builder.AddSystem(make_primitive(n, station))
+        connect_primitive(builder, station_system, primitive)
+        primitives[n] = primitive
+    share_kinematics(primitives.values())  # one scratch plant context: kinematics once per tick
+    for key, value in (references or {}).items():
+        prim, port = key.split(".")
+        source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(value)))
+        builder.Connect(source.get_output_port(), primitives[prim].GetInputPort(port))
+    v_max = commanded_velocity_limits(station.plant)
+    n_cmd = len(station.indices.commanded_v)
+    switch = builder.AddNamedSystem("law_switch", PortSwitch(n_cmd))
+    composers = {}
+    for law_name, law in laws.items():
+        composer = add_law(builder, law, primitives, v_max=v_max, name=f"composer[{law_name}]")
+        builder.Connect(composer.GetOutputPort("velocity"), switch.DeclareInputPort(law_name))
+        composers[law_name] = composer
+    # Sampled at the control rate and smoothed by a first-order lag (time constant τ): the joint
+    # servos' acceleration limit. A law switch then ramps the command in instead of stepping it,
+    # which a grasped object notices (τ = 0 is a plain zero-order hold).
+    a = math.exp(-control_period / command_time_constant) if command_time_constant > 0 else 0.0
+    eye = np.eye(n_cmd)
+    hold = builder.AddNamedSystem(
+        "command_smoothing",
+        LinearSystem(a * eye, (1 - a) * eye, eye, np.zeros((n_cmd, n_cmd)), control_period))
+    builder.Connect(switch.get_output_port(), hold.get_input_port())
+    builder.Connect(hold.get_output_port(), station_system.GetInputPort("joint_velocity_command"))
+    hand_drivers = [p for p in primitives.values() if p.HasOutputPort("hand_command")]
+    if len(hand_drivers) > 1:
+        raise ValueError(f"more than one primitive drives the hands: {[p.get_name() for p in hand_drivers]}")
+    if hand_drivers:
+        builder.Connect(hand_drivers[0].GetOutputPort("hand_command"),
+                        station_system.GetInputPort("hand_position_command"))
+    else:
+        builder.ExportInput(station_system.GetInputPort("hand_position_command"),
+                            "hand_position_command")
+    for name in ("state", "contact_results", "query_object", "body_poses"):
+        builder.ExportOutput(station_system.GetOutputPort(name), name)
+    loggers = {n: _log_at_control_ticks(builder, p.GetOutputPort("value"), control_period)
+               for n, p in primitives.items()}
+    for n, p in primitives.items():
+        if p.HasOutputPort("grasp"):
+            loggers[f"{n}.grasp"] = _log_at_control_ticks(builder, p.GetOutputPort("grasp"), control_period)
+    loggers["state"] = LogVectorOutput(station_system.GetOutputPort("state"), builder, control_period)
+    # The joint-velocity command the station received, at the control ticks (benchmarks replay it).
+    loggers["command"] = LogVectorOutput(hold.get_output_port(), builder, control_period)
+    diagram = builder.Build()
+    diagram.set_name("dexter_controlled")
+    return ControlledStation(diagram, station, station_system, primitives, composers, switch,
+                             list(laws), loggers, control_period)

@@ -1,0 +1,134 @@
+"""The scenario: what is on the table, where, and how the simulation runs — data, loadable from YAML.
+
+A scenario file is read with `pydrake.common.yaml.yaml_load_typed` (the HardwareStation pattern of
+RussTedrake/manipulation), so a new experiment is a new YAML file, not a new code path::
+
+    time_step: 0.001
+    seed: 3
+    box_position: [0.65, 0.02, 0.80]
+    box_yaw: 0.1
+    barcode: ROBOT
+"""
+
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load, yaml_load_typed
+
+from dexter_drake.dexter.dh import WAM_Q_MAX, WAM_Q_MIN
+from dexter_drake.perception.barcodes import label_pattern
+
+# The paper's start posture is the one φ_rom converges to: the centre of every joint's range
+# (DESIGN.md §5 reads Eq. 7's centre as (q_max + q_min) / 2).
+ROM_CENTRE = [float(x) for x in (WAM_Q_MIN + WAM_Q_MAX) / 2]
+# The ROM centre is a singular WAM posture (j2 = 0 aligns the j1 and j3 axes, κ_m = 0). The default
+# start posture pitches both shoulders forward (j2 = 0.8 rad): the hands wait above the table's
+# front corners, outside the cameras' view of the middle of the table.
+READY = [ROM_CENTRE[0], 0.8, *ROM_CENTRE[2:]]
+# Head aimed at the middle of the table (box centre at (0.65, 0, 0.80) m).
+HEAD_ON_TABLE = [0.0, 0.82]
+
+TABLE_TOP_Z = 0.70
+TABLE_CENTRE_XY = (0.75, 0.0)
+# x (depth), y (width), z (height), m; the robot-facing side is widened to carry the barcode labels
+# at Table I's periods (README "Deviations from the paper", models/sdf/box.sdf).
+BOX_SIZE = (0.12, 0.20, 0.20)
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be built: malformed file, bad value, configuration out of range."""
+
+
+@dataclass
+class Scenario:
+    """One simulated set-up of Dexter, the table and the objects on it.
+
+    Positions are p_WO of each object's centre in the world frame (floor, +x toward the table).
+    Joint positions are radians, arms ordered j1 … j7, head (pan, tilt).
+    """
+
+    time_step: float = 2e-3
+    seed: int = 0
+    # Dexter's model: a package:// URL or a file path (relative paths are read from the cwd).
+    robot_model: str = "package://dexter_models/dexter.sdf"
+    box: bool = True
+    box_position: list[float] = field(
+        default_factory=lambda: [0.65, 0.0, TABLE_TOP_Z + BOX_SIZE[2] / 2]
+    )
+    box_yaw: float = 0.0
+    # The label on the box's robot-facing side: one of Fig. 9's nine names (LOW-1 … LOW-3, A, B, C,
+    # ROBOT, DEXTER, AMHERST) or any Code 39 text of up to 8 characters (barcodes.label_pattern).
+    barcode: str = "ROBOT"
+    # Other Code 39 texts a custom label must also fit (the texts it is classified among): the
+    # label's module is chosen for the longest (barcodes.label_pattern), so all share it.
+    barcode_candidates: list[str] = field(default_factory=list)
+    # Faults a user may inject: the box's mass (None: box.sdf's 0.6 kg) and a factor on the
+    # table top's friction coefficients (models/sdf/table.sdf: mu 0.5 dynamic, 0.6 static).
+    box_mass_kg: float | None = None
+    table_friction_scale: float = 1.0
+    small_object: bool = False
+    # The 7 cm cube for one-handed grasps (experiments/one_handed.py): near the table's front edge
+    # in front of the left hand, yawed to face the hand's natural approach (clear of the box).
+    small_object_position: list[float] = field(default_factory=lambda: [0.41, 0.25, 0.735])
+    small_object_yaw: float = -0.52
+    left_arm_q: list[float] = field(default_factory=lambda: list(READY))
+    right_arm_q: list[float] = field(default_factory=lambda: list(READY))
+    head_q: list[float] = field(default_factory=lambda: list(HEAD_ON_TABLE))
+    cameras: bool = False
+
+    def validate(self) -> None:  # noqa: C901
+        """Raise ScenarioError naming the first field that is out of range or malformed."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            values = value if isinstance(value, list) else [value]
+            for v in values:
+                if isinstance(v, float) and not math.isfinite(v):
+                    raise ScenarioError(f"scenario field '{f.name}' is not finite: {value}")
+        if not self.robot_model.startswith("package://") and not Path(self.robot_model).is_file():
+            raise ScenarioError(f"robot model file not found: {self.robot_model}")
+        if self.box_mass_kg is not None and not 0.05 <= self.box_mass_kg <= 6.0:
+            raise ScenarioError(f"box_mass_kg {self.box_mass_kg} is outside [0.05, 6] kg "
+                                "(the hands' payload)")
+        if not 0.05 <= self.table_friction_scale <= 2.0:
+            raise ScenarioError(f"table_friction_scale {self.table_friction_scale} is outside [0.05, 2]")
+        if not 1e-4 <= self.time_step <= 1e-2:
+            raise ScenarioError(f"time_step {self.time_step} s is outside [1e-4, 1e-2] s")
+        for name, n in (("box_position", 3), ("small_object_position", 3), ("left_arm_q", 7),
+                        ("right_arm_q", 7), ("head_q", 2)):
+            if len(getattr(self, name)) != n:
+                raise ScenarioError(f"scenario field '{name}' needs {n} numbers, "
+                                    f"got {len(getattr(self, name))}")
+        try:
+            label_pattern(self.barcode, self.barcode_candidates)
+        except ValueError as e:
+            raise ScenarioError(f"barcode {self.barcode!r}: {e}") from None
+        for name in ("left_arm_q", "right_arm_q"):
+            for i, (q, lo, hi) in enumerate(zip(getattr(self, name), WAM_Q_MIN, WAM_Q_MAX,
+                                                strict=True)):
+                if not lo <= q <= hi:
+                    raise ScenarioError(f"{name} j{i + 1} = {q} rad is outside the joint "
+                                        f"limits [{lo}, {hi}]")
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file; any problem is a one-line ScenarioError."""
+    return load_scenario_and_fields(path)[0]
+
+
+def load_scenario_and_fields(path: str | Path) -> tuple[Scenario, frozenset[str]]:
+    """`load_scenario` and the names of the fields the file sets (the others keep their defaults,
+    e.g. so that a seed may draw the box pose the file leaves open)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file not found: {path}")
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(path))
+    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError with long texts
+        first_line = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ScenarioError(f"malformed scenario {path}: {first_line}") from None
+    scenario.validate()
+    data = yaml_load(filename=str(path))
+    return scenario, frozenset(data) if isinstance(data, dict) else frozenset()

@@ -1,0 +1,378 @@
+"""Reach with a control law on any robot model: the control basis in closed loop, kinematically.
+
+Every ``--task`` frame's origin is driven to its target by φ_pos under the law (default
+φ_rom ◁ φ_kc ◁ φ_pos, Eq. 9 without φ_obs). The loop is a Drake diagram: the primitives read the
+robot's configuration, a `JointLimitedComposer` composes them in strict priority (clamping joints
+at their position limits), and `CommandIntegrator` integrates the commanded joint velocity to
+positions at the control period T by explicit Euler, q[k+1] = q[k] + T·q̇[k] (kinematic: no
+dynamics, no contact; the other joints hold their initial positions; the plant's velocities read
+as zero). The integration is exact for the commanded velocity held over each period, so at every
+tick J q̇ = e holds to solver precision and the task's course differs from the continuous one by
+O(T) (first-order Euler).
+
+`build_reach` returns the diagram and its handles; `run_reach` runs it and returns the plain data
+the ``dexter-drake reach`` command prints (schema in `run_reach`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Meshcat, MeshcatVisualizer, Rgba, Sphere
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Joint
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput, VectorLogSink
+
+from dexter_drake.control.collision import CollisionAvoidance, has_collision_geometry
+from dexter_drake.control.conditioning import manipulability, rom_potential
+from dexter_drake.control.joint_limits import JointLimitedComposer
+from dexter_drake.control.joints import CommandedJoints
+from dexter_drake.control.kinematics import ChainKinematics, inboard_joints
+from dexter_drake.control.law import Law, LawError, add_law, parse_law
+from dexter_drake.control.manipulability import ManipulabilityController
+from dexter_drake.control.position import PointTarget, PositionController
+from dexter_drake.control.primitive import Primitive
+from dexter_drake.control.range_of_motion import RangeOfMotionController
+from dexter_drake.robots.loading import LoadedRobot
+
+DEFAULT_LAW = "rom <| kc <| pos"
+# What each law name needs that a bare robot model may not have.
+UNSUPPORTED = {
+    "vc": "vc needs a stereo camera pair (the model has no cameras)",
+    "track": "track needs cameras (the model has none)",
+    "wc": "wc needs hands and an object to grasp",
+    "orient": "orient needs a held object's reference orientation",
+}
+
+
+class ReachError(ValueError):
+    """Bad input for a reach: the message is one line naming what is wrong."""
+
+
+@dataclass
+class ReachConfig:
+    """Gains and timing of a reach (SI units)."""
+
+    duration: float = 6.0  # s
+    period: float = 0.01  # s, control period = Euler step
+    tolerance_m: float = 1e-3  # a task is converged below this final error
+    kp: float = 4.0  # 1/s, φ_pos position gain
+    max_speed: float = 0.5  # m/s, φ_pos speed cap per frame
+    # φ_pos's singularity-robust damping (relative, `prioritized_solve`): singular values below
+    # pos_damping·‖J‖_F are damped. Dexter's 1e-3 lets an outstretched arm reaching for an
+    # unreachable target command ~100× its velocity limit along the singular direction, and the
+    # saturation that keeps the command's direction then slows every other direction alike.
+    pos_damping: float = 0.05
+    kc_gain: float = 5.0  # φ_kc: q̇ = α ∇κ_m in its level
+    rom_gain: float = 2.0  # φ_rom
+
+
+@dataclass
+class ReachTask:
+    frame: str
+    target: tuple[float, float, float]
+
+
+class CommandIntegrator(LeafSystem):
+    """Euler integration of the commanded joints' velocity: q[k+1] = q[k] + T·q̇[k].
+
+    Input ``velocity`` (n). Outputs (functions of the state only): ``commanded_positions`` (n),
+    ``positions`` (the plant's nq, the other joints at their initial values) and ``state`` (the
+    plant's [q; v] with v = 0).
+    """
+
+    def __init__(self, plant: MultibodyPlant, joints: CommandedJoints, q_full0: np.ndarray,
+                 period: float):
+        super().__init__()
+        self.set_name("command_integrator")
+        self.joints, self.period = joints, period
+        self.q_full0 = np.asarray(q_full0, float).copy()
+        n, nq, nv = len(joints), plant.num_positions(), plant.num_velocities()
+        self._state = self.DeclareDiscreteState(self.q_full0[joints.q])
+        self._velocity = self.DeclareVectorInputPort("velocity", n)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        ticket = {self.xd_ticket()}
+        self.DeclareVectorOutputPort("commanded_positions", n, self._calc_commanded, ticket)
+        self.DeclareVectorOutputPort("positions", nq, self._calc_positions, ticket)
+        self.DeclareVectorOutputPort("state", nq + nv, self._calc_state, ticket)
+        self._nv = nv
+
+    def _update(self, context, discrete_state) -> None:
+        q = context.get_discrete_state(self._state).get_value()
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            q + self.period * self._velocity.Eval(context))
+
+    def full_positions(self, q_commanded: np.ndarray) -> np.ndarray:
+        q = self.q_full0.copy()
+        q[self.joints.q] = q_commanded
+        return q
+
+    def _calc_commanded(self, context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_discrete_state(self._state).get_value())
+
+    def _calc_positions(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.full_positions(context.get_discrete_state(self._state).get_value()))
+
+    def _calc_state(self, context, output: BasicVector) -> None:
+        q = self.full_positions(context.get_discrete_state(self._state).get_value())
+        output.SetFromVector(np.concatenate([q, np.zeros(self._nv)]))
+
+
+@dataclass
+class Reach:
+    """A built reach: the diagram and the handles `run_reach` and the tests need."""
+
+    diagram: Diagram
+    robot: LoadedRobot
+    law: Law
+    joints: CommandedJoints
+    tasks: list[ReachTask]
+    primitives: dict[str, Primitive]
+    composer: JointLimitedComposer
+    integrator: CommandIntegrator
+    logger: VectorLogSink
+    config: ReachConfig
+    meshcat: Meshcat | None = None
+    visualizer: MeshcatVisualizer | None = None
+    task_frames: list = field(default_factory=list)
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self.robot.plant
+
+
+def default_joints(plant: MultibodyPlant, frames) -> list[Joint]:
+    """Every 1-DOF joint on the chains from the root to `frames`, root to tip, frame by frame."""
+    joints, seen = [], set()
+    for frame in frames:
+        for joint in inboard_joints(plant, frame):
+            if joint.num_velocities() == 1 and joint.index() not in seen:
+                seen.add(joint.index())
+                joints.append(joint)
+    return joints
+
+
+def mid_range(joints: CommandedJoints) -> np.ndarray:
+    """The middle of each joint's range (0 where a limit is infinite)."""
+    lo, hi = joints.lower_limits(), joints.upper_limits()
+    mid = (lo + hi) / 2
+    return np.where(np.isfinite(mid), mid, 0.0)
+
+
+def _frame(robot: LoadedRobot, name: str):
+    plant = robot.plant
+    if not plant.HasFrameNamed(name, robot.model):
+        raise ReachError(f"unknown frame '{name}' (known: {', '.join(robot.frame_names())})")
+    return plant.GetFrameByName(name, robot.model)
+
+
+def _resolve_joints(robot: LoadedRobot, names: Sequence[str] | None, frames) -> CommandedJoints:
+    plant = robot.plant
+    if names is None:
+        joints = default_joints(plant, frames)
+    else:
+        known = robot.joint_names()
+        joints = []
+        for name in names:
+            if name not in known:
+                raise ReachError(f"unknown joint '{name}' (known: {', '.join(known)})")
+            joints.append(plant.GetJointByName(name, robot.model))
+    try:
+        return CommandedJoints.of(plant, joints)
+    except ValueError as e:
+        raise ReachError(str(e)) from None
+
+
+def _check_q0(joints: CommandedJoints, q0) -> np.ndarray:
+    q0 = np.asarray(q0, dtype=float)
+    if q0.shape != (len(joints),):
+        raise ReachError(f"--q0 has {q0.size} values for {len(joints)} joints ({', '.join(joints.names)})")
+    if not np.isfinite(q0).all():
+        raise ReachError("--q0 must be finite")
+    lo, hi = joints.lower_limits(), joints.upper_limits()
+    for name, q, a, b in zip(joints.names, q0, lo, hi, strict=True):
+        if not a <= q <= b:
+            raise ReachError(f"q0 of joint '{name}' is {q:g}, outside its limits [{a:g}, {b:g}]")
+    return q0
+
+
+def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, frames,
+                    config: ReachConfig) -> Primitive:
+    plant = robot.plant
+    if name in UNSUPPORTED:
+        raise ReachError(f"law controller {UNSUPPORTED[name]}")
+    try:
+        if name == "pos":
+            pos = PositionController(plant, joints, [PointTarget(f) for f in frames],
+                                     kp=config.kp, max_speed=config.max_speed)
+            pos.damping = config.pos_damping
+            return pos
+        if name == "kc":
+            return ManipulabilityController(plant, joints, frames, gain=config.kc_gain)
+        if name == "rom":
+            return RangeOfMotionController(plant, joints, gain=config.rom_gain)
+        if name == "obs":
+            if not has_collision_geometry(plant):
+                raise ReachError("law controller obs needs collision geometry; the model has none "
+                                 "Drake can use")
+            return CollisionAvoidance(plant, joints)
+    except ReachError:
+        raise
+    except ValueError as e:
+        raise ReachError(f"law controller {name}: {e}") from None
+    raise ReachError(f"law controller '{name}' is not supported by reach")
+
+
+def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAULT_LAW,
+                joints: Sequence[str] | None = None, q0=None, config: ReachConfig | None = None,
+                meshcat: Meshcat | None = None) -> Reach:
+    """The closed-loop reach diagram for `robot` (module docstring). Raises ReachError."""
+    config = config or ReachConfig()
+    if not tasks:
+        raise ReachError("at least one --task FRAME=X,Y,Z is needed")
+    names = [t.frame for t in tasks]
+    if len(set(names)) != len(names):
+        raise ReachError(f"a frame is given two targets: {names}")
+    for t in tasks:
+        if len(t.target) != 3 or not np.isfinite(t.target).all():
+            raise ReachError(f"target of '{t.frame}' must be three finite numbers")
+    if not (config.duration > 0 and config.period > 0 and math.isfinite(config.duration)):
+        raise ReachError("duration and period must be positive")
+    try:
+        parsed = parse_law(law)
+    except LawError as e:
+        raise ReachError(str(e)) from None
+    if "pos" not in parsed.names:
+        raise ReachError(f"law '{law}' has no pos: nothing drives the task frames")
+    plant = robot.plant
+    frames = [_frame(robot, n) for n in names]
+    commanded = _resolve_joints(robot, joints, frames)
+    for f in frames:
+        try:
+            commanded.chain_to(f)
+        except ValueError as e:
+            raise ReachError(str(e)) from None
+    q_c0 = mid_range(commanded) if q0 is None else _check_q0(commanded, q0)
+    lo, hi = commanded.lower_limits(), commanded.upper_limits()
+    if q0 is None and not (np.all(lo <= q_c0) and np.all(q_c0 <= hi)):
+        raise ReachError("the joints' mid-range posture is outside their limits")
+    q_full0 = plant.GetPositions(plant.CreateDefaultContext())
+    q_full0[commanded.q] = q_c0
+
+    builder = DiagramBuilder()
+    scene_graph = robot.scene_graph
+    if scene_graph is not None:
+        builder.AddSystem(scene_graph)
+    integrator = builder.AddSystem(CommandIntegrator(plant, commanded, q_full0, config.period))
+    primitives = {}
+    for name in sorted(set(parsed.names)):
+        primitive = builder.AddSystem(_make_primitive(name, robot, commanded, frames, config))
+        builder.Connect(integrator.GetOutputPort("state"), primitive.GetInputPort("state"))
+        if primitive.HasInputPort("query_object"):
+            builder.Connect(scene_graph.get_query_output_port(), primitive.GetInputPort("query_object"))
+        primitives[name] = primitive
+    targets = [RigidTransform(np.asarray(t.target, float)) for t in tasks]
+    source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(targets)))
+    builder.Connect(source.get_output_port(), primitives["pos"].GetInputPort("reference"))
+    v_max = commanded.velocity_limits()
+    v_max = v_max if np.isfinite(v_max).any() else None
+    composer = add_law(builder, parsed, primitives, v_max=v_max,
+                       joint_limits=(lo, hi, config.period))
+    builder.Connect(composer.GetOutputPort("velocity"), integrator.GetInputPort("velocity"))
+    builder.Connect(integrator.GetOutputPort("commanded_positions"), composer.GetInputPort("positions"))
+    logger = LogVectorOutput(integrator.GetOutputPort("commanded_positions"), builder, config.period)
+    visualizer = None
+    if scene_graph is not None:
+        from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+
+        to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
+        builder.Connect(integrator.GetOutputPort("positions"), to_pose.get_input_port())
+        builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(plant.get_source_id()))
+        if meshcat is not None:
+            visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+            for k, X in enumerate(targets):
+                meshcat.SetObject(f"targets/{k}", Sphere(0.015), Rgba(0.9, 0.2, 0.2, 0.8))
+                meshcat.SetTransform(f"targets/{k}", X)
+    diagram = builder.Build()
+    diagram.set_name(f"reach[{parsed}]")
+    if "obs" in primitives:  # pairs touching at the start belong to the model (Baxter's links)
+        obs = primitives["obs"]
+        obs.ignore_pairs_within(obs.GetMyContextFromRoot(diagram.CreateDefaultContext()), obs.clearance)
+    return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
+                 logger, config, meshcat, visualizer, frames)
+
+
+def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
+    """Per sample (columns of q_samples, commanded joints): task errors, mean κ_m, c_rom."""
+    plant, joints = reach.plant, reach.joints
+    context = plant.CreateDefaultContext()
+    chains = []
+    for frame in reach.task_frames:
+        chain, _ = joints.chain_to(frame)
+        chains.append(ChainKinematics(plant, frame, chain))
+    lo, hi = joints.lower_limits(), joints.upper_limits()
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    W = plant.world_frame()
+    errors, mom, c_rom = [], [], []
+    for q in q_samples.T:
+        plant.SetPositions(context, reach.integrator.full_positions(q))
+        errors.append([float(np.linalg.norm(plant.CalcRelativeTransform(context, W, f).translation()
+                                            - np.asarray(t.target, float)))
+                       for f, t in zip(reach.task_frames, reach.tasks, strict=True)])
+        mom.append(float(np.mean([manipulability(c.jacobian(context)) for c in chains])))
+        c_rom.append(float(rom_potential(q[finite], lo[finite], hi[finite])) if finite.any() else 0.0)
+    margin = np.minimum(q_samples - lo[:, None], hi[:, None] - q_samples)
+    return {"errors": np.array(errors), "mom": mom, "c_rom": c_rom,
+            "min_limit_margin": float(np.min(margin))}
+
+
+def run_reach(reach: Reach, record: bool = False) -> dict:
+    """Run the reach for its configured duration; the plain data of the ``reach`` command.
+
+    Keys: model, joints (names, the columns), law, tasks [{frame, target, error_m (final),
+    errors_m (per sample)}], converged
+    (every final error below the tolerance, no NaN), t (s), mom (mean κ_m of the task frames per
+    sample), c_rom, min_limit_margin_rad (the smallest distance of any commanded joint to a limit
+    over the run; metres for a prismatic joint), us_per_tick (wall time of the closed loop per
+    control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m.
+    """
+    config = reach.config
+    context = reach.diagram.CreateDefaultContext()
+    simulator = Simulator(reach.diagram, context)
+    if record and reach.visualizer is not None:
+        reach.visualizer.StartRecording(set_transforms_while_recording=False)
+    ticks = int(round(config.duration / config.period))
+    start = time.perf_counter()
+    simulator.AdvanceTo(ticks * config.period)
+    wall = time.perf_counter() - start
+    log = reach.logger.FindLog(context)
+    t, q = log.sample_times(), log.data()
+    measures = trajectory_measures(reach, q)
+    final = measures["errors"][-1]
+    finite = bool(np.isfinite(q).all())
+    return {
+        "model": str(reach.robot.path.name),
+        "joints": reach.joints.names,
+        "law": str(reach.law),
+        "tasks": [{"frame": task.frame, "target": [float(x) for x in task.target],
+                   "error_m": float(measures["errors"][-1, k]),
+                   "errors_m": [float(x) for x in measures["errors"][:, k]]}
+                  for k, task in enumerate(reach.tasks)],
+        "converged": finite and bool(np.all(final < config.tolerance_m)),
+        "t": [float(x) for x in t],
+        "mom": measures["mom"],
+        "c_rom": measures["c_rom"],
+        "min_limit_margin_rad": measures["min_limit_margin"],
+        "us_per_tick": 1e6 * wall / ticks,
+        "q_final": [float(x) for x in q[:, -1]],
+        "ticks": ticks,
+        "tolerance_m": config.tolerance_m,
+    }
