@@ -33,7 +33,6 @@ from pydrake.math import sqrt as ad_sqrt
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from dexter_drake import dh
 from dexter_drake.control.conditioning import (
     _gradient_from_weight,
     kappa_gradient,
@@ -44,6 +43,7 @@ from dexter_drake.control.conditioning import (
 )
 from dexter_drake.control.kinematics import ChainKinematics, revolute_chain_hessian
 from dexter_drake.control.prioritized import _svd_solve, _validated, prioritized_solve
+from dexter_drake.dexter import dh
 from dexter_drake.dexter.control import arm_chain
 from dexter_drake.dexter.dh_plant import add_dh_chain
 from dexter_drake.dexter.robot import DexterIndices

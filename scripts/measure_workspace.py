@@ -11,7 +11,8 @@ import json
 from pathlib import Path
 
 from dexter_drake.app.plots import save_atomically, workspace_figure  # noqa: E402
-from dexter_drake.experiments.workspace import measure_workspace, workspace_grid
+from dexter_drake.dexter.workspace import workspace_grid
+from dexter_drake.experiments.workspace import measure_workspace
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--out", default="docs")

@@ -9,10 +9,10 @@ import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
 from dexter_drake.dexter.arm_reach import RAISE_MAX
+from dexter_drake.dexter.grasp_geometry import CONTACT_GEOMETRIES, grasp_targets
 from dexter_drake.dexter.scenario import Scenario
 from dexter_drake.dexter.station import build_station
-from dexter_drake.experiments.workspace import REQUIRED, WORKSPACE, grasp_height_at
-from dexter_drake.phases.grasp import CONTACT_GEOMETRIES, grasp_targets
+from dexter_drake.dexter.workspace import REQUIRED, WORKSPACE, grasp_height_at
 
 
 @pytest.fixture(scope="module")

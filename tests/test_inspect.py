@@ -73,7 +73,7 @@ def test_same_seed_same_report(run, tmp_path):
 
 
 def test_custom_candidates_share_the_label_module():
-    from dexter_drake.app.inspect_run import candidate_pool
+    from dexter_drake.perception.barcodes import candidate_pool
 
     pool = candidate_pool("DRAKE", ["ROBOT", "WAM"])
     assert [p.name for p in pool] == ["ROBOT", "WAM", "DRAKE"]

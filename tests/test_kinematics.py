@@ -13,9 +13,9 @@ from pydrake.multibody.tree import (
     SpatialInertia,
 )
 
-from dexter_drake import dh
 from dexter_drake.control.conditioning import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.control.kinematics import ChainKinematics, relative_jacobian, revolute_chain_hessian
+from dexter_drake.dexter import dh
 from dexter_drake.dexter.dh_plant import add_dh_chain
 
 P_FLANGE_GRASP = np.array([0.01, -0.02, 0.12])  # a point off the flange axis, in the flange frame

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from dexter_drake import measurement_cache
+from dexter_drake import cache as measurement_cache
 from dexter_drake.cache import cache_dir, disk_cached
 
 

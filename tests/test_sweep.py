@@ -7,8 +7,8 @@ import json
 import pytest
 
 from dexter_drake.app.cli import main
+from dexter_drake.dexter.workspace import WORKSPACE, seeded_pose
 from dexter_drake.experiments.sweep import SWEEP_KEYS, summarize, sweep_plan, trial_verdict
-from dexter_drake.experiments.workspace import WORKSPACE, seeded_pose
 from dexter_drake.perception.barcodes import label_pattern, pattern_names
 
 
@@ -28,7 +28,7 @@ def test_the_plan_is_seeded_in_the_workspace_with_any_text():
 
 
 def test_the_required_region_keeps_the_poses_out_of_reach():
-    from dexter_drake.experiments.workspace import REQUIRED, grasp_height_at
+    from dexter_drake.dexter.workspace import REQUIRED, grasp_height_at
 
     reachable, required = sweep_plan(50, 0), sweep_plan(50, 0, REQUIRED)
     assert [p["pattern"] for p in reachable] == [p["pattern"] for p in required]

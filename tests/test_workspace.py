@@ -6,7 +6,7 @@ import pytest
 
 from dexter_drake.app.cli import main
 from dexter_drake.dexter.scenario import ScenarioError, load_scenario_and_fields
-from dexter_drake.experiments.workspace import WORKSPACE, seeded_pose
+from dexter_drake.dexter.workspace import WORKSPACE, seeded_pose
 from dexter_drake.phases.grasp import fig5_poses
 from dexter_drake.phases.inspection import inspection_scenario
 

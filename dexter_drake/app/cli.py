@@ -125,8 +125,9 @@ def _seed(args, default: int = 0) -> int:
 
 
 def cmd_inspect(args) -> None:
-    from dexter_drake.app.inspect_run import candidate_pool, print_summary, run_inspect
+    from dexter_drake.app.inspect_run import print_summary, run_inspect
     from dexter_drake.dexter.scenario import load_scenario_and_fields
+    from dexter_drake.perception.barcodes import candidate_pool
 
     base, fixed = load_scenario_and_fields(args.scenario) if args.scenario else (None, frozenset())
     pattern = args.pattern or (base.barcode if base is not None else "ROBOT")

@@ -15,25 +15,7 @@ from pathlib import Path
 
 import cv2
 
-from dexter_drake.perception.barcodes import Pattern, code39_pattern, label_pattern
-
-
-def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern, ...] | None:
-    """The candidates a label is classified among: the given Code 39 texts (the label's own added)
-    at the label's module on its square — a custom label's module is chosen to fit the longest of
-    them (`barcodes.label_pattern`) — or None for the label's paper class (a custom text is then
-    read against itself alone)."""
-    if not candidates:
-        label_pattern(pattern)
-        return None
-    names = [c.strip() for c in candidates if c.strip()]
-    label = label_pattern(pattern, names)
-    if label.name not in [n.upper() for n in names]:
-        names.append(label.name)
-    pool = []
-    for name in names:
-        pool.append(code39_pattern(name, label.module_mm, label.size_mm, name=name.upper()))
-    return tuple(pool)
+from dexter_drake.perception.barcodes import candidate_pool
 
 
 def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path,

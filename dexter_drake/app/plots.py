@@ -239,7 +239,7 @@ def _draw_out_of_reach(axis, yaw: float, xs: tuple[float, float], ys: tuple[floa
                        filled: bool) -> None:
     """Where no grasp height brings both wrists within reach at this yaw (`arm_reach`), shaded
     (or its boundary only, labelled with the yaw)."""
-    from dexter_drake.experiments.workspace import grasp_height_at
+    from dexter_drake.dexter.workspace import grasp_height_at
 
     x, y = np.meshgrid(np.linspace(*xs, 36), np.linspace(*ys, 36), indexing="ij")
     out = np.array([[0.0 if grasp_height_at(float(a), float(b), yaw).reachable else 1.0

@@ -146,7 +146,7 @@ def _pose_errors(label_text: str) -> tuple[list, list, list, list, int]:
     context = station.create_context()
     plant = station.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    eyes = EyeSensor(station, CALIBRATION_SEED, calibration=None)
+    eyes = EyeSensor(station, CALIBRATION_SEED, None)
     rng = np.random.default_rng(CALIBRATION_SEED)
     K = intrinsics()
     corners_Q = label_corners_Q(station.label)

@@ -21,8 +21,8 @@ import functools
 import numpy as np
 
 from dexter_drake.cache import disk_cached
+from dexter_drake.dexter.label_camera import LabelCamera
 from dexter_drake.dexter.vision import DEXTER_CAMERA
-from dexter_drake.experiments.table1 import LabelCamera
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.camera_model import apply_camera_model
 from dexter_drake.perception.decision import reliable_from_sweep

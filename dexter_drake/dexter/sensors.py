@@ -155,16 +155,11 @@ class EyeSensor:
     along the label's x axis (the squeeze axis). Its σ is the scatter over the same noise draws.
     """
 
-    def __init__(self, station, seed: int, noise_draws: int = NOISE_DRAWS, calibration="measure"):
-        """`calibration`: the detector's systematic error (estimation.calibration), its mean
-        subtracted from every fix and its covariance added to Σ_γ — "measure" it for this label
-        (read from the disk cache once measured), or None for the raw detections and the noise
-        alone."""
+    def __init__(self, station, seed: int, calibration, noise_draws: int = NOISE_DRAWS):
+        """`calibration`: the detector's systematic error for this label
+        (`dexter.calibration.detector_calibration`), its mean subtracted from every fix and its
+        covariance added to Σ_γ; None for the raw detections and the noise alone."""
         self.station = station
-        if calibration == "measure":
-            from dexter_drake.dexter.calibration import detector_calibration
-
-            calibration = detector_calibration(station.scenario.barcode)
         self.calibration = calibration
         self.rng = np.random.default_rng([seed, 12])
         self.noise_draws = noise_draws

@@ -12,8 +12,9 @@ fixed) → elbow (link3's origin, DH frame 3) → wrist (link6's origin, the wri
 
 from __future__ import annotations
 
+from dexter_drake.dexter.grasp_geometry import box_half_extents
 from dexter_drake.dexter.station import build_station
-from dexter_drake.phases.grasp import box_half_extents, run_fig5, scenario_for
+from dexter_drake.phases.grasp import run_fig5, scenario_for
 
 
 def shoulders_and_box_size() -> tuple[dict[str, list[float]], list[float]]:

@@ -26,7 +26,7 @@ from collections import Counter
 
 import numpy as np
 
-from dexter_drake.experiments.workspace import REQUIRED, WORKSPACE, Workspace, seeded_pose
+from dexter_drake.dexter.workspace import REQUIRED, WORKSPACE, Workspace, seeded_pose
 from dexter_drake.perception.barcodes import pattern_names
 
 SWEEP_KEYS = ("seed", "x", "y", "yaw", "pattern", "candidates", "localization_error_m", "yaw_error_rad",
@@ -94,8 +94,8 @@ def trial_verdict(plan: dict, report: dict, wall_s: float) -> dict:
 
 
 def _trial_job(plan: dict) -> dict:
-    from dexter_drake.app.inspect_run import candidate_pool
     from dexter_drake.dexter.scenario import Scenario
+    from dexter_drake.perception.barcodes import candidate_pool
     from dexter_drake.phases.inspection import Inspection
 
     start = time.perf_counter()

@@ -1,101 +1,18 @@
-"""Where Dexter can grasp and lift the box: the stated workspace, and the seeded draw from it.
+"""The stated workspace, measured: a grid of grasp trials (reach R1, φ_wc, φ_cg) over box poses.
 
-`WORKSPACE` is the region of box poses (centre x, y on the table, yaw about the vertical) that
-the seeded placements of `inspect --seed` and `sweep` draw from (`fig5` draws from a narrower part
-of it, `grasp.fig5_poses`): the required region x ∈ [0.58, 0.72] m, y ∈ [−0.10, 0.10] m,
-yaw ∈ [−0.35, 0.35] rad (`REQUIRED`) less the poses that no grasp height brings within both
-arms' reach (`arm_reach`: a wrist target beyond the WAM's 0.855 m shoulder-to-wrist reach, the
-far, strongly yawed corner). Draws are rejection-sampled, so a seed whose first draw is within
-reach keeps its pose. `measure_workspace` checks the region: a grid of grasp trials (reach R1,
-φ_wc, φ_cg; the true pose, isolating control from perception — the sweep measures the whole
-task with the stereo estimate) over a margin beyond them, each trial's verdict as in
-`grasp.run_grasp_trial` (held: lifted, both hands pressing, slip < 5 mm). The README shows the
-measured map
-(`scripts/measure_workspace.py`).
+Each trial is given the box's true pose, isolating control from perception (the sweep measures
+the whole task with the stereo estimate); its verdict is `phases.grasp.run_grasp_trial`'s (held:
+lifted, both hands pressing, slip < 5 mm).
 """
 
 from __future__ import annotations
 
-import functools
-from dataclasses import asdict, dataclass
-
-import numpy as np
-
-from dexter_drake.dexter.arm_reach import ESTIMATE_MARGIN, REACH_MARGIN
-
-
-@dataclass(frozen=True)
-class Workspace:
-    """Box poses on the table: centre x, y (m) and yaw (rad) in these closed ranges and, with
-    `within_reach`, only those at which both arms reach the box with `ESTIMATE_MARGIN` to spare
-    for the stereo estimate's error (`grasp_height_at`)."""
-
-    x: tuple[float, float] = (0.58, 0.72)
-    y: tuple[float, float] = (-0.10, 0.10)
-    yaw: tuple[float, float] = (-0.35, 0.35)
-    within_reach: bool = True
-
-    def draw(self, rng: np.random.Generator) -> tuple[float, float, float]:
-        """One pose (x, y, yaw), uniform in the region (the box of ranges, rejection-sampled
-        within reach)."""
-        lo, hi = zip(self.x, self.y, self.yaw, strict=True)
-        while True:
-            x, y, yaw = (float(v) for v in rng.uniform(lo, hi))
-            if not self.within_reach or grasp_height_at(x, y, yaw, ESTIMATE_MARGIN).reachable:
-                return x, y, yaw
-
-    def contains(self, x: float, y: float, yaw: float) -> bool:
-        in_ranges = all(lo - 1e-12 <= v <= hi + 1e-12 for v, (lo, hi) in
-                        zip((x, y, yaw), (self.x, self.y, self.yaw), strict=True))
-        return in_ranges and (not self.within_reach or
-                              grasp_height_at(x, y, yaw, ESTIMATE_MARGIN).reachable)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-WORKSPACE = Workspace()
-REQUIRED = Workspace(within_reach=False)  # the issue's required box of ranges, reachable or not
-
-
-@functools.cache
-def _dexter_grasp_geometry():
-    """The default station (built once per process), its `grasp.grasp_geometry` and the box's
-    resting height."""
-    from dexter_drake.dexter.scenario import Scenario
-    from dexter_drake.dexter.station import build_station
-    from dexter_drake.phases.grasp import grasp_geometry
-
-    scenario = Scenario()
-    station = build_station(scenario)
-    return station, grasp_geometry(station), float(scenario.box_position[2])
-
-
-def grasp_height_at(x: float, y: float, yaw: float, extra_margin: float = 0.0):
-    """`arm_reach.GraspHeight` of the box resting at (x, y) turned by yaw (`extra_margin` m more
-    than the reach's own `REACH_MARGIN` to spare)."""
-    from pydrake.math import RigidTransform, RotationMatrix
-
-    from dexter_drake.phases.grasp import grasp_targets
-
-    station, geometry, z = _dexter_grasp_geometry()
-    X_WB = RigidTransform(RotationMatrix.MakeZRotation(yaw), [x, y, z])
-    return grasp_targets(X_WB, station, geometry, REACH_MARGIN + extra_margin)
-
-
-def seeded_pose(seed: int, workspace: Workspace = WORKSPACE) -> tuple[float, float, float]:
-    """The pose `seed` draws (the same seed, the same pose)."""
-    return workspace.draw(np.random.default_rng(seed))
-
-
-def workspace_grid(xs, ys, yaws) -> list[tuple[float, float, float]]:
-    """Every (x, y, yaw) of the three axes, x slowest."""
-    return [(float(x), float(y), float(yaw)) for x in xs for y in ys for yaw in yaws]
+from dexter_drake.batch import make_executor, run_batch
+from dexter_drake.dexter.workspace import WORKSPACE
+from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
 
 
 def _grasp_job(args) -> dict:
-    from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
-
     x, y, yaw, cg_duration = args
     try:
         trial = run_grasp_trial(scenario_for(x, y, yaw), cg_duration=cg_duration)
@@ -112,8 +29,6 @@ def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: floa
     """One grasp trial per pose (`grasp.run_grasp_trial`, `cg_duration` s of φ_cg): plain data
     {"poses": [{x, y, yaw, held, reason, max_slip_m, lift_m}], "workspace": WORKSPACE bounds};
     `on_pose(result)` as each one finishes."""
-    from dexter_drake.batch import make_executor, run_batch
-
     work = [(*pose, cg_duration) for pose in poses]
     each = (lambda i, result: on_pose(result)) if on_pose else None
     if jobs <= 1 and scheduler is None:

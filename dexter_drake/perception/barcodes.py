@@ -373,3 +373,21 @@ def interval_string(pattern: Pattern) -> Sequence[tuple[bool, float]]:
     """The (colour, width) string of Sec. VI-C with widths normalised by the printed width."""
     total = pattern.printed_width_mm
     return [(is_bar, width / total) for is_bar, width in pattern.intervals]
+
+
+def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern, ...] | None:
+    """The candidates a label is classified among: the given Code 39 texts (the label's own added)
+    at the label's module on its square — a custom label's module is chosen to fit the longest of
+    them (`barcodes.label_pattern`) — or None for the label's paper class (a custom text is then
+    read against itself alone)."""
+    if not candidates:
+        label_pattern(pattern)
+        return None
+    names = [c.strip() for c in candidates if c.strip()]
+    label = label_pattern(pattern, names)
+    if label.name not in [n.upper() for n in names]:
+        names.append(label.name)
+    pool = []
+    for name in names:
+        pool.append(code39_pattern(name, label.module_mm, label.size_mm, name=name.upper()))
+    return tuple(pool)

@@ -35,11 +35,12 @@ import math
 import numpy as np
 
 from dexter_drake.control.conditioning import localizability_3d
+from dexter_drake.dexter.calibration import detector_calibration
+from dexter_drake.dexter.grasp_geometry import box_half_extents
 from dexter_drake.dexter.labelled_box import X_BQ, label_corners_Q
 from dexter_drake.dexter.sensors import EyeSensor, HandSensor, palm_contact_offset, tracked_point_in_box
 from dexter_drake.estimation.kalman import KalmanFilter, chi2_quantile, constant_velocity, nees
 from dexter_drake.perception.stereo import project
-from dexter_drake.phases.grasp import box_half_extents
 
 SIGMA_A = 0.3  # m/s², white acceleration of the held box (process noise; see the module doc)
 SIGMA_BIAS = 1e-3  # m/√s, random walk of the hands' bias (slip)
@@ -67,7 +68,7 @@ class FusionObserver:
         seed = inspection.scenario.seed if seed is None else seed
         station = inspection.station
         self.plant = station.plant
-        self.eyes = EyeSensor(station, seed)
+        self.eyes = EyeSensor(station, seed, detector_calibration(station.scenario.barcode))
         offset = palm_contact_offset(self.plant, station.scene_graph, station.indices.left_hand)
         self.hands = HandSensor(self.plant, station.indices, seed, contact_offset_m=offset)
         self.p_BM = tracked_point_in_box(station.label)

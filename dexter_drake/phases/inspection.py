@@ -55,6 +55,7 @@ from dexter_drake.control.conditioning import localizability_3d
 from dexter_drake.control.law import R1, parse_law
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import ControlledStation, build_controlled_station
+from dexter_drake.dexter.grasp_geometry import grasp_targets
 from dexter_drake.dexter.labelled_box import X_BQ
 from dexter_drake.dexter.read_reliability import rendered_reliable_px_per_period
 from dexter_drake.dexter.scenario import BOX_SIZE, Scenario, ScenarioError
@@ -66,7 +67,7 @@ from dexter_drake.dexter.vision import (
     localize_box,
     predicted_region,
 )
-from dexter_drake.experiments.workspace import seeded_pose
+from dexter_drake.dexter.workspace import seeded_pose
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.reader import read_barcode
 from dexter_drake.phases.grasp import (
@@ -76,7 +77,6 @@ from dexter_drake.phases.grasp import (
     advance_until,
     advance_until_closed,
     closure_failure,
-    grasp_targets,
     hold_failure,
     palm_error,
     reach_failure,
