@@ -10,26 +10,26 @@ import pytest
 
 from dexter_drake.robots.loading import example_robot_data_dir
 
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+EXAMPLES = Path(__file__).resolve().parents[1] / "scripts" / "examples"
 
 
 @pytest.mark.parametrize(
     ("script", "args", "expected"),
     [
-        ("example_station.py", [], "head tilt after 1 s"),
-        ("example_compose_law.py", [], "mm from the target"),
-        ("example_playback.py", ["--duration", "0.3"], "wrote"),
-        ("example_any_robot.py", ["--duration", "3"], "mm from the target"),
+        ("station.py", [], "head tilt after 1 s"),
+        ("compose_law.py", [], "mm from the target"),
+        ("playback.py", ["--duration", "0.3"], "wrote"),
+        ("any_robot.py", ["--duration", "3"], "mm from the target"),
     ],
 )
 def test_example_runs(script, args, expected, tmp_path):
-    if script == "example_any_robot.py" and example_robot_data_dir() is None:
+    if script == "any_robot.py" and example_robot_data_dir() is None:
         pytest.skip("example-robot-data not installed (pip install -e '.[robots]')")
-    if script in ("example_playback.py", "example_any_robot.py"):
+    if script in ("playback.py", "any_robot.py"):
         args = [*args, "--out", str(tmp_path / "playback.html")]
-    result = subprocess.run([sys.executable, str(SCRIPTS / script), *args], capture_output=True,
+    result = subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True,
                             text=True, timeout=300, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert expected in result.stdout
-    if script == "example_any_robot.py":  # the hand reached its target within a millimetre
+    if script == "any_robot.py":  # the hand reached its target within a millimetre
         assert float(result.stdout.split(" mm from the target")[0].split()[-1]) < 1.0

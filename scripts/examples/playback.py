@@ -2,7 +2,7 @@
 
 R2 = φ_rom ◁ φ_kc ◁ φ_obs (Eq. 10) from the start posture, for 3 s.
 
-    python scripts/example_playback.py [--out playback.html]
+    python scripts/examples/playback.py [--out playback.html]
 """
 
 import argparse

@@ -1,6 +1,6 @@
 """Median µs per call of ∂κ_m/∂q of one WAM, ours against Drake AutoDiff, differences and peers.
 
-    PYTHONPATH=. python scripts/bench_conditioning.py [--calls 1000] [--repeats 7] [--ticks 200]
+    PYTHONPATH=. python scripts/benchmarks/conditioning.py [--calls 1000] [--repeats 7] [--ticks 200]
 
 κ_m = sqrt(det(J Jᵀ)) of the flange Jacobian (Eq. 2) and its gradient, the cost φ_kc pays per arm
 per tick, on the same random configurations for every method:

@@ -1,6 +1,6 @@
 """Median µs per call of the WAM Jacobian and its Hessian ∂J/∂q, four ways, on a DH-built plant.
 
-    PYTHONPATH=. python scripts/bench_kinematics.py [--calls 2000]
+    PYTHONPATH=. python scripts/benchmarks/kinematics.py [--calls 2000]
 
 Rows: Drake's Jacobian (SetPositions + CalcJacobianSpatialVelocity + column selection), the
 closed-form Hessian from those columns (``revolute_chain_hessian``, on top of the Jacobian),

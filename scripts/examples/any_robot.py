@@ -6,7 +6,7 @@ composes them in strict priority; the hand reaches its target while the arm's ma
 range of motion improve in the nullspace of the reach.
 
     pip install -e ".[robots]"              # example-robot-data: the Panda's URDF
-    python scripts/example_any_robot.py --out panda.html
+    python scripts/examples/any_robot.py --out panda.html
 """
 
 import argparse

@@ -1,6 +1,6 @@
 """µs per φ_obs evaluation (signed-distance query + per-pair Jacobians + task) in Dexter's station.
 
-Usage: python scripts/bench_obstacle.py [--calls 200] [--repeats 7]
+Usage: python scripts/benchmarks/obstacle.py [--calls 200] [--repeats 7]
 
 First line: φ_obs's task with the hands a few cm above the table. Then the believed held box
 (`CollisionAvoidance.hold(..., X_FB, size)`, as the inspection's φ_cg and φ_R3 ◁ φ_wc use it): the
@@ -15,7 +15,7 @@ import argparse
 import time
 
 import numpy as np
-from bench_conditioning import interleaved_medians
+from conditioning import interleaved_medians
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from dexter_drake.dexter.control import DexterControl

@@ -1,6 +1,6 @@
 """Build Dexter's station, command a joint velocity for a second, and look at the result.
 
-    python scripts/example_station.py
+    python scripts/examples/station.py
 """
 
 import numpy as np

@@ -1,7 +1,7 @@
 """The same seeded reach problems solved by strict priority, by pink 4.4 and by Drake's DiffIK.
 
     pip install -e ".[robots,bench]"        # example-robot-data; pin-pink 4.4 and daqp (optional)
-    python scripts/bench_reach.py [--problems 10] [--seed 0] [--max-steps 1000]
+    python scripts/benchmarks/reach.py [--problems 10] [--seed 0] [--max-steps 1000]
 
 Problems (per robot, seeded): Franka Panda (7 arm joints, fingers held), UR5 (6), Baxter's left
 arm (7; the rest held). Position only, orientation free; start at the middle of each joint's

@@ -1,6 +1,6 @@
 """Time the Sec. VI-C classifier and zxing-cpp's Code 39 decode on 640×480 synthetic frames.
 
-    PYTHONPATH=. python scripts/bench_classifier.py [--frames 50] [--sweep]
+    PYTHONPATH=. python scripts/benchmarks/classifier.py [--frames 50] [--sweep]
 
 Prints the median milliseconds per frame for each class at Table I's depths (target ≤ 5 ms for the
 classifier); with --sweep, also zxing's read rate for the high patterns against depth.

@@ -23,7 +23,7 @@ with the numpy SVD recursion it replaced, side by side: the two differ in roundi
 left on the closed loop's real-time factor (Drake's step is most of its time), and a step is
 never reported without the grasp it gives.
 
-Usage: python scripts/bench_grasp.py [--runs 3] [--duration 4] [--quick] [--profile]
+Usage: python scripts/benchmarks/grasp.py [--runs 3] [--duration 4] [--quick] [--profile]
        [--outcomes N [--plant-steps S ...]]
 """
 

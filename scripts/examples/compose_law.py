@@ -3,7 +3,7 @@
 φ_kc ◁ φ_pos: the left flange goes to a target while the arm's manipulability is raised in the
 nullspace of that reach (the paper's Sec. IV, Eq. 9 without its other levels).
 
-    python scripts/example_compose_law.py
+    python scripts/examples/compose_law.py
 """
 
 from pydrake.math import RigidTransform

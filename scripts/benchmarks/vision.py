@@ -1,6 +1,6 @@
 """Time Dexter's stereo render and the Sec. VI-C classifier on rendered 640×480 frames.
 
-    PYTHONPATH=. python scripts/bench_vision.py [--frames 30]
+    PYTHONPATH=. python scripts/benchmarks/vision.py [--frames 30]
 
 Prints medians: ms per stereo render (both cameras, RenderEngineVtk; the head is nudged by 1 µrad
 between frames so the sensors' cached images are invalidated and really re-rendered), ms per
