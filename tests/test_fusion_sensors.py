@@ -145,7 +145,7 @@ def test_stereo_midpoint_carries_the_views_cross_covariance():
 
 
 def test_calibration_subtracts_the_mean_error_and_keeps_the_rest_as_its_covariance(tmp_path, monkeypatch):
-    """estimation.calibration's statistics on synthetic pose errors of known mean and covariance:
+    """dexter.calibration's statistics on synthetic pose errors of known mean and covariance:
     ē recovered, Σ_b = k [(S − N̄)₊ + S/n], the width's mean and σ; computed once, then read from disk."""
     from dexter_drake.dexter import calibration
 

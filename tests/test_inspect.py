@@ -108,7 +108,7 @@ def test_report_has_the_fusion_block_of_eyes_and_hands(run):
     assert abs(size["estimate_m"] - size["true_m"]) < 0.02 and size["sigma_m"] > 0
     # Every sample carries the plant's M only as "true", for scoring.
     assert all("true" in s for s in fusion["samples"])
-    # The eyes' calibrated mean corner error (≈ −0.15 px in u and v, estimation.calibration) is
+    # The eyes' calibrated mean corner error (≈ −0.15 px in u and v, dexter.calibration) is
     # subtracted: what is left at the held fixes is centred on zero, not on that shift.
     assert fusion["model"]["detector_calibration"]["poses_used"] >= 10
     errors = [e for s in fusion["samples"] if "pixel_error_px" in s and s["phase"] != "table"

@@ -1,4 +1,4 @@
-"""robot_models: any URDF into a welded plant, meshes Drake cannot use converted or dropped."""
+"""robots.loading: any URDF into a welded plant, meshes Drake cannot use converted or dropped."""
 
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ translational Jacobians over the n commanded joints and nhat_BA_W the unit norma
 (Drake's ``SignedDistancePair``: d = nhat_BA_W · (p_WCa − p_WCb)). Below d_floor (1 mm, and
 through penetration) U continues as its tangent line, so ∇U stays finite and points outward.
 
-**The task (a design choice; DESIGN.md §2 makes this level an equality constraint).** A single
+**The task (a design choice: strict priority makes this level an equality constraint).** A single
 descent row on ΣU would block only one direction: a subordinate φ_pos could still push a hand into
 the table along any direction orthogonal to ∇U. So φ_obs publishes one row per pair inside the
 clearance shell d_k < ``clearance`` (3 cm):

@@ -4,7 +4,7 @@ Inputs: for each level k = 0 … K−1, MOST SUPERIOR FIRST, ``jacobian_k`` and 
 abstract ports every `Primitive` publishes). Outputs: ``velocity`` (n, the joint-velocity command,
 saturated to the joint velocity limits with its direction kept) and ``diagnostics`` (a
 `PrioritizedResult`: per-level residual and rank, the saturation factor). The math is
-`dexter_drake.control.prioritized.prioritized_solve` (DESIGN.md §2: recursive augmented-
+`dexter_drake.control.prioritized.prioritized_solve` (recursive augmented-
 Jacobian nullspace, exact projector, damped inversion).
 """
 

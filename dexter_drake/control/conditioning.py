@@ -1,7 +1,7 @@
 """Conditioning measures and their gradients (Hart & Grupen, Sec. III and V), pure numpy.
 
 κ(A) of Eq. 1 and its gradient serve every measure here: manipulability (Eq. 2, 4), localizability
-(Eq. 3, 5; read as DESIGN.md §4) and the range-of-motion field (Eqs. 6-8, DESIGN.md §5).
+(Eq. 3, 5; read as in docs/design.md) and the range-of-motion field (Eqs. 6-8).
 
 Gradient conventions: a derivative tensor dA of an m × k matrix A(x) has shape (n, m, k) with
 dA[i] = ∂A/∂x_i. Every ``*_gradient`` returns the gradient of the measure itself (ascent direction
@@ -301,9 +301,9 @@ def _skew(a: np.ndarray) -> np.ndarray:
     return S
 
 
-# --- Measure of localizability (Sec. III-B, V-B; DESIGN.md §4) ------------------------------------
+# --- Measure of localizability (Sec. III-B, V-B) -------------------------------------------------
 #
-# Reading (DESIGN.md §4): the MoL is the conditioning of the inverse map G = ∂γ/∂r (Cartesian
+# Reading (docs/design.md): the MoL is the conditioning of the inverse map G = ∂γ/∂r (Cartesian
 # feature position → oculomotor angles), MoL = sqrt(det(Gᵀ G)) = κ(Gᵀ), which equals
 # 1/sqrt(det(J_v J_vᵀ)) of Eq. 3 when J_v = G⁻¹ is square. It rises as the feature comes closer,
 # as Table I and Fig. 6 report, and φ_vc ascends it.
@@ -346,7 +346,7 @@ def bearing_jacobian_2d(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarr
 
 
 def localizability_2d(p: np.ndarray, camera_positions: np.ndarray) -> float:
-    """Measure of localizability in the pan plane, MoL = sqrt(det(Gᵀ G)) (Eq. 3, DESIGN.md §4).
+    """Measure of localizability in the pan plane, MoL = sqrt(det(Gᵀ G)) (Eq. 3, read as in docs/design.md).
 
     p = (x, z) is the feature, camera_positions (K × 2) the cameras (K = 2: MoL = |det G|). For
     two cameras a baseline b apart and a feature straight ahead at depth d,
@@ -425,7 +425,7 @@ def image_angle_jacobian(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
 
 
 def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
-    """Measure of localizability MoL = sqrt(det(Gᵀ G)) for a stereo head (Eq. 3, DESIGN.md §4).
+    """Measure of localizability MoL = sqrt(det(Gᵀ G)) for a stereo head (Eq. 3, read as in docs/design.md).
 
     G = ∂(u_L, v_L, u_R, v_R)/∂p_W is 4 × 3 for two cameras; see :func:`image_angles`. Like the 2-D
     measure it falls with the feature's depth (roughly as b/d⁴ for baseline b, depth d).
@@ -453,11 +453,11 @@ def localization_covariance_3d(
     return angle_std**2 * (J_v @ J_v.T)
 
 
-# --- Range-of-motion field (Sec. V-C; DESIGN.md §5) ----------------------------------------------
+# --- Range-of-motion field (Sec. V-C) -----------------------------------------------------------
 
 
 def rom_constants(q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
-    """(q̄, π/(q_max − q_min)): the centre of each range (DESIGN.md §5) and dr_i/dq_i (Eq. 7)."""
+    """(q̄, π/(q_max − q_min)): the centre of each range and dr_i/dq_i (Eq. 7)."""
     q_min, q_max = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
     return 0.5 * (q_max + q_min), np.pi / (q_max - q_min)
 
@@ -470,7 +470,8 @@ def rom_field(q: np.ndarray, centre: np.ndarray, scale: np.ndarray) -> tuple[np.
 
 
 def _rom_phase(q, q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
-    """r_i(q_i) of Eq. 7 with q̄ = (q_max + q_min)/2 (DESIGN.md §5), and dr_i/dq_i."""
+    """r_i(q_i) of Eq. 7 and dr_i/dq_i, with q̄ = (q_max + q_min)/2: the text's "halfway between"
+    the limits (Eq. 7 prints a minus)."""
     centre, scale = rom_constants(q_min, q_max)
     return (np.asarray(q, dtype=float) - centre) * scale, scale
 

@@ -1,6 +1,6 @@
 """φ_vc, the visual conditioning controller: ascend the measure of localizability (Eqs. 3, 5).
 
-MoL is read as DESIGN.md §4 reads it: the conditioning of the map G = ∂γ/∂r from the feature's
+MoL is read (docs/design.md) as the conditioning of the map G = ∂γ/∂r from the feature's
 Cartesian position to the four image angles of the stereo pair, MoL = sqrt(det(Gᵀ G)) (it rises as
 the feature comes closer, as Table I and Fig. 6 report). MoL is invariant to moving cameras and
 feature together, so it is evaluated with the feature expressed in the head's camera bar frame H,

@@ -1,6 +1,6 @@
 """The control-basis primitive: a LeafSystem that publishes a (Jacobian, error) pair.
 
-DESIGN.md §1: every controller φ_i is a task (J_i, e_i) over the joints it commands —
+Every controller φ_i is a task (J_i, e_i) over the joints it commands —
 J_i (m_i × n) is the Jacobian of its objective w.r.t. those joints, e_i (m_i) the desired rate of
 the objective. A scalar potential c(q) is the 1 × n task J = ∇c(q)ᵀ, e = ±α‖∇c‖², so that
 J⁺e = ±α∇c is plain gradient ascent (+) or descent (−). The `NullspaceComposer` stacks tasks by
@@ -73,7 +73,7 @@ def share_kinematics(primitives) -> None:
 
 
 def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float) -> Task:
-    """The 1 × n task of a potential field c(q): J = ∇cᵀ, e = ±gain·‖∇c‖² (DESIGN.md §1)."""
+    """The 1 × n task of a potential field c(q): J = ∇cᵀ, e = ±gain·‖∇c‖², so J⁺e = ±gain·∇c."""
     rate = gain * float(gradient @ gradient)
     return Task(gradient[None, :], np.array([rate if ascend else -rate]), value)
 

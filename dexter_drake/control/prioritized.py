@@ -1,6 +1,6 @@
 """Strict-priority composition of (Jacobian, error) tasks: the "subject-to" operator ◁.
 
-DESIGN.md §2: φ_2 ◁ φ_1 runs φ_2 only in the nullspace of φ_1. With tasks ordered most superior
+φ_2 ◁ φ_1 runs φ_2 only in the nullspace of φ_1. With tasks ordered most superior
 first, the recursive augmented-Jacobian formulation (Siciliano & Slotine 1991) is
 
     Δq_k = Δq_{k-1} + N_{k-1} (J_k N_{k-1})^# (e_k − J_k Δq_{k-1}),   Δq_0 = 0, N_0 = I,

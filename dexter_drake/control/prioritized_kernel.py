@@ -1,6 +1,6 @@
 """The compiled fast path of `prioritized_solve` (numba, cached on disk): one call per solve.
 
-Same recursion as `dexter_drake.control.prioritized` (DESIGN.md §2: Siciliano & Slotine's
+Same recursion as `dexter_drake.control.prioritized` (Siciliano & Slotine's
 augmented-Jacobian nullspace, kept as an orthonormal basis Z), the same normalisation by powers of
 two, damping, rank threshold and priority-respecting saturation. A one-row level (a potential
 field) is solved in closed form exactly as there. A level of m > 1 rows is solved through the

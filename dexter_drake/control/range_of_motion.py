@@ -1,7 +1,7 @@
 """φ_rom, the range-of-motion controller: descend c_rom toward the centre of each joint's range.
 
-c_rom(q) = −Σ cos(π (q_i − q̄_i)/(q_max − q_min)) (Eqs. 6–7, q̄ the range's centre as DESIGN.md §5
-reads it); φ_rom follows p_rom = −dc_rom/dq (Eq. 8).
+c_rom(q) = −Σ cos(π (q_i − q̄_i)/(q_max − q_min)) (Eqs. 6–7, q̄ = (q_max + q_min)/2 the
+range's centre, as the text says); φ_rom follows p_rom = −dc_rom/dq (Eq. 8).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Coelho's and Platt's φ_wc moves the contacts so that the net wrench residual of
 forces on the object goes to zero while a squeeze is applied. Here it reads the plant's contact
 results (hydroelastic contact surfaces and fallback point pairs), sums per hand the force the hand
 applies on the object, and publishes a (J, e) task over the commanded joints so that it
-composes like every other primitive (DESIGN.md §1, §8) and can be superior in φ_cg = φ_R2 ◁ φ_wc
+composes like every other primitive  and can be superior in φ_cg = φ_R2 ◁ φ_wc
 (Eq. 12) and φ_R3 ◁ φ_wc.
 
 Bimanual (``hands="both"``): a palm-opposition ("paddle") grasp. With the palms on the box's ±y
@@ -65,7 +65,7 @@ from pydrake.systems.framework import BasicVector, Context, NumericParameterInde
 
 from dexter_drake.control.primitive import Primitive, Task
 
-# The hands are BarrettHands (BH8-262, FACTS.md §2): their commands are (f1_spread, f1_proximal,
+# The hands are BarrettHands (BH8-262): their commands are (f1_spread, f1_proximal,
 # f2_proximal, f3_proximal), rad, and these are its links whose contact normal is the palm's.
 PALM_NORMAL_LINKS = ("palm", "f1_prox_link", "f2_prox_link")
 PADDLE = (0.0, 1.7, 1.7, 1.7)  # fingers curled behind the palm plane, out of the way

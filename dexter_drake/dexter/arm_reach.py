@@ -6,8 +6,8 @@ centre S to the wrist's centre C depends on the elbow J4 alone: at most
 sweeping J4 over its range). A paddle grasp fixes the palm's orientation by the face it presses
 (`grasp.palm_targets`), and with it the wrist centre, 0.14 m behind the palm along its normal:
 the palm target is reachable only if |p_SC| ≤ radius. For a yawed box far out on the table the
-face turned away from one shoulder puts that wrist beyond it (measured on the 50-trial sweep of
-2026-12-15: every trial with a wrist target ≤ 0.854 m reached, every one ≥ 0.862 m did not).
+face turned away from one shoulder puts that wrist beyond it (docs/sweep.md: on a measured sweep
+every trial with a wrist target ≤ 0.854 m reached, every one ≥ 0.862 m did not).
 
 The face is 0.20 m high and the contacts' footprint only ±35 mm about its centroid (F1's and F2's
 bars, 20 mm wide at ±25 mm), so the grasp may sit higher on the face: with the shoulders 0.35 m
@@ -30,7 +30,7 @@ RAISE_MAX = 0.05  # m: the footprint's top edge (35 mm above its centroid) stays
 RAISE_STEP = 0.001  # m
 REACH_MARGIN = 0.003  # m short of the straight-elbow reach: the reach converges slowly at the singularity
 # m more for a pose to count as inside the stated workspace: the reach aims at the stereo estimate,
-# off by up to 2.8 mm over the 2026-12-15 sweep, so a pose at the limit may be out of reach as seen
+# off by up to 2.8 mm over a measured sweep, so a pose at the limit may be out of reach as seen
 ESTIMATE_MARGIN = 0.003
 
 

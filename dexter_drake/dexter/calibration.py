@@ -16,15 +16,10 @@ projections, and the width's error against the box's size. A pose where a corner
 than `OUTLIER_PX` is a wrong match (the label cut by the right image's border at the near
 poses), counted and left out: the filter's gate rejects those.
 
-What the poses show (ROBOT, 40 poses, 34 used): the error is a nearly constant shift, mean
-(−0.145, −0.17) px in every corner of both views — close to half a subpixel of the 3×
-supersampled render (1/6 px), which points at a half-pixel convention of the renderer (not traced
-further: the synthetic-image tests find the corners to 0.1 px) — with a scatter about it of only
-0.03–0.08 px, of which 0.02–0.03 px is the camera noise; the width reads 0.47 mm short (scatter
-0.08 mm). Modelled as zero-mean noise of 0.17 px RMS, independent per coordinate (this
-module's first version), that shift is common to the two corners whose mean is M and to both
-views, so averaging T and B and triangulating removed half its variance on paper and none in fact:
-the eyes' mean NEES was 5.5–6.5 against 3. So the calibration now does what a calibration is for:
+The error is mostly a constant shift, the same in every corner of both views (about −0.15 px,
+near half a subpixel of the 3× supersampled render), with a small scatter about it. Such a shift is
+common to the corners averaged into M and to both views, so treating it as independent noise would
+leave the eyes overconfident; the calibration therefore estimates it and subtracts it:
 
 - ``bias_px``: the mean error ē (8 px), subtracted from every detection (`EyeSensor`);
 - ``bias_cov_px``: the covariance of what stays systematic after that — the 8 × 8 sample
@@ -33,14 +28,13 @@ the eyes' mean NEES was 5.5–6.5 against 3. So the calibration now does what a 
   scaled to the one-sided 95 % upper confidence bound of a variance estimated from n samples:
   Σ_b = k [(S − N̄)₊ + S/n], k = (n − 1)/χ²_{0.05}(n − 1) (1.39 for n = 61). Full, not diagonal:
   the corners' residual errors are correlated (e.g. u of the right side's two corners, −0.6 to
-  −0.8: the side's angle is less certain than its offset). Without k, seed 0's inspection gave
-  the eyes a mean NEES of 5.3 over its 20 fixes: the calibration poses are not the inspection's
-  views, and a sample covariance is as often too small as too large.
+  −0.8: the side's angle is less certain than its offset). k covers that the calibration poses
+  are not the inspection's views and that a sample covariance is as often too small as too large.
 - ``width_bias_m`` and ``sigma_width_bias_m``: the same for the width (its mean error subtracted,
   σ² = k (var − mean noise var + var/n)).
 
 Deterministic for a label and the code; computed once per code version and label (~1 s a pose of
-renders) and kept on disk like ρ* (`measurement_cache.disk_cached_json`), so `inspect` and each
+renders) and kept on disk like ρ* (`cache.disk_cached_json`), so `inspect` and each
 batch worker read it instead.
 """
 

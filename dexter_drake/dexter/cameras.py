@@ -1,9 +1,9 @@
 """Dexter's stereo cameras as Drake `RgbdSensor`s (Sec. VI: 640×480 images, focal length 837 px).
 
-Intrinsics are the paper's (DESIGN.md §6 reads "837 mm" as 837 pixels): f = 837 px, principal point
-(319.5, 239.5). The sensors hang on the head's ``left_camera`` / ``right_camera`` frames (Drake's
-camera convention: +z forward, +x right, +y down; baseline 0.24 m, models/sdf/head.sdf) and render
-with RenderEngineVtk.
+Intrinsics are the paper's (its "837 mm" focal length read as 837 pixels, the value that reproduces
+Table I): f = 837 px, principal point (319.5, 239.5). The sensors hang on the head's ``left_camera``
+/ ``right_camera`` frames (Drake's camera convention: +z forward, +x right, +y down; baseline 0.24
+m, models/sdf/head.sdf) and render with RenderEngineVtk.
 
 Why `RgbdSensor` and not `CameraConfig`/`ApplyCameraConfig`: ApplyCameraConfig builds a *sampled*
 sensor (`RgbdSensorDiscrete`, a zero-order hold at `fps`) and an LCM image publisher. Its image at

@@ -1,6 +1,6 @@
 """Standard Denavit-Hartenberg kinematics of the 7-DOF Barrett WAM, pure numpy.
 
-This is the independent reference the Drake model is checked against (FACTS §1, Barrett WAM
+This is the independent reference the Drake model is checked against (docs/models.md; Barrett WAM
 manual D1001 Tables 5-6, libbarrett ``wam7w.conf``): T_{i-1,i} = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i).
 """
 

@@ -1,6 +1,6 @@
 """A standard-DH serial chain built programmatically in a Drake ``MultibodyPlant``.
 
-For each DH row i (T_{i-1,i}(θ) = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i), FACTS §1) this adds a body
+For each DH row i (T_{i-1,i}(θ) = Rz(θ_i)·Tz(d_i)·Tx(a_i)·Rx(α_i), standard DH) this adds a body
 whose frame *is* DH frame i and a revolute joint about z:
 
 - the joint's parent frame Jp is DH frame i-1 (body i-1's frame, or ``parent_frame`` for i = 1);

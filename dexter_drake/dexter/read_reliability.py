@@ -11,7 +11,7 @@ depth, the farthest depth up to which the error rate stays ≤ `max_error`), sea
 end (``from_far``: a render costs ~0.3 s, so a failing depth stops at its first wrong read). A
 render is deterministic, so each (pattern, depth) is rendered once and only the noise differs
 between reads; the whole measurement is too, so its value is kept on disk across processes
-(`measurement_cache.disk_cached`, keyed by the arguments and a fingerprint of the code and models).
+(`cache.disk_cached`, keyed by the arguments and a fingerprint of the code and models).
 """
 
 from __future__ import annotations

@@ -7,13 +7,13 @@ The point estimated is M, the midpoint of the label's right side (fixed in the b
 and the label's square is found in pixels (`perception.label_quad`) inside a region of interest
 projected from the robot's own estimate — never from the plant's pose. The corners are
 triangulated (DLT) and the covariance is Σ_v = J_v Σ_γ J_vᵀ, J_v = G⁺ with G = ∂(u_L, v_L, u_R,
-v_R)/∂p_W the image-angle Jacobian of Eq. 3 (`conditioning.image_angle_jacobian`, DESIGN.md §4) —
+v_R)/∂p_W the image-angle Jacobian of Eq. 3 (`conditioning.image_angle_jacobian`) —
 the G whose sqrt(det(GᵀG)) is the MoL. Σ_γ is **measured** at every visual sample: the camera model
 (perception.camera_model: blur, read and shot noise, 8 bits) is the only random part of an image,
 so `noise_draws` further seeded draws of it on the same render go through the same detector, and
 the scatter of the detected corners (pixels, mapped to angles by ∂atan(x/f)/∂x) is Σ_γ's noise
 part. The detector's systematic error, which no draw shows, is measured once on a calibration
-target of known pose (estimation.calibration): its mean is subtracted from every detection and
+target of known pose (dexter.calibration): its mean is subtracted from every detection and
 the covariance of what remains (8 × 8, correlated across corners and views) is Σ_γ's bias part.
 
 **Hands** (`HandSensor`, Eq. 1). The joint readings the estimator sees are the plant's arm angles

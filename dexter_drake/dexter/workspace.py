@@ -9,9 +9,8 @@ far, strongly yawed corner). Draws are rejection-sampled, so a seed whose first 
 reach keeps its pose. `measure_workspace` checks the region: a grid of grasp trials (reach R1,
 φ_wc, φ_cg; the true pose, isolating control from perception — the sweep measures the whole
 task with the stereo estimate) over a margin beyond them, each trial's verdict as in
-`grasp.run_grasp_trial` (held: lifted, both hands pressing, slip < 5 mm). The README shows the
-measured map
-(`scripts/measure_workspace.py`).
+`grasp.run_grasp_trial` (held: lifted, both hands pressing, slip < 5 mm). docs/sweep.md shows the
+measured map (`scripts/measure_workspace.py`).
 """
 
 from __future__ import annotations

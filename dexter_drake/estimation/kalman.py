@@ -2,7 +2,7 @@
 
 The paper's future work: the conditioning ellipsoids of the visual and spatial acuity metrics give
 "the first and second moments needed for the application of Kalman Filter estimation techniques".
-This module is the filter; `estimation.sensors` turns the ellipsoids of Eqs. 1 and 3 into
+This module is the filter; `dexter.sensors` turns the ellipsoids of Eqs. 1 and 3 into
 measurement covariances.
 
 - `KalmanFilter`: x (n,), P (n × n); `predict(F, Q)`, `update(z, H, R)` (Joseph form, so P stays

@@ -7,7 +7,7 @@ ten trials."
 
 **Design (ours, for speed; the physics is the same).** The motion of the inspection does not
 depend on the pattern printed on the box — no controller looks at the label's bars — so each trial
-runs ONE inspection (`experiments.inspection`, label "ROBOT", ``stop_when_reliable=False``, every
+runs ONE inspection (`phases.inspection`, label "ROBOT", ``stop_when_reliable=False``, every
 stage read) with the trial's seed, which draws the box's pose on the table. The plant's positions q
 at the three reads (the box's pose is in q) are then replayed in one camera station per Fig. 9
 pattern (one batch job per pattern, reading every trial), and read as the inspection reads: both cameras
@@ -197,7 +197,7 @@ def fig10(trials: int = 10, seed: int = 0, jobs: int = 2, scheduler: str | None 
         return summarize(*batches(executor))
 
 
-# The paper's qualitative pattern (Sec. VI-C, Fig. 10; issue 5's acceptance) -------------------
+# The paper's qualitative pattern (Sec. VI-C, Fig. 10) ------------------------------------------
 MAX_ERROR = 0.10
 
 

@@ -1,7 +1,7 @@
 """Fig. 2: the 2-D localizability field of Dexter's stereo pair with error ellipses (Sec. III-B).
 
 "The Relative Localizability Scalar Field ... Examples of the localizability ellipsoid at several
-positions marked by crosshairs are overlaid onto the field." The field is the MoL as DESIGN.md §4
+positions marked by crosshairs are overlaid onto the field." The field is the MoL as docs/design.md
 reads it, MoL = sqrt(det(Gᵀ G)) with G = ∂γ/∂r (conditioning.localizability_2d), white where
 localization is precise; it is reported relative to its largest value on the grid ("relative").
 The ellipses are those of J_v J_vᵀ, J_v = G⁺ (conditioning.localization_covariance_2d): the

@@ -6,19 +6,19 @@ with two; "the increase is greater for the smaller object. This performance gain
 being unconstrained by the wrench closure controller, which in the two handed case has to
 maintain the relative positions and orientations of both hands."
 
-MoL is the 3-D κ_l that φ_vc ascends (`VisualConditioningController.localizability`, DESIGN.md §4:
+MoL is the 3-D κ_l that φ_vc ascends (`VisualConditioningController.localizability`, docs/design.md:
 sqrt(det(GᵀG)) of the Cartesian → oculomotor map), of the feature φ_vc conditions: the label's
 centre on the box, the cube's centre in the hand. t starts when φ_R3 ◁ φ_wc is selected.
 
 **Stopping rule, the same for both:** the inspection's — φ_R3 ◁ φ_wc runs until the left camera is
-within `ACUTE_DISTANCE_M` of the feature (the field-of-view limit of experiments.inspection) or for
+within `ACUTE_DISTANCE_M` of the feature (the field-of-view limit of phases.inspection) or for
 `ACUTE_TIMEOUT` s at most; ``stopped_by`` says which ended each series.
 
 - two-handed: the "acute" phase of a recorded inspection (`recorded_inspection`, seed 0), after
   φ_cg = φ_R2 ◁ φ_wc, with the inspection's law rom ◁ kc ◁ vc ◁ orient ◁ obs ◁ wc ◁ track
   (φ_vc on the arms' 14 joints, φ_track on the head);
 - one-handed: the 7 cm cube grasped in the left hand, lifted and reconditioned by the one-handed
-  grasp experiment (`experiments.one_handed`), then φ_R3 ◁ φ_wc = rom ◁ kc ◁ vc ◁ obs ◁ wc of
+  grasp experiment (`phases.one_handed`), then φ_R3 ◁ φ_wc = rom ◁ kc ◁ vc ◁ obs ◁ wc of
   that experiment (left arm; its φ_vc may also move the head, and it has no φ_track). The grasp
   aims at the cube's stereo estimate and φ_vc's feature is that estimate fixed in the palm at
   closure (what the robot knows); ``localization_error_m`` and ``yaw_error_deg`` score the

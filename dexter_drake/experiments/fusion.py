@@ -1,8 +1,8 @@
 """`dexter-drake fusion`: eyes, hands and their Kalman fusion over seeded inspections (Sec. VII).
 
 Trial k runs one inspection (label "ROBOT", every stage read, ``stop_when_reliable=False``) with
-seed ``seed + k`` and the fusion observer on (experiments.fusion_observer); the trials run through
-experiments.batch (a process pool or a dask cluster). Same seed, same report.
+seed ``seed + k`` and the fusion observer on (phases.fusion_observer); the trials run through
+batch (a process pool or a dask cluster). Same seed, same report.
 
 Summary, over the trials whose inspection held the box:
 - ``median_error_m`` / ``p95_error_m``: the position error of M for each estimator, over the

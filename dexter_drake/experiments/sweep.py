@@ -1,7 +1,7 @@
 """`dexter-drake sweep`: the whole inspection over seeded placements, measured like a grasping
 benchmark (success rates, failure reasons, a success map).
 
-Trial i of a sweep with seed S is the inspection (`experiments.inspection`: localize → reach →
+Trial i of a sweep with seed S is the inspection (`phases.inspection`: localize → reach →
 grasp → φ_cg → φ_R3 → read, every stage run, ``stop_when_reliable=False``) with seed
 s_i = 1000·S + i — the box at `workspace.seeded_pose(s_i)` (the pose ``inspect --seed s_i``
 draws; with ``region=REQUIRED`` the draw from the issue's whole box of ranges, reachable or not)
@@ -149,7 +149,7 @@ def summarize(rows: list[dict], region: Workspace = WORKSPACE) -> dict:
 def run_sweep(trials: int, seed: int, jobs: int = 2, scheduler: str | None = None,
               progress: bool | str = True, on_row=None, region: Workspace = WORKSPACE) -> dict:
     """{"trials": rows in seed order, "summary": `summarize`} on a process pool of `jobs` workers
-    or the dask cluster at `scheduler` (`experiments.batch`); `on_row(row)` as each one finishes."""
+    or the dask cluster at `scheduler` (`batch`); `on_row(row)` as each one finishes."""
     from dexter_drake.batch import make_executor, run_batch
 
     plan = sweep_plan(trials, seed, region)

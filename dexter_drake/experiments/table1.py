@@ -3,7 +3,7 @@
 "Table I shows the width of the smallest period T of each barcode pattern, as well as their
 expected pixel resolution on the robot's cameras and the MoL metric at three different depths x_d.
 These values were calculated for the 640x480 images using a pinhole camera model with a focal
-length of 837 mm" (837 pixels, DESIGN.md §6).
+length of 837 mm" (read as 837 pixels: f·T/Z then reproduces the table).
 
 **Measured** pixels per period come from rendered images: a small diagram holds one camera (the
 head's: 640×480, f = 837 px, the station's renderer and lights, dexter_drake/cameras.py) looking
@@ -20,7 +20,7 @@ The patterns: high "ROBOT" (T = 2 mm), medium "A" (T = 6 mm), low "LOW-1" (T = 3
 inconsistent (f·T/Z gives 2.23 and 6.70 where it prints 2.32 and 6.97; also 50.22 vs 50.02 at 50 cm):
 `differences` names every cell where the paper's value is not f·T/Z rounded to two decimals.
 
-**MoL** is the 2-D measure of localizability of DESIGN.md §4, MoL = sqrt(det(Gᵀ G)) with
+**MoL** is the 2-D measure of localizability (docs/design.md), MoL = sqrt(det(Gᵀ G)) with
 G = ∂γ/∂r the bearings' Jacobian in the pan plane (conditioning.localizability_2d), for a feature
 straight ahead at depth Z from two cameras 0.24 m apart. Reported three ways: ``mol_rad2_per_m2``
 (absolute), ``mol_relative`` (divided by its value at 1.00 m) and ``mol`` = mol_relative × 1.05,
@@ -78,7 +78,7 @@ def measure_px_per_period(
 
 
 def mol_2d(depth_m: float, baseline_m: float = BASELINE_M) -> float:
-    """2-D MoL of a feature straight ahead at `depth_m` (rad²/m²), DESIGN.md §4."""
+    """2-D MoL of a feature straight ahead at `depth_m` (rad²/m²)."""
     cameras = np.array([[-baseline_m / 2, 0.0], [baseline_m / 2, 0.0]])
     return localizability_2d(np.array([0.0, depth_m]), cameras)
 

@@ -10,7 +10,7 @@ one space of the narrowest width):
 Code 39 module strings come from python-barcode (narrow = 1 module, wide = 3 modules, one narrow
 inter-character gap, start/stop ``*``, no checksum); nothing here re-encodes Code 39 by hand.
 
-**Where the paper does not add up (a deviation, README "Deviations from the paper").** The paper
+**Where the paper does not add up (a deviation, docs/deviations.md).** The paper
 says every pattern is 10 cm square. With the spec's quiet zone of 10 modules on each side, "ROBOT"
 needs 131 mm, "DEXTER" 147 mm and "AMHERST" 163 mm at a 1 mm module, and "A" needs 201 mm at a 3 mm
 module (47 modules + 20 quiet): no legal Code 39 (wide:narrow 2..3) of these texts fits 100 mm at
@@ -46,7 +46,7 @@ PAPER_TEXTS = {"medium": ("A", "B", "C"), "high": ("ROBOT", "DEXTER", "AMHERST")
 LOW_NAMES = ("LOW-1", "LOW-2", "LOW-3")
 LOW_CLASS_SEED = 2006
 PAPER_SQUARE_MM = 100.0  # "Each pattern is 10 cm square" (Fig. 9)
-CODE39_QUIET_MODULES = 10  # ISO/IEC 16388 minimum quiet zone, in narrow modules (FACTS §4)
+CODE39_QUIET_MODULES = 10  # ISO/IEC 16388 minimum quiet zone, in narrow modules
 MAX_LABEL_MM = 180.0  # the largest label the box's 200 mm robot-facing side carries
 MEDIUM_QUIET_MODULES = 6  # reduced so that "A" at a 3 mm module fits MAX_LABEL_MM
 # A custom text's label: the face-filling MAX_LABEL_MM square, the largest module that fits the
@@ -351,7 +351,7 @@ def write_textured_quad(
     plane with its normal +z_Q (the printed side faces +z). Looking along -z_Q with +y_Q up, the
     texture reads normally: its left edge (where the printed area starts) is at x = -s/2, its top at
     y = +s/2, and the bars run along y_Q. To print it on a box face, place Q 0.5 mm proud of the
-    face with +z_Q along the face's outward normal (FACTS §5). Returns the OBJ's path.
+    face with +z_Q along the face's outward normal . Returns the OBJ's path.
     """
     directory = Path(directory)
     stem = stem or f"barcode_{pattern.name.lower()}"

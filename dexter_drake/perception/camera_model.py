@@ -1,4 +1,4 @@
-"""What a 2006-era NTSC CCD camera and frame grabber do to a rendered image (Sec. VI-C, DESIGN §7).
+"""What a 2006-era NTSC CCD camera and frame grabber do to a rendered image (Sec. VI-C).
 
 Dexter's head carries two Sony colour CCD cameras whose composite NTSC signal is digitised at
 640×480. The renderer gives ideal radiance; this module adds, in order, optical/electronic blur,

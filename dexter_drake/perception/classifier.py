@@ -1,4 +1,4 @@
-"""Barcode classification by interval strings, Sec. VI-C (DESIGN §7).
+"""Barcode classification by interval strings, Sec. VI-C.
 
 "The barcode was converted to a string of intervals based on color and bar width. Classification
 was then performed by finding the lowest mean-squared error match between the perceived test pattern

@@ -11,7 +11,7 @@ the label fits the image) and returning f·T/Z* for the farthest depth Z* at whi
 there and at every closer depth swept, is at most `max_error` (so Z* is capped at 1.5 m).
 `choose_stage` then picks the first stage of the policy (table → manipulable → acute) whose
 camera distance is within Z*. The measurement is seeded, so its value is kept on disk across
-processes (`measurement_cache.disk_cached`, keyed by the arguments and a fingerprint of the code
+processes (`cache.disk_cached`, keyed by the arguments and a fingerprint of the code
 and models).
 """
 
@@ -86,7 +86,7 @@ def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials:
     """Smallest ρ = f·T/Z from which classification of `frequency_class` errs ≤ max_error, on
     clean synthetic views (`synthesize_view`, the camera model included) read by
     `classify_barcode` through the known square. The inspection uses the rendered-view,
-    pixels-only counterpart (experiments.read_reliability)."""
+    pixels-only counterpart (dexter.read_reliability)."""
     patterns = candidates(frequency_class)
 
     def read_correctly(truth: Pattern, depth: float, noise_seed: int) -> bool:

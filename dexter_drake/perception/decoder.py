@@ -1,7 +1,7 @@
 """A real Code 39 decoder (zxing-cpp) beside the paper's interval-string classifier (Sec. VI-C).
 
 The paper classifies by least MSE among known candidates; a decoder instead reads the text with no
-candidates, and fails rather than guesses. FACTS §7 measured where zxing-cpp reads a 1 mm module.
+candidates, and fails rather than guesses.
 
 zxing-cpp always tries Code 39's *full ASCII* reading, in which the pairs `$X`, `%X`, `/X`, `+X`
 stand for one ASCII character (`+R` is "r", `%L` is a backslash); it says so by the symbology

@@ -1,4 +1,4 @@
-"""The label's square and the box face's edges, found in pixels (the eyes of estimation.sensors).
+"""The label's square and the box face's edges, found in pixels (the eyes of dexter.sensors).
 
 The label (labelled_box.py) is a white square with a wide white quiet zone around its bars, on
 the box's tan robot-facing face. In a region of interest (from the robot's own estimate of where

@@ -5,7 +5,7 @@ Two estimates: `localize` triangulates the two foreground blobs' centroids (a po
 silhouettes (their convex hulls), for the inspected box whose yaw the reach needs.
 
 Cameras are pinholes with intrinsics K (pixels; Dexter's: f = 837, principal point (319.5, 239.5)
-for 640×480, DESIGN §6) and poses X_WC (4×4, camera C in world W) in Drake's camera convention:
+for 640×480) and poses X_WC (4×4, camera C in world W) in Drake's camera convention:
 +z_C forward along the optical axis, +x_C right, +y_C down, so pixel (u, v) ~ K p_CP / z.
 """
 

@@ -1,11 +1,11 @@
 """Kalman fusion of eyes and hands during φ_cg and φ_R3 ◁ φ_wc (paper Sec. VII's future work).
 
-`FusionObserver` rides along an `experiments.inspection.Inspection` (the run calls it at each
+`FusionObserver` rides along an `phases.inspection.Inspection` (the run calls it at each
 read, when the grasp closes and at every control step of the held phases); it never touches the
-simulation. The filter's state is x = (p, v, b, c): M (estimation.sensors: the label's right-side
+simulation. The filter's state is x = (p, v, b, c): M (dexter.sensors: the label's right-side
 midpoint) in the world, its velocity, the hands' bias b — the error of the grasp-time record of M
 in the palms, which every later kinematic reading shares — and the eyes' bias c — the detector's
-systematic error (estimation.calibration), which fixes of nearly the same view share.
+systematic error (dexter.calibration), which fixes of nearly the same view share.
 
 - Process: constant velocity, white acceleration σ_a = `SIGMA_A`: the held box's acceleration,
   measured on seed 0's inspection at the 0.1 s samples, has an RMS of 0.10–0.16 m/s² per axis and

@@ -15,18 +15,14 @@ The sequence of one trial, as plain data out:
 4. φ_wc alone until wrench closure (`WrenchClosure.closed` for `CLOSED_HOLD_S`);
 5. φ_cg = φ_R2 ◁ φ_wc (Eq. 12) for `cg_duration` s, logging κ_m of each arm and their mean.
 
-**Where the box rests on the palm (why a grasp slipped 60–90 mm).** With the fingers curled
-(`wrench_closure.PADDLE`) the surfaces that touch the box are the tops of F1's and F2's proximal
-links and of F3's knuckle, 5.4 mm proud of the palm pad, which never touches: two 20 × 60 mm bars
-at ±25 mm across the palm whose centre is 25 mm from the palm's origin toward F1/F2's side, and
-F3's 24 × 28 mm knuckle 40 mm to the other side. Their area centroid is 11 mm from the palm's
-origin. With the palm's *origin* on the face's centre, and the contacts so stiff that a 0.5° tilt
-between the palms leaves F3 (or one bar) unloaded, the box hung from the bars 25–30 mm behind its
-centre of mass: gravity's 0.6 kg × 9.81 × 0.03 m ≈ 0.18 N·m about the squeeze axis was carried
-only by the bars' torsional friction, and when the squeeze dipped (the hands decelerating under
-φ_cg) the box swung about them — 60° in 0.4 s, measured on fig5 seed 777023. The reach now puts
-the footprint's centroid (`contact_centre_P`, from the hand's collision geometry) on the face's
-centre; F3's knuckle then bears on the box and the gravity moment about the bars halves.
+**Where the box rests on the palm.** With the fingers curled (`wrench_closure` paddle preshape)
+the surfaces that touch the box are the tops of F1's and F2's proximal links and of F3's knuckle,
+5.4 mm proud of the palm pad, which never touches: two 20 × 60 mm bars at ±25 mm across the palm
+whose centre is 25 mm from the palm's origin toward F1/F2's side, and F3's 24 × 28 mm knuckle
+40 mm to the other side; their area centroid is 11 mm from the palm's origin. The reach puts that
+centroid (`grasp_geometry.contact_centre_P`, from the hand's collision geometry), not the palm's
+origin, on the face's centre: F3's knuckle then bears on the box, and gravity's moment about the
+bars (the box hanging behind them would swing about them when the squeeze dips) stays small.
 
 The laws are the paper's: the reach is R1 = φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_obs and the conditioning
 φ_cg = φ_rom ◁ φ_kc ◁ φ_obs ◁ φ_wc. No upward bias is added: the box leaves the table because
@@ -58,7 +54,7 @@ REACH_TOLERANCE = 0.005  # m, both palms within this of their targets ends the r
 REACH_TIMEOUT = 8.0  # s
 CLOSE_TIMEOUT = 4.0  # s
 CLOSED_HOLD_S = 0.3  # s of continuous closure that count as wrench closure
-KC_GAIN = 5.0  # φ_kc's α (its level is the projected gradient α·N∇κ_m, DESIGN §2)
+KC_GAIN = 5.0  # φ_kc's α (its level is the projected gradient α·N∇κ_m)
 LIFT_MIN = 0.02  # m above the resting height that counts as lifted
 SLIP_MAX = 0.005  # m: a held box moved less than this in the palms since the grasp closed
 SETTLE_S = 0.5  # s after φ_cg starts before κ_m's monotonicity is checked (contact settling)
@@ -318,7 +314,7 @@ def fig5_poses(trials: int, seed: int) -> list[tuple[int, float, float, float]]:
     `seed` in x ∈ [0.60, 0.70], y ∈ [−0.05, 0.05], yaw ∈ [−0.2, 0.2] rad, the part
     of the stated workspace (`experiments.workspace`) that both arms reach at every yaw. Fig. 5 is
     about conditioning a grasp that closed; `sweep` measures the whole workspace, where the far,
-    strongly yawed corner is out of one arm's reach (README, "Across the workspace")."""
+    strongly yawed corner is out of one arm's reach (docs/sweep.md)."""
     from dexter_drake.dexter.workspace import Workspace
 
     region = Workspace(x=(0.60, 0.70), y=(-0.05, 0.05), yaw=(-0.2, 0.2))
@@ -344,7 +340,7 @@ def _trial_job(args) -> dict:
 def run_fig5(trials: int = 6, seed: int = 0, jobs: int = 2, cg_duration: float = 6.0,
              scheduler: str | None = None, progress: bool | str = True) -> list[dict]:
     """Fig. 5's trials (plain dicts, in seed order), through a process pool of `jobs` workers or
-    the dask cluster at `scheduler` (`experiments.batch`)."""
+    the dask cluster at `scheduler` (`batch`)."""
     from dexter_drake.batch import make_executor, run_batch
 
     work = [(*pose, cg_duration) for pose in fig5_poses(trials, seed)]

@@ -14,12 +14,12 @@ One run, as plain data out:
 
 Each read renders both cameras (the camera model applied) and reads the left view with the
 pixels-only reader (`perception.reader`: it finds the bars' quadrilateral, rectifies it, classifies
-it among the candidates by the interval MSE of DESIGN.md §7 and decodes it with zxing-cpp). The
+it among the candidates by the interval MSE of Sec. VI-C and decodes it with zxing-cpp). The
 reader searches first in the region where the robot believes the label is — projected from its
 own estimate of the box, never from the plant's pose — and the plant's truth only scores the read
 (``corner_error_px``, ``label_position_true_W``).
 
-**What the robot knows (truth vs belief, DESIGN.md).** Before the grasp, the box is where stereo
+**What the robot knows (truth vs belief, docs/design.md).** Before the grasp, the box is where stereo
 localization put it (upright, as `localize_box` assumes): the reach, φ_track and the table read's
 prior use it. When the grasp closes the robot records that estimate in the left palm's frame,
 X_PB = X_WP⁻¹·X_WB_estimate, and from then on believes the box is at X_WP(q)·X_PB — carried by the
@@ -201,7 +201,7 @@ def stereo_estimate(fix) -> RigidTransform:
 
 
 def make_primitive(name: str, station):
-    """The grasp's primitives (experiments.grasp) plus φ_vc, φ_track and φ_orient on the label.
+    """The grasp's primitives (phases.grasp) plus φ_vc, φ_track and φ_orient on the label.
 
     φ_vc and φ_track start on a placeholder point in the world: `Inspection.run` attaches them to
     the robot's estimate of the label (the stereo fix, then the grasp-time estimate in the palm)."""

@@ -17,7 +17,7 @@ with the box's size and yaw). The yaw is the ψ (on a `YAW_STEP_DEG` grid over a
 cube's faces repeat every 90°) whose projected box, at c(ψ), overlaps both silhouettes best
 (intersection over union).
 
-That grid estimate starts issue 10's `stereo.fit_box_pose` (Levenberg–Marquardt of the known
+That grid estimate starts `stereo.fit_box_pose` (Levenberg–Marquardt of the known
 box's centre and yaw to both silhouettes' hulls, `stereo.silhouette_hull`), whose result is the
 estimate; the grid is its initializer. Nothing here reads the plant's pose of
 the object except `ObjectFix`'s scoring fields (``*_true``, ``*_error*``).
