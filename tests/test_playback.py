@@ -13,7 +13,7 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.app.playback import Recorder, start_meshcat
 from dexter_drake.control.law import R2
-from dexter_drake.dexter.control import standard_primitive
+from dexter_drake.dexter.control import STANDARD_PRIMITIVES
 from dexter_drake.dexter.controlled_station import build_controlled_station
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -31,7 +31,7 @@ def screenshot(html, png, tmp_path):
 @pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"), reason="chromium not installed")
 def test_playback_html_shows_the_robot(tmp_path):
     meshcat = start_meshcat()
-    controlled = build_controlled_station({"R2": R2}, standard_primitive, meshcat=meshcat)
+    controlled = build_controlled_station({"R2": R2}, STANDARD_PRIMITIVES, meshcat=meshcat)
     context = controlled.create_context()
     recorder = Recorder(meshcat, controlled.station.visualizer)
     recorder.start()

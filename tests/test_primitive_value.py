@@ -8,14 +8,14 @@ import pytest
 from pydrake.math import RigidTransform
 
 from dexter_drake.control.law import CG, R1, R3
-from dexter_drake.dexter.control import standard_primitive
+from dexter_drake.dexter.control import STANDARD_PRIMITIVES
 from dexter_drake.dexter.controlled_station import build_controlled_station
 
 
 @pytest.fixture(scope="module")
 def controlled():
     targets = [RigidTransform([0.6, y, 0.9]) for y in (0.15, -0.15)]  # the palms' references
-    cs = build_controlled_station({"R1": R1, "R3": R3, "cg": CG}, standard_primitive,
+    cs = build_controlled_station({"R1": R1, "R3": R3, "cg": CG}, STANDARD_PRIMITIVES,
                                   references={"pos.reference": targets})
     return cs, cs.create_context()
 

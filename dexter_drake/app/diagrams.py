@@ -22,10 +22,10 @@ _ID = re.compile(r"(?:(?<=^digraph _)|(?<=\bs)|(?<=\bcluster)|(?<=\bclusters))\d
 
 def law_graphviz(law: Law, max_depth: int = 1) -> str:
     """Deterministic Graphviz text of the diagram that runs `law` on Dexter's station."""
-    from dexter_drake.dexter.control import standard_primitive
+    from dexter_drake.dexter.control import STANDARD_PRIMITIVES
     from dexter_drake.dexter.controlled_station import build_controlled_station
 
-    controlled = build_controlled_station({str(law): law}, standard_primitive)
+    controlled = build_controlled_station({str(law): law}, STANDARD_PRIMITIVES)
     text = controlled.diagram.GetGraphvizString(max_depth=max_depth)
     ids: dict[str, str] = {}
 

@@ -5,7 +5,7 @@ commands and the frames it needs. This module names Dexter's (`dexter_drake.dext
 velocity-commanded joints in the station's command order (left arm j1..j7, right arm j1..j7, head
 pan, tilt), the WAM flanges, the hands' palm and grasp frames, the stereo cameras, the objects the
 hands may touch. `DexterControl(plant)` builds every primitive the paper's laws use with Dexter's
-settings; `standard_primitive(name, station)` is what a law string refers to.
+settings; `STANDARD_PRIMITIVES` is what a law string refers to.
 """
 
 from __future__ import annotations
@@ -17,14 +17,14 @@ from dexter_drake.control.collision import CollisionAvoidance
 from dexter_drake.control.gaze import GazeController
 from dexter_drake.control.joints import CommandedJoints
 from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.control.law import PRIMITIVE_NAMES, LawError
 from dexter_drake.control.localizability import VisualConditioningController
 from dexter_drake.control.manipulability import ManipulabilityController
 from dexter_drake.control.orientation import OrientationController
 from dexter_drake.control.position import PointTarget, PositionController
-from dexter_drake.control.primitive import Primitive
 from dexter_drake.control.range_of_motion import RangeOfMotionController
-from dexter_drake.dexter.robot import ARM_JOINTS, HEAD_JOINTS, DexterIndices
+from dexter_drake.control.registry import PrimitiveRegistry
+from dexter_drake.control.wrench_closure import WrenchClosure
+from dexter_drake.dexter.robot import ARM_JOINTS, BARRETT_HAND, HEAD_JOINTS, DexterIndices
 
 SIDES = ("left", "right")
 CAMERAS = ("left_camera", "right_camera")
@@ -112,35 +112,39 @@ class DexterControl:
 
     def wc(self, scene_graph_inspector, object_body, hands: str = "both", **kwargs):
         """φ_wc of the BarrettHands on `object_body`."""
-        from dexter_drake.control.wrench_closure import WrenchClosure
-
         palms = {s: self.hand_frame(s, "palm_surface") for s in SIDES}
         bodies = {s: self.plant.GetBodyIndices(self.indices.hand(s)) for s in SIDES}
         return WrenchClosure(self.plant, self.joints, scene_graph_inspector, object_body, palms,
-                             bodies, hands=hands, **kwargs)
+                             bodies, BARRETT_HAND, hands=hands, **kwargs)
 
 
-def standard_primitive(name: str, station) -> Primitive:
-    """φ_name with the standard settings for `station`'s Dexter — what a law string refers to.
-
-    φ_kc on the mean κ_m of both arms, φ_rom on the 14 arm joints, φ_pos on both palms (reference
-    poses on its ``reference`` input), φ_vc on a point held in the left hand with every arm and
-    head joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box.
-    Experiments that need other settings call `DexterControl` directly.
-    """
+def _palms_pos(station) -> PositionController:
     dexter = DexterControl(station.plant)
-    if name == "kc":
-        return dexter.kc("both")
-    if name == "rom":
-        return dexter.rom()
-    if name == "pos":
-        return dexter.pos(dexter.palm_targets())
-    if name == "vc":
-        return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0])
-    if name == "obs":
-        return dexter.obs()
-    if name == "wc":
-        return dexter.wc(station.scene_graph.model_inspector(), station.box)
-    if name in PRIMITIVE_NAMES:
-        raise LawError(f"controller '{name}' has no standard construction")
-    raise LawError(f"unknown controller '{name}' (known: {', '.join(PRIMITIVE_NAMES)})")
+    return dexter.pos(dexter.palm_targets())
+
+
+def _left_hand_vc(station) -> VisualConditioningController:
+    dexter = DexterControl(station.plant)
+    return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0])
+
+
+def _box_wc(station) -> WrenchClosure:
+    return DexterControl(station.plant).wc(station.scene_graph.model_inspector(), station.box)
+
+
+STANDARD_PRIMITIVES = PrimitiveRegistry({
+    "kc": lambda station: DexterControl(station.plant).kc("both"),
+    "rom": lambda station: DexterControl(station.plant).rom(),
+    "pos": _palms_pos,
+    "vc": _left_hand_vc,
+    "obs": lambda station: DexterControl(station.plant).obs(),
+    "wc": _box_wc,
+})
+"""φ_name with the standard settings for a station's Dexter — what a law string refers to.
+
+φ_kc on the mean κ_m of both arms, φ_rom on the 14 arm joints, φ_pos on both palms (reference
+poses on its ``reference`` input), φ_vc on a point held in the left hand with every arm and head
+joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box. Call it as
+``STANDARD_PRIMITIVES(name, station)``; experiments that need other settings extend it
+(`PrimitiveRegistry.extended`) or call `DexterControl` directly.
+"""

@@ -41,6 +41,7 @@ from dexter_drake.control.manipulability import ManipulabilityController
 from dexter_drake.control.position import PointTarget, PositionController
 from dexter_drake.control.primitive import Primitive
 from dexter_drake.control.range_of_motion import RangeOfMotionController
+from dexter_drake.control.registry import PrimitiveRegistry
 from dexter_drake.robots.loading import LoadedRobot
 
 DEFAULT_LAW = "rom <| kc <| pos"
@@ -204,31 +205,42 @@ def _check_q0(joints: CommandedJoints, q0) -> np.ndarray:
     return q0
 
 
+def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig) -> Primitive:
+    pos = PositionController(robot.plant, joints, [PointTarget(f) for f in frames],
+                             kp=config.kp, max_speed=config.max_speed)
+    pos.damping = config.pos_damping
+    return pos
+
+
+def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig) -> Primitive:
+    if not has_collision_geometry(robot.plant):
+        raise ReachError("law controller obs needs collision geometry; the model has none Drake can use")
+    return CollisionAvoidance(robot.plant, joints)
+
+
+REACH_PRIMITIVES = PrimitiveRegistry({
+    "pos": _reach_pos,
+    "kc": lambda robot, joints, frames, config: ManipulabilityController(robot.plant, joints, frames,
+                                                                         gain=config.kc_gain),
+    "rom": lambda robot, joints, frames, config: RangeOfMotionController(robot.plant, joints,
+                                                                         gain=config.rom_gain),
+    "obs": _reach_obs,
+})
+"""The law names `reach` builds on any robot, from (robot, commanded joints, task frames, config)."""
+
+
 def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, frames,
                     config: ReachConfig) -> Primitive:
-    plant = robot.plant
     if name in UNSUPPORTED:
         raise ReachError(f"law controller {UNSUPPORTED[name]}")
+    if name not in REACH_PRIMITIVES:
+        raise ReachError(f"law controller '{name}' is not supported by reach")
     try:
-        if name == "pos":
-            pos = PositionController(plant, joints, [PointTarget(f) for f in frames],
-                                     kp=config.kp, max_speed=config.max_speed)
-            pos.damping = config.pos_damping
-            return pos
-        if name == "kc":
-            return ManipulabilityController(plant, joints, frames, gain=config.kc_gain)
-        if name == "rom":
-            return RangeOfMotionController(plant, joints, gain=config.rom_gain)
-        if name == "obs":
-            if not has_collision_geometry(plant):
-                raise ReachError("law controller obs needs collision geometry; the model has none "
-                                 "Drake can use")
-            return CollisionAvoidance(plant, joints)
+        return REACH_PRIMITIVES.build(name, robot, joints, frames, config)
     except ReachError:
         raise
     except ValueError as e:
         raise ReachError(f"law controller {name}: {e}") from None
-    raise ReachError(f"law controller '{name}' is not supported by reach")
 
 
 def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAULT_LAW,

@@ -42,8 +42,9 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.control.law import CG, R1, parse_law
 from dexter_drake.control.manipulability import ManipulabilityController
+from dexter_drake.control.registry import PrimitiveRegistry
 from dexter_drake.control.wrench_closure import WrenchClosure
-from dexter_drake.dexter.control import DexterControl
+from dexter_drake.dexter.control import STANDARD_PRIMITIVES, DexterControl
 from dexter_drake.dexter.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.dexter.grasp_geometry import box_half_extents, grasp_targets
 from dexter_drake.dexter.scenario import TABLE_TOP_Z, Scenario
@@ -75,19 +76,10 @@ def true_box_pose(station, plant_context) -> RigidTransform:
 
 
 
-def make_primitive(name: str, station, kc_gain: float = KC_GAIN):
-    dexter = DexterControl(station.plant)
-    if name == "kc":
-        return dexter.kc("both", gain=kc_gain)
-    if name == "rom":
-        return dexter.rom()
-    if name == "pos":
-        return dexter.pos(dexter.palm_targets())
-    if name == "wc":
-        return dexter.wc(station.scene_graph.model_inspector(), station.box)
-    if name == "obs":
-        return dexter.obs()
-    raise KeyError(name)
+def grasp_primitives(kc_gain: float = KC_GAIN) -> PrimitiveRegistry:
+    """Dexter's standard primitives (`dexter.control.STANDARD_PRIMITIVES`) with φ_kc's gain α."""
+    return STANDARD_PRIMITIVES.extended(
+        kc=lambda station: DexterControl(station.plant).kc("both", gain=kc_gain))
 
 
 @dataclass
@@ -133,7 +125,7 @@ class GraspTrial:
 def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: str = CG_LAW,
                         kc_gain: float = KC_GAIN, control_period: float = 0.005) -> ControlledStation:
     laws = {"reach": parse_law(reach_law), "wc": parse_law("wc"), "cg": parse_law(cg_law)}
-    return build_controlled_station(laws, lambda n, s: make_primitive(n, s, kc_gain), scenario,
+    return build_controlled_station(laws, grasp_primitives(kc_gain), scenario,
                                     control_period=control_period)
 
 

@@ -77,11 +77,11 @@ from dexter_drake.phases.grasp import (
     advance_until,
     advance_until_closed,
     closure_failure,
+    grasp_primitives,
     hold_failure,
     palm_error,
     reach_failure,
 )
-from dexter_drake.phases.grasp import make_primitive as grasp_primitive
 
 TRACK = parse_law("track")
 # φ_cg and φ_R3 ◁ φ_wc with φ_orient (keep the label facing the robot) just below φ_obs.
@@ -200,20 +200,25 @@ def stereo_estimate(fix) -> RigidTransform:
     return fix.X_WB_estimate
 
 
-def make_primitive(name: str, station):
-    """The grasp's primitives (phases.grasp) plus φ_vc, φ_track and φ_orient on the label.
+def _label_vc(station):
+    return DexterControl(station.plant).vc(station.plant.world_frame(), np.zeros(3), arms="both")
 
-    φ_vc and φ_track start on a placeholder point in the world: `Inspection.run` attaches them to
-    the robot's estimate of the label (the stereo fix, then the grasp-time estimate in the palm)."""
+
+def _label_track(station):
+    return DexterControl(station.plant).track(station.plant.world_frame(), np.zeros(3),
+                                              cameras=("left_camera",))
+
+
+def _facing_orient(station):
     dexter = DexterControl(station.plant)
-    world = station.plant.world_frame()
-    if name == "vc":
-        return dexter.vc(world, np.zeros(3), arms="both")
-    if name == "track":
-        return dexter.track(world, np.zeros(3), cameras=("left_camera",))
-    if name == "orient":
-        return dexter.orient(dexter.hand_frame("left", "palm_surface"), max_rate=FACING_RATE)
-    return grasp_primitive(name, station)
+    return dexter.orient(dexter.hand_frame("left", "palm_surface"), max_rate=FACING_RATE)
+
+
+INSPECTION_PRIMITIVES = grasp_primitives().extended(vc=_label_vc, track=_label_track, orient=_facing_orient)
+"""The grasp's primitives plus φ_vc, φ_track and φ_orient on the label.
+
+φ_vc and φ_track start on a placeholder point in the world: `Inspection.run` attaches them to the
+robot's estimate of the label (the stereo fix, then the grasp-time estimate in the palm)."""
 
 
 class Inspection:
@@ -228,7 +233,7 @@ class Inspection:
         self.meshcat = meshcat
         self.on_progress = on_progress or (lambda message: None)
         self.stop_when_reliable = stop_when_reliable
-        self.cs: ControlledStation = build_controlled_station(LAWS, make_primitive, self.scenario,
+        self.cs: ControlledStation = build_controlled_station(LAWS, INSPECTION_PRIMITIVES, self.scenario,
                                                               meshcat=meshcat)
         self.station = self.cs.station
         label = self.station.label
@@ -521,10 +526,6 @@ class Inspection:
                 "phases": [{"law": law, "t": start} for law, start in self.phase_starts]}
 
 
-def run_inspection(pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
-                   stop_when_reliable: bool = True, **kwargs) -> InspectionReport:
-    """One inspection run (see the module docstring); the report is plain data."""
-    return Inspection(pattern, pool, seed, stop_when_reliable=stop_when_reliable, **kwargs).run()
 
 
 @functools.cache

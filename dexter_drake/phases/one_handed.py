@@ -55,6 +55,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
 
 from dexter_drake.control.law import parse_law
+from dexter_drake.control.position import PointTarget
+from dexter_drake.control.registry import PrimitiveRegistry
+from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.dexter.scenario import Scenario
 from dexter_drake.phases.grasp import KC_GAIN, advance_until, advance_until_closed
@@ -101,27 +104,31 @@ def grasp_pose(X_WO: RigidTransform, height: float = 0.0) -> RigidTransform:
     return RigidTransform(R_WG, X_WO.translation() + [0.0, 0.0, AXIS_ABOVE_CENTRE + height])
 
 
-def make_one_handed_primitive(name: str, station):
-    """The primitives of this experiment by law name: the left arm's (module docstring)."""
-    from dexter_drake.control.position import PointTarget
-    from dexter_drake.dexter.control import DexterControl
-
+def _cube_pos(station):
     dexter = DexterControl(station.plant)
-    if name == "kc":
-        return dexter.kc("left", gain=KC_GAIN)
-    if name == "rom":
-        return dexter.rom("left")
-    if name == "pos":
-        return dexter.pos([PointTarget(dexter.hand_frame("left", "mount"), (0.0, 0.0, GRASP_DEPTH),
-                                       orientation=True)])
-    if name == "wc":
-        return dexter.wc(station.scene_graph.model_inspector(), station.small_object,
-                         hands="left", residual_bound_N=RESIDUAL_BOUND_N)
-    if name == "obs":
-        return dexter.obs(clearance=OBS_CLEARANCE)
-    if name == "vc":
-        return dexter.vc(dexter.hand_frame("left", "mount"), [0.0, 0.0, GRASP_DEPTH])
-    raise KeyError(name)
+    return dexter.pos([PointTarget(dexter.hand_frame("left", "mount"), (0.0, 0.0, GRASP_DEPTH),
+                                   orientation=True)])
+
+
+def _cube_wc(station):
+    return DexterControl(station.plant).wc(station.scene_graph.model_inspector(), station.small_object,
+                                           hands="left", residual_bound_N=RESIDUAL_BOUND_N)
+
+
+def _cube_vc(station):
+    dexter = DexterControl(station.plant)
+    return dexter.vc(dexter.hand_frame("left", "mount"), [0.0, 0.0, GRASP_DEPTH])
+
+
+ONE_HANDED_PRIMITIVES = PrimitiveRegistry({
+    "kc": lambda station: DexterControl(station.plant).kc("left", gain=KC_GAIN),
+    "rom": lambda station: DexterControl(station.plant).rom("left"),
+    "pos": _cube_pos,
+    "wc": _cube_wc,
+    "obs": lambda station: DexterControl(station.plant).obs(clearance=OBS_CLEARANCE),
+    "vc": _cube_vc,
+})
+"""The primitives of this experiment by law name: the left arm's (module docstring)."""
 
 
 @dataclass
@@ -171,7 +178,7 @@ def build_one_handed_station(scenario: Scenario | None = None,
     """The controlled station with LAWS and `extra_laws` (name → law string); `kwargs` go to
     `build_controlled_station` (control_period, meshcat, …)."""
     laws = {n: parse_law(text) for n, text in {**LAWS, **(extra_laws or {})}.items()}
-    return build_controlled_station(laws, make_one_handed_primitive, scenario or one_handed_scenario(),
+    return build_controlled_station(laws, ONE_HANDED_PRIMITIVES, scenario or one_handed_scenario(),
                                     **kwargs)
 
 

@@ -40,8 +40,9 @@ from dexter_drake.control.conditioning import (
     manipulability,
     manipulability_gradient,
     manipulability_gradient_from_jacobian,
+    revolute_chain_hessian,
 )
-from dexter_drake.control.kinematics import ChainKinematics, revolute_chain_hessian
+from dexter_drake.control.kinematics import ChainKinematics
 from dexter_drake.control.prioritized import _svd_solve, _validated, prioritized_solve
 from dexter_drake.dexter import dh
 from dexter_drake.dexter.control import arm_chain
@@ -289,17 +290,17 @@ def gradient_table(args) -> None:
 
 def r1_table(args) -> None:
     from dexter_drake.control.law import R1
-    from dexter_drake.dexter.control import standard_primitive
+    from dexter_drake.dexter.control import STANDARD_PRIMITIVES
     from dexter_drake.dexter.controlled_station import build_controlled_station
 
-    probe = build_controlled_station({"R1": R1}, standard_primitive)
+    probe = build_controlled_station({"R1": R1}, STANDARD_PRIMITIVES)
     probe_context = probe.create_context()
     palms = [probe.primitives["pos"].frames[k] for k in range(2)]
     plant_context = probe.plant_context(probe_context)
     # Targets 5 cm in front of the palms' start poses, so φ_pos has a live error.
     targets = [RigidTransform([0.05, 0.0, 0.0]) @ probe.plant.CalcRelativeTransform(
         plant_context, probe.plant.world_frame(), frame) for frame in palms]
-    controlled = build_controlled_station({"R1": R1}, standard_primitive,
+    controlled = build_controlled_station({"R1": R1}, STANDARD_PRIMITIVES,
                                           references={"pos.reference": targets})
     context = controlled.create_context()
     plant = controlled.plant

@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.control.law import parse_law
 from dexter_drake.control.position import PointTarget
+from dexter_drake.control.registry import PrimitiveRegistry
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import build_controlled_station
 
@@ -18,15 +19,20 @@ kc, pos = parse_law("kc"), parse_law("pos")
 law = kc << pos  # the same as parse_law("kc <| pos"): pos is superior
 
 
-def make_primitive(name, station):
+def left_flange_pos(station):
     dexter = DexterControl(station.plant)  # Dexter's joints and frames
-    if name == "kc":
-        return dexter.kc(arms="left")
     return dexter.pos([PointTarget(dexter.flange("left"))])
 
 
+# What each name of the law builds, for this experiment: the left arm's φ_kc and φ_pos.
+primitives = PrimitiveRegistry({
+    "kc": lambda station: DexterControl(station.plant).kc(arms="left"),
+    "pos": left_flange_pos,
+})
+
+
 target = RigidTransform([0.55, 0.35, 1.0])
-controlled = build_controlled_station({"kc<|pos": law}, make_primitive,
+controlled = build_controlled_station({"kc<|pos": law}, primitives,
                                       references={"pos.reference": [target]})
 context = controlled.create_context()
 Simulator(controlled.diagram, context).AdvanceTo(4.0)

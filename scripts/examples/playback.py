@@ -11,7 +11,7 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.app.playback import Recorder, start_meshcat
 from dexter_drake.control.law import R2
-from dexter_drake.dexter.control import standard_primitive
+from dexter_drake.dexter.control import STANDARD_PRIMITIVES
 from dexter_drake.dexter.controlled_station import build_controlled_station
 
 parser = argparse.ArgumentParser()
@@ -20,7 +20,7 @@ parser.add_argument("--duration", type=float, default=3.0)
 args = parser.parse_args()
 
 meshcat = start_meshcat()
-controlled = build_controlled_station({"R2": R2}, standard_primitive, meshcat=meshcat)
+controlled = build_controlled_station({"R2": R2}, STANDARD_PRIMITIVES, meshcat=meshcat)
 context = controlled.create_context()
 recorder = Recorder(meshcat, controlled.station.visualizer)
 recorder.start()

@@ -1,0 +1,52 @@
+"""Where a law's names become primitives: one registry of factories, by name.
+
+A law string names its controllers ("rom <| kc <| pos"); a `PrimitiveRegistry` says how each name
+is built for a given robot and experiment. Factories take whatever the caller builds with (a
+station, or a plant and its joints) and return a `Primitive`::
+
+    registry = PrimitiveRegistry({"kc": lambda station: ..., "pos": lambda station: ...})
+    kc = registry.build("kc", station)
+    inspection = registry.extended(vc=lambda station: ...)   # a copy with more, or other, factories
+
+A registry is callable as ``registry(name, *args)``, the `make_primitive(name, station)` that
+`dexter.controlled_station.build_controlled_station` takes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+from dexter_drake.control.law import LawError
+from dexter_drake.control.primitive import Primitive
+
+PrimitiveFactory = Callable[..., Primitive]
+
+
+class PrimitiveRegistry:
+    """Factories by controller name; `build` raises LawError for a name it has no factory for."""
+
+    def __init__(self, factories: Mapping[str, PrimitiveFactory] | None = None):
+        self._factories: dict[str, PrimitiveFactory] = dict(factories or {})
+
+    def register(self, name: str, factory: PrimitiveFactory) -> None:
+        """Build `name` with `factory` from now on (replacing any factory it had)."""
+        self._factories[name] = factory
+
+    def extended(self, **factories: PrimitiveFactory) -> PrimitiveRegistry:
+        """A new registry: these factories added to (or replacing) this one's; this one unchanged."""
+        return PrimitiveRegistry({**self._factories, **factories})
+
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._factories)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._factories
+
+    def build(self, name: str, *args, **kwargs) -> Primitive:
+        """The primitive `name`, built by its factory from `args`."""
+        if name not in self._factories:
+            raise LawError(f"controller '{name}' cannot be built here (available: "
+                           f"{', '.join(self._factories) or 'none'})")
+        return self._factories[name](*args, **kwargs)
+
+    __call__ = build
