@@ -7,11 +7,11 @@ applies on the object, and publishes a (J, e) task over the commanded joints so 
 composes like every other primitive  and can be superior in φ_cg = φ_R2 ◁ φ_wc
 (Eq. 12) and φ_R3 ◁ φ_wc.
 
-Bimanual (``hands="both"``): a palm-opposition ("paddle") grasp. With the palms on the box's ±y
-faces the open fingers (≈ 0.16 m beyond the palm) would meet the box first, so the fingers are
-curled out of the way (proximal 1.7 rad, spread 0) and each hand presses with its palm pad and the
-tops of its knuckles (compliant hydroelastic, 5.4 mm proud of the palm). This is our choice, not
-the paper's (which does not say which contacts Dexter used). Let L, R be the left and right
+Bimanual (``hands="both"``): a palm-opposition ("paddle") grasp. With the palms on two opposite
+faces of the object, open fingers would meet it first, so the fingers take the hand's paddle
+preshape (`HandPreshapes.paddle`: curled out of the way) and each hand presses with its palm and
+knuckles. This is our choice, not the paper's (which does not say which contacts Dexter used;
+Dexter's BarrettHand preshapes are `dexter.robot.BARRETT_HAND`). Let L, R be the left and right
 hands' ``palm_surface`` frames, z_L, z_R their palm normals (the approach axes, pointing at the
 object) and n = (z_L − z_R)/‖z_L − z_R‖ the squeeze axis (from the left palm toward the right).
 The task has 7 rows:
@@ -44,9 +44,9 @@ distal link's closing direction) applied at the force-weighted contact centroid 
 The tangential (friction) forces that carry the object's weight are not part of the residual.
 ``closed`` is wrench closure reached: every hand in contact, ρ_f ≤ `residual_bound_N`,
 ρ_m ≤ `residual_bound_Nm`, and (bimanual) the mean squeeze within `squeeze_tolerance` of
-F_target. Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (8, the hands'
-actuated joints, left then right, f1_spread, f1_proximal, f2_proximal, f3_proximal) and ``grasp``
-(5: squeeze of the left and right hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
+F_target. Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (the hands' actuated
+joints' position commands from `HandPreshapes`, left hand then right) and ``grasp`` (5: squeeze of
+the left and right hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
 
 The numeric parameter ``closing`` (0/1, default 1) switches the one-hand fingers between the open
 preshape and closing; set it with `set_closing`.
@@ -65,13 +65,26 @@ from pydrake.systems.framework import BasicVector, Context, NumericParameterInde
 
 from dexter_drake.control.primitive import Primitive, Task
 
-# The hands are BarrettHands (BH8-262): their commands are (f1_spread, f1_proximal,
-# f2_proximal, f3_proximal), rad, and these are its links whose contact normal is the palm's.
-PALM_NORMAL_LINKS = ("palm", "f1_prox_link", "f2_prox_link")
-PADDLE = (0.0, 1.7, 1.7, 1.7)  # fingers curled behind the palm plane, out of the way
-OPEN = (0.0, 0.0, 0.0, 0.0)
-# Commanded past contact: the proximal PD saturates at its 1.5 N·m effort, the squeeze.
-FINGERS_CLOSED = (0.0, 2.2, 2.2, 2.2)
+
+@dataclass(frozen=True)
+class HandPreshapes:
+    """What φ_wc needs to know of a hand model: the position commands of its actuated joints (rad,
+    in the order of the hand's command input) for each phase, and the links that press along the
+    palm's normal.
+
+    open: the fingers open; paddle: the bimanual palm-opposition preshape (fingers out of the
+    way of the palm); closed: one hand's fingers commanded past contact (the finger PD saturating
+    at its effort is the squeeze); palm_normal_links: the hand's links whose contact normal is the
+    palm's (the palm and the knuckles), where the other links press along their own +y."""
+
+    open: tuple[float, ...]
+    paddle: tuple[float, ...]
+    closed: tuple[float, ...]
+    palm_normal_links: tuple[str, ...]
+
+    def __post_init__(self):
+        if not len(self.open) == len(self.paddle) == len(self.closed) > 0:
+            raise ValueError("a hand's open, paddle and closed commands need the same, non-zero length")
 
 
 def cross(a, b) -> np.ndarray:
@@ -108,12 +121,14 @@ class WrenchClosure(Primitive):
     """φ_wc over both hands (palm opposition) or one hand (three fingers), see the module doc.
 
     palms: side ("left"/"right") → the hand's palm-surface frame (z: the palm normal);
-    hand_bodies: side → the hand's bodies (their contacts with `object_body` are the grasp).
+    hand_bodies: side → the hand's bodies (their contacts with `object_body` are the grasp);
+    hand: the hand model's preshapes and palm-normal links (both hands are the same model);
     hands: "both" or one side (a key of both mappings).
     """
 
     def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector, object_body: RigidBody,
-                 palms, hand_bodies, hands: str = "both", squeeze_target: float = 15.0, k_f: float = 0.001,
+                 palms, hand_bodies, hand: HandPreshapes, hands: str = "both",
+                 squeeze_target: float = 15.0, k_f: float = 0.001,
                  k_c: float = 0.0005, k_a: float = 1.0, max_speed: float = 0.05,
                  approach_speed: float = 0.03,
                  residual_bound_N: float = 1.5, residual_bound_Nm: float = 0.6,
@@ -124,6 +139,7 @@ class WrenchClosure(Primitive):
         self.sides = ("left", "right") if hands == "both" else (hands,)
         self.bimanual = hands == "both"
         self.object_body = object_body
+        self.hand = hand
         self.squeeze_target, self.k_f, self.k_c, self.k_a = squeeze_target, k_f, k_c, k_a
         self.max_speed, self.approach_speed = max_speed, approach_speed
         self.residual_bound_N, self.residual_bound_Nm = residual_bound_N, residual_bound_Nm
@@ -142,7 +158,7 @@ class WrenchClosure(Primitive):
         # Depends on the parameter only: no feedthrough from contact_results, whose plant output
         # in turn depends on the hand command (the discrete plant's contact solve).
         self.DeclareVectorOutputPort(
-            "hand_command", 8, self._calc_hand_command,
+            "hand_command", 2 * len(hand.open), self._calc_hand_command,
             prerequisites_of_calc={self.numeric_parameter_ticket(NumericParameterIndex(self._closing_index))})
         self.DeclareVectorOutputPort("grasp", 5, self._calc_grasp)
         self._contacts: ContactResults | None = None
@@ -197,7 +213,7 @@ class WrenchClosure(Primitive):
         """The contact normal of a hand body, pointing at the object: the palm normal for the palm
         and knuckles, the closing side (+y) of a finger link."""
         body = self.plant.get_body(body_index)
-        if self.bimanual or body.name() in PALM_NORMAL_LINKS:
+        if self.bimanual or body.name() in self.hand.palm_normal_links:
             R_WP = self.plant.CalcRelativeRotationMatrix(
                 plant_context, self.plant.world_frame(), self.palms[side])
             return R_WP.matrix()[:, 2].copy()
@@ -308,8 +324,9 @@ class WrenchClosure(Primitive):
     # Outputs ------------------------------------------------------------------------------------
     def _calc_hand_command(self, context, output) -> None:
         closing = context.get_numeric_parameter(self._closing_index).GetAtIndex(0) > 0.5
-        grasping = PADDLE if self.bimanual else (FINGERS_CLOSED if closing else OPEN)
-        command = {s: OPEN for s in ("left", "right")}
+        hand = self.hand
+        grasping = hand.paddle if self.bimanual else (hand.closed if closing else hand.open)
+        command = {s: hand.open for s in ("left", "right")}
         for side in self.sides:
             command[side] = grasping
         output.SetFromVector(np.array([*command["left"], *command["right"]]))

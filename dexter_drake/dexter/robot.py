@@ -1,9 +1,9 @@
 """Dexter's model instances and joint orderings, looked up by name in a MultibodyPlant.
 
-Every check and controller addresses the robot through these names (the foundation issue's
-contract): model instances whose names end in ``left_arm``, ``right_arm``, ``left_hand``,
-``right_hand`` and ``head``; arm joints ``j1`` … ``j7``, arm frames ``base`` (DH frame 0) and
-``flange`` (DH frame 7); head joints ``pan`` and ``tilt``.
+Every check and controller addresses the robot through these names: model instances whose names end
+in ``left_arm``, ``right_arm``, ``left_hand``, ``right_hand`` and ``head``; arm joints ``j1`` …
+``j7``, arm frames ``base`` (DH frame 0) and ``flange`` (DH frame 7); head joints ``pan`` and
+``tilt``.
 """
 
 from __future__ import annotations
@@ -14,11 +14,24 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from dexter_drake.control.wrench_closure import HandPreshapes
+
 ARMS = ("left_arm", "right_arm")
 HANDS = ("left_hand", "right_hand")
 ARM_JOINTS = tuple(f"j{i}" for i in range(1, 8))
 HEAD_JOINTS = ("pan", "tilt")
 HAND_ACTUATED_JOINTS = ("f1_spread", "f1_proximal", "f2_proximal", "f3_proximal")
+# The BarrettHand's commands (rad, in HAND_ACTUATED_JOINTS' order) for φ_wc. The fingers reach
+# ≈ 0.16 m beyond the palm, so the bimanual paddle grasp curls them behind the palm plane
+# (proximal 1.7 rad) and presses with the palm pad and the tops of F1's and F2's proximal links and
+# F3's knuckle (5.4 mm proud of the palm). One hand closes its fingers past contact: the proximal
+# PD saturates at its 1.5 N·m effort, the squeeze.
+BARRETT_HAND = HandPreshapes(
+    open=(0.0, 0.0, 0.0, 0.0),
+    paddle=(0.0, 1.7, 1.7, 1.7),
+    closed=(0.0, 2.2, 2.2, 2.2),
+    palm_normal_links=("palm", "f1_prox_link", "f2_prox_link"),
+)
 
 # The robot's velocity-commanded joints, in the order of the station's `joint_velocity_command`:
 # left arm j1..j7, right arm j1..j7, head pan, tilt.
@@ -67,13 +80,6 @@ class DexterIndices:
         return {"left": self.left_hand, "right": self.right_hand}[side]
 
 
-def commanded_joint_limits(plant: MultibodyPlant) -> tuple[np.ndarray, np.ndarray]:
-    """Position limits (q_min, q_max) of the 16 velocity-commanded joints, in command order."""
-    idx = DexterIndices.from_plant(plant)
-    return (
-        plant.GetPositionLowerLimits()[idx.commanded_q],
-        plant.GetPositionUpperLimits()[idx.commanded_q],
-    )
 
 
 def commanded_velocity_limits(plant: MultibodyPlant) -> np.ndarray:
