@@ -268,37 +268,48 @@ def _chain_sums(n: int) -> np.ndarray:
     return np.stack((outboard, outboard, 1.0 - outboard))
 
 
+# vec(S(ω)) = _SKEW @ ω, with S(ω) the 3 × 3 cross-product matrix: S(ω)_ab = −ε_abc ω_c.
+_SKEW = np.zeros((3, 3, 3))
+_SKEW[1, 2, 0] = _SKEW[2, 0, 1] = _SKEW[0, 1, 2] = -1.0
+_SKEW[2, 1, 0] = _SKEW[0, 2, 1] = _SKEW[1, 0, 2] = 1.0
+_SKEW = _SKEW.reshape(9, 3)
+
+
+@lru_cache(maxsize=16)
+def _triangle_masks(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(i ≤ j, i > j) masks shaped (n, 1, n) to broadcast over H's middle axis."""
+    upper = np.triu(np.ones((n, n)))[:, None, :]
+    return upper, 1.0 - upper
+
+
 def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:
-    """Kinematic Hessian H[i] = ∂J/∂q_i (shape (n, 6, n)) of a serial chain of revolute joints.
+    """Kinematic Hessian ∂J/∂q of a revolute chain from its 6 × n spatial Jacobian J = [ω; v].
 
-    J = [ω; v] is the 6 × n geometric Jacobian of a point E, angular rows first, expressed in the
-    world frame W, columns in chain order (base to tip). Column j is [ω_j; ω_j × p_JjE]: joint i
-    rotates everything outboard of it, and moves E with velocity v_i, so (Haviland & Corke 2022,
-    "Manipulator Differential Kinematics Part II", Eq. 10)
+    The geometric Hessian of Haviland & Corke, "Manipulator Differential Kinematics, Part II"
+    (2022), in Drake's angular-first layout (re-derived here; the tests check it against central
+    differences of Drake's Jacobian, the benchmark against AutoDiff). With column j of J being
+    [ω_j; v_j] = [ω_j; ω_j × (p_P − o_j)] (unit axis ω_j of joint j, o_j a point on it):
 
-        j ≥ i:  ∂J_j/∂q_i = [ω_i × ω_j ; ω_i × v_j]
-        j < i:  ∂J_j/∂q_i = [0         ; ω_j × v_i].
+        ∂J_j/∂q_i = [ω_i × ω_j ; ω_i × v_j]    for i ≤ j  (joint i moves axis j and point P),
+        ∂J_j/∂q_i = [0         ; ω_j × v_i]    for i > j  (joint i moves only P, at rate v_i).
 
-    Columns of joints not in the chain are zero and yield zero slices. Prismatic joints are not
-    covered. This is what lets a controller get κ_m's gradient from a Drake J_WE without AutoDiff.
+    Returns H of shape (n, 6, n) with H[i] = ∂J/∂q_i, in the units of J per radian (the angular
+    rows in 1/rad, the linear rows in m/rad²; per metre for prismatic joints). Pitfall: valid
+    only if the columns are in root-to-tip order along one chain to P and the measured-in
+    frame A does not move with these joints; ``ChainKinematics`` checks both. Vectorized: ~10 µs for n = 7.
     """
-    J = np.asarray(J, dtype=float)
     n = J.shape[1]
-    w, v = J[:3], J[3:]
-    S_w, S_v = _skew(w.T), _skew(v.T)  # S_w[i] x = ω_i × x
-    outboard = np.triu(np.ones((n, n), dtype=bool))[:, None, :]  # [i, :, j]: j ≥ i
-    H = np.empty((n, 6, n))
-    H[:, :3, :] = np.where(outboard, S_w @ w, 0.0)  # ω_i × ω_j
-    H[:, 3:, :] = np.where(outboard, S_w @ v, -(S_v @ w))  # ω_i × v_j, or ω_j × v_i = −v_i × ω_j
+    S = (_SKEW @ J[:3]).T.reshape(n, 3, 3)  # S[i] = [ω_i]×
+    # T[i, :, j] = [ω_i × ω_j; ω_i × v_j] for every pair (i, j).
+    T = np.matmul(S[:, None], J.reshape(2, 3, n)[None]).reshape(n, 6, n)
+    upper, lower = _triangle_masks(n)
+    H = T * upper
+    H[:, 3:, :] += T[:, 3:, :].transpose(2, 1, 0) * lower  # [i, :, j] ← ω_j × v_i for i > j
     return H
 
 
-def _skew(a: np.ndarray) -> np.ndarray:
-    """Cross-product matrices [a_i]× of the rows of a (n × 3) → (n, 3, 3)."""
-    S = np.zeros((a.shape[0], 3, 3))
-    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
-    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = a[:, 2], -a[:, 1], a[:, 0]
-    return S
+
+
 
 
 # --- Measure of localizability (Sec. III-B, V-B) -------------------------------------------------
@@ -323,14 +334,6 @@ def _atan2_derivatives(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.nda
     return grad, hess
 
 
-def bearing_angles_2d(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarray:
-    """Bearing γ_k = atan2(x − x_k, z − z_k) of feature p = (x, z) from each camera (K,).
-
-    2-D coordinates are the head's pan plane: x lateral (right), z forward, the cameras' common
-    forward axis — the top view of Drake's camera frame. Angles are positive to the right.
-    """
-    d = np.asarray(p, dtype=float) - np.asarray(camera_positions, dtype=float)
-    return np.arctan2(d[:, 0], d[:, 1])
 
 
 def _bearing_derivatives_2d(p, camera_positions) -> tuple[np.ndarray, np.ndarray]:

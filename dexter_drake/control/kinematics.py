@@ -25,7 +25,6 @@ and translates P and every outboard axis point alike).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import lru_cache
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -33,44 +32,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, Joint
 from pydrake.systems.framework import Context
 
-# vec(S(ω)) = _SKEW @ ω, with S(ω) the 3 × 3 cross-product matrix: S(ω)_ab = −ε_abc ω_c.
-_SKEW = np.zeros((3, 3, 3))
-_SKEW[1, 2, 0] = _SKEW[2, 0, 1] = _SKEW[0, 1, 2] = -1.0
-_SKEW[2, 1, 0] = _SKEW[0, 2, 1] = _SKEW[1, 0, 2] = 1.0
-_SKEW = _SKEW.reshape(9, 3)
-
-
-@lru_cache(maxsize=16)
-def _triangle_masks(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(i ≤ j, i > j) masks shaped (n, 1, n) to broadcast over H's middle axis."""
-    upper = np.triu(np.ones((n, n)))[:, None, :]
-    return upper, 1.0 - upper
-
-
-def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:
-    """Kinematic Hessian ∂J/∂q of a revolute chain from its 6 × n spatial Jacobian J = [ω; v].
-
-    The geometric Hessian of Haviland & Corke, "Manipulator Differential Kinematics, Part II"
-    (2022), in Drake's angular-first layout (re-derived here; the tests check it against central
-    differences of Drake's Jacobian, the benchmark against AutoDiff). With column j of J being
-    [ω_j; v_j] = [ω_j; ω_j × (p_P − o_j)] (unit axis ω_j of joint j, o_j a point on it):
-
-        ∂J_j/∂q_i = [ω_i × ω_j ; ω_i × v_j]    for i ≤ j  (joint i moves axis j and point P),
-        ∂J_j/∂q_i = [0         ; ω_j × v_i]    for i > j  (joint i moves only P, at rate v_i).
-
-    Returns H of shape (n, 6, n) with H[i] = ∂J/∂q_i, in the units of J per radian (the angular
-    rows in 1/rad, the linear rows in m/rad²; per metre for prismatic joints). Pitfall: valid
-    only if the columns are in root-to-tip order along one chain to P and the measured-in
-    frame A does not move with these joints; ``ChainKinematics`` checks both. Vectorized: ~10 µs for n = 7.
-    """
-    n = J.shape[1]
-    S = (_SKEW @ J[:3]).T.reshape(n, 3, 3)  # S[i] = [ω_i]×
-    # T[i, :, j] = [ω_i × ω_j; ω_i × v_j] for every pair (i, j).
-    T = np.matmul(S[:, None], J.reshape(2, 3, n)[None]).reshape(n, 6, n)
-    upper, lower = _triangle_masks(n)
-    H = T * upper
-    H[:, 3:, :] += T[:, 3:, :].transpose(2, 1, 0) * lower  # [i, :, j] ← ω_j × v_i for i > j
-    return H
+from dexter_drake.control.conditioning import revolute_chain_hessian
 
 
 def velocity_indices(joints: Sequence[Joint]) -> np.ndarray:

@@ -7,7 +7,7 @@ joints that move it (root to tip; the other commanded joints' columns are zero a
 kinematic Hessian contracted analytically: no AutoDiff, no finite differences, no n × 6 × n
 tensor; κ_m and its gradient in one compiled call, `conditioning.manipulability_and_gradient`); it
 holds for revolute and prismatic joints alike (a prismatic column is [0; a], for which
-the Hessian's two cases, `dexter_drake.control.kinematics.revolute_chain_hessian`, still hold).
+the Hessian's two cases, `dexter_drake.control.conditioning.revolute_chain_hessian`, still hold).
 """
 
 from __future__ import annotations

@@ -369,10 +369,6 @@ def write_textured_quad(
     return directory / f"{stem}.obj"
 
 
-def interval_string(pattern: Pattern) -> Sequence[tuple[bool, float]]:
-    """The (colour, width) string of Sec. VI-C with widths normalised by the printed width."""
-    total = pattern.printed_width_mm
-    return [(is_bar, width / total) for is_bar, width in pattern.intervals]
 
 
 def candidate_pool(pattern: str, candidates: list[str] | None) -> tuple[Pattern, ...] | None:

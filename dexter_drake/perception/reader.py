@@ -136,7 +136,6 @@ def bar_candidates(mask: np.ndarray) -> list[_Bar]:
     for contour, (_, _, _, parent) in zip(contours, hierarchy[0] if len(contours) else (), strict=True):
         if len(contour) < 4 or parent >= 0:  # a hole's boundary, not a component's
             continue
-            continue
         (cu, cv_), (w, h), angle = cv2.minAreaRect(contour)
         length, width = max(w, h), max(min(w, h), 1.0)
         if length < MIN_BAR_LENGTH_PX or length < MIN_ASPECT * width:
