@@ -89,3 +89,17 @@ def test_no_import_cycles():
         if m not in state:
             visit(m, [])
     assert not cycles, "\n".join(cycles)
+
+
+def test_every_package_lists_its_public_names():
+    """Each package has `__all__`, and every name in it is importable from the package."""
+    import importlib
+
+    for init in sorted(PACKAGE.rglob("__init__.py")):
+        name = module_name(init)
+        package = importlib.import_module(name)
+        if name == "dexter_drake":
+            continue
+        assert hasattr(package, "__all__"), name
+        for public in package.__all__:
+            assert hasattr(package, public) or importlib.util.find_spec(f"{name}.{public}"), f"{name}.{public}"

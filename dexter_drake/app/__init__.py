@@ -1,1 +1,4 @@
-""""""
+"""The application: the ``dexter-drake`` command line, its report tables and plots, Meshcat
+playback and graphviz diagrams. Plots and tables draw the plain data the experiments return."""
+
+__all__ = ["cli", "diagrams", "fusion_plot", "inspect_run", "playback", "plots"]

@@ -10,9 +10,21 @@ J) and the frames it needs; nothing here knows a particular robot (Dexter's conf
 
 from dexter_drake.control.collision import CollisionAvoidance
 from dexter_drake.control.composer import NullspaceComposer
+from dexter_drake.control.conditioning import (
+    kappa,
+    localizability_2d,
+    localizability_3d,
+    manipulability,
+    manipulability_and_gradient,
+    revolute_chain_hessian,
+    rom_gradient,
+    rom_potential,
+)
 from dexter_drake.control.gaze import GazeController
+from dexter_drake.control.integrator import CommandIntegrator
 from dexter_drake.control.joint_limits import JointLimitedComposer, limit_clamped_solve
 from dexter_drake.control.joints import CommandedJoints
+from dexter_drake.control.kinematics import ChainKinematics
 from dexter_drake.control.law import Law, LawError, add_law, connect_primitive, parse_law
 from dexter_drake.control.localizability import VisualConditioningController
 from dexter_drake.control.manipulability import ManipulabilityController
@@ -25,12 +37,16 @@ from dexter_drake.control.prioritized import (
     prioritized_velocity,
 )
 from dexter_drake.control.range_of_motion import RangeOfMotionController
-from dexter_drake.control.wrench_closure import WrenchClosure
+from dexter_drake.control.registry import PrimitiveRegistry
+from dexter_drake.control.wrench_closure import HandPreshapes, WrenchClosure
 
 __all__ = [
+    "ChainKinematics",
     "CollisionAvoidance",
+    "CommandIntegrator",
     "CommandedJoints",
     "GazeController",
+    "HandPreshapes",
     "JointLimitedComposer",
     "Law",
     "LawError",
@@ -41,6 +57,7 @@ __all__ = [
     "PositionController",
     "PotentialField",
     "Primitive",
+    "PrimitiveRegistry",
     "PrioritizedResult",
     "RangeOfMotionController",
     "Task",
@@ -48,8 +65,16 @@ __all__ = [
     "WrenchClosure",
     "add_law",
     "connect_primitive",
+    "kappa",
     "limit_clamped_solve",
+    "localizability_2d",
+    "localizability_3d",
+    "manipulability",
+    "manipulability_and_gradient",
     "parse_law",
     "prioritized_solve",
     "prioritized_velocity",
+    "revolute_chain_hessian",
+    "rom_gradient",
+    "rom_potential",
 ]

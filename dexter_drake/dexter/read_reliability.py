@@ -11,7 +11,8 @@ depth, the farthest depth up to which the error rate stays ≤ `max_error`), sea
 end (``from_far``: a render costs ~0.3 s, so a failing depth stops at its first wrong read). A
 render is deterministic, so each (pattern, depth) is rendered once and only the noise differs
 between reads; the whole measurement is too, so its value is kept on disk across processes
-(`cache.disk_cached`, keyed by the arguments and a fingerprint of the code and models).
+(`cache.disk_cached`, keyed by the arguments and a fingerprint of the code and models), as is the
+synthetic-view ρ* of `perception.decision` (`synthetic_reliable_px_per_period`).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from dexter_drake.dexter.label_camera import LabelCamera
 from dexter_drake.dexter.vision import DEXTER_CAMERA
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.camera_model import apply_camera_model
-from dexter_drake.perception.decision import reliable_from_sweep
+from dexter_drake.perception.decision import reliable_from_sweep, reliable_px_per_period
 from dexter_drake.perception.reader import read_barcode
 
 
@@ -48,3 +49,7 @@ def rendered_reliable_px_per_period(frequency_class: str, max_error: float = 0.1
         return read_barcode(image, patterns).classified_as == truth.name
 
     return reliable_from_sweep(frequency_class, read_correctly, max_error, trials, seed, from_far=True)
+
+
+synthetic_reliable_px_per_period = functools.cache(disk_cached(reliable_px_per_period))
+"""`perception.decision.reliable_px_per_period` (ρ* on synthetic views), kept on disk."""

@@ -1,1 +1,9 @@
-"""The paper's experiments as functions returning plain data (dicts and dataclasses)."""
+"""The paper's experiments and our studies, one module each, as functions returning plain data.
+
+``table1``, ``fig2``, ``fig4``, ``fig5``, ``fig6``, ``fig10`` (the paper's artefacts), ``hold``
+(a posture held), ``fusion`` (Kalman fusion over seeded inspections), ``sweep`` (the inspection
+over seeded placements), ``workspace`` (the grasp over a grid of box poses), ``reach`` (a law on
+any robot model). None prints, plots or imports another experiment.
+"""
+
+__all__ = ["fig10", "fig2", "fig4", "fig5", "fig6", "fusion", "hold", "reach", "sweep", "table1", "workspace"]

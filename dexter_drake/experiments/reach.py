@@ -28,11 +28,12 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Joint
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput, VectorLogSink
 
 from dexter_drake.control.collision import CollisionAvoidance, has_collision_geometry
 from dexter_drake.control.conditioning import manipulability, rom_potential
+from dexter_drake.control.integrator import CommandIntegrator
 from dexter_drake.control.joint_limits import JointLimitedComposer
 from dexter_drake.control.joints import CommandedJoints
 from dexter_drake.control.kinematics import ChainKinematics, inboard_joints
@@ -82,49 +83,6 @@ class ReachTask:
     target: tuple[float, float, float]
 
 
-class CommandIntegrator(LeafSystem):
-    """Euler integration of the commanded joints' velocity: q[k+1] = q[k] + T·q̇[k].
-
-    Input ``velocity`` (n). Outputs (functions of the state only): ``commanded_positions`` (n),
-    ``positions`` (the plant's nq, the other joints at their initial values) and ``state`` (the
-    plant's [q; v] with v = 0).
-    """
-
-    def __init__(self, plant: MultibodyPlant, joints: CommandedJoints, q_full0: np.ndarray,
-                 period: float):
-        super().__init__()
-        self.set_name("command_integrator")
-        self.joints, self.period = joints, period
-        self.q_full0 = np.asarray(q_full0, float).copy()
-        n, nq, nv = len(joints), plant.num_positions(), plant.num_velocities()
-        self._state = self.DeclareDiscreteState(self.q_full0[joints.q])
-        self._velocity = self.DeclareVectorInputPort("velocity", n)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        ticket = {self.xd_ticket()}
-        self.DeclareVectorOutputPort("commanded_positions", n, self._calc_commanded, ticket)
-        self.DeclareVectorOutputPort("positions", nq, self._calc_positions, ticket)
-        self.DeclareVectorOutputPort("state", nq + nv, self._calc_state, ticket)
-        self._nv = nv
-
-    def _update(self, context, discrete_state) -> None:
-        q = context.get_discrete_state(self._state).get_value()
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            q + self.period * self._velocity.Eval(context))
-
-    def full_positions(self, q_commanded: np.ndarray) -> np.ndarray:
-        q = self.q_full0.copy()
-        q[self.joints.q] = q_commanded
-        return q
-
-    def _calc_commanded(self, context, output: BasicVector) -> None:
-        output.SetFromVector(context.get_discrete_state(self._state).get_value())
-
-    def _calc_positions(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self.full_positions(context.get_discrete_state(self._state).get_value()))
-
-    def _calc_state(self, context, output: BasicVector) -> None:
-        q = self.full_positions(context.get_discrete_state(self._state).get_value())
-        output.SetFromVector(np.concatenate([q, np.zeros(self._nv)]))
 
 
 @dataclass

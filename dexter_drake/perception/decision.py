@@ -10,20 +10,17 @@ seeded synthetic views (the camera model included) over a sweep of depths (0.35 
 the label fits the image) and returning f·T/Z* for the farthest depth Z* at which the error rate,
 there and at every closer depth swept, is at most `max_error` (so Z* is capped at 1.5 m).
 `choose_stage` then picks the first stage of the policy (table → manipulable → acute) whose
-camera distance is within Z*. The measurement is seeded, so its value is kept on disk across
-processes (`cache.disk_cached`, keyed by the arguments and a fingerprint of the code
-and models).
+camera distance is within Z*. The measurement is seeded and deterministic; this module keeps no
+cache of its own (`dexter.read_reliability` keeps both measurements of ρ* on disk).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
-from dexter_drake.cache import disk_cached
 from dexter_drake.perception.barcodes import Pattern, candidates
 from dexter_drake.perception.classifier import classify_barcode
 from dexter_drake.perception.synthetic import synthesize_view
@@ -79,8 +76,6 @@ def reliable_from_sweep(frequency_class: str, read_correctly: Callable[[Pattern,
     return f_px * period_mm / 1000.0 / reliable_depth
 
 
-@cache
-@disk_cached
 def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials: int = 6,
                            seed: int = 0, f_px: float = F_PX) -> float:
     """Smallest ρ = f·T/Z from which classification of `frequency_class` errs ≤ max_error, on
@@ -96,18 +91,18 @@ def reliable_px_per_period(frequency_class: str, max_error: float = 0.1, trials:
     return reliable_from_sweep(frequency_class, read_correctly, max_error, trials, seed, f_px)
 
 
-def required_distance(frequency_class: str, **kwargs) -> float:
-    """Z* = f·T/ρ*: the farthest camera-to-pattern distance (m) at which the read is reliable."""
-    rho = reliable_px_per_period(frequency_class, **kwargs)
+def required_distance(frequency_class: str, rho: float, f_px: float = F_PX) -> float:
+    """Z* = f·T/ρ*: the farthest camera-to-pattern distance (m) at which the read is reliable, for
+    the class's ρ* = `rho` (px per period, e.g. `reliable_px_per_period`'s)."""
     period_mm = candidates(frequency_class)[0].period_mm
-    return F_PX * period_mm / 1000.0 / rho
+    return f_px * period_mm / 1000.0 / rho
 
 
-def choose_stage(frequency_class: str, stage_distances: Mapping[str, float],
-                 order: Sequence[str] = ("table", "manipulable", "acute"), **kwargs) -> StageChoice:
-    """The first stage in `order` whose camera distance (m) is within the required distance."""
-    z_star = required_distance(frequency_class, **kwargs)
-    rho = reliable_px_per_period(frequency_class, **kwargs)
+def choose_stage(frequency_class: str, stage_distances: Mapping[str, float], rho: float,
+                 order: Sequence[str] = ("table", "manipulable", "acute")) -> StageChoice:
+    """The first stage in `order` whose camera distance (m) is within the required distance for
+    ρ* = `rho` (px per period)."""
+    z_star = required_distance(frequency_class, rho)
     for stage in order:
         if stage in stage_distances and stage_distances[stage] <= z_star:
             return StageChoice(stage, z_star, rho)

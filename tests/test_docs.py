@@ -1,0 +1,35 @@
+"""Every Python block of the README and docs/ runs as written, in a fresh interpreter."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dexter_drake.robots.loading import example_robot_data_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
+
+
+def python_blocks():
+    for page in PAGES:
+        for k, match in enumerate(BLOCK.finditer(page.read_text())):
+            yield pytest.param(match.group(1), id=f"{page.relative_to(ROOT)}#{k}")
+
+
+@pytest.mark.parametrize("code", list(python_blocks()))
+def test_python_block_runs(code, tmp_path):
+    if "example_robot(" in code and example_robot_data_dir() is None:
+        pytest.skip("example-robot-data not installed (the [robots] extra)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                            cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+
+
+def test_the_pages_have_python_blocks():
+    assert len(list(python_blocks())) >= 1
