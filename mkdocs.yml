@@ -1,0 +1,44 @@
+site_name: dexter_drake
+site_description: Conditioning-based control for any Drake robot, and Hart & Grupen's Dexter reproduced
+docs_dir: docs
+site_dir: build/site
+strict: true
+nav:
+  - Home: index.md
+  - Command line: cli.md
+  - Scenarios: scenario.md
+  - Any robot: any_robot.md
+  - Results: results.md
+  - Sweep and workspace: sweep.md
+  - Fusion: fusion.md
+  - Benchmarks: benchmarks.md
+  - Deviations: deviations.md
+  - Design: design.md
+  - Models: models.md
+  - API reference:
+      - Control basis: api/control.md
+      - Perception: api/perception.md
+      - Estimation: api/estimation.md
+      - Robot models: api/robots.md
+      - Dexter: api/dexter.md
+      - Phases: api/phases.md
+      - Experiments: api/experiments.md
+      - Application: api/app.md
+not_in_nav: |
+  failure_reasons.md
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  not_found: warn
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            filters: ["!^_"]
