@@ -102,4 +102,5 @@ def test_every_package_lists_its_public_names():
             continue
         assert hasattr(package, "__all__"), name
         for public in package.__all__:
-            assert hasattr(package, public) or importlib.util.find_spec(f"{name}.{public}"), f"{name}.{public}"
+            found = hasattr(package, public) or importlib.util.find_spec(f"{name}.{public}")
+            assert found, f"{name}.{public}"

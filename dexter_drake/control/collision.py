@@ -101,6 +101,17 @@ class CollisionAvoidance(Primitive):
     clearance: the shell inside which a pair gets a task row (m, < d0); release: how far beyond the
     shell a row aims, so a pair leaves it in finite time (m); gain: 1/s; eta: the potential's
     scale; ignored_bodies: bodies that are not obstacles (default none).
+
+    .. pydrake_system::
+
+        name: CollisionAvoidance
+        input_ports:
+        - state
+        - query_object
+        output_ports:
+        - jacobian
+        - error
+        - value
     """
 
     def __init__(

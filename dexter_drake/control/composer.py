@@ -18,7 +18,27 @@ from dexter_drake.control.prioritized import PrioritizedResult, prioritized_solv
 
 
 class NullspaceComposer(LeafSystem):
-    """Strict-priority composition of `num_levels` (jacobian, error) pairs into a joint velocity."""
+    """Strict-priority composition of `num_levels` (jacobian, error) pairs into a joint velocity.
+
+    Level 0 is the most superior. ``jacobian_k`` (an m_k × `num_joints` array) and ``error_k``
+    (m_k) are level k's task, as a `Primitive` publishes it; ``velocity`` is the commanded joint
+    velocity q̇ (`prioritized_solve`: each level solved in the nullspace of all levels above it,
+    saturated at `v_max` without disturbing a superior level); ``diagnostics`` is the solve's
+    `PrioritizedResult`. `damping`: each level's singularity-robust damping, or one for all.
+
+    .. pydrake_system::
+
+        name: NullspaceComposer
+        input_ports:
+        - jacobian_0
+        - error_0
+        - ...
+        - jacobian_{L-1}
+        - error_{L-1}
+        output_ports:
+        - velocity
+        - diagnostics
+    """
 
     def __init__(self, num_joints: int, num_levels: int, v_max: float | np.ndarray | None = None,
                  damping: float | list[float] = 1e-3, level_names: list[str] | None = None):

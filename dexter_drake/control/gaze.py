@@ -27,6 +27,16 @@ class GazeController(Primitive):
 
     cameras: the camera frames (Drake's convention: +z forward); subset: the commanded joints
     that may move (default all).
+
+    .. pydrake_system::
+
+        name: GazeController
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
     """
 
     def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,

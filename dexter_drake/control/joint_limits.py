@@ -58,6 +58,21 @@ class JointLimitedComposer(NullspaceComposer):
     Extra input ``positions`` (n): the commanded joints' positions, in column order; extra output
     ``clamped`` (n): 1 for a joint held at a limit at this tick. q_min, q_max: the limits (n);
     period: the control period T (s).
+
+    .. pydrake_system::
+
+        name: JointLimitedComposer
+        input_ports:
+        - jacobian_0
+        - error_0
+        - ...
+        - jacobian_{L-1}
+        - error_{L-1}
+        - positions
+        output_ports:
+        - velocity
+        - diagnostics
+        - clamped
     """
 
     def __init__(self, num_joints: int, num_levels: int, q_min, q_max, period: float,

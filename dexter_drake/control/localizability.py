@@ -31,6 +31,16 @@ class VisualConditioningController(PotentialField):
     hand holding the box). cameras: the stereo pair's camera frames (Drake's convention), fixed on
     one body, whose frame is H. subset: the commanded joints that may ascend the field (Joint
     objects or names; default all).
+
+    .. pydrake_system::
+
+        name: VisualConditioningController
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
     """
 
     def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,

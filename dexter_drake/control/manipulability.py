@@ -29,6 +29,16 @@ class ManipulabilityController(PotentialField):
     frames: the end frames (e.g. one flange, or both of a bimanual robot); each must be moved by
     at least six commanded joints (κ_m of a 6 × k Jacobian with k < 6 is identically 0). gain α
     sets e = α‖∇κ‖² (so J⁺e = α∇κ).
+
+    .. pydrake_system::
+
+        name: ManipulabilityController
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
     """
 
     def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], gain: float = 5.0,

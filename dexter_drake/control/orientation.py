@@ -26,7 +26,18 @@ from dexter_drake.control.primitive import Primitive, Task
 
 
 class OrientationController(Primitive):
-    """φ_orient on `frame` (e.g. the left palm, which carries the grasped box)."""
+    """φ_orient on `frame` (e.g. the left palm, which carries the grasped box).
+
+    .. pydrake_system::
+
+        name: OrientationController
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
+    """
 
     def __init__(self, plant: MultibodyPlant, joints, frame, gain: float = 2.0,
                  max_rate: float = float("inf"), name: str = "orient"):

@@ -39,7 +39,19 @@ def orientation_error(R_WT: RotationMatrix, R_WE: RotationMatrix) -> np.ndarray:
 
 
 class PositionController(Primitive):
-    """φ_pos for one or several points (bimanual reach: both hands at once)."""
+    """φ_pos for one or several points (bimanual reach: both hands at once).
+
+    .. pydrake_system::
+
+        name: PositionController
+        input_ports:
+        - state
+        - reference
+        output_ports:
+        - jacobian
+        - error
+        - value
+    """
 
     def __init__(self, plant: MultibodyPlant, joints, targets: list[PointTarget], kp: float = 4.0,
                  kr: float = 1.5, max_speed: float = 0.25, name: str = "pos"):

@@ -87,6 +87,16 @@ class Primitive(LeafSystem):
     `damping` is the singularity-robust damping the composer uses to invert this level
     (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
     potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
+
+    .. pydrake_system::
+
+        name: Primitive
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
     """
 
     damping: float = 1e-3
@@ -211,6 +221,17 @@ class Primitive(LeafSystem):
 
 
 class PotentialField(Primitive):
-    """A primitive that follows the gradient of a scalar field c(q) (one task row)."""
+    """A primitive that follows the gradient of a scalar field c(q) (one task row).
+
+    .. pydrake_system::
+
+        name: PotentialField
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
+    """
 
     damping = 1.0

@@ -18,6 +18,16 @@ class RangeOfMotionController(PotentialField):
 
     subset: the commanded joints in the field (Joint objects or names; default all of them; the
     other columns are zero). Every joint in it needs finite position limits.
+
+    .. pydrake_system::
+
+        name: RangeOfMotionController
+        input_ports:
+        - state
+        output_ports:
+        - jacobian
+        - error
+        - value
     """
 
     def __init__(self, plant: MultibodyPlant, joints, subset=None, gain: float = 2.0,

@@ -124,6 +124,19 @@ class WrenchClosure(Primitive):
     hand_bodies: side → the hand's bodies (their contacts with `object_body` are the grasp);
     hand: the hand model's preshapes and palm-normal links (both hands are the same model);
     hands: "both" or one side (a key of both mappings).
+
+    .. pydrake_system::
+
+        name: WrenchClosure
+        input_ports:
+        - state
+        - contact_results
+        output_ports:
+        - jacobian
+        - error
+        - value
+        - hand_command
+        - grasp
     """
 
     def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector, object_body: RigidBody,
