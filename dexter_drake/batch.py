@@ -15,8 +15,10 @@ from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from dexter_drake.errors import DexterDrakeError
 
-class BatchError(RuntimeError):
+
+class BatchError(DexterDrakeError, RuntimeError):
     """A batch cannot run or finish: the scheduler, or a worker process that died."""
 
 

@@ -22,6 +22,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from dexter_drake.control.composer import NullspaceComposer
 from dexter_drake.control.primitive import Primitive
+from dexter_drake.errors import DexterDrakeError
 
 # The primitive names a law may use, and what they are (Sec. V).
 PRIMITIVE_NAMES = {
@@ -39,7 +40,7 @@ _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
 _TOKEN = re.compile(r"[a-z][a-z0-9_]*")
 
 
-class LawError(ValueError):
+class LawError(DexterDrakeError, ValueError):
     """A malformed control-law string or an unknown controller name."""
 
 

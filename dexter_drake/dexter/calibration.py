@@ -59,6 +59,7 @@ from dexter_drake.dexter.scenario import BOX_SIZE, Scenario
 from dexter_drake.dexter.sensors import WRONG_MATCH_PX, EyeSensor
 from dexter_drake.dexter.station import build_station
 from dexter_drake.dexter.vision import camera_pose, render
+from dexter_drake.errors import DexterDrakeError
 from dexter_drake.estimation.kalman import chi2_quantile
 from dexter_drake.perception.stereo import project
 
@@ -121,7 +122,7 @@ def calibration_pose(X_WL: RigidTransform, rng: np.random.Generator) -> RigidTra
     return X_WQ @ X_BQ.inverse()
 
 
-class CalibrationError(RuntimeError):
+class CalibrationError(DexterDrakeError, RuntimeError):
     """The detector cannot be calibrated on this label: the eyes cannot take part in fusion."""
 
 

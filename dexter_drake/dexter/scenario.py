@@ -19,6 +19,7 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from dexter_drake.dexter.dh import WAM_Q_MAX, WAM_Q_MIN
+from dexter_drake.errors import DexterDrakeError
 from dexter_drake.perception.barcodes import label_pattern
 
 # The paper's start posture is the one φ_rom converges to: the centre of every joint's range
@@ -38,7 +39,7 @@ TABLE_CENTRE_XY = (0.75, 0.0)
 BOX_SIZE = (0.12, 0.20, 0.20)
 
 
-class ScenarioError(ValueError):
+class ScenarioError(DexterDrakeError, ValueError):
     """A scenario that cannot be built: malformed file, bad value, configuration out of range."""
 
 

@@ -65,6 +65,7 @@ from dexter_drake.dexter.robot import (
     find_model_instance,
 )
 from dexter_drake.dexter.scenario import TABLE_CENTRE_XY, TABLE_TOP_Z, Scenario
+from dexter_drake.errors import DexterDrakeError
 from dexter_drake.perception.barcodes import Pattern, label_pattern
 
 DEXTER_URL = "package://dexter_models/dexter.sdf"
@@ -115,7 +116,7 @@ class Station:
         )
 
 
-class ModelError(RuntimeError):
+class ModelError(DexterDrakeError, RuntimeError):
     """A robot or object model that does not parse."""
 
 

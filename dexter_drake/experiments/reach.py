@@ -41,6 +41,7 @@ from dexter_drake.control.manipulability import ManipulabilityController
 from dexter_drake.control.position import PointTarget, PositionController
 from dexter_drake.control.primitive import Primitive
 from dexter_drake.control.range_of_motion import RangeOfMotionController
+from dexter_drake.errors import DexterDrakeError
 from dexter_drake.robots.loading import LoadedRobot
 
 DEFAULT_LAW = "rom <| kc <| pos"
@@ -53,7 +54,7 @@ UNSUPPORTED = {
 }
 
 
-class ReachError(ValueError):
+class ReachError(DexterDrakeError, ValueError):
     """Bad input for a reach: the message is one line naming what is wrong."""
 
 

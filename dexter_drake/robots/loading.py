@@ -34,12 +34,14 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from dexter_drake.errors import DexterDrakeError
+
 USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")
 SKELETON_RADIUS = 0.02  # m
 SKELETON_COLOR = np.array([0.55, 0.6, 0.68, 1.0])
 
 
-class RobotModelError(ValueError):
+class RobotModelError(DexterDrakeError, ValueError):
     """A model file that is missing or does not parse into a robot we can command."""
 
 
