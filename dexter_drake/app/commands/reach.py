@@ -1,0 +1,92 @@
+"""`dexter-drake reach`: run a control law on any robot model (URDF, SDFormat, MJCF), driving task
+frames' origins to targets in the world frame (m), kinematic closed loop; reach.json,
+playback.html and reach.png in --out."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from pathlib import Path
+
+from dexter_drake.app.commands.common import CommandError, floats, output_dir, write_json_atomically
+
+
+def reach_tasks(specs: list[str]):
+    """The --task FRAME=X,Y,Z options as ReachTasks (targets in the world frame, m)."""
+    from dexter_drake.experiments.reach import ReachTask
+
+    tasks = []
+    for spec in specs:
+        frame, sep, xyz = spec.rpartition("=")
+        if not sep or not frame:
+            raise CommandError(f"--task must be FRAME=X,Y,Z, got '{spec}'")
+        target = floats(xyz, f"--task {frame}")
+        if len(target) != 3:
+            raise CommandError(f"--task {frame} needs three coordinates X,Y,Z, got {len(target)}")
+        if frame in [t.frame for t in tasks]:
+            raise CommandError(f"--task {frame} is given twice")
+        tasks.append(ReachTask(frame, tuple(target)))
+    return tasks
+
+
+def packages(specs: list[str]) -> dict[str, Path]:
+    """The --package NAME=DIR options: package name → directory."""
+    found = {}
+    for spec in specs:
+        name, sep, directory = spec.partition("=")
+        if not sep or not name or not directory:
+            raise CommandError(f"--package must be NAME=DIR, got '{spec}'")
+        found[name] = Path(directory)
+    return found
+
+
+def run(args) -> None:
+    from pydrake.geometry import SceneGraph
+
+    from dexter_drake.app.report import print_reach
+    from dexter_drake.experiments.reach import ReachConfig, build_reach, run_reach
+    from dexter_drake.robots.loading import load_robot
+
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        raise CommandError(f"--duration must be positive, got {args.duration}")
+    tasks = reach_tasks(args.task)
+    joints = [j.strip() for j in args.joints.split(",")] if args.joints else None
+    q0 = floats(args.q0, "--q0") if args.q0 else None
+    package_dirs = packages(args.package)
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.ERROR)  # the URDF parser's warnings (unused tags, .dae meshes)
+    try:
+        def build(meshcat=None):
+            robot = load_robot(args.model, package_dirs, SceneGraph())
+            return build_reach(robot, tasks, law=args.law, joints=joints, q0=q0,
+                               config=ReachConfig(duration=args.duration), meshcat=meshcat)
+
+        reach = build()  # every input checked before anything starts or is written
+        meshcat = None
+        if args.out:
+            from dexter_drake.app.playback import start_meshcat
+
+            meshcat = start_meshcat()
+            reach = build(meshcat)
+    finally:
+        drake_log.setLevel(level)
+    data = run_reach(reach, record=meshcat is not None)
+    data["model"] = args.model
+    written = []
+    if args.out:
+        from dexter_drake.app.playback import Recorder
+        from dexter_drake.app.plots import reach_figure, save_atomically
+
+        out = output_dir(args.out)
+        written = [write_json_atomically(data, out / "reach.json"),
+                   Recorder(meshcat, reach.visualizer).save(out / "playback.html"),
+                   save_atomically(reach_figure(data), out / "reach.png")]
+    if args.json:
+        print(json.dumps({k: v for k, v in data.items()
+                          if k not in ("ticks", "tolerance_m")}, allow_nan=False))
+        return
+    print_reach(data, args.duration, reach.config.period)
+    for path in written:
+        print(f"wrote {path}")
