@@ -1,0 +1,68 @@
+"""`dexter-drake read` on one image and on several: the text blocks, the JSON object or list, the
+exit codes (0 all found, 1 any not found, 2 bad input before any image is read)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from dexter_drake.app.cli import main
+
+IMAGE = Path(__file__).parent / "data" / "robot_seed1_manipulable_left.png"  # a label is found
+
+
+@pytest.fixture
+def blank(tmp_path) -> Path:
+    path = tmp_path / "blank.png"
+    cv2.imwrite(str(path), np.full((120, 160), 200, np.uint8))
+    return path
+
+
+def test_one_image_prints_one_block_and_the_json_object_without_a_path(capsys):
+    assert main(["read", str(IMAGE)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"{IMAGE}: barcode of ") and len(lines) == 2
+    assert main(["read", str(IMAGE), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert isinstance(data, dict) and "path" not in data and data["found"] is True
+
+
+def test_several_images_print_a_block_each_headed_by_its_path(capsys, blank):
+    assert main(["read", str(IMAGE), str(blank), str(IMAGE)]) == 1  # the blank image has none
+    lines = capsys.readouterr().out.splitlines()
+    headed = [line for line in lines if not line.startswith(" ")]
+    assert headed[0].startswith(f"{IMAGE}: barcode of ")
+    assert headed[1] == f"{blank}: no barcode found"
+    assert headed[2].startswith(f"{IMAGE}: barcode of ")
+    assert main(["read", str(IMAGE), str(IMAGE)]) == 0
+
+
+def test_several_images_as_json_are_a_list_of_the_single_objects_with_their_paths(capsys, blank):
+    assert main(["read", str(IMAGE), "--json"]) == 0
+    single = json.loads(capsys.readouterr().out)
+    assert main(["read", str(IMAGE), str(blank), "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert [d["path"] for d in data] == [str(IMAGE), str(blank)]
+    assert {k: v for k, v in data[0].items() if k != "path"} == single
+    assert data[1]["found"] is False and data[1]["corners_px"] is None
+
+
+def test_a_missing_or_unreadable_file_among_several_is_one_line_and_exit_2(capsys, tmp_path):
+    text = tmp_path / "note.txt"
+    text.write_text("not an image")
+    for bad in (tmp_path / "missing.png", text):
+        assert main(["read", str(IMAGE), str(bad), "--json"]) == 2
+        captured = capsys.readouterr()
+        assert captured.out == ""  # nothing read
+        assert captured.err.strip().splitlines() == [captured.err.strip()] and str(bad) in captured.err
+
+
+def test_version(capsys):
+    import dexter_drake
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out == f"dexter-drake {dexter_drake.__version__}\n"
