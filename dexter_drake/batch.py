@@ -32,8 +32,8 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
     """A process pool of `jobs` workers, or the executor of the dask cluster at `scheduler`.
 
     `tasks_per_worker`: a pool worker is replaced after that many tasks (spawned afresh) — for
-    whole inspections, whose stations and renderers a long-lived worker would accumulate (a
-    50-trial sweep's worker grew past 12 GB and was killed by the kernel)."""
+    whole inspections, whose stations and renderers a long-lived worker would accumulate (over a
+    50-trial sweep, past 12 GB, until the kernel kills it)."""
     if scheduler is None:
         with ProcessPoolExecutor(max_workers=max(1, jobs), max_tasks_per_child=tasks_per_worker) as pool:
             yield pool

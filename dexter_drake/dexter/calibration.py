@@ -21,10 +21,10 @@ What the poses show (ROBOT, 40 poses, 34 used): the error is a nearly constant s
 supersampled render (1/6 px), which points at a half-pixel convention of the renderer (not traced
 further: the synthetic-image tests find the corners to 0.1 px) — with a scatter about it of only
 0.03–0.08 px, of which 0.02–0.03 px is the camera noise; the width reads 0.47 mm short (scatter
-0.08 mm). Modelled as zero-mean noise of 0.17 px RMS, independent per coordinate (this
-module's first version), that shift is common to the two corners whose mean is M and to both
-views, so averaging T and B and triangulating removed half its variance on paper and none in fact:
-the eyes' mean NEES was 5.5–6.5 against 3. So the calibration now does what a calibration is for:
+0.08 mm). Modelled as zero-mean noise of 0.17 px RMS, independent per coordinate, that shift,
+common to the two corners whose mean is M and to both views, would lose half its variance on paper
+to averaging T and B and triangulating and none in fact: the eyes' mean NEES comes out 5.5–6.5
+against 3. So the calibration does what a calibration is for:
 
 - ``bias_px``: the mean error ē (8 px), subtracted from every detection (`EyeSensor`);
 - ``bias_cov_px``: the covariance of what stays systematic after that — the 8 × 8 sample
@@ -40,7 +40,7 @@ the eyes' mean NEES was 5.5–6.5 against 3. So the calibration now does what a 
   σ² = k (var − mean noise var + var/n)).
 
 Deterministic for a label and the code; computed once per code version and label (~1 s a pose of
-renders) and kept on disk like ρ* (`measurement_cache.disk_cached_json`), so `inspect` and each
+renders) and kept on disk like ρ* (`dexter_drake.cache.disk_cached_json`), so `inspect` and each
 batch worker read it instead.
 """
 

@@ -23,7 +23,7 @@ from dexter_drake.errors import DexterDrakeError
 from dexter_drake.perception.barcodes import label_pattern
 
 # The paper's start posture is the one φ_rom converges to: the centre of every joint's range
-# (DESIGN.md §5 reads Eq. 7's centre as (q_max + q_min) / 2).
+# (Eq. 7's centre, read as (q_max + q_min) / 2).
 ROM_CENTRE = [float(x) for x in (WAM_Q_MIN + WAM_Q_MAX) / 2]
 # The ROM centre is a singular WAM posture (j2 = 0 aligns the j1 and j3 axes, κ_m = 0). The default
 # start posture pitches both shoulders forward (j2 = 0.8 rad): the hands wait above the table's

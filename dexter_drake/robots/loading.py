@@ -10,7 +10,7 @@ collision shapes (the converted meshes), or as a stick figure (a sphere at its o
 each child joint) if it has none.
 
 The `example-robot-data` PyPI package (the optional extra ``[robots]``) ships the Franka Panda,
-the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/bench_reach.py``:
+the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/benchmarks/reach.py``:
 `example_robot(name)` gives the path, the package map and the end frames of each.
 """
 
