@@ -19,10 +19,11 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from dexter_drake.dexter.dh import WAM_Q_MAX, WAM_Q_MIN
+from dexter_drake.errors import DexterDrakeError
 from dexter_drake.perception.barcodes import label_pattern
 
 # The paper's start posture is the one φ_rom converges to: the centre of every joint's range
-# (DESIGN.md §5 reads Eq. 7's centre as (q_max + q_min) / 2).
+# (Eq. 7's centre, read as (q_max + q_min) / 2).
 ROM_CENTRE = [float(x) for x in (WAM_Q_MIN + WAM_Q_MAX) / 2]
 # The ROM centre is a singular WAM posture (j2 = 0 aligns the j1 and j3 axes, κ_m = 0). The default
 # start posture pitches both shoulders forward (j2 = 0.8 rad): the hands wait above the table's
@@ -38,7 +39,7 @@ TABLE_CENTRE_XY = (0.75, 0.0)
 BOX_SIZE = (0.12, 0.20, 0.20)
 
 
-class ScenarioError(ValueError):
+class ScenarioError(DexterDrakeError, ValueError):
     """A scenario that cannot be built: malformed file, bad value, configuration out of range."""
 
 

@@ -51,7 +51,8 @@ from dexter_drake.dexter.vision import (
 from dexter_drake.perception.barcodes import FREQUENCY_CLASSES, candidates, pattern_names
 from dexter_drake.perception.classifier import UNREADABLE
 from dexter_drake.perception.reader import read_barcode
-from dexter_drake.phases.inspection import STAGES, json_safe, recorded_inspection
+from dexter_drake.phases.inspection import STAGES, recorded_inspection
+from dexter_drake.plain_data import json_safe
 
 MOTION_PATTERN = "ROBOT"  # the label on the box during the recorded motion (it does not steer it)
 

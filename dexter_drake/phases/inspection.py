@@ -82,6 +82,7 @@ from dexter_drake.phases.grasp import (
     palm_error,
     reach_failure,
 )
+from dexter_drake.plain_data import json_safe
 
 TRACK = parse_law("track")
 # φ_cg and φ_R3 ◁ φ_wc with φ_orient (keep the label facing the robot) just below φ_obs.
@@ -154,17 +155,6 @@ class InspectionReport:
         return json_safe(asdict(self))
 
 
-def json_safe(value):
-    """`value` with NaN and inf as None and numpy scalars as Python numbers (JSON-safe)."""
-    if isinstance(value, float):
-        return None if not math.isfinite(value) else value
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.generic):
-        return json_safe(value.item())
-    return value
 
 
 def inspection_scenario(pattern: str, seed: int, base: Scenario | None = None,
