@@ -10,8 +10,8 @@ import argparse
 import json
 from pathlib import Path
 
-from dexter_drake.app.plots import save_atomically, workspace_figure  # noqa: E402
-from dexter_drake.dexter.workspace import workspace_grid
+from dexter_drake.app.plots import map_bounds, map_yaws, save_atomically, workspace_figure
+from dexter_drake.dexter.workspace import out_of_reach_map, workspace_grid
 from dexter_drake.experiments.workspace import measure_workspace
 
 parser = argparse.ArgumentParser()
@@ -37,7 +37,9 @@ def save(result):  # keep what is measured if the run is stopped
 data = measure_workspace(poses, jobs=args.jobs, on_pose=save)
 (out / "workspace.json").write_text(json.dumps(data, indent=1) + "\n")
 partial.unlink(missing_ok=True)
-save_atomically(workspace_figure(data), out / "workspace.png")
+reach_maps = [out_of_reach_map(yaw, *map_bounds(data["workspace"]))
+              for yaw in map_yaws(data["poses"], data["workspace"])]
+save_atomically(workspace_figure(data, reach_maps), out / "workspace.png")
 held = sum(p["held"] for p in data["poses"])
 print(f"{held}/{len(poses)} held; wrote {out / 'workspace.png'}")
 for p in data["poses"]:

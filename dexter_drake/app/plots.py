@@ -200,11 +200,13 @@ def fig6_figure(data: dict):
     return figure
 
 
-def success_map_figure(points: list[dict], workspace: dict, title: str, key: str = "held"):
+def success_map_figure(points: list[dict], workspace: dict, title: str, key: str = "held",
+                       reach_maps: list[dict] = ()):
     """Top-down map (y across, x up, as seen from above with the robot at the bottom) of box
     placements: each box centre with a tick along its +x axis (its yaw), green where `key` is true,
-    red where not; the stated workspace's x–y rectangle dashed. One panel per distinct yaw when
-    there are at most three (a grid), else one panel."""
+    red where not; the stated workspace's x–y rectangle dashed; the region out of reach at each
+    yaw of `map_yaws` where `reach_maps` (`dexter.workspace.out_of_reach_map` over `map_bounds`)
+    gives it. One panel per distinct yaw when there are at most three (a grid), else one panel."""
     yaws = sorted({round(p["yaw"], 6) for p in points})
     panels = [[p for p in points if round(p["yaw"], 6) == yaw] for yaw in yaws] if len(yaws) <= 3 \
         else [points]
@@ -219,9 +221,10 @@ def success_map_figure(points: list[dict], workspace: dict, title: str, key: str
                       [p["x"], p["x"] + 0.015 * np.cos(p["yaw"])], color=colour, lw=1.5)
         axis.plot([y0, y1, y1, y0, y0], [x0, x0, x1, x1, x0], "k--", lw=1, label="stated workspace")
         panel_yaws = sorted({round(p["yaw"], 6) for p in group})
-        for yaw in panel_yaws if len(panel_yaws) == 1 else (workspace["yaw"][0], workspace["yaw"][1]):
-            _draw_out_of_reach(axis, yaw, (x0 - 0.05, x1 + 0.05), (y0 - 0.05, y1 + 0.05),
-                               filled=len(panel_yaws) == 1)
+        wanted = panel_yaws if len(panel_yaws) == 1 else [workspace["yaw"][0], workspace["yaw"][1]]
+        for reach in reach_maps:
+            if any(abs(reach["yaw"] - yaw) < 1e-6 for yaw in wanted):
+                _draw_out_of_reach(axis, reach, filled=len(panel_yaws) == 1)
         axis.set_xlabel("y (m, robot's left +)")
         axis.set_ylabel("x (m, away from the robot)")
         axis.invert_xaxis()
@@ -235,31 +238,40 @@ def success_map_figure(points: list[dict], workspace: dict, title: str, key: str
     return figure
 
 
-def _draw_out_of_reach(axis, yaw: float, xs: tuple[float, float], ys: tuple[float, float],
-                       filled: bool) -> None:
-    """Where no grasp height brings both wrists within reach at this yaw (`arm_reach`), shaded
-    (or its boundary only, labelled with the yaw)."""
-    from dexter_drake.dexter.workspace import grasp_height_at
+def map_bounds(workspace: dict) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The x and y ranges (m) a success map shows: the workspace's, 5 cm wider on every side."""
+    (x0, x1), (y0, y1) = workspace["x"], workspace["y"]
+    return (x0 - 0.05, x1 + 0.05), (y0 - 0.05, y1 + 0.05)
 
-    x, y = np.meshgrid(np.linspace(*xs, 36), np.linspace(*ys, 36), indexing="ij")
-    out = np.array([[0.0 if grasp_height_at(float(a), float(b), yaw).reachable else 1.0
-                     for a, b in zip(row_x, row_y, strict=True)] for row_x, row_y in zip(x, y, strict=True)])
+
+def map_yaws(points: list[dict], workspace: dict) -> list[float]:
+    """The yaws whose reach boundary `success_map_figure` draws: each panel's yaw where there are at
+    most three, else the workspace's two extreme yaws."""
+    yaws = sorted({round(p["yaw"], 6) for p in points})
+    return yaws if len(yaws) <= 3 else [workspace["yaw"][0], workspace["yaw"][1]]
+
+
+def _draw_out_of_reach(axis, reach: dict, filled: bool) -> None:
+    """Where no grasp height brings both wrists within reach (`reach`: a
+    `dexter.workspace.out_of_reach_map`), shaded (or its boundary only, labelled with the yaw)."""
+    x, y, out = (np.array(reach[k], dtype=float) for k in ("x", "y", "out_of_reach"))
     if not out.any():
         return
     if filled:
         axis.contourf(y, x, out, levels=[0.5, 1.5], colors=["0.6"], alpha=0.35)
         axis.contour(y, x, out, levels=[0.5], colors=["0.4"], linewidths=1)
-        axis.text(ys[0] + 0.005, xs[1] - 0.01, "out of reach", fontsize=8, color="0.3", ha="left", va="top")
+        axis.text(y.min() + 0.005, x.max() - 0.01, "out of reach", fontsize=8, color="0.3", ha="left",
+                  va="top")
     else:
         axis.contour(y, x, out, levels=[0.5], colors=["0.4"], linewidths=1, linestyles=":")
-        axis.plot([], [], ":", color="0.4", lw=1, label=f"beyond: out of reach at yaw {yaw:+.2f}")
+        axis.plot([], [], ":", color="0.4", lw=1, label=f"beyond: out of reach at yaw {reach['yaw']:+.2f}")
         axis.legend(loc="lower left", fontsize=7)
 
 
-def workspace_figure(data: dict):
+def workspace_figure(data: dict, reach_maps: list[dict] = ()):
     """The measured grasp workspace (experiments.workspace): held / failed per grid pose."""
     return success_map_figure(data["poses"], data["workspace"],
-                              f"grasp and lift, {data['cg_duration_s']:g} s of phi_cg")
+                              f"grasp and lift, {data['cg_duration_s']:g} s of phi_cg", reach_maps=reach_maps)
 
 
 def reach_figure(data: dict):

@@ -19,16 +19,20 @@ from dexter_drake.app.commands.common import (
 
 def write_sweep(data: dict, out: Path) -> list[Path]:
     """sweep.json, sweep_map.png (held / not per placement) and failure_reasons.md in `out`."""
-    from dexter_drake.app.plots import save_atomically, success_map_figure
+    from dexter_drake.app.plots import map_bounds, map_yaws, save_atomically, success_map_figure
     from dexter_drake.app.report import failure_table
+    from dexter_drake.dexter.workspace import out_of_reach_map
 
     summary = data["summary"]
     try:
         paths = [write_json_atomically({"trials": data["trials"], "summary": summary},
                                        out / "sweep.json")]
         title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
-        paths.append(save_atomically(success_map_figure(data["trials"], summary["workspace"], title),
-                                     out / "sweep_map.png"))
+        workspace = summary["workspace"]
+        reach_maps = [out_of_reach_map(yaw, *map_bounds(workspace))
+                      for yaw in map_yaws(data["trials"], workspace)]
+        paths.append(save_atomically(success_map_figure(data["trials"], workspace, title,
+                                                        reach_maps=reach_maps), out / "sweep_map.png"))
         temporary = out / ".failure_reasons.md.tmp"
         temporary.write_text(failure_table(summary))
         os.replace(temporary, out / "failure_reasons.md")
