@@ -1,4 +1,4 @@
-"""The control basis on robot models nobody here wrote: Franka Panda, UR5 and Baxter (issue 9 §5).
+"""The control basis on robot models nobody here wrote: Franka Panda, UR5 and Baxter.
 
 Needs the optional extra ``[robots]`` (example-robot-data); skipped cleanly without it. All runs are
 kinematic (`dexter_drake.experiments.reach`: Euler-integrated joint velocities at T = 10 ms), a few seconds.

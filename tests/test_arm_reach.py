@@ -28,7 +28,7 @@ def test_the_reach_is_the_wam_links_with_the_elbow_straightened():
 
 
 def test_a_far_yawed_box_is_grasped_higher_on_its_face_or_refused_with_numbers():
-    raised = grasp_height_at(0.669, -0.046, -0.321)  # the 2026-12-15 sweep's trial 0: the reach failed
+    raised = grasp_height_at(0.669, -0.046, -0.321)  # a measured sweep's trial 0: the reach failed
     assert raised.reachable and 0.0 < raised.raise_m <= RAISE_MAX
     assert max(raised.wrist_distances.values()) <= raised.radius
     assert grasp_height_at(0.669, -0.046, -0.321).raise_m == raised.raise_m  # deterministic

@@ -37,7 +37,7 @@ def test_code39_intervals_are_python_barcodes_modules(text):
 
 
 def test_module_counts_and_the_paper_square():
-    # FACTS §4/§7 said AMHERST is 111 modules: python-barcode (wide = 3) gives 143; ROBOT is 111.
+    # docs/models.md said AMHERST is 111 modules: python-barcode (wide = 3) gives 143; ROBOT is 111.
     assert [len(code39_modules(t)) for t in ("ROBOT", "DEXTER", "AMHERST")] == [111, 127, 143]
     for text in ("ROBOT", "DEXTER", "AMHERST"):
         with pytest.raises(ValueError, match="does not fit 100 mm"):

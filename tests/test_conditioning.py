@@ -215,7 +215,7 @@ def test_rom_gradient_matches_finite_differences(rng):
 
 def test_rom_potential_is_minimal_at_the_range_centre(rng):
     centre = 0.5 * (WAM_Q_MIN + WAM_Q_MAX)
-    np.testing.assert_allclose(centre[[3, 4]], [1.1, -1.76])  # WAM J4 and J5 (DESIGN.md §5)
+    np.testing.assert_allclose(centre[[3, 4]], [1.1, -1.76])  # WAM J4 and J5 (docs/design.md)
     assert cond.rom_potential(centre, WAM_Q_MIN, WAM_Q_MAX) == pytest.approx(-7.0)
     np.testing.assert_allclose(cond.rom_gradient(centre, WAM_Q_MIN, WAM_Q_MAX), 0.0, atol=1e-15)
     for q in wam_samples(rng, 100):

@@ -20,13 +20,13 @@ JOINTS = (
     "f1_proximal", "f1_distal", "f2_proximal", "f2_distal", "f3_proximal", "f3_distal",
 )  # fmt: skip
 ACTUATED = ("f1_spread", "f1_proximal", "f2_proximal", "f3_proximal")
-# FACTS §2 (BarrettHand spec): spread 0-180°, proximal 0-140°, distal 0-48°.
+# docs/models.md (BarrettHand spec): spread 0-180°, proximal 0-140°, distal 0-48°.
 RANGES = {
     "spread": (0.0, np.pi),
     "proximal": (0.0, np.deg2rad(140)),
     "distal": (0.0, np.deg2rad(48)),
 }
-# FACTS §2 (jhu-lcsr barrett_model): link masses, kg.
+# docs/models.md (jhu-lcsr barrett_model): link masses, kg.
 MASSES = {
     "palm": 0.506,
     **{f"f{n}_prox_link": 0.141 for n in (1, 2)},

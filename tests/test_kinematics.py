@@ -50,7 +50,7 @@ def two_arms():
     for side, X_WS in shoulders.items():
         frames[side] = plant.AddFrame(FixedOffsetFrame(f"{side}_shoulder", world, X_WS))
         chains[side] = add_dh_chain(plant, dh.WAM_DH, frames[side], f"{side}_wam")
-    X_FH = RigidTransform(RollPitchYaw(0.0, 0.0, np.pi), [0.0, 0.0, 0.06])  # hand mount, FACTS §1
+    X_FH = RigidTransform(RollPitchYaw(0.0, 0.0, np.pi), [0.0, 0.0, 0.06])  # hand mount, docs/models.md
     hands = {
         side: plant.AddFrame(FixedOffsetFrame(f"{side}_hand", chains[side].flange_frame, X_FH))
         for side in chains

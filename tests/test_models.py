@@ -13,7 +13,7 @@ from dexter_drake.dexter.dh import WAM_DH, WAM_Q_MAX, WAM_Q_MIN, forward_kinemat
 from dexter_drake.dexter.paths import MODELS_DIR
 from dexter_drake.dexter.robot import ARM_JOINTS, ARMS, HANDS, HEAD_JOINTS, find_model_instance
 
-# FACTS §1 (libbarrett wam7w.conf): link masses, kg; continuous joint torques, N·m.
+# docs/models.md (libbarrett wam7w.conf): link masses, kg; continuous joint torques, N·m.
 WAM_MASSES = [10.7677, 3.8749, 1.8023, 2.1727, 0.3566, 0.4092, 0.0755]
 WAM_EFFORT = [63, 84, 50, 27, 6.9, 6.9, 1.4]
 
@@ -90,7 +90,7 @@ def test_arm_flange_pose_equals_standard_dh(plant):
 
 
 def test_zero_configuration_flange_height(plant):
-    """FACTS §1: with all joints at 0 the flange is at (0, 0, 0.91) m in DH frame 0."""
+    """docs/models.md: with all joints at 0 the flange is at (0, 0, 0.91) m in DH frame 0."""
     np.testing.assert_allclose(forward_kinematics(np.zeros(7))[:3, 3], [0, 0, 0.91], atol=1e-12)
 
 

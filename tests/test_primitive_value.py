@@ -1,5 +1,5 @@
 """A primitive's logged value: its cheap path (`compute_value`) is the task's value bit for bit,
-and the ``value``, ``jacobian`` and ``error`` ports read one task per input (DESIGN.md §1)."""
+and the ``value``, ``jacobian`` and ``error`` ports read one task per input (docs/design.md)."""
 
 from __future__ import annotations
 

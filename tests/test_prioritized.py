@@ -1,4 +1,4 @@
-"""Strict-priority composition (DESIGN.md §2): property tests over random task stacks."""
+"""Strict-priority composition (docs/design.md): property tests over random task stacks."""
 
 import numpy as np
 import pytest

@@ -13,7 +13,7 @@ per tick, on the same random configurations for every method:
 - central differences of κ_m (2n Jacobians);
 - pinocchio (``pin``, optional): the WAM from a URDF built from the DH table,
   computeJointJacobians + computeJointKinematicHessians + getFrame{Jacobian,KinematicHessian}
-  (pin 4.1.0 returns the Hessian's data in column-major order: FACTS §6) + our contraction;
+  (pin 4.1.0 returns the Hessian's data in column-major order: docs/models.md) + our contraction;
 - roboticstoolbox-python (optional): ``DHRobot.jacobm`` and its C ETS path ``ets().jacobm``.
 
 Batches of the methods are interleaved so that load on this shared machine hits all alike. The
@@ -159,7 +159,7 @@ def gradient_methods(qs: np.ndarray):
     def ours_numpy(q):
         return manipulability_gradient_from_jacobian(jacobians[q.tobytes()])
 
-    def ours_numpy_contraction(q):  # the contraction before the compiled kernel (2026-12-13)
+    def ours_numpy_contraction(q):  # the contraction before the compiled kernel
         J = jacobians[q.tobytes()]
         return _gradient_from_weight(J, kappa_weight(J))
 
