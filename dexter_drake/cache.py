@@ -1,4 +1,9 @@
-"""A disk cache for deterministic measurements that every process would otherwise repeat (ρ*).
+"""The per-user cache folder, and a disk cache in it for deterministic measurements (ρ*).
+
+Everything dexter_drake caches lives under `cache_dir()`: the measurements below (``*.json``),
+numba's compiled kernels (``numba/``, control/_numba.py) and the OBJ copies of STL meshes
+(``meshes/``, robots/loading.py). Each cache is optional: where the folder cannot be created or
+written (a read-only home, no home), the code computes without it.
 
 ρ*, the pixels per period a class needs (Sec. VI-C; `experiments.read_reliability`,
 `perception.decision`), is measured by rendering and reading the class's patterns at many depths:
@@ -37,12 +42,33 @@ DISTRIBUTIONS = ("drake", "numpy", "opencv-python-headless", "zxing-cpp")
 
 
 def cache_dir() -> Path:
-    """Where `disk_cached` keeps its values (see the module docstring)."""
+    """The per-user cache folder (see the module docstring); it may not exist or be writable.
+
+    Without ``$HOME`` and a home directory in the password database, a path that cannot be
+    created (so every cache is bypassed)."""
     explicit = os.environ.get("DEXTER_DRAKE_CACHE_DIR")
     if explicit:
         return Path(explicit)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            base = Path.home() / ".cache"
+        except (RuntimeError, KeyError):  # no home directory to be found
+            return Path(os.devnull) / "dexter_drake"
     return Path(base) / "dexter_drake"
+
+
+def writable_cache_dir(name: str) -> Path | None:
+    """``cache_dir() / name``, created if need be, or None when it cannot be created or written
+    (a read-only or missing home): the caller then works without that cache."""
+    folder = cache_dir() / name
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
+            pass
+    except OSError:
+        return None
+    return folder
 
 
 @functools.cache
@@ -50,7 +76,8 @@ def code_fingerprint() -> str:
     """sha256 of the package's .py files, the models' files (paths and contents) and the
     versions of the distributions that render and read (`DISTRIBUTIONS`)."""
     digest = hashlib.sha256()
-    roots = [PACKAGE_DIR] + ([CHECKOUT_MODELS] if CHECKOUT_MODELS.is_dir() else [])
+    in_wheel = (PACKAGE_DIR / "dexter" / "sdf").is_dir()  # an installed wheel ships the models inside
+    roots = [PACKAGE_DIR] + ([CHECKOUT_MODELS] if not in_wheel and CHECKOUT_MODELS.is_dir() else [])
     files = [p for root in roots for p in sorted(root.rglob("*"))
              if p.is_file() and "__pycache__" not in p.parts]
     for path in files:

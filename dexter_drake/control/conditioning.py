@@ -1,7 +1,7 @@
 """Conditioning measures and their gradients (Hart & Grupen, Sec. III and V), pure numpy.
 
 κ(A) of Eq. 1 and its gradient serve every measure here: manipulability (Eq. 2, 4), localizability
-(Eq. 3, 5; read as DESIGN.md §4) and the range-of-motion field (Eqs. 6-8, DESIGN.md §5).
+(Eq. 3, 5; our reading in docs/design.md) and the range-of-motion field (Eqs. 6-8).
 
 Gradient conventions: a derivative tensor dA of an m × k matrix A(x) has shape (n, m, k) with
 dA[i] = ∂A/∂x_i. Every ``*_gradient`` returns the gradient of the measure itself (ascent direction
@@ -13,8 +13,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from functools import lru_cache
 
-import numba
 import numpy as np
+
+from dexter_drake.control._numba import njit
 
 # kappa_weight uses the Cholesky factor of A Aᵀ (fast) only below this bound on its condition
 # number; the relative error of W is then ≲ 1e-8. Beyond it, the SVD form is used.
@@ -162,7 +163,7 @@ def _gradient_from_weight(J: np.ndarray, W: np.ndarray) -> np.ndarray:
     return (R.reshape(9, n) * X[4]).sum(axis=0)  # X[4] = [ω; ω; v]
 
 
-@numba.njit("float64(float64[:, :], float64, float64[:, ::1])", cache=True)  # any layout of A
+@njit("float64(float64[:, :], float64, float64[:, ::1])", cache=True)  # any layout of A
 def _kappa_weight_kernel(A, max_cond, W):  # pragma: no cover - compiled
     """κ(A) of an m × k A (m ≤ k) into the return value and W = κ (A Aᵀ)⁻¹ A into `W`, through
     the Cholesky factor L of M = A Aᵀ: κ = Π L_ii, W = κ L⁻ᵀ L⁻¹ A. Returns −1 where M is not
@@ -217,7 +218,7 @@ def _kappa_weight_kernel(A, max_cond, W):  # pragma: no cover - compiled
     return value
 
 
-@numba.njit("float64(float64[:, :], float64, float64[::1])", cache=True)  # any layout of J
+@njit("float64(float64[:, :], float64, float64[::1])", cache=True)  # any layout of J
 def _manipulability_gradient_kernel(J, max_cond, gradient):  # pragma: no cover - compiled
     """κ_m of a 6 × n J into the return value and ∂κ_m/∂q into `gradient` (the contraction of
     :func:`manipulability_gradient_from_jacobian` with :func:`_kappa_weight_kernel`'s W); −1 where
@@ -301,9 +302,9 @@ def _skew(a: np.ndarray) -> np.ndarray:
     return S
 
 
-# --- Measure of localizability (Sec. III-B, V-B; DESIGN.md §4) ------------------------------------
+# --- Measure of localizability (Sec. III-B, V-B) ---------------------------------------------------
 #
-# Reading (DESIGN.md §4): the MoL is the conditioning of the inverse map G = ∂γ/∂r (Cartesian
+# Reading (docs/design.md): the MoL is the conditioning of the inverse map G = ∂γ/∂r (Cartesian
 # feature position → oculomotor angles), MoL = sqrt(det(Gᵀ G)) = κ(Gᵀ), which equals
 # 1/sqrt(det(J_v J_vᵀ)) of Eq. 3 when J_v = G⁻¹ is square. It rises as the feature comes closer,
 # as Table I and Fig. 6 report, and φ_vc ascends it.
@@ -346,7 +347,7 @@ def bearing_jacobian_2d(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarr
 
 
 def localizability_2d(p: np.ndarray, camera_positions: np.ndarray) -> float:
-    """Measure of localizability in the pan plane, MoL = sqrt(det(Gᵀ G)) (Eq. 3, DESIGN.md §4).
+    """Measure of localizability in the pan plane, MoL = sqrt(det(Gᵀ G)) (Eq. 3).
 
     p = (x, z) is the feature, camera_positions (K × 2) the cameras (K = 2: MoL = |det G|). For
     two cameras a baseline b apart and a feature straight ahead at depth d,
@@ -425,7 +426,7 @@ def image_angle_jacobian(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
 
 
 def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
-    """Measure of localizability MoL = sqrt(det(Gᵀ G)) for a stereo head (Eq. 3, DESIGN.md §4).
+    """Measure of localizability MoL = sqrt(det(Gᵀ G)) for a stereo head (Eq. 3).
 
     G = ∂(u_L, v_L, u_R, v_R)/∂p_W is 4 × 3 for two cameras; see :func:`image_angles`. Like the 2-D
     measure it falls with the feature's depth (roughly as b/d⁴ for baseline b, depth d).
@@ -453,11 +454,11 @@ def localization_covariance_3d(
     return angle_std**2 * (J_v @ J_v.T)
 
 
-# --- Range-of-motion field (Sec. V-C; DESIGN.md §5) ----------------------------------------------
+# --- Range-of-motion field (Sec. V-C) -------------------------------------------------------------
 
 
 def rom_constants(q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
-    """(q̄, π/(q_max − q_min)): the centre of each range (DESIGN.md §5) and dr_i/dq_i (Eq. 7)."""
+    """(q̄, π/(q_max − q_min)): the centre of each range and dr_i/dq_i (Eq. 7)."""
     q_min, q_max = np.asarray(q_min, dtype=float), np.asarray(q_max, dtype=float)
     return 0.5 * (q_max + q_min), np.pi / (q_max - q_min)
 
@@ -470,7 +471,7 @@ def rom_field(q: np.ndarray, centre: np.ndarray, scale: np.ndarray) -> tuple[np.
 
 
 def _rom_phase(q, q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
-    """r_i(q_i) of Eq. 7 with q̄ = (q_max + q_min)/2 (DESIGN.md §5), and dr_i/dq_i."""
+    """r_i(q_i) of Eq. 7 with q̄ = (q_max + q_min)/2, and dr_i/dq_i."""
     centre, scale = rom_constants(q_min, q_max)
     return (np.asarray(q, dtype=float) - centre) * scale, scale
 

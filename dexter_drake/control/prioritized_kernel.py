@@ -1,6 +1,7 @@
-"""The compiled fast path of `prioritized_solve` (numba, cached on disk): one call per solve.
+"""The compiled fast path of `prioritized_solve` (numba, cached on disk where it can be, see
+control/_numba.py): one call per solve.
 
-Same recursion as `dexter_drake.control.prioritized` (DESIGN.md §2: Siciliano & Slotine's
+Same recursion as `dexter_drake.control.prioritized` (Siciliano & Slotine's
 augmented-Jacobian nullspace, kept as an orthonormal basis Z), the same normalisation by powers of
 two, damping, rank threshold and priority-respecting saturation. A one-row level (a potential
 field) is solved in closed form exactly as there. A level of m > 1 rows is solved through the
@@ -20,14 +21,15 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from dexter_drake.control._numba import njit
 
 # σ_min must clear the thresholds by this factor before the QR form stands in for the SVD's.
 _MARGIN = 1.0 + 1e-6
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _matvec(A, x):  # pragma: no cover - compiled; numba's @ needs SciPy's BLAS
     out = np.zeros(A.shape[0])
     for i in range(A.shape[0]):
@@ -38,7 +40,7 @@ def _matvec(A, x):  # pragma: no cover - compiled; numba's @ needs SciPy's BLAS
     return out
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _matmul(A, B):  # pragma: no cover - compiled
     out = np.zeros((A.shape[0], B.shape[1]))
     for i in range(A.shape[0]):
@@ -50,7 +52,7 @@ def _matmul(A, B):  # pragma: no cover - compiled
 
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _reflect_rows(X, V, beta, c, first, last):  # pragma: no cover - compiled
     """Rows first…last−1 of X times the reflection H = I − β w wᵀ, w = V[c:, c] on columns c…"""
     d = X.shape[1]
@@ -63,7 +65,7 @@ def _reflect_rows(X, V, beta, c, first, last):  # pragma: no cover - compiled
             X[i, j] -= t * V[j, c]
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def solve_kernel(J_all, e_all, offsets, dampings, rank_tol, v_limit,
                  has_limit):  # pragma: no cover - compiled
     """(status, level, velocity, residuals, ranks, saturation) for tasks stacked row-wise.

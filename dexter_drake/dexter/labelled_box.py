@@ -2,8 +2,9 @@
 
 models/sdf/box.sdf is the box with the default "ROBOT" label (a textured OBJ quad committed under
 models/sdf/barcodes/). For any other label the box is parsed from that same SDF text with the mesh
-URI swapped for a quad written by `barcodes.write_textured_quad` into a per-process cache directory
-(`tempfile.mkdtemp`, removed at exit), so the repository never holds half-written files.
+URI swapped for a quad written by `barcodes.write_textured_quad` into a per-process folder under
+the system's temporary directory (`tempfile.mkdtemp`, removed at exit): neither the package (which
+may be installed read-only) nor the home folder (which may be missing) is written.
 
 Label frame Q (see box.sdf): centred on the box's -x face, 0.5 mm proud of it, +z_Q = -x_B (the
 outward normal, toward the robot), +y_Q = +z_B (up), +x_Q = -y_B (the robot's right), so the
@@ -32,7 +33,7 @@ from dexter_drake.perception.barcodes import BAR_HEIGHT_FRACTION, Pattern, write
 BOX_SDF = MODELS_DIR / "box.sdf"
 DEFAULT_LABEL_URI = "barcodes/barcode_robot.obj"
 DEFAULT_LABEL = "ROBOT"
-LABEL_PROUD_M = 0.0005  # the quad's offset in front of the face (FACTS §5)
+LABEL_PROUD_M = 0.0005  # the quad's offset in front of the face, m (clear of z-fighting)
 X_BQ = RigidTransform(
     RollPitchYaw(math.pi / 2, 0.0, -math.pi / 2), [-BOX_SIZE[0] / 2 - LABEL_PROUD_M, 0.0, 0.0]
 )

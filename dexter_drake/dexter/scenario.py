@@ -3,26 +3,33 @@
 A scenario file is read with `pydrake.common.yaml.yaml_load_typed` (the HardwareStation pattern of
 RussTedrake/manipulation), so a new experiment is a new YAML file, not a new code path::
 
-    time_step: 0.001
+    plant_config: {time_step: 0.001}
     seed: 3
     box_position: [0.65, 0.02, 0.80]
     box_yaw: 0.1
     barcode: ROBOT
+
+The plant's settings are Drake's own `MultibodyPlantConfig` (``plant_config``; a file sets any of
+its fields and the others keep `default_plant_config`'s). Starting scenarios ship with the package
+(`SCENARIOS_DIR`, the repository's ``scenarios/`` folder; `shipped_scenarios`).
 """
 
-
+# No `from __future__ import annotations`: yaml_load_typed reads the fields' types as types.
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
 
 from dexter_drake.dexter.dh import WAM_Q_MAX, WAM_Q_MIN
+from dexter_drake.dexter.paths import SCENARIOS_DIR
 from dexter_drake.perception.barcodes import label_pattern
 
 # The paper's start posture is the one φ_rom converges to: the centre of every joint's range
-# (DESIGN.md §5 reads Eq. 7's centre as (q_max + q_min) / 2).
+# (Eq. 7's centre read as (q_max + q_min) / 2).
 ROM_CENTRE = [float(x) for x in (WAM_Q_MIN + WAM_Q_MAX) / 2]
 # The ROM centre is a singular WAM posture (j2 = 0 aligns the j1 and j3 axes, κ_m = 0). The default
 # start posture pitches both shoulders forward (j2 = 0.8 rad): the hands wait above the table's
@@ -34,12 +41,30 @@ HEAD_ON_TABLE = [0.0, 0.82]
 TABLE_TOP_Z = 0.70
 TABLE_CENTRE_XY = (0.75, 0.0)
 # x (depth), y (width), z (height), m; the robot-facing side is widened to carry the barcode labels
-# at Table I's periods (README "Deviations from the paper", models/sdf/box.sdf).
+# at Table I's periods (docs/deviations.md, models/sdf/box.sdf).
 BOX_SIZE = (0.12, 0.20, 0.20)
+
+
+# The plant's time step range a scenario may set, s (below: slow for nothing; above: the WAMs'
+# joint PD and the grasp's contacts go unstable).
+TIME_STEP_RANGE = (1e-4, 1e-2)
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+DISCRETE_CONTACT_APPROXIMATIONS = ("tamsi", "sap", "similar", "lagged")
 
 
 class ScenarioError(ValueError):
     """A scenario that cannot be built: malformed file, bad value, configuration out of range."""
+
+
+def default_plant_config() -> MultibodyPlantConfig:
+    """The station's plant: discrete at 2 ms, SAP contact solver, hydroelastic contact where both
+    geometries have hydroelastic properties and point contact elsewhere; every other field is
+    MultibodyPlantConfig's default."""
+    return MultibodyPlantConfig(
+        time_step=2e-3,
+        discrete_contact_approximation="sap",
+        contact_model="hydroelastic_with_fallback",
+    )
 
 
 @dataclass
@@ -50,7 +75,8 @@ class Scenario:
     Joint positions are radians, arms ordered j1 … j7, head (pan, tilt).
     """
 
-    time_step: float = 2e-3
+    # The plant's settings (time_step in s, the contact model and solver): Drake's config struct.
+    plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
     seed: int = 0
     # Dexter's model: a package:// URL or a file path (relative paths are read from the cwd).
     robot_model: str = "package://dexter_models/dexter.sdf"
@@ -79,6 +105,24 @@ class Scenario:
     head_q: list[float] = field(default_factory=lambda: list(HEAD_ON_TABLE))
     cameras: bool = False
 
+    @property
+    def time_step(self) -> float:
+        """The plant's (and the joint-velocity integrator's) period, s: ``plant_config.time_step``."""
+        return self.plant_config.time_step
+
+    def with_time_step(self, time_step: float) -> "Scenario":
+        """A copy of this scenario whose plant steps every `time_step` s."""
+        plant_config = copy.deepcopy(self.plant_config)
+        plant_config.time_step = time_step
+        return dataclasses.replace(self, plant_config=plant_config)
+
+    def __eq__(self, other: object) -> bool:
+        # MultibodyPlantConfig has no value equality of its own: compare its fields' YAML form.
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return all(_comparable(getattr(self, f.name)) == _comparable(getattr(other, f.name))
+                   for f in dataclasses.fields(self))
+
     def validate(self) -> None:  # noqa: C901
         """Raise ScenarioError naming the first field that is out of range or malformed."""
         for f in dataclasses.fields(self):
@@ -94,8 +138,23 @@ class Scenario:
                                 "(the hands' payload)")
         if not 0.05 <= self.table_friction_scale <= 2.0:
             raise ScenarioError(f"table_friction_scale {self.table_friction_scale} is outside [0.05, 2]")
-        if not 1e-4 <= self.time_step <= 1e-2:
-            raise ScenarioError(f"time_step {self.time_step} s is outside [1e-4, 1e-2] s")
+        config = self.plant_config
+        if not isinstance(config, MultibodyPlantConfig):
+            raise ScenarioError(f"plant_config must be a MultibodyPlantConfig, got {type(config).__name__}")
+        lo, hi = TIME_STEP_RANGE
+        if not lo <= config.time_step <= hi:
+            raise ScenarioError(f"plant_config.time_step {config.time_step} s is outside [{lo}, {hi}] s")
+        if config.contact_model not in CONTACT_MODELS:
+            raise ScenarioError(f"plant_config.contact_model {config.contact_model!r} is not one of "
+                                f"{', '.join(CONTACT_MODELS)}")
+        if config.discrete_contact_approximation not in DISCRETE_CONTACT_APPROXIMATIONS:
+            raise ScenarioError(f"plant_config.discrete_contact_approximation "
+                                f"{config.discrete_contact_approximation!r} is not one of "
+                                f"{', '.join(DISCRETE_CONTACT_APPROXIMATIONS)}")
+        for name in ("penetration_allowance", "stiction_tolerance"):
+            value = getattr(config, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ScenarioError(f"plant_config.{name} must be a positive number, got {value}")
         for name, n in (("box_position", 3), ("small_object_position", 3), ("left_arm_q", 7),
                         ("right_arm_q", 7), ("head_q", 2)):
             if len(getattr(self, name)) != n:
@@ -125,10 +184,24 @@ def load_scenario_and_fields(path: str | Path) -> tuple[Scenario, frozenset[str]
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
     try:
+        data = yaml_load(filename=str(path))
+        if isinstance(data, dict) and "time_step" in data:
+            raise ScenarioError(f"malformed scenario {path}: 'time_step' is not a top-level field; "
+                                f"write plant_config: {{time_step: {data['time_step']}}}")
         scenario = yaml_load_typed(schema=Scenario, filename=str(path))
-    except Exception as e:  # yaml_load_typed raises RuntimeError/TypeError with long texts
+    except ScenarioError:
+        raise
+    except Exception as e:  # yaml_load(_typed) raise RuntimeError/TypeError with long texts
         first_line = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ScenarioError(f"malformed scenario {path}: {first_line}") from None
     scenario.validate()
-    data = yaml_load(filename=str(path))
     return scenario, frozenset(data) if isinstance(data, dict) else frozenset()
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """The starting scenarios shipped with the package, by name (file stem): ``default``, …"""
+    return {p.stem: p for p in sorted(SCENARIOS_DIR.glob("*.yaml"))}
+
+
+def _comparable(value: object) -> object:
+    return repr(value) if isinstance(value, MultibodyPlantConfig) else value

@@ -3,8 +3,9 @@
 The station hides the plumbing so that experiments read as the experiment (the HardwareStation
 pattern of RussTedrake/manipulation). Inside:
 
-- a `MultibodyPlant` from `MultibodyPlantConfig` (discrete, SAP, ``hydroelastic_with_fallback``)
-  holding Dexter, the table and the scenario's objects;
+- a `MultibodyPlant` built from the scenario's ``plant_config`` (a `MultibodyPlantConfig`; by
+  default discrete at 2 ms, SAP, ``hydroelastic_with_fallback``) holding Dexter, the table and the
+  scenario's objects;
 - arms and head track a commanded joint velocity: a `DiscreteTimeIntegrator` turns it into a
   desired position, and the plant's implicit joint PD (``drake:controller_gains`` in the SDF)
   tracks (q_d, v_cmd), with gravity compensation from `InverseDynamics` on a robot-only plant as
@@ -16,9 +17,9 @@ tilt; rad/s), ``hand_position_command`` (8: left then right hand, each f1_spread
 f2_proximal, f3_proximal; rad). Output ports: ``state`` (the plant's full state), ``desired_positions``
 (the integrated command, 16), ``contact_results``, ``query_object``, ``body_poses``; with
 ``scenario.cameras`` also ``left_camera_rgb`` and ``right_camera_rgb`` (ImageRgba8U, 640×480, rendered
-on demand by `RgbdSensor`s on the head's camera frames, dexter_drake/cameras.py).
+on demand by `RgbdSensor`s on the head's camera frames, dexter/cameras.py).
 
-The box carries the scenario's ``barcode`` on its robot-facing side (dexter_drake/labelled_box.py).
+The box carries the scenario's ``barcode`` on its robot-facing side (dexter/labelled_box.py).
 """
 
 from __future__ import annotations
@@ -36,11 +37,7 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    MultibodyPlant,
-    MultibodyPlantConfig,
-)
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import RigidBody
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
@@ -248,12 +245,7 @@ def build_station(scenario: Scenario | None = None, meshcat: Meshcat | None = No
     scenario = scenario or Scenario()
     scenario.validate()
     builder = DiagramBuilder()
-    config = MultibodyPlantConfig(
-        time_step=scenario.time_step,
-        discrete_contact_approximation="sap",
-        contact_model="hydroelastic_with_fallback",
-    )
-    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     add_dexter(plant, scenario.robot_model)
     box, small = _add_objects(plant, scenario)
     plant.Finalize()

@@ -4,22 +4,27 @@
 model's root link to the world (an arm user does not mean a floating base; a model that already
 welds or joints itself to the world, like the UR5's URDF, is left as it is) and finalizes the
 plant. Meshes Drake cannot use are handled before parsing: an .stl (for which Drake cannot build
-the convex hull a collision shape needs) is converted to an .obj in a cache folder; Collada .dae
+the convex hull a collision shape needs) is converted to an .obj in the per-user cache folder
+(``<cache_dir()>/meshes``, `dexter_drake.cache`; a private temporary folder, removed at exit,
+where that cannot be written), keyed by the STL's content; Collada .dae
 is dropped. Kinematics never depends on meshes. A link left without visuals is drawn with its
 collision shapes (the converted meshes), or as a stick figure (a sphere at its origin, a rod to
 each child joint) if it has none.
 
 The `example-robot-data` PyPI package (the optional extra ``[robots]``) ships the Franka Panda,
-the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/bench_reach.py``:
+the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/benchmarks/reach.py``:
 `example_robot(name)` gives the path, the package map and the end frames of each.
 """
 
 from __future__ import annotations
 
+import atexit
 import copy
+import functools
 import hashlib
 import importlib.metadata
 import os
+import shutil
 import struct
 import tempfile
 import xml.etree.ElementTree as ET
@@ -33,6 +38,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
+
+from dexter_drake.cache import writable_cache_dir
 
 USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")
 SKELETON_RADIUS = 0.02  # m
@@ -130,11 +137,22 @@ def read_stl(data: bytes) -> np.ndarray:
     return np.array(vertices).reshape(-1, 3, 3)
 
 
+@functools.cache
+def mesh_cache_dir() -> Path:
+    """Where converted meshes go: ``<cache_dir()>/meshes`` when writable, else a private
+    temporary folder of this process (removed at exit)."""
+    folder = writable_cache_dir("meshes")
+    if folder is None:
+        folder = Path(tempfile.mkdtemp(prefix="dexter_drake_meshes_"))
+        atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
 def stl_as_obj(path: Path) -> Path:
-    """An .obj with the STL's triangles, in a cache folder keyed by the file's content."""
+    """An .obj with the STL's triangles, in `mesh_cache_dir()`, keyed by the file's content;
+    written atomically (a temporary file renamed), so parallel processes never read half a file."""
     data = path.read_bytes()
-    folder = Path(tempfile.gettempdir()) / "dexter_drake_meshes"
-    folder.mkdir(exist_ok=True)
+    folder = mesh_cache_dir()
     obj = folder / f"{hashlib.sha1(data).hexdigest()}.obj"
     if not obj.exists():
         triangles = read_stl(data)

@@ -3,8 +3,8 @@
      package://dexter_models/<file> after parser.package_map().AddPackageXml(this file). -->
 <package format="2">
   <name>dexter_models</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>SDFormat models of Dexter (UMass LPR bimanual humanoid) for dexter_drake.</description>
   <maintainer email="dexter_drake@example.invalid">dexter_drake maintainers</maintainer>
-  <license>unspecified (see the dexter_drake repository)</license>
+  <license>BSD-3-Clause</license>
 </package>

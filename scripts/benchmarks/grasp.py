@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import dataclasses
 import os
 import pstats
 import statistics
@@ -119,7 +118,7 @@ def time_setting(control_period: float, time_step: float, runs: int, duration: f
                               "replay_dq")}
     outcomes, slips = [], []
     for _ in range(runs):
-        scenario = dataclasses.replace(scenario_for(0.65, 0.0, 0.0), time_step=time_step)
+        scenario = scenario_for(0.65, 0.0, 0.0).with_time_step(time_step)
         t, cs, context = captured_trial(scenario, seed=1, cg_duration=duration,
                                         control_period=control_period)
         phases = (("grasp", t.grasp_sim_s, t.grasp_wall_s), ("cg", t.cg_sim_s, t.cg_wall_s),
@@ -204,7 +203,7 @@ def print_step_outcomes(count: int, duration: float, steps: list[float]) -> None
     for seed_i, x, y, yaw in fig5_poses(count, 0):
         reference = None
         for step in [default, *steps]:
-            scenario = dataclasses.replace(scenario_for(x, y, yaw), time_step=step)
+            scenario = scenario_for(x, y, yaw).with_time_step(step)
             t = run_grasp_trial(scenario, seed=seed_i, cg_duration=duration)
             series = np.array(t.mom_mean)
             if reference is None:
