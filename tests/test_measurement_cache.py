@@ -48,8 +48,8 @@ def test_other_arguments_code_or_models_make_another_key(counted, monkeypatch):
 def test_the_fingerprint_covers_the_package_and_the_models():
     measurement_cache.code_fingerprint.cache_clear()
     files = list(measurement_cache.PACKAGE_DIR.rglob("*.py"))
-    assert measurement_cache.PACKAGE_DIR / "experiments" / "read_reliability.py" in files
-    assert (measurement_cache.MODELS_ROOT / "sdf" / "box.sdf").is_file()
+    assert measurement_cache.PACKAGE_DIR / "dexter" / "read_reliability.py" in files
+    assert (measurement_cache.CHECKOUT_MODELS / "sdf" / "box.sdf").is_file()
     assert len(measurement_cache.code_fingerprint()) == 64
 
 
