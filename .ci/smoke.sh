@@ -33,6 +33,9 @@ if [ "$unprivileged" = 1 ]; then
   # A clean environment: no cache variables, a home that does not exist, PATH without the venv.
   as_user=(setpriv --reuid=65534 --regid=65534 --clear-groups
            env -i PATH=/usr/bin:/bin HOME=/nonexistent LANG=C.UTF-8)
+  if ! "${as_user[@]}" "$venv/bin/python" -c pass 2>/dev/null; then
+    echo "smoke.sh: nobody cannot run $venv/bin/python (is its base interpreter private?)" >&2; exit 1
+  fi
   if "${as_user[@]}" sh -c "test -w '$venv/lib'"; then
     echo "smoke.sh: $venv is writable by nobody; the read-only case is not tested" >&2; exit 1
   fi
