@@ -41,12 +41,18 @@ if [ "$unprivileged" = 1 ]; then
   fi
   who="nobody (uid 65534), HOME=/nonexistent"
 else
-  as_user=(env)
+  as_user=(env -u PYTHONPATH)
   who="$(id -un)"
 fi
 cli="$venv/bin/dexter-drake"
 case "$work" in "$repo"/*) echo "smoke.sh: $work is inside the checkout" >&2; exit 1 ;; esac
-echo "== smoke test of $("$venv/bin/python" -c 'import dexter_drake as d; print(d.__version__, d.__file__)')"
+# -I: neither the current folder (perhaps the checkout) nor PYTHONPATH on sys.path.
+installed="$("$venv/bin/python" -I -c 'import dexter_drake as d; print(d.__file__)')"
+case "$installed" in
+  "$venv"/*) ;;
+  *) echo "smoke.sh: dexter_drake comes from $installed, not from $venv" >&2; exit 1 ;;
+esac
+echo "== smoke test of dexter_drake $("$venv/bin/python" -I -c 'import dexter_drake as d; print(d.__version__)') at $installed"
 echo "   as $who, in $work"
 
 # run NAME EXPECTED_TEXT COMMAND...: run in its own folder, show the tail, require exit 0 and the text.
@@ -67,7 +73,7 @@ run() {
 
 run hold "Held the posture" "$cli" hold --duration 0.5
 run hold_scenario "Held the posture" "$cli" hold --duration 0.5 \
-  --scenario "$("$venv/bin/python" -c 'from dexter_drake.dexter.paths import SCENARIOS_DIR as d; print(d / "yawed_box.yaml")')"
+  --scenario "$("$venv/bin/python" -I -c 'from dexter_drake.dexter.paths import SCENARIOS_DIR as d; print(d / "yawed_box.yaml")')"
 run diagram "" "$cli" diagram --law "rom <| kc <| pos <| obs" --out diagrams
 run read "classified as ROBOT" "$cli" read --candidates ROBOT,DEXTER,AMHERST "$work/label.png"
 run table1 "" "$cli" table1
