@@ -33,3 +33,15 @@ def test_python_block_runs(code, tmp_path):
 
 def test_the_pages_have_python_blocks():
     assert len(list(python_blocks())) >= 1
+
+
+def test_the_api_reference_lists_every_module():
+    import importlib.util
+
+    script = ROOT / "scripts" / "generate_api_docs.py"
+    spec = importlib.util.spec_from_file_location("generate_api_docs", script)
+    generator = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generator)
+    for layer in generator.LAYERS:
+        path = ROOT / "docs" / "api" / f"{layer}.md"
+        assert path.read_text() == generator.page(layer), f"{path} is stale: run scripts/generate_api_docs.py"

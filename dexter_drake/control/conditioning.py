@@ -1,7 +1,7 @@
 """Conditioning measures and their gradients (Hart & Grupen, Sec. III and V), pure numpy.
 
 κ(A) of Eq. 1 and its gradient serve every measure here: manipulability (Eq. 2, 4), localizability
-(Eq. 3, 5; read as in docs/design.md) and the range-of-motion field (Eqs. 6-8).
+(Eq. 3, 5; our reading in docs/design.md) and the range-of-motion field (Eqs. 6-8).
 
 Gradient conventions: a derivative tensor dA of an m × k matrix A(x) has shape (n, m, k) with
 dA[i] = ∂A/∂x_i. Every ``*_gradient`` returns the gradient of the measure itself (ascent direction
@@ -13,8 +13,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from functools import lru_cache
 
-import numba
 import numpy as np
+
+from dexter_drake.control._numba import njit
 
 # kappa_weight uses the Cholesky factor of A Aᵀ (fast) only below this bound on its condition
 # number; the relative error of W is then ≲ 1e-8. Beyond it, the SVD form is used.
@@ -162,7 +163,7 @@ def _gradient_from_weight(J: np.ndarray, W: np.ndarray) -> np.ndarray:
     return (R.reshape(9, n) * X[4]).sum(axis=0)  # X[4] = [ω; ω; v]
 
 
-@numba.njit("float64(float64[:, :], float64, float64[:, ::1])", cache=True)  # any layout of A
+@njit("float64(float64[:, :], float64, float64[:, ::1])", cache=True)  # any layout of A
 def _kappa_weight_kernel(A, max_cond, W):  # pragma: no cover - compiled
     """κ(A) of an m × k A (m ≤ k) into the return value and W = κ (A Aᵀ)⁻¹ A into `W`, through
     the Cholesky factor L of M = A Aᵀ: κ = Π L_ii, W = κ L⁻ᵀ L⁻¹ A. Returns −1 where M is not
@@ -217,7 +218,7 @@ def _kappa_weight_kernel(A, max_cond, W):  # pragma: no cover - compiled
     return value
 
 
-@numba.njit("float64(float64[:, :], float64, float64[::1])", cache=True)  # any layout of J
+@njit("float64(float64[:, :], float64, float64[::1])", cache=True)  # any layout of J
 def _manipulability_gradient_kernel(J, max_cond, gradient):  # pragma: no cover - compiled
     """κ_m of a 6 × n J into the return value and ∂κ_m/∂q into `gradient` (the contraction of
     :func:`manipulability_gradient_from_jacobian` with :func:`_kappa_weight_kernel`'s W); −1 where
@@ -306,8 +307,6 @@ def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:
     H = T * upper
     H[:, 3:, :] += T[:, 3:, :].transpose(2, 1, 0) * lower  # [i, :, j] ← ω_j × v_i for i > j
     return H
-
-
 
 
 
@@ -456,7 +455,7 @@ def localization_covariance_3d(
     return angle_std**2 * (J_v @ J_v.T)
 
 
-# --- Range-of-motion field (Sec. V-C) -----------------------------------------------------------
+# --- Range-of-motion field (Sec. V-C) -------------------------------------------------------------
 
 
 def rom_constants(q_min, q_max) -> tuple[np.ndarray, np.ndarray]:
