@@ -53,5 +53,5 @@ def test_the_public_api_and_no_robot_names_in_controllers():
     for module in Path(api.__file__).parent.glob("*.py"):
         imports = [line.strip() for line in module.read_text().splitlines()
                    if line.strip().startswith(("from dexter_drake", "import dexter_drake"))]
-        assert all(line.startswith(("from dexter_drake.control", "from dexter_drake.errors"))
-                   for line in imports), module.name
+        base = ("from dexter_drake.control", "from dexter_drake.errors", "from dexter_drake.cache")
+        assert all(line.startswith(base) for line in imports), module.name

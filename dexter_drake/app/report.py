@@ -222,10 +222,11 @@ def print_reading(path, reading) -> None:
           f"readable {reading.readable}" + (f" ({reading.reason})" if reading.reason else ""))
 
 
-def print_summary(report: dict, file=sys.stdout) -> None:
+def print_summary(report: dict, file=None) -> None:
     """`inspect`: the pattern, the stereo localization error (mm), the grasp, one row per stage
     (distance m, kappa_m, MoL, px per period, the read, corner error px, belief error mm), the
-    outcome, the fusion block and the wall time (s)."""
+    outcome, the fusion block and the wall time (s); to `file` (None: the current sys.stdout)."""
+    file = file or sys.stdout
     print(f"pattern {report['pattern']} ({report['frequency_class']}), candidates "
           f"{', '.join(report['candidates'])}, seed {report['seed']}", file=file)
     loc = report["localization_error_m"]
@@ -262,9 +263,11 @@ def print_summary(report: dict, file=sys.stdout) -> None:
     print(f"wall time {report['wall_s']:.1f} s", file=file)
 
 
-def print_fusion(fusion: dict, file=sys.stdout) -> None:
+def print_fusion(fusion: dict, file=None) -> None:
     """The eyes-and-hands block of an inspection report (``phases.fusion_observer``), one line per
-    stage: the error and sigma (mm) of the eyes', the hands' and the fused estimate of M."""
+    stage: the error and sigma (mm) of the eyes', the hands' and the fused estimate of M; to `file`
+    (None: the current sys.stdout)."""
+    file = file or sys.stdout
     if not fusion.get("stages"):
         if fusion.get("reason"):
             print(f"eyes-and-hands fusion not run: {fusion['reason']}", file=file)
