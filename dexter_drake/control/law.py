@@ -10,6 +10,15 @@ A law is written as in the paper, most subordinate first, the rightmost most sup
 ``a << b`` is the Python spelling of a ◁ b ("a subject to b"); it is left-associative, so
 ``a << b << c`` = (a ◁ b) ◁ c puts c above b above a — strict priority in reading order.
 ``◁`` itself is accepted in strings too.
+
+A controller may be named as an instance, ``name[ARG]``: the primitive `name` acting on ARG (the
+frame it drives or measures, e.g. ``pos[panda_hand_tcp]``), so one primitive can appear any
+number of times with different arguments:
+
+    parse_law("rom <| kc <| orient[panda_hand_tcp] <| pos[panda_hand_tcp]")
+
+A plain name and each ``name[ARG]`` are distinct levels; the same key twice is refused.
+`Law.names` keeps the keys as written; `split_instance` splits one into (name, ARG).
 """
 
 from __future__ import annotations
@@ -38,26 +47,47 @@ PRIMITIVE_NAMES = {
 
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
 _TOKEN = re.compile(r"[a-z][a-z0-9_]*")
+# name[ARG]: ARG is anything a frame may be called, except brackets, whitespace and the operator.
+_INSTANCE = re.compile(r"(?P<name>[a-z][a-z0-9_]*)\[(?P<arg>[^\[\]\s<|◁]+)\]")
 
 
 class LawError(DexterDrakeError, ValueError):
     """A malformed control-law string or an unknown controller name."""
 
 
+def split_instance(key: str) -> tuple[str, str | None]:
+    """A law's controller key as (primitive name, instance argument or None):
+    "pos[panda_hand_tcp]" → ("pos", "panda_hand_tcp"), "pos" → ("pos", None)."""
+    match = _INSTANCE.fullmatch(key)
+    if match:
+        return match["name"], match["arg"]
+    return key, None
+
+
 @dataclass(frozen=True)
 class Law:
-    """A control law: primitive names as written, most subordinate first."""
+    """A control law: controller keys as written ("pos", "pos[panda_hand_tcp]"), most
+    subordinate first."""
 
     names: tuple[str, ...]
 
     def __post_init__(self):
         if not self.names:
             raise LawError("a control law needs at least one controller")
-        for name in self.names:
+        for key in self.names:
+            name, _ = split_instance(key)
             if name not in PRIMITIVE_NAMES:
-                raise LawError(f"unknown controller '{name}' (known: {', '.join(PRIMITIVE_NAMES)})")
+                where = "" if name == key else f" in '{key}'"
+                raise LawError(f"unknown controller '{name}'{where} "
+                               f"(known: {', '.join(PRIMITIVE_NAMES)})")
         if len(set(self.names)) != len(self.names):
-            raise LawError(f"controller repeated in law '{self}'")
+            repeated = sorted({k for k in self.names if self.names.count(k) > 1})
+            raise LawError(f"controller repeated in law '{self}': {', '.join(repeated)}")
+
+    @property
+    def primitives(self) -> tuple[str, ...]:
+        """The primitive name of each level, most subordinate first ("pos[a]" → "pos")."""
+        return tuple(split_instance(k)[0] for k in self.names)
 
     def __lshift__(self, superior: Law) -> Law:
         """self ◁ superior: `superior` runs above every level of `self`."""
@@ -73,14 +103,15 @@ class Law:
 
 
 def parse_law(text: str) -> Law:
-    """Parse "rom <| kc <| pos <| obs" (or with ◁) into a Law; errors name the bad token."""
+    """Parse "rom <| kc <| pos <| obs" (or with ◁, or with instances "pos[FRAME]") into a Law;
+    errors name the bad token."""
     if not isinstance(text, str) or not text.strip():
         raise LawError("empty control law")
     tokens = _OPERATOR.split(text.strip())
     for token in tokens:
         if not token:
             raise LawError(f"malformed control law '{text}': missing controller around '<|'")
-        if not _TOKEN.fullmatch(token):
+        if not (_TOKEN.fullmatch(token) or _INSTANCE.fullmatch(token)):
             raise LawError(f"malformed control law '{text}': bad token '{token}'")
     return Law(tuple(tokens))
 

@@ -8,15 +8,24 @@ station, or a plant and its joints) and return a `Primitive`::
     kc = registry.build("kc", station)
     inspection = registry.extended(vc=lambda station: ...)   # a copy with more, or other, factories
 
+An instance key from a law, ``name[ARG]`` (e.g. "pos[panda_hand_tcp]"), is built by `name`'s
+factory with the bracket's text as the keyword argument ``instance``::
+
+    registry.build("pos[panda_hand_tcp]", station)   # = factory_pos(station, instance="panda_hand_tcp")
+
+A factory that takes no ``instance`` keyword (nor ``**kwargs``) cannot be instanced; building
+``name[ARG]`` with it raises LawError naming the key.
+
 A registry is callable as ``registry(name, *args)``, the `make_primitive(name, station)` that
 `dexter.controlled_station.build_controlled_station` takes.
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 
-from dexter_drake.control.law import LawError
+from dexter_drake.control.law import LawError, split_instance
 from dexter_drake.control.primitive import Primitive
 
 PrimitiveFactory = Callable[..., Primitive]
@@ -40,13 +49,30 @@ class PrimitiveRegistry:
         return tuple(self._factories)
 
     def __contains__(self, name: str) -> bool:
-        return name in self._factories
+        """Whether `name` (a plain name, or an instance key "name[ARG]") has a factory."""
+        return split_instance(name)[0] in self._factories
 
     def build(self, name: str, *args, **kwargs) -> Primitive:
-        """The primitive `name`, built by its factory from `args`."""
-        if name not in self._factories:
+        """The primitive `name`, built by its factory from `args`; for an instance key
+        "base[ARG]", `base`'s factory called with ``instance=ARG`` as well."""
+        base, argument = split_instance(name)
+        if base not in self._factories:
             raise LawError(f"controller '{name}' cannot be built here (available: "
                            f"{', '.join(self._factories) or 'none'})")
-        return self._factories[name](*args, **kwargs)
+        factory = self._factories[base]
+        if argument is None:
+            return factory(*args, **kwargs)
+        if not _takes_instance(factory):
+            raise LawError(f"controller '{name}': '{base}' takes no instance argument here "
+                           f"(write '{base}')")
+        return factory(*args, instance=argument, **kwargs)
 
     __call__ = build
+
+
+def _takes_instance(factory: PrimitiveFactory) -> bool:
+    try:
+        parameters = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):  # a builtin without a signature: let the call decide
+        return True
+    return any(p.name == "instance" or p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters)
