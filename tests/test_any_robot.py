@@ -236,3 +236,43 @@ def test_reach_command_json_on_the_ur5_wrist_singularity(capsys, tmp_path):
         assert code == 2 and len(err.splitlines()) == 1, (extra, err)
         assert not out.exists()
     assert main(["reach", "--model", str(tmp_path / "none.urdf"), "--task", "a=0,0,1"]) == 2
+
+
+def test_pose_task_puts_orientation_below_position_and_reports_it(capsys):
+    """--task FRAME=X,Y,Z,R,P,Y on the Panda: the default law gets φ_orient just below φ_pos (two
+    levels); both converge; --json gives error_rad beside error_m and ‖q̇‖ per sample."""
+    path, packages, _ = example_robot("panda")
+    package = f"example-robot-data={packages['example-robot-data']}"
+    argv = ["reach", "--model", str(path), "--package", package,
+            "--task", "panda_hand_tcp=0.4,0.2,0.5,3.14159,0,0.3", "--duration", "4", "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["law"] == "rom <| kc <| orient <| pos"
+    task = data["tasks"][0]
+    assert data["converged"] and task["error_m"] < 1e-3 and task["error_rad"] < 1e-3
+    assert task["rpy"] == [3.14159, 0.0, 0.3]
+    assert len(data["joint_speed"]) == len(data["t"]) and max(data["joint_speed"]) > 0.1
+    for extra in (["--task", "panda_hand_tcp=0.4,0.2,0.5,1,2"],  # five numbers
+                  ["--task", "panda_hand_tcp=0.4,0.2,0.5,0,0,0", "--law", "rom <| kc <| pos"]):
+        assert main(["reach", "--model", str(path), "--package", package, *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+
+
+def test_named_instances_in_the_reach_law():
+    """pos[F], orient[F], kc[F] build on task frame F (the composer's levels keep the keys);
+    an instance of a frame with no task, or of a primitive that takes none, is one error."""
+    from dexter_drake.experiments.reach import ReachError
+
+    tasks = [ReachTask("panda_hand_tcp", (0.4, 0.2, 0.5), (np.pi, 0.0, 0.3))]
+    law = "rom <| kc[panda_link7] <| orient[panda_hand_tcp] <| pos[panda_hand_tcp]"
+    reach = build_reach(load("panda")[0], tasks, law)
+    assert reach.composer.level_names == ["pos[panda_hand_tcp]", "orient[panda_hand_tcp]",
+                                          "kc[panda_link7]", "rom"]
+    assert [f.name() for f in reach.primitives["kc[panda_link7]"].frames] == ["panda_link7"]
+    for bad, message in (("rom <| pos[panda_link4]", "no --task for frame 'panda_link4'"),
+                         ("rom[panda_hand_tcp] <| pos", "takes no instance"),
+                         ("rom <| orient <| pos[panda_link4] <| pos", "no --task for frame"),
+                         ("rom <| pos", "has no orient")):
+        with pytest.raises(ReachError, match=message):
+            build_reach(load("panda")[0], tasks, bad)

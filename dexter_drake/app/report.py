@@ -201,7 +201,10 @@ def print_reach(data: dict, duration: float, period: float) -> None:
     print(f"reach on {data['model']}: law {data['law']}, {len(data['joints'])} joints "
           f"({', '.join(data['joints'])}), {duration:g} s at {1e3 * period:g} ms")
     for task in data["tasks"]:
-        print(f"  {task['frame']}: target {task['target']}, final error {1e3 * task['error_m']:.4f} mm")
+        turn = f", {task['error_rad']:.2e} rad" if "error_rad" in task else ""
+        print(f"  {task['frame']}: target {task['target']}"
+              + (f" rpy {task['rpy']}" if "rpy" in task else "")
+              + f", final error {1e3 * task['error_m']:.4f} mm{turn}")
     print(f"  {'converged' if data['converged'] else 'NOT converged'} (tolerance "
           f"{1e3 * data['tolerance_m']:g} mm); mean kappa_m {data['mom'][0]:.4f} -> {data['mom'][-1]:.4f}; "
           f"c_rom {data['c_rom'][0]:.3f} -> {data['c_rom'][-1]:.3f}")

@@ -1,9 +1,19 @@
 """Reach with a control law on any robot model: the control basis in closed loop, kinematically.
 
 Every ``--task`` frame's origin is driven to its target by φ_pos under the law (default
-φ_rom ◁ φ_kc ◁ φ_pos, Eq. 9 without φ_obs). The loop is a Drake diagram: the primitives read the
-robot's configuration, a `JointLimitedComposer` composes them in strict priority (clamping joints
-at their position limits), and `CommandIntegrator` integrates the commanded joint velocity to
+φ_rom ◁ φ_kc ◁ φ_pos, Eq. 9 without φ_obs). A task may also give the frame's orientation in the
+world (Drake `RollPitchYaw`, rad); φ_orient then drives R_WF to it, and the default law puts it as
+its own level just below position, φ_rom ◁ φ_kc ◁ φ_orient ◁ φ_pos, so that the orientation is
+met only with the joints the position leaves free (no weighting of radians against metres).
+
+Instances in the law name the frame a primitive acts on: ``pos[F]`` drives only task frame F,
+``orient[F]`` only F's orientation, ``kc[F]`` conditions F's chain alone; plain ``pos`` drives
+every task frame, plain ``orient`` the one task with an orientation. Every task frame must be
+driven by some position level, and every task orientation by some orientation level.
+
+The loop is a Drake diagram: the primitives read the robot's configuration, a
+`JointLimitedComposer` composes them in strict priority (clamping joints at their position
+limits), and `CommandIntegrator` integrates the commanded joint velocity to
 positions at the control period T by explicit Euler, q[k+1] = q[k] + T·q̇[k] (kinematic: no
 dynamics, no contact; the other joints hold their initial positions; the plant's velocities read
 as zero). The integration is exact for the commanded velocity held over each period, so at every
@@ -24,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat, MeshcatVisualizer, Rgba, Sphere
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Joint
 from pydrake.systems.analysis import Simulator
@@ -37,9 +47,10 @@ from dexter_drake.control.integrator import CommandIntegrator
 from dexter_drake.control.joint_limits import JointLimitedComposer
 from dexter_drake.control.joints import CommandedJoints
 from dexter_drake.control.kinematics import ChainKinematics, inboard_joints
-from dexter_drake.control.law import Law, LawError, add_law, parse_law
+from dexter_drake.control.law import Law, LawError, add_law, parse_law, split_instance
 from dexter_drake.control.manipulability import ManipulabilityController
-from dexter_drake.control.position import PointTarget, PositionController
+from dexter_drake.control.orientation import OrientationController
+from dexter_drake.control.position import PointTarget, PositionController, orientation_error
 from dexter_drake.control.primitive import Primitive
 from dexter_drake.control.range_of_motion import RangeOfMotionController
 from dexter_drake.control.registry import PrimitiveRegistry
@@ -52,7 +63,6 @@ UNSUPPORTED = {
     "vc": "vc needs a stereo camera pair (the model has no cameras)",
     "track": "track needs cameras (the model has none)",
     "wc": "wc needs hands and an object to grasp",
-    "orient": "orient needs a held object's reference orientation",
 }
 
 
@@ -67,6 +77,7 @@ class ReachConfig:
     duration: float = 6.0  # s
     period: float = 0.01  # s, control period = Euler step
     tolerance_m: float = 1e-3  # a task is converged below this final error
+    tolerance_rad: float = 1e-3  # and, with an orientation, below this final angle
     kp: float = 4.0  # 1/s, φ_pos position gain
     max_speed: float = 0.5  # m/s, φ_pos speed cap per frame
     # φ_pos's singularity-robust damping (relative, `prioritized_solve`): singular values below
@@ -75,14 +86,34 @@ class ReachConfig:
     # saturation that keeps the command's direction then slows every other direction alike.
     pos_damping: float = 0.05
     kc_gain: float = 5.0  # φ_kc: q̇ = α ∇κ_m in its level
+    kr: float = 2.0  # 1/s, φ_orient gain: ω = k_r·θ·a
+    max_rate: float = 1.0  # rad/s, φ_orient turn-rate cap per frame
     rom_gain: float = 2.0  # φ_rom
 
 
 @dataclass
 class ReachTask:
+    """Drive `frame`'s origin to `target` (world, m) and, given `rpy`, its rotation in the world
+    to RollPitchYaw(rpy) (rad)."""
+
     frame: str
     target: tuple[float, float, float]
+    rpy: tuple[float, float, float] | None = None
 
+    def rotation(self) -> RotationMatrix | None:
+        """R_WT, the target rotation, or None for a position-only task."""
+        return None if self.rpy is None else RollPitchYaw(np.asarray(self.rpy, float)).ToRotationMatrix()
+
+
+def default_law(tasks: Sequence[ReachTask]) -> str:
+    """φ_rom ◁ φ_kc ◁ φ_pos, with each task orientation as its own level just below φ_pos
+    (one task: plain ``orient``; several: ``orient[F]``, the first task's the most superior)."""
+    oriented = [t.frame for t in tasks if t.rpy is not None]
+    if not oriented:
+        return DEFAULT_LAW
+    if len(oriented) == 1:
+        return "rom <| kc <| orient <| pos"
+    return " <| ".join(["rom", "kc", *[f"orient[{f}]" for f in reversed(oriented)], "pos"])
 
 
 
@@ -103,6 +134,7 @@ class Reach:
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
     task_frames: list = field(default_factory=list)
+    velocity_logger: VectorLogSink | None = None  # the composer's q̇ at every sample
 
     @property
     def plant(self) -> MultibodyPlant:
@@ -164,11 +196,49 @@ def _check_q0(joints: CommandedJoints, q0) -> np.ndarray:
     return q0
 
 
-def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig) -> Primitive:
+def _instance_frame(frames, instance: str, what: str):
+    for frame in frames:
+        if frame.name() == instance:
+            return frame
+    raise ReachError(f"law controller {what}[{instance}]: no --task for frame '{instance}'"
+                     + (" with an orientation" if what == "orient" else ""))
+
+
+def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig,
+               instance: str | None = None) -> Primitive:
+    if instance is not None:
+        frames = [_instance_frame(frames, instance, "pos")]
     pos = PositionController(robot.plant, joints, [PointTarget(f) for f in frames],
                              kp=config.kp, max_speed=config.max_speed)
     pos.damping = config.pos_damping
     return pos
+
+
+def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig,
+                  instance: str | None = None) -> Primitive:
+    """φ_orient on a task frame; `frames` are the task frames with an orientation. The target
+    rotation is set by `build_reach` (``R_WT``)."""
+    if instance is not None:
+        frame = _instance_frame(frames, instance, "orient")
+    elif len(frames) == 1:
+        frame = frames[0]
+    elif not frames:
+        raise ReachError("law controller orient needs a task with an orientation "
+                         "(--task FRAME=X,Y,Z,R,P,Y)")
+    else:
+        raise ReachError(f"law controller orient: {len(frames)} tasks have an orientation; "
+                         f"name one per level, orient[FRAME]")
+    orient = OrientationController(robot.plant, joints, frame, gain=config.kr,
+                                   max_rate=config.max_rate)
+    orient.damping = config.pos_damping
+    return orient
+
+
+def _reach_kc(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig,
+              instance: str | None = None) -> Primitive:
+    if instance is not None:
+        frames = [_frame(robot, instance)]
+    return ManipulabilityController(robot.plant, joints, frames, gain=config.kc_gain)
 
 
 def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig) -> Primitive:
@@ -179,33 +249,37 @@ def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, frames, config: Reac
 
 REACH_PRIMITIVES = PrimitiveRegistry({
     "pos": _reach_pos,
-    "kc": lambda robot, joints, frames, config: ManipulabilityController(robot.plant, joints, frames,
-                                                                         gain=config.kc_gain),
+    "orient": _reach_orient,
+    "kc": _reach_kc,
     "rom": lambda robot, joints, frames, config: RangeOfMotionController(robot.plant, joints,
                                                                          gain=config.rom_gain),
     "obs": _reach_obs,
 })
-"""The law names `reach` builds on any robot, from (robot, commanded joints, task frames, config)."""
+"""The law names `reach` builds on any robot, from (robot, commanded joints, task frames, config);
+``pos``, ``orient`` and ``kc`` also as instances ``name[FRAME]`` (``instance=FRAME``). For
+``orient`` the task frames passed are those with an orientation."""
 
 
 def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, frames,
                     config: ReachConfig) -> Primitive:
-    if name in UNSUPPORTED:
-        raise ReachError(f"law controller {UNSUPPORTED[name]}")
+    base, _ = split_instance(name)
+    if base in UNSUPPORTED:
+        raise ReachError(f"law controller {UNSUPPORTED[base]}")
     if name not in REACH_PRIMITIVES:
         raise ReachError(f"law controller '{name}' is not supported by reach")
     try:
         return REACH_PRIMITIVES.build(name, robot, joints, frames, config)
     except ReachError:
         raise
-    except ValueError as e:
+    except ValueError as e:  # LawError included: an instance of a primitive that takes none
         raise ReachError(f"law controller {name}: {e}") from None
 
 
-def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAULT_LAW,
+def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None = None,
                 joints: Sequence[str] | None = None, q0=None, config: ReachConfig | None = None,
                 meshcat: Meshcat | None = None) -> Reach:
-    """The closed-loop reach diagram for `robot` (module docstring). Raises ReachError."""
+    """The closed-loop reach diagram for `robot` (module docstring); `law` None: `default_law`.
+    Raises ReachError."""
     config = config or ReachConfig()
     if not tasks:
         raise ReachError("at least one --task FRAME=X,Y,Z is needed")
@@ -215,16 +289,20 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAU
     for t in tasks:
         if len(t.target) != 3 or not np.isfinite(t.target).all():
             raise ReachError(f"target of '{t.frame}' must be three finite numbers")
+        if t.rpy is not None and (len(t.rpy) != 3 or not np.isfinite(t.rpy).all()):
+            raise ReachError(f"orientation of '{t.frame}' must be three finite angles (roll, pitch, yaw)")
+    law = default_law(tasks) if law is None else law
     if not (config.duration > 0 and config.period > 0 and math.isfinite(config.duration)):
         raise ReachError("duration and period must be positive")
     try:
         parsed = parse_law(law)
     except LawError as e:
         raise ReachError(str(e)) from None
-    if "pos" not in parsed.names:
+    if "pos" not in parsed.primitives:
         raise ReachError(f"law '{law}' has no pos: nothing drives the task frames")
     plant = robot.plant
     frames = [_frame(robot, n) for n in names]
+    oriented = [f for f, t in zip(frames, tasks, strict=True) if t.rpy is not None]
     commanded = _resolve_joints(robot, joints, frames)
     for f in frames:
         try:
@@ -245,14 +323,35 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAU
     integrator = builder.AddSystem(CommandIntegrator(plant, commanded, q_full0, config.period))
     primitives = {}
     for name in sorted(set(parsed.names)):
-        primitive = builder.AddSystem(_make_primitive(name, robot, commanded, frames, config))
+        built = _make_primitive(name, robot, commanded,
+                                oriented if split_instance(name)[0] == "orient" else frames, config)
+        if name != split_instance(name)[0]:
+            built.set_name(name)
+        primitive = builder.AddSystem(built)
         builder.Connect(integrator.GetOutputPort("state"), primitive.GetInputPort("state"))
         if primitive.HasInputPort("query_object"):
             builder.Connect(scene_graph.get_query_output_port(), primitive.GetInputPort("query_object"))
         primitives[name] = primitive
     targets = [RigidTransform(np.asarray(t.target, float)) for t in tasks]
-    source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(targets)))
-    builder.Connect(source.get_output_port(), primitives["pos"].GetInputPort("reference"))
+    task_of = {f.index(): k for k, f in enumerate(frames)}
+    driven, turned = set(), set()
+    for primitive in primitives.values():
+        if isinstance(primitive, PositionController):
+            ks = [task_of[f.index()] for f in primitive.frames]
+            driven.update(ks)
+            source = builder.AddSystem(ConstantValueSource(AbstractValue.Make([targets[k] for k in ks])))
+            builder.Connect(source.get_output_port(), primitive.GetInputPort("reference"))
+        elif isinstance(primitive, OrientationController):
+            k = task_of[primitive.frame.index()]
+            turned.add(k)
+            primitive.R_WT = tasks[k].rotation()
+    for k, t in enumerate(tasks):
+        if k not in driven:
+            raise ReachError(f"law '{parsed}' drives no position of task frame '{t.frame}' "
+                             f"(add pos[{t.frame}] or a plain pos)")
+        if t.rpy is not None and k not in turned:
+            raise ReachError(f"law '{parsed}' has no orient for the orientation of task frame "
+                             f"'{t.frame}' (add orient[{t.frame}])")
     v_max = commanded.velocity_limits()
     v_max = v_max if np.isfinite(v_max).any() else None
     composer = add_law(builder, parsed, primitives, v_max=v_max,
@@ -260,6 +359,7 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAU
     builder.Connect(composer.GetOutputPort("velocity"), integrator.GetInputPort("velocity"))
     builder.Connect(integrator.GetOutputPort("commanded_positions"), composer.GetInputPort("positions"))
     logger = LogVectorOutput(integrator.GetOutputPort("commanded_positions"), builder, config.period)
+    velocity_logger = LogVectorOutput(composer.GetOutputPort("velocity"), builder, config.period)
     visualizer = None
     if scene_graph is not None:
         from pydrake.systems.rendering import MultibodyPositionToGeometryPose
@@ -278,11 +378,13 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str = DEFAU
         obs = primitives["obs"]
         obs.ignore_pairs_within(obs.GetMyContextFromRoot(diagram.CreateDefaultContext()), obs.clearance)
     return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
-                 logger, config, meshcat, visualizer, frames)
+                 logger, config, meshcat, visualizer, frames, velocity_logger)
 
 
 def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
-    """Per sample (columns of q_samples, commanded joints): task errors, mean κ_m, c_rom."""
+    """Per sample (columns of q_samples, commanded joints): task position errors (m), task
+    orientation errors (rad, the angle of R_WT·R_WFᵀ; NaN for a position-only task), mean κ_m,
+    c_rom."""
     plant, joints = reach.plant, reach.joints
     context = plant.CreateDefaultContext()
     chains = []
@@ -292,16 +394,20 @@ def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
     lo, hi = joints.lower_limits(), joints.upper_limits()
     finite = np.isfinite(lo) & np.isfinite(hi)
     W = plant.world_frame()
-    errors, mom, c_rom = [], [], []
+    errors, angles, mom, c_rom = [], [], [], []
+    rotations = [t.rotation() for t in reach.tasks]
     for q in q_samples.T:
         plant.SetPositions(context, reach.integrator.full_positions(q))
-        errors.append([float(np.linalg.norm(plant.CalcRelativeTransform(context, W, f).translation()
-                                            - np.asarray(t.target, float)))
-                       for f, t in zip(reach.task_frames, reach.tasks, strict=True)])
+        poses = [plant.CalcRelativeTransform(context, W, f) for f in reach.task_frames]
+        errors.append([float(np.linalg.norm(X.translation() - np.asarray(t.target, float)))
+                       for X, t in zip(poses, reach.tasks, strict=True)])
+        angles.append([math.nan if R is None else
+                       float(np.linalg.norm(orientation_error(R, X.rotation())))
+                       for X, R in zip(poses, rotations, strict=True)])
         mom.append(float(np.mean([manipulability(c.jacobian(context)) for c in chains])))
         c_rom.append(float(rom_potential(q[finite], lo[finite], hi[finite])) if finite.any() else 0.0)
     margin = np.minimum(q_samples - lo[:, None], hi[:, None] - q_samples)
-    return {"errors": np.array(errors), "mom": mom, "c_rom": c_rom,
+    return {"errors": np.array(errors), "angles": np.array(angles), "mom": mom, "c_rom": c_rom,
             "min_limit_margin": float(np.min(margin))}
 
 
@@ -309,8 +415,9 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
     """Run the reach for its configured duration; the plain data of the ``reach`` command.
 
     Keys: model, joints (names, the columns), law, tasks [{frame, target, error_m (final),
-    errors_m (per sample)}], converged
-    (every final error below the tolerance, no NaN), t (s), mom (mean κ_m of the task frames per
+    errors_m (per sample); with an orientation also rpy (rad) and error_rad (final angle of
+    R_WT·R_WFᵀ, rad)}], converged (every final error below the tolerances, no NaN), t (s),
+    joint_speed (‖q̇‖ of the commanded joints per sample, rad/s), mom (mean κ_m of the task frames per
     sample), c_rom, min_limit_margin_rad (the smallest distance of any commanded joint to a limit
     over the run; metres for a prismatic joint), us_per_tick (wall time of the closed loop per
     control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m.
@@ -328,17 +435,28 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
     t, q = log.sample_times(), log.data()
     measures = trajectory_measures(reach, q)
     final = measures["errors"][-1]
+    final_rad = measures["angles"][-1]
+    oriented = [task.rpy is not None for task in reach.tasks]
     finite = bool(np.isfinite(q).all())
+    speed = np.linalg.norm(reach.velocity_logger.FindLog(context).data(), axis=0)
+    tasks = []
+    for k, task in enumerate(reach.tasks):
+        entry = {"frame": task.frame, "target": [float(x) for x in task.target],
+                 "error_m": float(measures["errors"][-1, k]),
+                 "errors_m": [float(x) for x in measures["errors"][:, k]]}
+        if task.rpy is not None:
+            entry["rpy"] = [float(x) for x in task.rpy]
+            entry["error_rad"] = float(final_rad[k])
+        tasks.append(entry)
     return {
         "model": str(reach.robot.path.name),
         "joints": reach.joints.names,
         "law": str(reach.law),
-        "tasks": [{"frame": task.frame, "target": [float(x) for x in task.target],
-                   "error_m": float(measures["errors"][-1, k]),
-                   "errors_m": [float(x) for x in measures["errors"][:, k]]}
-                  for k, task in enumerate(reach.tasks)],
-        "converged": finite and bool(np.all(final < config.tolerance_m)),
+        "tasks": tasks,
+        "converged": finite and bool(np.all(final < config.tolerance_m))
+        and bool(np.all(final_rad[oriented] < config.tolerance_rad)),
         "t": [float(x) for x in t],
+        "joint_speed": [float(x) for x in speed],
         "mom": measures["mom"],
         "c_rom": measures["c_rom"],
         "min_limit_margin_rad": measures["min_limit_margin"],

@@ -1,5 +1,6 @@
 """`dexter-drake reach`: run a control law on any robot model (URDF, SDFormat, MJCF), driving task
-frames' origins to targets in the world frame (m), kinematic closed loop; reach.json,
+frames' origins to targets in the world frame (m), and optionally their rotations to RollPitchYaw
+targets (rad), kinematic closed loop; reach.json,
 playback.html and reach.png in --out."""
 
 from __future__ import annotations
@@ -13,20 +14,22 @@ from dexter_drake.app.commands.common import CommandError, floats, output_dir, w
 
 
 def reach_tasks(specs: list[str]):
-    """The --task FRAME=X,Y,Z options as ReachTasks (targets in the world frame, m)."""
+    """The --task FRAME=X,Y,Z[,R,P,Y] options as ReachTasks (targets in the world frame, m;
+    R,P,Y: the frame's rotation in the world as Drake's RollPitchYaw, rad)."""
     from dexter_drake.experiments.reach import ReachTask
 
     tasks = []
     for spec in specs:
         frame, sep, xyz = spec.rpartition("=")
         if not sep or not frame:
-            raise CommandError(f"--task must be FRAME=X,Y,Z, got '{spec}'")
+            raise CommandError(f"--task must be FRAME=X,Y,Z[,R,P,Y], got '{spec}'")
         target = floats(xyz, f"--task {frame}")
-        if len(target) != 3:
-            raise CommandError(f"--task {frame} needs three coordinates X,Y,Z, got {len(target)}")
+        if len(target) not in (3, 6):
+            raise CommandError(f"--task {frame} needs three coordinates X,Y,Z and optionally three "
+                               f"angles R,P,Y, got {len(target)} numbers")
         if frame in [t.frame for t in tasks]:
             raise CommandError(f"--task {frame} is given twice")
-        tasks.append(ReachTask(frame, tuple(target)))
+        tasks.append(ReachTask(frame, tuple(target[:3]), tuple(target[3:]) if len(target) == 6 else None))
     return tasks
 
 
