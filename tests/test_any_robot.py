@@ -276,3 +276,27 @@ def test_named_instances_in_the_reach_law():
                          ("rom <| pos", "has no orient")):
         with pytest.raises(ReachError, match=message):
             build_reach(load("panda")[0], tasks, bad)
+
+
+def test_the_arm_comes_to_rest_at_an_unreachable_target():
+    """2 m out on the Panda: with `settle` (reach's default) the arm is at rest over the last
+    second (‖q̇‖ < 0.01 rad/s, no reversal: step-to-step cosine > 0.9); without it, the plain
+    stack reverses the joint velocity tick to tick (measured ‖q̇‖ up to 1.6 rad/s, cosine −0.996)."""
+    task = [ReachTask("panda_hand_tcp", (2.0, 0.5, 0.6))]
+
+    def last_second(settle: bool):
+        data = run_reach(build_reach(load("panda")[0], task, config=ReachConfig(settle=settle)))
+        t, speed = np.array(data["t"]), np.array(data["joint_speed"])
+        return data, speed[t >= t[-1] - 1.0 - 1e-9]
+
+    data, speed = last_second(True)
+    assert speed.max() < 0.01 and not data["converged"]
+    reach = build_reach(load("panda")[0], task)
+    context = reach.diagram.CreateDefaultContext()
+    Simulator(reach.diagram, context).AdvanceTo(6.0)
+    v = reach.velocity_logger.FindLog(context).data()[:, -100:]
+    cosine = np.sum(v[:, 1:] * v[:, :-1], axis=0) / (np.linalg.norm(v[:, 1:], axis=0)
+                                                     * np.linalg.norm(v[:, :-1], axis=0))
+    assert cosine.min() > 0.9
+    _, plain = last_second(False)
+    assert plain.max() > 0.1

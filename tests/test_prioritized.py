@@ -220,3 +220,28 @@ def test_compiled_path_is_taken_when_certified_and_declines_near_a_singularity()
     J[-1] = J[0] + 1e-9 * rng.normal(size=16)  # σ_min ≈ 1e-9 ‖J‖: below the damping threshold
     jacobians[1] = J
     assert _compiled_solve(jacobians, errors, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, n) is None
+
+
+def test_settle_damps_the_subordinates_only_where_the_most_superior_task_is_not_met():
+    """`limit_clamped_solve(settle=True)`: the plain stack's command, bit for bit, where level 0
+    is met; where level 0 gets a fraction s of its desired rate, the subordinates' part is
+    scaled by s and level 0's rows are unchanged."""
+    from dexter_drake.control.joint_limits import limit_clamped_solve
+
+    rng = np.random.default_rng(3)
+    wide = (np.full(4, -10.0), np.full(4, 10.0))
+    tasks = [(rng.normal(size=(2, 4)), rng.normal(size=2)), (rng.normal(size=(1, 4)), rng.normal(size=1))]
+    plain = limit_clamped_solve(tasks, np.zeros(4), *wide, 0.01)
+    settled = limit_clamped_solve(tasks, np.zeros(4), *wide, 0.01, settle=True)
+    assert np.array_equal(plain.velocity, settled.velocity)
+    # Level 0 asks along a direction its Jacobian cannot move: s = e0ᵀ J0 δ0 / ‖e0‖².
+    J0 = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1e-4, 0.0, 0.0]])
+    e0 = np.array([0.1, 1.0])
+    tasks = [(J0, e0), (np.array([[0.0, 0.0, 1.0, 1.0]]), np.array([1.0]))]
+    plain = limit_clamped_solve(tasks, np.zeros(4), *wide, 0.01, damping=[0.05, 1.0])
+    settled = limit_clamped_solve(tasks, np.zeros(4), *wide, 0.01, damping=[0.05, 1.0], settle=True)
+    top = limit_clamped_solve(tasks[:1], np.zeros(4), *wide, 0.01, damping=0.05).velocity
+    s = float(e0 @ (J0 @ top)) / float(e0 @ e0)
+    assert 0 < s < 0.05
+    np.testing.assert_allclose(settled.velocity, top + s * (plain.velocity - top), atol=1e-15)
+    np.testing.assert_allclose(J0 @ settled.velocity, J0 @ plain.velocity, atol=1e-15)

@@ -132,12 +132,15 @@ def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primit
 
 
 def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitive],
-            v_max=None, name: str | None = None, joint_limits=None) -> NullspaceComposer:
+            v_max=None, name: str | None = None, joint_limits=None,
+            settle: bool = False) -> NullspaceComposer:
     """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
 
     joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
     (a `JointLimitedComposer`; the caller connects its ``positions`` input). Every primitive
-    must command the same joints in the same order.
+    must command the same joints in the same order. settle (with joint_limits only): damp the
+    subordinate levels by the fraction of its desired rate the most superior level gets
+    (`JointLimitedComposer`; an error-dependent damping, see its module docstring).
     """
     missing = [n for n in law.names if n not in primitives]
     if missing:
@@ -150,11 +153,13 @@ def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitiv
                            f"'{order[0]}' commands {first.names}")
     kwargs = dict(v_max=v_max, damping=[primitives[n].damping for n in order], level_names=list(order))
     if joint_limits is None:
+        if settle:
+            raise LawError("settle needs joint_limits (a JointLimitedComposer)")
         composer = NullspaceComposer(len(first), len(order), **kwargs)
     else:
         from dexter_drake.control.joint_limits import JointLimitedComposer
 
-        composer = JointLimitedComposer(len(first), len(order), *joint_limits, **kwargs)
+        composer = JointLimitedComposer(len(first), len(order), *joint_limits, settle=settle, **kwargs)
     composer.set_name(name or f"composer[{law}]")
     builder.AddSystem(composer)
     for k, n in enumerate(order):

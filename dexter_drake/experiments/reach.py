@@ -89,6 +89,9 @@ class ReachConfig:
     kr: float = 2.0  # 1/s, φ_orient gain: ω = k_r·θ·a
     max_rate: float = 1.0  # rad/s, φ_orient turn-rate cap per frame
     rom_gain: float = 2.0  # φ_rom
+    # Damp the subordinate levels where the most superior task cannot be met (`JointLimitedComposer`
+    # settle): without it, the arm at an unreachable target ends reversing its velocity every tick.
+    settle: bool = True
 
 
 @dataclass
@@ -355,7 +358,7 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
     v_max = commanded.velocity_limits()
     v_max = v_max if np.isfinite(v_max).any() else None
     composer = add_law(builder, parsed, primitives, v_max=v_max,
-                       joint_limits=(lo, hi, config.period))
+                       joint_limits=(lo, hi, config.period), settle=config.settle)
     builder.Connect(composer.GetOutputPort("velocity"), integrator.GetInputPort("velocity"))
     builder.Connect(integrator.GetOutputPort("commanded_positions"), composer.GetInputPort("positions"))
     logger = LogVectorOutput(integrator.GetOutputPort("commanded_positions"), builder, config.period)
