@@ -300,3 +300,55 @@ def test_the_arm_comes_to_rest_at_an_unreachable_target():
     assert cosine.min() > 0.9
     _, plain = last_second(False)
     assert plain.max() > 0.1
+
+
+def test_add_law_with_a_period_samples_the_law_for_a_continuous_plant():
+    """A continuous kinematic plant (q̇ integrated by Drake's error-controlled integrator): with
+    add_law(period=T) the law is evaluated only at the sample times kT (a zero-order hold),
+    without it at the integrator's own stages; both reach the target."""
+    from pydrake.all import AbstractValue, AffineSystem, ConstantValueSource, DiagramBuilder, Integrator
+    from pydrake.math import RigidTransform
+
+    from dexter_drake.control import PointTarget, PositionController, RangeOfMotionController
+    from dexter_drake.control.law import add_law, parse_law
+
+    def run(period):
+        plant = load("panda")[0].plant
+        joints = CommandedJoints.of(plant, [f"panda_joint{i}" for i in range(1, 8)])
+        q0 = plant.GetPositions(plant.CreateDefaultContext())
+        q0[joints.q] = (joints.lower_limits() + joints.upper_limits()) / 2
+        builder = DiagramBuilder()
+        q = builder.AddSystem(Integrator(len(joints)))  # q̇ = u, continuous
+        nq, nv = plant.num_positions(), plant.num_velocities()
+        D = np.zeros((nq + nv, len(joints)))
+        D[joints.q, np.arange(len(joints))] = 1.0
+        y0 = np.concatenate([np.where(np.isin(np.arange(nq), joints.q), 0.0, q0), np.zeros(nv)])
+        state = builder.AddSystem(AffineSystem(D=D, y0=y0))  # [q_full; 0] from the joints' q
+        builder.Connect(q.get_output_port(), state.get_input_port())
+        pos = PositionController(plant, joints, [PointTarget(plant.GetFrameByName("panda_hand_tcp"))])
+        primitives = {"pos": pos, "rom": RangeOfMotionController(plant, joints)}
+        for primitive in primitives.values():
+            builder.AddSystem(primitive)
+            builder.Connect(state.get_output_port(), primitive.GetInputPort("state"))
+        target = builder.AddSystem(ConstantValueSource(AbstractValue.Make([RigidTransform([0.4, 0.2, 0.5])])))
+        builder.Connect(target.get_output_port(), pos.GetInputPort("reference"))
+        law = add_law(builder, parse_law("rom <| pos"), primitives, period=period)
+        builder.Connect(law.velocity_output, q.get_input_port())
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        q.set_integral_value(q.GetMyContextFromRoot(context), q0[joints.q])
+        solves = []
+        solve = law.solve
+        law.solve = lambda c: solves.append(c.get_time()) or solve(c)
+        Simulator(diagram, context).AdvanceTo(2.0)
+        distance = pos.GetOutputPort("value").Eval(pos.GetMyContextFromRoot(context))
+        ticks = np.array(solves) / 0.01
+        return law, np.abs(ticks - np.round(ticks)).max(), distance
+
+    held, off_sample, distance = run(0.01)
+    assert held.hold is not None and held.hold.period() == 0.01
+    assert off_sample < 1e-9 and distance < 5e-3
+    live, off_sample, live_distance = run(None)
+    assert live.hold is None and off_sample > 1e-3 and live_distance < 5e-3
+    with pytest.raises(ValueError, match="period must be positive"):
+        run(0.0)

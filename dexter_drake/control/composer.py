@@ -66,6 +66,10 @@ class NullspaceComposer(LeafSystem):
         )
         self._memo_key = None
         self._memo = None
+        # Where the joint velocity is taken from: this `velocity` port, or the zero-order hold
+        # `add_law(..., period=T)` puts after it (then also `hold`).
+        self.velocity_output = self.GetOutputPort("velocity")
+        self.hold = None
 
     def tasks(self, context) -> list[tuple[np.ndarray, np.ndarray]]:
         return [(J.Eval(context), e.Eval(context))

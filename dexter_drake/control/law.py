@@ -133,7 +133,7 @@ def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primit
 
 def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitive],
             v_max=None, name: str | None = None, joint_limits=None,
-            settle: bool = False) -> NullspaceComposer:
+            settle: bool = False, period: float | None = None) -> NullspaceComposer:
     """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
 
     joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
@@ -141,6 +141,14 @@ def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitiv
     must command the same joints in the same order. settle (with joint_limits only): damp the
     subordinate levels by the fraction of its desired rate the most superior level gets
     (`JointLimitedComposer`; an error-dependent damping, see its module docstring).
+
+    period: the control period T (s) at which the law is sampled. With it, a `ZeroOrderHold` of
+    period T follows the composer: the held joint velocity q̇(t) = q̇(kT) for kT ≤ t < (k+1)T,
+    and the primitives and the composer are evaluated once per period (at the hold's update)
+    instead of at every stage of a continuous plant's integrator. Connect
+    ``composer.velocity_output`` to what takes the joint velocity: the hold's output with a
+    period, the composer's own ``velocity`` port without one (a discrete consumer such as
+    `CommandIntegrator` already samples the law at its own period).
     """
     missing = [n for n in law.names if n not in primitives]
     if missing:
@@ -165,4 +173,15 @@ def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitiv
     for k, n in enumerate(order):
         builder.Connect(primitives[n].GetOutputPort("jacobian"), composer.GetInputPort(f"jacobian_{k}"))
         builder.Connect(primitives[n].GetOutputPort("error"), composer.GetInputPort(f"error_{k}"))
+    composer.velocity_output = composer.GetOutputPort("velocity")
+    if period is not None:
+        if not period > 0:
+            raise LawError(f"the law's period must be positive, got {period}")
+        from pydrake.systems.primitives import ZeroOrderHold
+
+        hold = builder.AddSystem(ZeroOrderHold(period, len(first)))
+        hold.set_name(f"{composer.get_name()}_hold")
+        builder.Connect(composer.GetOutputPort("velocity"), hold.get_input_port())
+        composer.hold = hold
+        composer.velocity_output = hold.get_output_port()
     return composer
