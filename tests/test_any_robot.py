@@ -236,3 +236,119 @@ def test_reach_command_json_on_the_ur5_wrist_singularity(capsys, tmp_path):
         assert code == 2 and len(err.splitlines()) == 1, (extra, err)
         assert not out.exists()
     assert main(["reach", "--model", str(tmp_path / "none.urdf"), "--task", "a=0,0,1"]) == 2
+
+
+def test_pose_task_puts_orientation_below_position_and_reports_it(capsys):
+    """--task FRAME=X,Y,Z,R,P,Y on the Panda: the default law gets φ_orient just below φ_pos (two
+    levels); both converge; --json gives error_rad beside error_m and ‖q̇‖ per sample."""
+    path, packages, _ = example_robot("panda")
+    package = f"example-robot-data={packages['example-robot-data']}"
+    argv = ["reach", "--model", str(path), "--package", package,
+            "--task", "panda_hand_tcp=0.4,0.2,0.5,3.14159,0,0.3", "--duration", "4", "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["law"] == "rom <| kc <| orient <| pos"
+    task = data["tasks"][0]
+    assert data["converged"] and task["error_m"] < 1e-3 and task["error_rad"] < 1e-3
+    assert task["rpy"] == [3.14159, 0.0, 0.3]
+    assert len(data["joint_speed"]) == len(data["t"]) and max(data["joint_speed"]) > 0.1
+    for extra in (["--task", "panda_hand_tcp=0.4,0.2,0.5,1,2"],  # five numbers
+                  ["--task", "panda_hand_tcp=0.4,0.2,0.5,0,0,0", "--law", "rom <| kc <| pos"]):
+        assert main(["reach", "--model", str(path), "--package", package, *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+
+
+def test_named_instances_in_the_reach_law():
+    """pos[F], orient[F], kc[F] build on task frame F (the composer's levels keep the keys);
+    an instance of a frame with no task, or of a primitive that takes none, is one error."""
+    from dexter_drake.experiments.reach import ReachError
+
+    tasks = [ReachTask("panda_hand_tcp", (0.4, 0.2, 0.5), (np.pi, 0.0, 0.3))]
+    law = "rom <| kc[panda_link7] <| orient[panda_hand_tcp] <| pos[panda_hand_tcp]"
+    reach = build_reach(load("panda")[0], tasks, law)
+    assert reach.composer.level_names == ["pos[panda_hand_tcp]", "orient[panda_hand_tcp]",
+                                          "kc[panda_link7]", "rom"]
+    assert [f.name() for f in reach.primitives["kc[panda_link7]"].frames] == ["panda_link7"]
+    for bad, message in (("rom <| pos[panda_link4]", "no --task for frame 'panda_link4'"),
+                         ("rom[panda_hand_tcp] <| pos", "takes no instance"),
+                         ("rom <| orient <| pos[panda_link4] <| pos", "no --task for frame"),
+                         ("rom <| pos", "has no orient")):
+        with pytest.raises(ReachError, match=message):
+            build_reach(load("panda")[0], tasks, bad)
+
+
+def test_the_arm_comes_to_rest_at_an_unreachable_target():
+    """2 m out on the Panda: with `settle` (reach's default) the arm is at rest over the last
+    second (‖q̇‖ < 0.01 rad/s, no reversal: step-to-step cosine > 0.9); without it, the plain
+    stack reverses the joint velocity tick to tick (measured ‖q̇‖ up to 1.6 rad/s, cosine −0.996)."""
+    task = [ReachTask("panda_hand_tcp", (2.0, 0.5, 0.6))]
+
+    def last_second(settle: bool):
+        data = run_reach(build_reach(load("panda")[0], task, config=ReachConfig(settle=settle)))
+        t, speed = np.array(data["t"]), np.array(data["joint_speed"])
+        return data, speed[t >= t[-1] - 1.0 - 1e-9]
+
+    data, speed = last_second(True)
+    assert speed.max() < 0.01 and not data["converged"]
+    reach = build_reach(load("panda")[0], task)
+    context = reach.diagram.CreateDefaultContext()
+    Simulator(reach.diagram, context).AdvanceTo(6.0)
+    v = reach.velocity_logger.FindLog(context).data()[:, -100:]
+    cosine = np.sum(v[:, 1:] * v[:, :-1], axis=0) / (np.linalg.norm(v[:, 1:], axis=0)
+                                                     * np.linalg.norm(v[:, :-1], axis=0))
+    assert cosine.min() > 0.9
+    _, plain = last_second(False)
+    assert plain.max() > 0.1
+
+
+def test_add_law_with_a_period_samples_the_law_for_a_continuous_plant():
+    """A continuous kinematic plant (q̇ integrated by Drake's error-controlled integrator): with
+    add_law(period=T) the law is evaluated only at the sample times kT (a zero-order hold),
+    without it at the integrator's own stages; both reach the target."""
+    from pydrake.all import AbstractValue, AffineSystem, ConstantValueSource, DiagramBuilder, Integrator
+    from pydrake.math import RigidTransform
+
+    from dexter_drake.control import PointTarget, PositionController, RangeOfMotionController
+    from dexter_drake.control.law import add_law, parse_law
+
+    def run(period):
+        plant = load("panda")[0].plant
+        joints = CommandedJoints.of(plant, [f"panda_joint{i}" for i in range(1, 8)])
+        q0 = plant.GetPositions(plant.CreateDefaultContext())
+        q0[joints.q] = (joints.lower_limits() + joints.upper_limits()) / 2
+        builder = DiagramBuilder()
+        q = builder.AddSystem(Integrator(len(joints)))  # q̇ = u, continuous
+        nq, nv = plant.num_positions(), plant.num_velocities()
+        D = np.zeros((nq + nv, len(joints)))
+        D[joints.q, np.arange(len(joints))] = 1.0
+        y0 = np.concatenate([np.where(np.isin(np.arange(nq), joints.q), 0.0, q0), np.zeros(nv)])
+        state = builder.AddSystem(AffineSystem(D=D, y0=y0))  # [q_full; 0] from the joints' q
+        builder.Connect(q.get_output_port(), state.get_input_port())
+        pos = PositionController(plant, joints, [PointTarget(plant.GetFrameByName("panda_hand_tcp"))])
+        primitives = {"pos": pos, "rom": RangeOfMotionController(plant, joints)}
+        for primitive in primitives.values():
+            builder.AddSystem(primitive)
+            builder.Connect(state.get_output_port(), primitive.GetInputPort("state"))
+        target = builder.AddSystem(ConstantValueSource(AbstractValue.Make([RigidTransform([0.4, 0.2, 0.5])])))
+        builder.Connect(target.get_output_port(), pos.GetInputPort("reference"))
+        law = add_law(builder, parse_law("rom <| pos"), primitives, period=period)
+        builder.Connect(law.velocity_output, q.get_input_port())
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        q.set_integral_value(q.GetMyContextFromRoot(context), q0[joints.q])
+        solves = []
+        solve = law.solve
+        law.solve = lambda c: solves.append(c.get_time()) or solve(c)
+        Simulator(diagram, context).AdvanceTo(2.0)
+        distance = pos.GetOutputPort("value").Eval(pos.GetMyContextFromRoot(context))
+        ticks = np.array(solves) / 0.01
+        return law, np.abs(ticks - np.round(ticks)).max(), distance
+
+    held, off_sample, distance = run(0.01)
+    assert held.hold is not None and held.hold.period() == 0.01
+    assert off_sample < 1e-9 and distance < 5e-3
+    live, off_sample, live_distance = run(None)
+    assert live.hold is None and off_sample > 1e-3 and live_distance < 5e-3
+    with pytest.raises(ValueError, match="period must be positive"):
+        run(0.0)

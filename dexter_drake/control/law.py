@@ -10,6 +10,15 @@ A law is written as in the paper, most subordinate first, the rightmost most sup
 ``a << b`` is the Python spelling of a ◁ b ("a subject to b"); it is left-associative, so
 ``a << b << c`` = (a ◁ b) ◁ c puts c above b above a — strict priority in reading order.
 ``◁`` itself is accepted in strings too.
+
+A controller may be named as an instance, ``name[ARG]``: the primitive `name` acting on ARG (the
+frame it drives or measures, e.g. ``pos[panda_hand_tcp]``), so one primitive can appear any
+number of times with different arguments:
+
+    parse_law("rom <| kc <| orient[panda_hand_tcp] <| pos[panda_hand_tcp]")
+
+A plain name and each ``name[ARG]`` are distinct levels; the same key twice is refused.
+`Law.names` keeps the keys as written; `split_instance` splits one into (name, ARG).
 """
 
 from __future__ import annotations
@@ -38,26 +47,47 @@ PRIMITIVE_NAMES = {
 
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
 _TOKEN = re.compile(r"[a-z][a-z0-9_]*")
+# name[ARG]: ARG is anything a frame may be called, except brackets, whitespace and the operator.
+_INSTANCE = re.compile(r"(?P<name>[a-z][a-z0-9_]*)\[(?P<arg>[^\[\]\s<|◁]+)\]")
 
 
 class LawError(DexterDrakeError, ValueError):
     """A malformed control-law string or an unknown controller name."""
 
 
+def split_instance(key: str) -> tuple[str, str | None]:
+    """A law's controller key as (primitive name, instance argument or None):
+    "pos[panda_hand_tcp]" → ("pos", "panda_hand_tcp"), "pos" → ("pos", None)."""
+    match = _INSTANCE.fullmatch(key)
+    if match:
+        return match["name"], match["arg"]
+    return key, None
+
+
 @dataclass(frozen=True)
 class Law:
-    """A control law: primitive names as written, most subordinate first."""
+    """A control law: controller keys as written ("pos", "pos[panda_hand_tcp]"), most
+    subordinate first."""
 
     names: tuple[str, ...]
 
     def __post_init__(self):
         if not self.names:
             raise LawError("a control law needs at least one controller")
-        for name in self.names:
+        for key in self.names:
+            name, _ = split_instance(key)
             if name not in PRIMITIVE_NAMES:
-                raise LawError(f"unknown controller '{name}' (known: {', '.join(PRIMITIVE_NAMES)})")
+                where = "" if name == key else f" in '{key}'"
+                raise LawError(f"unknown controller '{name}'{where} "
+                               f"(known: {', '.join(PRIMITIVE_NAMES)})")
         if len(set(self.names)) != len(self.names):
-            raise LawError(f"controller repeated in law '{self}'")
+            repeated = sorted({k for k in self.names if self.names.count(k) > 1})
+            raise LawError(f"controller repeated in law '{self}': {', '.join(repeated)}")
+
+    @property
+    def primitives(self) -> tuple[str, ...]:
+        """The primitive name of each level, most subordinate first ("pos[a]" → "pos")."""
+        return tuple(split_instance(k)[0] for k in self.names)
 
     def __lshift__(self, superior: Law) -> Law:
         """self ◁ superior: `superior` runs above every level of `self`."""
@@ -73,14 +103,15 @@ class Law:
 
 
 def parse_law(text: str) -> Law:
-    """Parse "rom <| kc <| pos <| obs" (or with ◁) into a Law; errors name the bad token."""
+    """Parse "rom <| kc <| pos <| obs" (or with ◁, or with instances "pos[FRAME]") into a Law;
+    errors name the bad token."""
     if not isinstance(text, str) or not text.strip():
         raise LawError("empty control law")
     tokens = _OPERATOR.split(text.strip())
     for token in tokens:
         if not token:
             raise LawError(f"malformed control law '{text}': missing controller around '<|'")
-        if not _TOKEN.fullmatch(token):
+        if not (_TOKEN.fullmatch(token) or _INSTANCE.fullmatch(token)):
             raise LawError(f"malformed control law '{text}': bad token '{token}'")
     return Law(tuple(tokens))
 
@@ -101,12 +132,23 @@ def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primit
 
 
 def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitive],
-            v_max=None, name: str | None = None, joint_limits=None) -> NullspaceComposer:
+            v_max=None, name: str | None = None, joint_limits=None,
+            settle: bool = False, period: float | None = None) -> NullspaceComposer:
     """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
 
     joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
     (a `JointLimitedComposer`; the caller connects its ``positions`` input). Every primitive
-    must command the same joints in the same order.
+    must command the same joints in the same order. settle (with joint_limits only): damp the
+    subordinate levels by the fraction of its desired rate the most superior level gets
+    (`JointLimitedComposer`; an error-dependent damping, see its module docstring).
+
+    period: the control period T (s) at which the law is sampled. With it, a `ZeroOrderHold` of
+    period T follows the composer: the held joint velocity q̇(t) = q̇(kT) for kT ≤ t < (k+1)T,
+    and the primitives and the composer are evaluated once per period (at the hold's update)
+    instead of at every stage of a continuous plant's integrator. Connect
+    ``composer.velocity_output`` to what takes the joint velocity: the hold's output with a
+    period, the composer's own ``velocity`` port without one (a discrete consumer such as
+    `CommandIntegrator` already samples the law at its own period).
     """
     missing = [n for n in law.names if n not in primitives]
     if missing:
@@ -119,14 +161,27 @@ def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitiv
                            f"'{order[0]}' commands {first.names}")
     kwargs = dict(v_max=v_max, damping=[primitives[n].damping for n in order], level_names=list(order))
     if joint_limits is None:
+        if settle:
+            raise LawError("settle needs joint_limits (a JointLimitedComposer)")
         composer = NullspaceComposer(len(first), len(order), **kwargs)
     else:
         from dexter_drake.control.joint_limits import JointLimitedComposer
 
-        composer = JointLimitedComposer(len(first), len(order), *joint_limits, **kwargs)
+        composer = JointLimitedComposer(len(first), len(order), *joint_limits, settle=settle, **kwargs)
     composer.set_name(name or f"composer[{law}]")
     builder.AddSystem(composer)
     for k, n in enumerate(order):
         builder.Connect(primitives[n].GetOutputPort("jacobian"), composer.GetInputPort(f"jacobian_{k}"))
         builder.Connect(primitives[n].GetOutputPort("error"), composer.GetInputPort(f"error_{k}"))
+    composer.velocity_output = composer.GetOutputPort("velocity")
+    if period is not None:
+        if not period > 0:
+            raise LawError(f"the law's period must be positive, got {period}")
+        from pydrake.systems.primitives import ZeroOrderHold
+
+        hold = builder.AddSystem(ZeroOrderHold(period, len(first)))
+        hold.set_name(f"{composer.get_name()}_hold")
+        builder.Connect(composer.GetOutputPort("velocity"), hold.get_input_port())
+        composer.hold = hold
+        composer.velocity_output = hold.get_output_port()
     return composer
