@@ -44,7 +44,7 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
         raise SchedulerError("--scheduler needs dask.distributed: pip install 'dexter_drake[dask]'") from None
     try:
         client = Client(scheduler, timeout=timeout_s)
-    except OSError as e:
+    except (OSError, ValueError, TypeError) as e:  # unreachable, or an address dask cannot parse
         raise SchedulerError(f"cannot reach the dask scheduler at {scheduler}: {e}") from None
     try:
         yield client.get_executor()

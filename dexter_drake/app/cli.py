@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import signal
 import sys
 
@@ -31,12 +32,45 @@ class _OneLineParser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
+# A dask.distributed scheduler address: [tcp|tls|ws|wss|ucx://]HOST:PORT (HOST a name, an IPv4
+# address or a bracketed IPv6 address), or inproc://NAME.
+_SCHEDULER_ADDRESS = re.compile(
+    r"(?:(?:tcp|tls|ws|wss|ucx)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>[0-9]{1,5})"
+    r"|inproc://\S+")
+
+
+def scheduler_address(text: str) -> str:
+    """--scheduler: a dask scheduler address (`_SCHEDULER_ADDRESS`), checked when the arguments are
+    parsed, before any trial is planned (dask itself would raise only when connecting)."""
+    match = _SCHEDULER_ADDRESS.fullmatch(text)
+    if match is None or (match["port"] is not None and not 0 < int(match["port"]) < 65536):
+        raise argparse.ArgumentTypeError(f"not a dask scheduler address (HOST:PORT or "
+                                         f"tcp://HOST:PORT): {text!r}")
+    return text
+
+
+def nonempty(text: str) -> str:
+    """A text option that may not be empty (an empty --pattern would silently mean the default)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return text
+
+
+def text_list(text: str) -> str:
+    """A comma-separated list option (A,B,C) with no empty item: '' or 'A,,B' is a typo, not a
+    request for the default list."""
+    if not all(item.strip() for item in text.split(",")):
+        raise argparse.ArgumentTypeError(f"must be comma-separated non-empty texts, got {text!r}")
+    return text
+
+
 def _batch_arguments(parser, name: str, trials: int, json_help: str) -> None:
     """--trials, --seed, --jobs, --scheduler, --json, --out of a batch command."""
     parser.add_argument("--trials", type=int, default=trials, help=f"seeded trials (default {trials})")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    parser.add_argument("--scheduler", metavar="ADDRESS", type=scheduler_address,
+                        help="dask.distributed scheduler to run trials on")
     parser.add_argument("--json", action="store_true", help=json_help)
     parser.add_argument("--out", metavar="DIR", help=f"folder for {name}.png and {name}.json")
 
@@ -56,12 +90,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     inspect = sub.add_parser(
         "inspect", help="the inspection task: localize, grasp, condition, read the barcode")
-    inspect.add_argument("--pattern", default=None,
+    inspect.add_argument("--pattern", default=None, type=nonempty,
                          help="any Code 39 text of up to 8 characters, or one of the paper's nine "
                               "patterns (default: the scenario's barcode, else ROBOT)")
     inspect.add_argument("--scenario", metavar="FILE",
                          help="scenario YAML (as for hold); --seed draws the box pose it leaves open")
-    inspect.add_argument("--candidates", metavar="A,B,C",
+    inspect.add_argument("--candidates", metavar="A,B,C", type=text_list,
                          help="Code 39 texts to classify among (default: the pattern's paper class)")
     inspect.add_argument("--seed", type=int, default=None,
                          help="sensor noise seed and, when given, the box pose drawn from the stated "
@@ -92,7 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
     f5.add_argument("--out", metavar="DIR", help="write fig5.png and fig5.json into DIR")
     f5.add_argument("--json", action="store_true", help="print the trials as JSON")
     f5.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    f5.add_argument("--scheduler", metavar="ADDRESS", help="run the trials on this dask scheduler")
+    f5.add_argument("--scheduler", metavar="ADDRESS", type=scheduler_address,
+                    help="run the trials on this dask scheduler")
     f5.add_argument("--duration", type=float, default=6.0, help="seconds of phi_cg (default 6)")
     f4 = sub.add_parser("fig4", help="Fig. 4(c, d): top-down arm and box trajectories of two trials")
     f4.add_argument("--out", metavar="DIR", required=True, help="folder for fig4.png")
@@ -106,7 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--trials", type=int, default=50, help="seeded trials (default 50)")
     sw.add_argument("--seed", type=int, default=0, help="seed of the placements and patterns (default 0)")
     sw.add_argument("--jobs", type=int, default=None, help="worker processes (default 2)")
-    sw.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler to run trials on")
+    sw.add_argument("--scheduler", metavar="ADDRESS", type=scheduler_address,
+                        help="dask.distributed scheduler to run trials on")
     sw.add_argument("--region", choices=("reachable", "required"), default="reachable",
                     help="draw placements from the stated workspace (default: the required region "
                          "less the poses out of the arms' reach) or the whole required region")

@@ -44,6 +44,69 @@ TABLE_CENTRE_XY = (0.75, 0.0)
 # x (depth), y (width), z (height), m; the robot-facing side is widened to carry the barcode labels
 # at Table I's periods (docs/deviations.md, models/sdf/box.sdf).
 BOX_SIZE = (0.12, 0.20, 0.20)
+# The one-handed grasp's cube, x, y, z, m (models/sdf/small_object.sdf).
+SMALL_OBJECT_SIZE = (0.07, 0.07, 0.07)
+# The table top's extent, depth (x) and width (y), m (models/sdf/table.sdf: 0.8 m × 1.2 m).
+TABLE_SIZE_XY = (0.8, 1.2)
+
+
+@dataclass(frozen=True)
+class PlacementLimits:
+    """Where an object on the table may start: resting on the table top, all of it over the top,
+    none of it in the robot's base.
+
+    An object's start pose is its centre (x, y, z) and a yaw about the vertical. It rests on the
+    table when its centre is half its height above the top (`TABLE_TOP_Z`), within
+    `resting_tolerance_m`: lower, it starts inside the table top (or under the table), where the
+    contact solver pushes it out violently or not at all; higher, it starts in the air and falls.
+    Its footprint (the rectangle of its corners, turned by the yaw) must lie within the table
+    top's extent (`TABLE_CENTRE_XY` ± `TABLE_SIZE_XY` / 2): an overhanging object tips over the
+    edge, and one far away (1000 km, 1e308 m) is nowhere the robot works and overflows the
+    simulation's arithmetic. The robot's base region (`robot_base_x`, `robot_base_y`: the torso
+    column and the shoulder plate of models/sdf/dexter.sdf, x ∈ [−0.20, 0.10] m, y ∈ [−0.06,
+    0.06] m, with 5 cm to spare) is checked on its own so that an object placed inside the robot
+    is named as such; with the table's front edge at x = 0.35 m, an object on the table is clear
+    of it. Every default and seeded placement (the stated workspace, `dexter.workspace`) lies well
+    inside these limits.
+    """
+
+    table_x: tuple[float, float] = (TABLE_CENTRE_XY[0] - TABLE_SIZE_XY[0] / 2,
+                                    TABLE_CENTRE_XY[0] + TABLE_SIZE_XY[0] / 2)
+    table_y: tuple[float, float] = (TABLE_CENTRE_XY[1] - TABLE_SIZE_XY[1] / 2,
+                                    TABLE_CENTRE_XY[1] + TABLE_SIZE_XY[1] / 2)
+    table_top_z: float = TABLE_TOP_Z
+    resting_tolerance_m: float = 0.01
+    robot_base_x: tuple[float, float] = (-0.25, 0.15)
+    robot_base_y: tuple[float, float] = (-0.11, 0.11)
+
+    def check(self, name: str, position: list[float], yaw: float, size: tuple[float, ...],
+              what: str) -> None:
+        """Raise ScenarioError naming the field `name` unless the object `what` of `size` (x, y, z,
+        m) with its centre at `position` and turned by `yaw` (rad) starts within the limits."""
+        x, y, z = (float(v) for v in position)
+        shown = "[" + ", ".join(f"{float(v):g}" for v in position) + "]"
+        # The footprint's half extents along the world's axes (the yawed rectangle's bounding box).
+        c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
+        hx = c * size[0] / 2 + s * size[1] / 2
+        hy = s * size[0] / 2 + c * size[1] / 2
+        (bx0, bx1), (by0, by1) = self.robot_base_x, self.robot_base_y
+        if x + hx > bx0 and x - hx < bx1 and y + hy > by0 and y - hy < by1:
+            raise ScenarioError(f"scenario field '{name}' {shown} puts the {what} inside the robot's "
+                                f"base (x in [{bx0:g}, {bx1:g}] m, y in [{by0:g}, {by1:g}] m)")
+        (tx0, tx1), (ty0, ty1) = self.table_x, self.table_y
+        if not (tx0 <= x - hx and x + hx <= tx1 and ty0 <= y - hy and y + hy <= ty1):
+            raise ScenarioError(f"scenario field '{name}' {shown} puts the {what} off the table top "
+                                f"(its footprint must lie within x in [{tx0:g}, {tx1:g}] m, "
+                                f"y in [{ty0:g}, {ty1:g}] m)")
+        rest = self.table_top_z + size[2] / 2
+        if abs(z - rest) > self.resting_tolerance_m:
+            where = "in or under the table top" if z < rest else "in the air above the table"
+            raise ScenarioError(f"scenario field '{name}' {shown} puts the {what} {where}: resting "
+                                f"on the table its centre is at z = {rest:g} m "
+                                f"(± {self.resting_tolerance_m:g} m)")
+
+
+PLACEMENT_LIMITS = PlacementLimits()
 
 
 # The plant's time step range a scenario may set, s (below: slow for nothing; above: the WAMs'
@@ -125,7 +188,8 @@ class Scenario:
                    for f in dataclasses.fields(self))
 
     def validate(self) -> None:  # noqa: C901
-        """Raise ScenarioError naming the first field that is out of range or malformed."""
+        """Raise ScenarioError naming the first field that is out of range or malformed; the box and
+        the small object (when present) must start within `PLACEMENT_LIMITS`."""
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             values = value if isinstance(value, list) else [value]
@@ -161,6 +225,11 @@ class Scenario:
             if len(getattr(self, name)) != n:
                 raise ScenarioError(f"scenario field '{name}' needs {n} numbers, "
                                     f"got {len(getattr(self, name))}")
+        if self.box:
+            PLACEMENT_LIMITS.check("box_position", self.box_position, self.box_yaw, BOX_SIZE, "box")
+        if self.small_object:
+            PLACEMENT_LIMITS.check("small_object_position", self.small_object_position,
+                                   self.small_object_yaw, SMALL_OBJECT_SIZE, "small object")
         try:
             label_pattern(self.barcode, self.barcode_candidates)
         except ValueError as e:

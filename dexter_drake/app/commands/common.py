@@ -13,6 +13,21 @@ from dexter_drake.errors import DexterDrakeError
 EXIT_NOT_FOUND = 1  # `read`: no barcode found in an image
 EXIT_BAD_INPUT = 2  # a usage error or bad input, reported as one line on stderr
 
+# The most work one command line may ask for; past these a typo (an extra zero, `inf`), not an
+# experiment, is the likely cause, and the run would go on for days or exhaust the machine before
+# saying so.
+# --duration of hold, fig4, fig5 and reach, simulated s: ten minutes is 100 times the longest phase
+# the paper's figures simulate (φ_cg's 6 s) and hours of CPU time at the plant's step.
+MAX_DURATION_S = 600.0
+# --trials of fig5, fig10, sweep and fusion: 10 000 whole inspections are weeks of CPU time, and
+# enough trials to resolve a success rate to ±0.2 %.
+MAX_TRIALS = 10_000
+# --jobs: 64 worker processes, or four per CPU on a larger machine; each worker builds its own
+# stations (hundreds of MB), so more than a few per CPU only adds memory, not speed.
+MAX_JOBS = max(64, 4 * (os.cpu_count() or 1))
+# The upper limit of each bounded option, by its attribute name in the parsed arguments.
+LIMITS = {"duration": MAX_DURATION_S, "trials": MAX_TRIALS, "jobs": MAX_JOBS}
+
 
 class CommandError(DexterDrakeError):
     """Bad command-line input, reported as one line and exit code 2."""
@@ -30,6 +45,35 @@ def output_dir(path: str) -> Path:
     return out
 
 
+def check_output_dir(path: str) -> Path:
+    """CommandError unless --out `path` is a writable directory or could be created as one; creates
+    nothing. For a command that writes its --out only after a long run, so that a file or a
+    read-only folder in its place is refused before the run, not after it."""
+    out = Path(path)
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        what = ("is not a directory" if existing == out
+                else f"cannot be created: {existing} is not a directory")
+        raise CommandError(f"--out {out} {what}")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        what = "is not writable" if existing == out else f"cannot be created: {existing} is not writable"
+        raise CommandError(f"--out {out} {what}")
+    return out
+
+
+def file_stem(text: str, what: str) -> str:
+    """`text` if it is a plain file name without a folder (no '/' or '\\', not '.' or '..', no NUL,
+    not empty), else CommandError naming the option `what`: a name that carries a folder would
+    write outside --out."""
+    if not text or text in (".", "..") or "/" in text or "\\" in text or "\0" in text:
+        raise CommandError(f"{what} must be a plain file name without a folder, got {text!r}")
+    if len(os.fsencode(text)) > 200:  # room for the suffix and a temporary name's within 255 bytes
+        raise CommandError(f"{what} is longer than 200 bytes")
+    return text
+
+
 def seed_of(args, default: int = 0) -> int:
     """--seed, a non-negative integer (numpy's generators take no negative seeds)."""
     seed = default if args.seed is None else args.seed
@@ -39,11 +83,15 @@ def seed_of(args, default: int = 0) -> int:
 
 
 def positive(args, *names) -> None:
-    """CommandError unless each of the options `names` is positive."""
+    """CommandError unless each of the options `names` is positive and, for the options in
+    `LIMITS`, finite and at most its limit."""
     for name in names:
         value = getattr(args, name)
-        if not value > 0:
+        if not value > 0:  # NaN too
             raise CommandError(f"--{name} must be positive, got {value}")
+        limit = LIMITS.get(name)
+        if limit is not None and not value <= limit:  # inf too
+            raise CommandError(f"--{name} must be at most {limit:g}, got {value}")
 
 
 def floats(text: str, what: str) -> list[float]:
@@ -90,10 +138,7 @@ def write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
 def batch_command(args, experiment):
     """Check --trials/--jobs/--out, run `experiment(trials, seed, jobs, scheduler, progress)`;
     (the output folder or None, its result). An unreachable scheduler raises BatchError."""
-    if args.trials < 1:
-        raise CommandError(f"--trials must be at least 1, got {args.trials}")
-    if args.jobs < 1:
-        raise CommandError(f"--jobs must be at least 1, got {args.jobs}")
+    positive(args, "trials", "jobs")
     seed = seed_of(args)
     out = output_dir(args.out) if args.out else None
     return out, experiment(args.trials, seed, args.jobs, args.scheduler, progress=not args.json)

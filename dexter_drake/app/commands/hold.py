@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from dexter_drake.app.commands.common import CommandError
+from dexter_drake.app.commands.common import positive
 
 
 def run(args) -> None:
@@ -13,8 +13,7 @@ def run(args) -> None:
     from dexter_drake.dexter.scenario import Scenario, load_scenario
     from dexter_drake.experiments.hold import hold_posture
 
-    if not args.duration > 0:
-        raise CommandError(f"--duration must be positive, got {args.duration}")
+    positive(args, "duration")
     scenario = load_scenario(args.scenario) if args.scenario else Scenario()
     report = hold_posture(scenario, duration=args.duration)
     if args.json:

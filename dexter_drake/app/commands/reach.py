@@ -7,10 +7,16 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 from pathlib import Path
 
-from dexter_drake.app.commands.common import CommandError, floats, output_dir, write_json_atomically
+from dexter_drake.app.commands.common import (
+    CommandError,
+    check_output_dir,
+    floats,
+    output_dir,
+    positive,
+    write_json_atomically,
+)
 
 
 def reach_tasks(specs: list[str]):
@@ -51,8 +57,9 @@ def run(args) -> None:
     from dexter_drake.experiments.reach import ReachConfig, build_reach, run_reach
     from dexter_drake.robots.loading import load_robot
 
-    if not (args.duration > 0 and math.isfinite(args.duration)):
-        raise CommandError(f"--duration must be positive, got {args.duration}")
+    positive(args, "duration")
+    if args.out:
+        check_output_dir(args.out)  # before the run, which can take minutes
     tasks = reach_tasks(args.task)
     joints = [j.strip() for j in args.joints.split(",")] if args.joints else None
     q0 = floats(args.q0, "--q0") if args.q0 else None

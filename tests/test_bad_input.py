@@ -1,0 +1,203 @@
+"""Bad input, tried with many values: every case is refused through `cli.main` with exit code 2 and
+one line on stderr naming the field or option, before any work starts and with nothing written.
+
+No case simulates anything: each refusal happens before a station is built.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dexter_drake.app.cli import main
+from dexter_drake.app.commands.common import MAX_DURATION_S, MAX_JOBS, MAX_TRIALS
+from dexter_drake.dexter.scenario import (
+    BOX_SIZE,
+    PLACEMENT_LIMITS,
+    SMALL_OBJECT_SIZE,
+    TABLE_TOP_Z,
+    Scenario,
+)
+from dexter_drake.dexter.workspace import REQUIRED
+
+FAST = settings(max_examples=15, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+BOX_REST_Z = TABLE_TOP_Z + BOX_SIZE[2] / 2
+
+
+def refused(argv: list[str], names: str | tuple[str, ...], files: dict[str, str] | None = None) -> str:
+    """Run `argv` in a fresh folder (holding `files`, name → text); assert exit 2, one line on
+    stderr naming one of `names`, and that the folder holds nothing new. The line."""
+    names = (names,) if isinstance(names, str) else names
+    with tempfile.TemporaryDirectory() as folder:
+        root = Path(folder)
+        for name, text in (files or {}).items():
+            (root / name).write_text(text)
+        before = sorted(p.relative_to(root) for p in root.rglob("*"))
+        err = io.StringIO()
+        cwd = os.getcwd()
+        os.chdir(root)
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                code = main([a.replace("{dir}", folder) for a in argv])
+        finally:
+            os.chdir(cwd)
+        after = sorted(p.relative_to(root) for p in root.rglob("*"))
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2, (argv, lines)
+    assert len(lines) == 1, (argv, lines)
+    assert any(n in lines[0] for n in names), (argv, lines[0])
+    assert after == before, (argv, after)
+    return lines[0]
+
+
+def scenario_text(**fields) -> str:
+    return "".join(f"{k}: {v}\n" for k, v in fields.items())
+
+
+# ---- impossible scenarios -------------------------------------------------------------------
+
+far = st.one_of(st.floats(1.5, 1e308), st.floats(-1e308, -0.5))
+
+
+@FAST
+@given(x=far, y=st.floats(-1e308, 1e308), command=st.sampled_from(["hold", "inspect"]))
+def test_a_box_far_away_is_refused(x, y, command):
+    line = refused([command, "--scenario", "s.yaml"], "box_position",
+                   {"s.yaml": scenario_text(box_position=[x, y, BOX_REST_Z])})
+    assert "off the table top" in line or "robot's base" in line
+
+
+@FAST
+@given(z=st.one_of(st.floats(-1e6, BOX_REST_Z - 0.011), st.floats(BOX_REST_Z + 0.011, 1e6)))
+def test_a_box_under_inside_or_above_the_table_top_is_refused(z):
+    line = refused(["hold", "--scenario", "s.yaml"], "box_position",
+                   {"s.yaml": scenario_text(box_position=[0.65, 0.0, z])})
+    assert "table top" in line or "in the air" in line
+
+
+@FAST
+@given(x=st.floats(PLACEMENT_LIMITS.robot_base_x[0], PLACEMENT_LIMITS.robot_base_x[1]),
+       y=st.floats(PLACEMENT_LIMITS.robot_base_y[0], PLACEMENT_LIMITS.robot_base_y[1]),
+       yaw=st.floats(-math.pi, math.pi))
+def test_a_box_inside_the_robot_is_refused(x, y, yaw):
+    line = refused(["hold", "--scenario", "s.yaml"], "box_position",
+                   {"s.yaml": scenario_text(box_position=[x, y, BOX_REST_Z], box_yaw=yaw)})
+    assert "robot's base" in line
+
+
+@FAST
+@given(edge=st.sampled_from(["x0", "x1", "y0", "y1"]), overhang=st.floats(0.001, 0.5),
+       yaw=st.floats(-math.pi, math.pi))
+def test_an_object_hanging_over_the_table_edge_is_refused(edge, overhang, yaw):
+    """The small object's footprint reaching at least `overhang` m past an edge of the table top
+    (unyawed it reaches exactly that far; turned, farther)."""
+    (x0, x1), (y0, y1) = PLACEMENT_LIMITS.table_x, PLACEMENT_LIMITS.table_y
+    half = SMALL_OBJECT_SIZE[0] / 2
+    x, y = {"x0": (x0 + half - overhang, 0.3), "x1": (x1 - half + overhang, 0.3),
+            "y0": (0.75, y0 + half - overhang), "y1": (0.75, y1 - half + overhang)}[edge]
+    refused(["hold", "--scenario", "s.yaml"], "small_object_position",
+            {"s.yaml": scenario_text(box="false", small_object="true",
+                                     small_object_position=[x, y, TABLE_TOP_Z + 0.035],
+                                     small_object_yaw=yaw)})
+
+
+@FAST
+@given(field=st.sampled_from(["box_position", "small_object_position"]), i=st.integers(0, 2),
+       bad=st.sampled_from([".inf", "-.inf", ".nan"]))
+def test_a_non_finite_position_is_refused(field, i, bad):
+    position = ["0.65", "0.0", "0.8"] if field == "box_position" else ["0.41", "0.25", "0.735"]
+    position[i] = bad
+    refused(["hold", "--scenario", "s.yaml"], field,
+            {"s.yaml": f"small_object: true\n{field}: [{', '.join(position)}]\n"})
+
+
+@settings(max_examples=60, deadline=None)
+@given(x=st.floats(*REQUIRED.x), y=st.floats(*REQUIRED.y), yaw=st.floats(*REQUIRED.yaw))
+def test_every_placement_in_the_required_region_is_valid(x, y, yaw):
+    """The seeded draws (`inspect --seed`, `sweep`, `fig5`) come from this region: all valid."""
+    Scenario(box_position=[x, y, BOX_REST_Z], box_yaw=yaw).validate()
+
+
+def test_the_default_scenarios_are_valid():
+    Scenario().validate()
+    Scenario(small_object=True).validate()
+
+
+# ---- unbounded work -------------------------------------------------------------------------
+
+durations = st.one_of(st.sampled_from(["inf", "-inf", "nan", "0", "-1", "1e308"]),
+                      st.floats(MAX_DURATION_S * 1.0001, 1e300).map(repr))
+
+
+@FAST
+@given(command=st.sampled_from([["hold"], ["fig4", "--out", "o"], ["fig5"],
+                                ["reach", "--model", "m.urdf", "--task", "f=1,2,3"]]),
+       duration=durations)
+def test_an_unbounded_duration_is_refused(command, duration):
+    refused([*command, "--duration", duration], "--duration")
+
+
+@FAST
+@given(command=st.sampled_from(["fig5", "fig10", "sweep", "fusion"]),
+       option=st.sampled_from(["--trials", "--jobs"]), data=st.data())
+def test_too_many_trials_or_jobs_are_refused(command, option, data):
+    limit = MAX_TRIALS if option == "--trials" else MAX_JOBS
+    value = data.draw(st.one_of(st.integers(limit + 1, 10**12), st.integers(-10**6, 0)))
+    argv = [command, option, str(value), "--out", "o"]
+    refused(argv, option)
+
+
+@FAST
+@given(option=st.sampled_from(["--pattern", "--candidates"]),
+       value=st.sampled_from(["", " ", ",", "A,,B", "A,", ",B"]))
+def test_an_empty_pattern_or_candidate_is_refused(option, value):
+    if option == "--pattern" and value.strip():
+        value = " " * len(value)
+    refused(["inspect", option, value, "--out", "o"], option)
+
+
+# ---- would-be tracebacks and writes outside --out ----------------------------------------------
+
+@FAST
+@given(command=st.sampled_from(["fig5", "fig10", "sweep", "fusion"]),
+       address=st.one_of(st.sampled_from(["notanaddress", "tcp://x", "tcp://host:99999", "", ":1",
+                                          "http://h:1", "tcp:/h:1"]),
+                         st.text(st.characters(codec="ascii", exclude_characters=":"), max_size=12)))
+def test_a_malformed_scheduler_address_is_refused(command, address):
+    refused([command, "--scheduler", address, "--out", "o"], "--scheduler")
+
+
+@FAST
+@given(name=st.one_of(st.sampled_from(["sub/deeper", "../escaped", "/abs/path", "..", ".", "",
+                                       "a\\b", "x" * 300]),
+                      st.builds(lambda a, b: f"{a}/{b}", st.text(max_size=5), st.text(max_size=5))))
+def test_a_diagram_name_with_a_folder_is_refused(name):
+    refused(["diagram", "--law", "R1", "--out", "{dir}/d", "--name", name], "--name")
+
+
+@FAST
+@given(sub=st.sampled_from(["", "/sub", "/sub/deeper"]))
+def test_reach_out_on_a_file_is_refused_before_the_run(sub):
+    refused(["reach", "--model", "m.urdf", "--task", "f=1,2,3", "--out", f"a_file{sub}"], "--out",
+            {"a_file": "", "m.urdf": "<robot name='r'><link name='f'/></robot>"})
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root may write anywhere")
+def test_reach_out_in_a_read_only_folder_is_refused_before_the_run(tmp_path):
+    folder = tmp_path / "read_only"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        for out in (folder, folder / "sub"):
+            refused(["reach", "--model", "m.urdf", "--task", "f=1,2,3", "--out", str(out)], "--out")
+    finally:
+        folder.chmod(0o755)
