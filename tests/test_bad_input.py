@@ -201,3 +201,15 @@ def test_reach_out_in_a_read_only_folder_is_refused_before_the_run(tmp_path):
             refused(["reach", "--model", "m.urdf", "--task", "f=1,2,3", "--out", str(out)], "--out")
     finally:
         folder.chmod(0o755)
+
+
+def test_reach_out_refused_where_the_folder_is_not_writable(tmp_path, monkeypatch):
+    """As the read-only test above, for any user (root included): the check asks os.access."""
+    folder = tmp_path / "locked"
+    folder.mkdir()
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: Path(p) != folder and real_access(p, mode))
+    for out in (folder, folder / "sub"):
+        line = refused(["reach", "--model", "m.urdf", "--task", "f=1,2,3", "--out", str(out)], "--out")
+        assert "not writable" in line
+    assert list(folder.iterdir()) == []
