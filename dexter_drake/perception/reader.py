@@ -68,6 +68,8 @@ MAX_LENGTH_RATIO = 1.35
 PRIOR_MARGIN = 0.25  # the prior region is searched grown by this fraction of its size on each side
 PROFILE_ROWS_FRACTION = 0.6
 DECODE_MARGIN = 0.15  # the decoder's crop: the quadrilateral grown by this fraction of its size
+MAX_GROUPS = 6  # plausible symbols kept per image, the most bars first
+BORDER_PX = 12  # the light frame of the second search, for bars that run into the image's border
 
 
 @dataclass
@@ -151,6 +153,21 @@ def bar_candidates(mask: np.ndarray) -> list[_Bar]:
     return bars
 
 
+def _aligned(group: Sequence[_Bar]) -> list[_Bar]:
+    """The group's bars with one consistent axis sign: that of the first bar, each bar's flipped to
+    agree with it, then the group's mean made v-positive where the bars are nearer vertical than
+    horizontal and u-positive otherwise (bars within a few degrees of horizontal would otherwise
+    keep the signs that making each one v-positive gave them, and their mean would vanish)."""
+    reference = group[0].axis
+    bars = [b if float(b.axis @ reference) >= 0 else _Bar(b.centre, -b.axis, b.length, b.width)
+            for b in group]
+    mean = np.sum([b.axis for b in bars], axis=0)
+    sign = mean[1] if abs(mean[1]) >= abs(mean[0]) else mean[0]
+    if sign < 0:
+        bars = [_Bar(b.centre, -b.axis, b.length, b.width) for b in bars]
+    return bars
+
+
 def _compatible(a: _Bar, b: _Bar) -> bool:
     if abs(float(a.axis @ b.axis)) < np.cos(np.deg2rad(MAX_ANGLE_DEG)):
         return False
@@ -216,11 +233,10 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
     edges are found on `SCANLINES` scanlines between the group's outermost bars, each followed
     outward through any further bar until a light run longer than the symbol's own widest gap
     (the quiet zone is wider) — see `_outer_edge`."""
+    group = _aligned(group)
     axis = np.mean([b.axis for b in group], axis=0)
     axis /= np.linalg.norm(axis)
-    across = np.array([-axis[1], axis[0]])
-    if across[0] < 0:
-        across = -across  # the scan direction runs left to right in the image
+    across = np.array([axis[1], -axis[0]])  # left to right in the image for v-positive bars
     bars = sorted(group, key=lambda b: float(b.centre @ across))
     ends = {-1.0: [], 1.0: []}
     for bar in bars:
@@ -342,34 +358,74 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
 def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | None = None
                  ) -> tuple[np.ndarray, int, float] | None:
     """(corners TL, TR, BR, BL in image px, number of bars grouped, the widest one's width px) of
-    the barcode in `gray` — searched
-    only inside `region` (u_min, v_min, u_max, v_max) when given — or None."""
+    the barcode in `gray` — searched only inside `region` (u_min, v_min, u_max, v_max) when given —
+    or None: the first of `find_barcodes`."""
+    found = find_barcodes(gray, region)
+    return found[0] if found else None
+
+
+def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
+                  limit: int = MAX_GROUPS) -> list[tuple[np.ndarray, int, float]]:
+    """Every plausible barcode in `gray` (up to `limit`), as `find_barcode`'s triples, the one with
+    the most bars first.
+
+    Each bar group of at least `MIN_BARS` bars that ends in light, at either window size, is tried
+    in order of its number of bars; those whose quadrilateral is plausible are kept, one per
+    symbol (a group whose quadrilateral's centre lies inside one already kept is the same symbol
+    seen at the other window size). Where none is, the search is repeated on the image framed by
+    `BORDER_PX` of its own white (its 95th percentile): bars that run into the image's border then
+    end in light there, and the border is their top or bottom edge."""
     height, width = gray.shape
     u0, v0, u1, v1 = (0, 0, width, height) if region is None else (
         max(int(np.floor(region[0])), 0), max(int(np.floor(region[1])), 0),
         min(int(np.ceil(region[2])) + 1, width), min(int(np.ceil(region[3])) + 1, height))
     if u1 - u0 < MIN_BAR_LENGTH_PX or v1 - v0 < MIN_BAR_LENGTH_PX:
-        return None
+        return []
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
-    best: list[_Bar] = []
+    found = _find_in(crop, region is not None, limit)
+    if not found:
+        white = float(np.percentile(crop, 95))
+        framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
+        found = [(corners - BORDER_PX, n, w)
+                 for corners, n, w in _find_in(framed, region is not None, limit, BORDER_PX)]
+    return [(corners + [u0, v0], n, w) for corners, n, w in found]
+
+
+def _find_in(crop: np.ndarray, in_region: bool, limit: int, border: int = 0
+             ) -> list[tuple[np.ndarray, int, float]]:
+    groups = []
     for window in WINDOWS_PX:
-        for group in group_bars(bar_candidates(dark_mask(crop, window))):
-            if len(group) >= MIN_BARS and len(group) > len(best) and _ends_in_light(crop, group):
-                best = group
-            break  # groups are sorted, largest first
-    if not best:
-        return None
-    corners = bar_quadrilateral(crop, best)
-    if corners is None or not _plausible(corners, best):
-        return None
-    if region is not None and not _inside(corners, crop.shape):
-        return None  # an edge walked out of the region searched: not the symbol found in it
-    return corners + [u0, v0], len(best), max(b.width for b in best)
+        groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window)))
+                      if len(g) >= MIN_BARS)
+    groups.sort(key=len, reverse=True)  # stable: the smaller window first among equals
+    found: list[tuple[np.ndarray, int, float]] = []
+    for group in groups:
+        if len(found) >= limit:
+            break
+        if not _ends_in_light(crop, group):
+            continue
+        corners = bar_quadrilateral(crop, group)
+        if corners is None or not _plausible(corners, group):
+            continue
+        if in_region and not _inside(corners - border, (crop.shape[0] - 2 * border,
+                                                        crop.shape[1] - 2 * border)):
+            continue  # an edge walked out of the region searched: not the symbol found in it
+        centre = corners.mean(axis=0).astype(np.float32)
+        if any(cv2.pointPolygonTest(c.astype(np.float32).reshape(-1, 1, 2), tuple(map(float, centre)),
+                                    False) >= 0 for c, _, _ in found):
+            continue
+        found.append((corners, len(group), max(b.width for b in group)))
+    return found
 
 
 def _inside(corners: np.ndarray, shape: tuple[int, int]) -> bool:
     """Every corner within the image of `shape` (rows, columns)."""
     return bool(np.all(corners >= -1.0) and np.all(corners <= np.array(shape[::-1]) + 1.0))
+
+
+def _clear_of_border(corners: np.ndarray, shape: tuple[int, int], margin_px: float = 1.0) -> bool:
+    """Every corner at least `margin_px` inside the image of `shape` (rows, columns)."""
+    return bool(np.all(corners >= margin_px) and np.all(corners <= np.array(shape[::-1]) - 1.0 - margin_px))
 
 
 def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
@@ -425,20 +481,30 @@ def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
     """Find, rectify, measure, classify and decode the barcode in `image` (module docstring)."""
     gray = np.ascontiguousarray(luma(image))
     height, width = gray.shape
-    found, searched = None, ""
+    found, searched = [], ""
     if prior is not None:
         u0, v0, u1, v1 = prior
         du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
-        found, searched = find_barcode(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
-    if found is None:
-        found, searched = find_barcode(gray), "image"
-    if found is None:
+        found, searched = find_barcodes(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
+    if not found:
+        found, searched = find_barcodes(gray), "image"
+    if not found:
         return Reading(False, classified_as=UNREADABLE if candidates else None)
-    corners, n_bars, widest_px = found
     margin = 4
-    rectified, printed_px, bar_px = rectify(gray, corners, margin)
+    tried = []
+    for corners, n_bars, widest_px in found:
+        rectified, printed_px, bar_px = rectify(gray, corners, margin)
+        decoded = _decode(image, corners, rectified, widest_px)
+        tried.append((corners, n_bars, rectified, printed_px, bar_px, decoded))
+        if decoded is not None and _clear_of_border(corners, gray.shape):
+            break
+    # The first symbol decoded clear of the image's border, else the first decoded, else the one
+    # with the most bars.
+    decoded_ones = [t for t in tried if t[-1] is not None]
+    clear = [t for t in decoded_ones if _clear_of_border(t[0], gray.shape)]
+    corners, n_bars, rectified, printed_px, bar_px, decoded = (clear + decoded_ones + tried)[0]
     reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, searched=searched, reason="")
-    reading.decoded = _decode(image, corners, rectified, widest_px)
+    reading.decoded = decoded
     profile, spacing = _profile(rectified, printed_px, bar_px, margin)
     inside = bool(np.all((corners >= -0.5) & (corners <= [width - 0.5, height - 0.5])))
     if candidates:

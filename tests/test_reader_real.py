@@ -1,0 +1,64 @@
+"""The pixels-only reader on real Code 39 images (tests/data/real_code39: photographs, scans and
+screenshots from zxing's and zxing-cpp's test suites, SOURCES.md): as given, turned 90°, 180° and
+270°, and tilted 30° in the image plane. Each variant must decode at least the share measured with
+scripts/benchmarks/reader.py, and no reading may be a wrong text."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from dexter_drake.perception.camera_model import luma
+from dexter_drake.perception.decoder import symbol_characters
+from dexter_drake.perception.reader import read_barcode
+
+DATA = Path(__file__).parent / "data" / "real_code39"
+ENTRIES = json.loads((DATA / "expected.json").read_text())
+
+# Decoded correctly, of the 30 images (measured: 30 as given and turned, 23 tilted 30°).
+MIN_CORRECT = {0: 30, 1: 30, 2: 30, 3: 30, "tilted": 23}
+
+
+def _gray(entry) -> np.ndarray:
+    image = cv2.imread(str(DATA / entry["file"]), cv2.IMREAD_COLOR)
+    return np.clip(np.rint(luma(image[..., ::-1])), 0, 255).astype(np.uint8)
+
+
+def _tilted(gray: np.ndarray, degrees: float = 30.0) -> np.ndarray:
+    h, w = gray.shape
+    M = cv2.getRotationMatrix2D((0.5 * (w - 1), 0.5 * (h - 1)), degrees, 1.0)
+    c, s = abs(M[0, 0]), abs(M[0, 1])
+    size = (int(np.ceil(w * c + h * s)), int(np.ceil(w * s + h * c)))
+    M[:, 2] += 0.5 * (np.array(size) - [w, h])
+    return cv2.warpAffine(gray, M, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+def test_the_set_is_the_one_its_sources_describe():
+    sources = (DATA / "SOURCES.md").read_text()
+    assert len(ENTRIES) == 30
+    for entry in ENTRIES:
+        assert (DATA / entry["file"]).is_file() and f"`{entry['file']}`" in sources
+    assert (DATA / "LICENSE-Apache-2.0.txt").is_file()
+
+
+@pytest.mark.parametrize("variant", list(MIN_CORRECT))
+def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(variant):
+    correct, wrong = 0, []
+    for entry in ENTRIES:
+        gray = _gray(entry)
+        gray = _tilted(gray) if variant == "tilted" else np.ascontiguousarray(np.rot90(gray, variant))
+        reading = read_barcode(gray)
+        accepted = {entry["text"], symbol_characters(entry["text"])}
+        others = {t for o in entry["also"] for t in (o, symbol_characters(o))}
+        if reading.decoded in accepted:
+            correct += 1
+        elif reading.decoded is not None and reading.decoded not in others:
+            wrong.append((entry["file"], reading.decoded))
+        if reading.decoded is not None:
+            assert reading.found and reading.corners_px.shape == (4, 2)
+    assert not wrong
+    assert correct >= MIN_CORRECT[variant], correct
