@@ -66,3 +66,22 @@ def test_version(capsys):
 
     assert main(["--version"]) == 0
     assert capsys.readouterr().out == f"dexter-drake {dexter_drake.__version__}\n"
+
+
+REAL = Path(__file__).parent / "data" / "real_code39" / "zxingcpp-code39-2-wide.png"  # "Aa-1234"
+
+
+def test_candidates_are_any_code39_texts_of_any_length_full_ascii_or_starting_with_a_dash(capsys):
+    assert main(["read", str(REAL), "--candidates", "Aa-1234,12ab,Extended !?*#", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["classified_as"] == "Aa-1234" and data["readable"]
+    assert main(["read", str(REAL), "--candidates", "-12345678,ABCDEFGHIJKLMNOP,TEST-SHEET", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["mse"]) == {"-12345678", "ABCDEFGHIJKLMNOP", "TEST-SHEET"}
+    assert data["classified_as"] == "unreadable"  # none of them is the symbol's text
+
+
+def test_a_candidate_no_code39_encodes_is_one_line_and_exit_2(capsys):
+    assert main(["read", str(REAL), "--candidates", "ROBOT,\u00e9"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "not valid in Code 39" in captured.err

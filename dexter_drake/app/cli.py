@@ -74,7 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     read.add_argument("image", metavar="IMAGE", nargs="+",
                       help="image files (PNG, JPEG, ...): one block of output, or JSON object, each")
     read.add_argument("--candidates", metavar="A,B,C",
-                      help="Code 39 texts or paper pattern names to classify among")
+                      help="Code 39 texts (any length, full ASCII, may start with '-') or paper "
+                      "pattern names to classify among")
     read.add_argument("--json", action="store_true", help="print the reading as JSON")
 
     diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
@@ -135,13 +136,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+VALUE_OPTIONS_STARTING_WITH_DASH = ("--candidates",)  # a Code 39 text may start with "-"
+
+
+def _joined_option_values(argv: list[str]) -> list[str]:
+    """`argv` with `--candidates VALUE` written `--candidates=VALUE`, so that a value starting
+    with "-" is not taken for an option."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in VALUE_OPTIONS_STARTING_WITH_DASH and i + 1 < len(argv):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse `argv` (default: sys.argv[1:]), run the command; its exit code."""
     if argv is None and hasattr(signal, "SIGPIPE"):  # `dexter-drake table1 | head` ends quietly
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_joined_option_values(sys.argv[1:] if argv is None else argv))
     except SystemExit as e:  # --help, --version (0) or a usage error (2), already printed
         return int(e.code or 0)
     command = importlib.import_module(COMMANDS[args.command])

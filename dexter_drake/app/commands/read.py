@@ -1,6 +1,7 @@
 """`dexter-drake read`: the pixels-only barcode reader on image files. For each image: found or
 not, the barcode's corners in pixel coordinates (u right, v down; TL, TR, BR, BL), pixels per
-period, the class among --candidates, and the text zxing-cpp decodes.
+period, the class among --candidates, and the text zxing-cpp decodes. The candidates may be any
+Code 39 texts, of any length, in full-ASCII Code 39 where they need it, or Fig. 9's pattern names.
 
 Exit code 0 if a barcode was found in every image, 1 if in any it was not (the output is printed
 all the same), 2 for bad input: a missing or unreadable image file, or empty --candidates, reported
@@ -14,20 +15,55 @@ from pathlib import Path
 
 from dexter_drake.app.commands.common import EXIT_NOT_FOUND, CommandError
 
+PLAIN_CODE39 = frozenset("0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ-. $/+%")
+
+
+def picture_pattern(text: str):
+    """The pattern a Code 39 `text` of any length prints, for classifying it in a picture: its own
+    module (1 mm) and quiet zones, since only the ratios of its elements to its width matter there.
+    A text of plain Code 39 characters is printed as such; any other ASCII text in full-ASCII
+    Code 39 (`decoder.FULL_ASCII_PAIRS`: "a" is "+A"). ValueError for a character neither encodes."""
+    from dexter_drake.perception.barcodes import CODE39_QUIET_MODULES, code39_modules, code39_pattern
+    from dexter_drake.perception.decoder import FULL_ASCII_PAIRS
+
+    if set(text) <= PLAIN_CODE39:
+        symbols = text
+    else:
+        bad = sorted({c for c in text if c not in FULL_ASCII_PAIRS})
+        if bad:
+            raise ValueError(f"not valid in Code 39, even full ASCII: {', '.join(map(repr, bad))}")
+        symbols = "".join(FULL_ASCII_PAIRS[c] for c in text)
+    size_mm = float(len(code39_modules(symbols)) + 2 * CODE39_QUIET_MODULES)
+    return code39_pattern(symbols, module_mm=1.0, size_mm=size_mm, name=text)
+
 
 def candidate_patterns(text: str | None):
-    """The --candidates option as patterns (None: decode only), or CommandError."""
-    from dexter_drake.perception.barcodes import label_pattern
+    """The --candidates option as patterns (None: decode only), or CommandError. Each comma-
+    separated name (spaces around it dropped) is one of Fig. 9's nine patterns by name, a Code 39
+    text that fits the simulated 180 mm label (the label the inspection prints for it), or any
+    other Code 39 text (`picture_pattern`)."""
+    from dexter_drake.perception.barcodes import label_pattern, pattern_names
 
     if text is None:
         return None
     names = [c.strip() for c in text.split(",") if c.strip()]
     if not names:
         raise CommandError("--candidates is empty: give Code 39 texts or paper pattern names, A,B,C")
-    try:
-        return tuple(label_pattern(name) for name in names)
-    except ValueError as e:
-        raise CommandError(f"--candidates: {e}") from None
+    patterns = []
+    for name in names:
+        try:
+            if name.upper() in pattern_names():
+                patterns.append(label_pattern(name))
+            elif set(name) <= PLAIN_CODE39:
+                try:
+                    patterns.append(label_pattern(name))
+                except ValueError:  # longer than the simulated label holds
+                    patterns.append(picture_pattern(name))
+            else:
+                patterns.append(picture_pattern(name))
+        except ValueError as e:
+            raise CommandError(f"--candidates: {e}") from None
+    return tuple(patterns)
 
 
 def load_image(path: Path):
