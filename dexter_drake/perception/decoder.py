@@ -58,19 +58,34 @@ def decode_code39(
 
     `image` is RGB(A) or grayscale; `region` = (u_min, v_min, u_max, v_max) in px crops it first.
     """
+    symbols = decode_code39_symbols(image, region)
+    return symbols[0][0] if symbols else None
+
+
+def decode_code39_symbols(
+    image: np.ndarray, region: tuple[float, float, float, float] | None = None
+) -> list[tuple[str, np.ndarray]]:
+    """(text, centre (u, v) px in `image`) of every Code 39 symbol zxing-cpp finds, in its order.
+
+    `image` is RGB(A) or grayscale; `region` = (u_min, v_min, u_max, v_max) in px crops it first
+    (the centres stay in the whole image's pixels).
+    """
     gray = luma(image)
+    u_offset = v_offset = 0
     if region is not None:
         u0, v0, u1, v1 = region
         height, width = gray.shape
-        gray = gray[
-            max(int(np.floor(v0)), 0) : min(int(np.ceil(v1)) + 1, height),
-            max(int(np.floor(u0)), 0) : min(int(np.ceil(u1)) + 1, width),
-        ]
+        u_offset, v_offset = max(int(np.floor(u0)), 0), max(int(np.floor(v0)), 0)
+        gray = gray[v_offset : min(int(np.ceil(v1)) + 1, height), u_offset : min(int(np.ceil(u1)) + 1, width)]
         if gray.size == 0:
-            return None
+            return []
     gray = np.ascontiguousarray(np.clip(np.rint(gray), 0, 255).astype(np.uint8))
+    symbols = []
     for result in zxingcpp.read_barcodes(gray, formats=zxingcpp.BarcodeFormat.Code39,
                                           text_mode=zxingcpp.TextMode.Plain):
         if result.valid:
-            return symbol_characters(result.text) if _is_full_ascii(result) else result.text
-    return None
+            text = symbol_characters(result.text) if _is_full_ascii(result) else result.text
+            p = result.position
+            corners = [(q.x, q.y) for q in (p.top_left, p.top_right, p.bottom_right, p.bottom_left)]
+            symbols.append((text, np.mean(corners, axis=0) + [u_offset, v_offset]))
+    return symbols

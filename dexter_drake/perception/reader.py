@@ -10,10 +10,15 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    whose minimum-area rectangle is elongated and well filled is a bar candidate. Bars are grouped
    (union-find) when they are parallel, of similar length, side by side (their centres offset
    along the bar axis by little, across it by less than a bar's length) and the group's bars end
-   in light pixels. The group with the most bars (at least `MIN_BARS`) is the barcode; none is
-   "not found", never a guess. With a `prior` region (u_min, v_min, u_max, v_max), e.g. predicted
-   from the robot's own estimate of where the label is, the search runs there first and in the
-   whole image only when the prior region holds no barcode.
+   in light pixels. Every group of at least `MIN_BARS` bars whose quadrilateral (step 2) is
+   plausible is a symbol (`find_barcodes`, the most bars first; bars of one group share one axis
+   sign, so bars near horizontal, a symbol turned 90°, are grouped as well as vertical ones); none
+   is "not found", never a guess. Where no group qualifies, the search is repeated on the image
+   framed by a band of its own white, so that bars running into the image's border end in light
+   there. The reading is of the first symbol that decodes clear of the image's border, else the
+   first that decodes, else the one with the most bars. With a `prior` region (u_min, v_min,
+   u_max, v_max), e.g. predicted from the robot's own estimate of where the label is, the search
+   runs there first and in the whole image only when the prior region holds no barcode.
 2. **Corners (sub-pixel).** Profiles along every grouped bar through both of its ends give the
    top and bottom edge points (the sub-pixel crossing of the midpoint between the bar's dark and
    the light beyond its end). The group may miss bars (a thin outer bar too faint for the mask,
@@ -24,7 +29,8 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    the four point sets meet in the corners TL, TR, BR, BL — the quadrilateral of the bars from the
    first bar to the last, top to bottom. Under a pinhole camera a planar label's straight edges
    stay straight, so this holds in perspective. "Left" is the image's −u side and "top" its −v
-   side (for in-plane rotations up to 45°).
+   side for bars nearer vertical than horizontal (in-plane rotations up to 45°); for bars nearer
+   horizontal "top" is the −u side and "left" the +v side (the quadrilateral turned with them).
 3. **Rectify.** A homography maps the quadrilateral onto a rectangle at the image's own mean
    resolution (the label read fronto-parallel: foreshortening no longer drifts the intervals);
    the profile is the mean of the middle `PROFILE_ROWS_FRACTION` of its rows.
@@ -36,7 +42,9 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    sampling theorem gates it: unreadable ("below_nyquist") when no candidate predicts ρ_c ≥ 2, and
    when the winner's own ρ_c is under 2 (the explanation that fits best would not be resolvable).
 6. **Decode** with zxing-cpp (Code 39) on the found region, then on the rectified symbol, then on
-   that with its shading flattened (divided by the local white).
+   that with its shading flattened (divided by the local white), then on the symbol rectified at
+   twice the resolution with cubic interpolation, then on the whole image (a symbol whose centre
+   lies inside the quadrilateral).
 """
 
 from __future__ import annotations
@@ -50,7 +58,7 @@ import numpy as np
 from dexter_drake.perception.barcodes import Pattern, code39_modules
 from dexter_drake.perception.camera_model import luma
 from dexter_drake.perception.classifier import NYQUIST_PX_PER_PERIOD, UNREADABLE, match_intervals
-from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.perception.decoder import decode_code39, decode_code39_symbols
 from dexter_drake.perception.subpixel import fit_line as _fit_line
 from dexter_drake.perception.subpixel import intersect as _intersect
 from dexter_drake.perception.subpixel import rising_crossing as _crossing
@@ -69,6 +77,8 @@ PRIOR_MARGIN = 0.25  # the prior region is searched grown by this fraction of it
 PROFILE_ROWS_FRACTION = 0.6
 DECODE_MARGIN = 0.15  # the decoder's crop: the quadrilateral grown by this fraction of its size
 MAX_GROUPS = 6  # plausible symbols kept per image, the most bars first
+UPSAMPLE = 2  # the decoder's finer rectification, × the image's own resolution
+MAX_UPSAMPLED_PX = 4_000_000  # and its largest size
 BORDER_PX = 12  # the light frame of the second search, for bars that run into the image's border
 
 
@@ -573,12 +583,35 @@ def flatten_shading(gray: np.ndarray, widest_px: float) -> np.ndarray:
 
 def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float) -> str | None:
     """zxing-cpp on the found region, then on the rectified symbol given a quiet zone, then on
-    that with its shading flattened."""
+    that with its shading flattened, then on the symbol rectified at `UPSAMPLE`× with cubic
+    interpolation (thin bars that linear resampling softened), then on the whole image, keeping
+    only a symbol whose centre lies inside the quadrilateral."""
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     grow = DECODE_MARGIN * (hi - lo) + 10.0
     text = decode_code39(image, (*(lo - grow), *(hi + grow)))
     if text is None:
-        quiet = max(10, int(0.1 * rectified.shape[1]))
-        padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
-        text = decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
+        text = _decode_padded(rectified, widest_px)
+    if text is None:
+        gray = np.ascontiguousarray(luma(image))
+        c = np.asarray(corners, np.float32)
+        width = UPSAMPLE * 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
+        height = UPSAMPLE * 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
+        if width * height <= MAX_UPSAMPLED_PX:
+            target = np.array([[0, 0], [width, 0], [width, height], [0, height]], np.float32)
+            H = cv2.getPerspectiveTransform(c, target)
+            fine = cv2.warpPerspective(gray, H, (int(np.ceil(width)) + 1, int(np.ceil(height)) + 1),
+                                       flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+            text = _decode_padded(fine, UPSAMPLE * widest_px)
+    if text is None:
+        outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
+        for symbol, centre in decode_code39_symbols(image):
+            if cv2.pointPolygonTest(outline, (float(centre[0]), float(centre[1])), False) >= 0:
+                return symbol
     return text
+
+
+def _decode_padded(rectified: np.ndarray, widest_px: float) -> str | None:
+    """zxing-cpp on a rectified symbol given a quiet zone, then on that with its shading flattened."""
+    quiet = max(10, int(0.1 * rectified.shape[1]))
+    padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
+    return decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
