@@ -1,7 +1,8 @@
 """The pixels-only reader on real Code 39 images (tests/data/real_code39: photographs, scans and
 screenshots from zxing's and zxing-cpp's test suites, SOURCES.md): as given, turned 90°, 180° and
-270°, and tilted 30° in the image plane. Each variant must decode at least the share measured with
-scripts/benchmarks/reader.py, and no reading may be a wrong text."""
+270°, tilted 30° in the image plane and keystoned (the top edge warped to 75 % of the bottom
+edge's length), the variants scripts/benchmarks/reader.py makes. Each variant must decode at
+least the share measured with that script, and no reading may be a wrong text."""
 
 from __future__ import annotations
 
@@ -19,8 +20,8 @@ from dexter_drake.perception.reader import read_barcode
 DATA = Path(__file__).parent / "data" / "real_code39"
 ENTRIES = json.loads((DATA / "expected.json").read_text())
 
-# Decoded correctly, of the 30 images (measured: 30 as given and turned, 23 tilted 30°).
-MIN_CORRECT = {0: 30, 1: 30, 2: 30, 3: 30, "tilted": 23}
+# Decoded correctly, of the 30 images (measured: 30 as given and turned, 26 tilted, 25 keystoned).
+MIN_CORRECT = {0: 30, 1: 30, 2: 30, 3: 30, "tilted": 26, "keystoned": 25}
 
 
 def _gray(entry) -> np.ndarray:
@@ -45,12 +46,25 @@ def test_the_set_is_the_one_its_sources_describe():
     assert (DATA / "LICENSE-Apache-2.0.txt").is_file()
 
 
+def _keystoned(gray: np.ndarray, top: float = 0.75) -> np.ndarray:
+    h, w = gray.shape
+    inset = 0.5 * (1.0 - top) * w
+    H = cv2.getPerspectiveTransform(np.float32([[0, 0], [w, 0], [w, h], [0, h]]),
+                                    np.float32([[inset, 0], [w - inset, 0], [w, h], [0, h]]))
+    return cv2.warpPerspective(gray, H, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
 @pytest.mark.parametrize("variant", list(MIN_CORRECT))
 def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(variant):
     correct, wrong = 0, []
     for entry in ENTRIES:
         gray = _gray(entry)
-        gray = _tilted(gray) if variant == "tilted" else np.ascontiguousarray(np.rot90(gray, variant))
+        if variant == "tilted":
+            gray = _tilted(gray)
+        elif variant == "keystoned":
+            gray = _keystoned(gray)
+        else:
+            gray = np.ascontiguousarray(np.rot90(gray, variant))
         reading = read_barcode(gray)
         accepted = {entry["text"], symbol_characters(entry["text"])}
         others = {t for o in entry["also"] for t in (o, symbol_characters(o))}

@@ -49,7 +49,8 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -191,6 +192,21 @@ def _compatible(a: _Bar, b: _Bar) -> bool:
     return along < 0.2 * length and across < 0.9 * length
 
 
+def _compatible_with(centre: np.ndarray, axis: np.ndarray, length: float, centres: np.ndarray,
+                     axes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """`_compatible` of one bar with each of several (their centres, axes and lengths as rows)."""
+    dot = axes @ axis
+    mean_axis = axis + axes * np.sign(dot)[:, None]
+    mean_axis /= np.maximum(np.linalg.norm(mean_axis, axis=1), 1e-12)[:, None]
+    d = centres - centre
+    along = np.abs(np.sum(d * mean_axis, axis=1))
+    across = np.abs(d[:, 1] * mean_axis[:, 0] - d[:, 0] * mean_axis[:, 1])
+    half = 0.5 * (length + lengths)
+    return ((np.abs(dot) >= np.cos(np.deg2rad(MAX_ANGLE_DEG)))
+            & (np.maximum(length, lengths) <= MAX_LENGTH_RATIO * np.minimum(length, lengths))
+            & (along < 0.2 * half) & (across < 0.9 * half))
+
+
 def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
     """Connected groups of pairwise-compatible bars (union-find), largest first."""
     parent = list(range(len(bars)))
@@ -201,13 +217,19 @@ def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
             i = parent[i]
         return i
 
-    order = np.argsort([b.centre[0] for b in bars])
+    if not bars:
+        return []
+    centres = np.array([b.centre for b in bars])
+    axes = np.array([b.axis for b in bars])
+    lengths = np.array([b.length for b in bars])
+    order = np.argsort(centres[:, 0])
     for n, i in enumerate(order):
-        for j in order[n + 1:]:
-            if bars[j].centre[0] - bars[i].centre[0] > max(bars[i].length, bars[j].length):
-                break
-            if _compatible(bars[i], bars[j]):
-                parent[root(i)] = root(j)
+        following = order[n + 1:]
+        # The bars to the right of bar i up to the first one farther than either's length.
+        beyond = centres[following, 0] - centres[i, 0] > np.maximum(lengths[i], lengths[following])
+        js = following[: int(np.argmax(beyond)) if beyond.any() else len(following)]
+        for j in js[_compatible_with(centres[i], axes[i], lengths[i], centres[js], axes[js], lengths[js])]:
+            parent[root(i)] = root(int(j))
     groups: dict[int, list[_Bar]] = {}
     for i, bar in enumerate(bars):
         groups.setdefault(root(i), []).append(bar)
@@ -377,41 +399,51 @@ def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | N
 def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
                   limit: int = MAX_GROUPS) -> list[tuple[np.ndarray, int, float]]:
     """Every plausible barcode in `gray` (up to `limit`), as `find_barcode`'s triples, the one with
-    the most bars first.
+    the most bars first (`iter_barcodes`)."""
+    return list(itertools.islice(iter_barcodes(gray, region), limit))
+
+
+def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None
+                  ) -> Iterator[tuple[np.ndarray, int, float]]:
+    """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
+    first, each found only when asked for.
 
     Each bar group of at least `MIN_BARS` bars that ends in light, at either window size, is tried
-    in order of its number of bars; those whose quadrilateral is plausible are kept, one per
-    symbol (a group whose quadrilateral's centre lies inside one already kept is the same symbol
-    seen at the other window size). Where none is, the search is repeated on the image framed by
-    `BORDER_PX` of its own white (its 95th percentile): bars that run into the image's border then
-    end in light there, and the border is their top or bottom edge."""
+    in order of its number of bars; those whose quadrilateral is plausible are symbols, one per
+    symbol (a group centred inside a symbol already given is that symbol seen at the other window
+    size). Where there is none, the search is repeated on the image framed by `BORDER_PX` of its
+    own white (its 95th percentile): bars that run into the image's border then end in light
+    there, and the border is their top or bottom edge."""
     height, width = gray.shape
     u0, v0, u1, v1 = (0, 0, width, height) if region is None else (
         max(int(np.floor(region[0])), 0), max(int(np.floor(region[1])), 0),
         min(int(np.ceil(region[2])) + 1, width), min(int(np.ceil(region[3])) + 1, height))
     if u1 - u0 < MIN_BAR_LENGTH_PX or v1 - v0 < MIN_BAR_LENGTH_PX:
-        return []
+        return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
-    found = _find_in(crop, region is not None, limit)
-    if not found:
+    any_found = False
+    for corners, n, w in _symbols_in(crop, region is not None):
+        any_found = True
+        yield corners + [u0, v0], n, w
+    if not any_found:
         white = float(np.percentile(crop, 95))
         framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
-        found = [(corners - BORDER_PX, n, w)
-                 for corners, n, w in _find_in(framed, region is not None, limit, BORDER_PX)]
-    return [(corners + [u0, v0], n, w) for corners, n, w in found]
+        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX):
+            yield corners - BORDER_PX + [u0, v0], n, w
 
 
-def _find_in(crop: np.ndarray, in_region: bool, limit: int, border: int = 0
-             ) -> list[tuple[np.ndarray, int, float]]:
+def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
+                ) -> Iterator[tuple[np.ndarray, int, float]]:
     groups = []
     for window in WINDOWS_PX:
         groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window)))
                       if len(g) >= MIN_BARS)
     groups.sort(key=len, reverse=True)  # stable: the smaller window first among equals
-    found: list[tuple[np.ndarray, int, float]] = []
+    given: list[np.ndarray] = []
     for group in groups:
-        if len(found) >= limit:
-            break
+        centre = np.mean([b.centre for b in group], axis=0)
+        if any(cv2.pointPolygonTest(c, (float(centre[0]), float(centre[1])), False) >= 0 for c in given):
+            continue
         if not _ends_in_light(crop, group):
             continue
         corners = bar_quadrilateral(crop, group)
@@ -420,12 +452,8 @@ def _find_in(crop: np.ndarray, in_region: bool, limit: int, border: int = 0
         if in_region and not _inside(corners - border, (crop.shape[0] - 2 * border,
                                                         crop.shape[1] - 2 * border)):
             continue  # an edge walked out of the region searched: not the symbol found in it
-        centre = corners.mean(axis=0).astype(np.float32)
-        if any(cv2.pointPolygonTest(c.astype(np.float32).reshape(-1, 1, 2), tuple(map(float, centre)),
-                                    False) >= 0 for c, _, _ in found):
-            continue
-        found.append((corners, len(group), max(b.width for b in group)))
-    return found
+        given.append(corners.astype(np.float32).reshape(-1, 1, 2))
+        yield corners, len(group), max(b.width for b in group)
 
 
 def _inside(corners: np.ndarray, shape: tuple[int, int]) -> bool:
@@ -491,20 +519,23 @@ def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
     """Find, rectify, measure, classify and decode the barcode in `image` (module docstring)."""
     gray = np.ascontiguousarray(luma(image))
     height, width = gray.shape
-    found, searched = [], ""
+    symbols, searched, first = iter(()), "", None
     if prior is not None:
         u0, v0, u1, v1 = prior
         du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
-        found, searched = find_barcodes(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
-    if not found:
-        found, searched = find_barcodes(gray), "image"
-    if not found:
+        symbols, searched = iter_barcodes(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
+        first = next(symbols, None)
+    if first is None:
+        symbols, searched = iter_barcodes(gray), "image"
+        first = next(symbols, None)
+    if first is None:
         return Reading(False, classified_as=UNREADABLE if candidates else None)
+    found = itertools.islice(itertools.chain([first], symbols), MAX_GROUPS)
     margin = 4
-    tried = []
+    tried, whole = [], {}
     for corners, n_bars, widest_px in found:
         rectified, printed_px, bar_px = rectify(gray, corners, margin)
-        decoded = _decode(image, corners, rectified, widest_px)
+        decoded = _decode(image, corners, rectified, widest_px, whole)
         tried.append((corners, n_bars, rectified, printed_px, bar_px, decoded))
         if decoded is not None and _clear_of_border(corners, gray.shape):
             break
@@ -581,11 +612,13 @@ def flatten_shading(gray: np.ndarray, widest_px: float) -> np.ndarray:
     return np.clip(255.0 * gray / np.maximum(white, 1.0), 0, 255).astype(np.float32)
 
 
-def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float) -> str | None:
+def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float,
+            whole: dict) -> str | None:
     """zxing-cpp on the found region, then on the rectified symbol given a quiet zone, then on
     that with its shading flattened, then on the symbol rectified at `UPSAMPLE`× with cubic
     interpolation (thin bars that linear resampling softened), then on the whole image, keeping
-    only a symbol whose centre lies inside the quadrilateral."""
+    only a symbol whose centre lies inside the quadrilateral (the whole image's symbols are kept
+    in `whole` for the next quadrilateral of the same image)."""
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     grow = DECODE_MARGIN * (hi - lo) + 10.0
     text = decode_code39(image, (*(lo - grow), *(hi + grow)))
@@ -604,7 +637,9 @@ def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, wides
             text = _decode_padded(fine, UPSAMPLE * widest_px)
     if text is None:
         outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
-        for symbol, centre in decode_code39_symbols(image):
+        if "symbols" not in whole:
+            whole["symbols"] = decode_code39_symbols(image)
+        for symbol, centre in whole["symbols"]:
             if cv2.pointPolygonTest(outline, (float(centre[0]), float(centre[1])), False) >= 0:
                 return symbol
     return text
