@@ -85,3 +85,19 @@ def test_a_candidate_no_code39_encodes_is_one_line_and_exit_2(capsys):
     assert main(["read", str(REAL), "--candidates", "ROBOT,\u00e9"]) == 2
     captured = capsys.readouterr()
     assert captured.out == "" and "not valid in Code 39" in captured.err
+
+
+TWO = Path(__file__).parent / "data" / "real_code39" / "zxing-code39-3-08.png"  # 165340 and a cut-off one
+
+
+def test_all_reads_every_symbol_and_the_default_fields_stay_the_best_ones(capsys, blank):
+    assert main(["read", str(TWO), "--json"]) == 0
+    single = json.loads(capsys.readouterr().out)
+    assert single["decoded"] == "165340" and "symbols" not in single
+    assert main(["read", str(TWO), "--all", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {k: v for k, v in data.items() if k != "symbols"} == single
+    assert data["symbols"][0] == single
+    assert [s["decoded"] for s in data["symbols"]][:2] == ["165340", "001EC9476B0A"]
+    assert main(["read", str(blank), "--all", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["symbols"] == []

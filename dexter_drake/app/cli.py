@@ -77,6 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="Code 39 texts (any length, full ASCII, may start with '-') or paper "
                       "pattern names to classify among")
     read.add_argument("--json", action="store_true", help="print the reading as JSON")
+    read.add_argument("--all", action="store_true",
+                      help='read every symbol in each image (JSON "symbols": [...]); the default '
+                      "output stays the best one")
 
     diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
     diagram.add_argument("--law", required=True,

@@ -403,8 +403,8 @@ def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
     return list(itertools.islice(iter_barcodes(gray, region), limit))
 
 
-def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None
-                  ) -> Iterator[tuple[np.ndarray, int, float]]:
+def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
+                  every: bool = False) -> Iterator[tuple[np.ndarray, int, float]]:
     """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
     first, each found only when asked for.
 
@@ -413,7 +413,8 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
     symbol (a group centred inside a symbol already given is that symbol seen at the other window
     size). Where there is none, the search is repeated on the image framed by `BORDER_PX` of its
     own white (its 95th percentile): bars that run into the image's border then end in light
-    there, and the border is their top or bottom edge."""
+    there, and the border is their top or bottom edge. With `every`, the framed search runs
+    after the symbols found without it as well, giving the symbols that run into the border."""
     height, width = gray.shape
     u0, v0, u1, v1 = (0, 0, width, height) if region is None else (
         max(int(np.floor(region[0])), 0), max(int(np.floor(region[1])), 0),
@@ -421,15 +422,18 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
     if u1 - u0 < MIN_BAR_LENGTH_PX or v1 - v0 < MIN_BAR_LENGTH_PX:
         return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
-    any_found = False
+    given = []
     for corners, n, w in _symbols_in(crop, region is not None):
-        any_found = True
+        given.append(corners.astype(np.float32).reshape(-1, 1, 2))
         yield corners + [u0, v0], n, w
-    if not any_found:
+    if not given or every:
         white = float(np.percentile(crop, 95))
         framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
         for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX):
-            yield corners - BORDER_PX + [u0, v0], n, w
+            corners = corners - BORDER_PX
+            centre = tuple(float(x) for x in corners.mean(axis=0))
+            if not any(cv2.pointPolygonTest(c, centre, False) >= 0 for c in given):
+                yield corners + [u0, v0], n, w
 
 
 def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
@@ -517,19 +521,31 @@ def _profile(rectified: np.ndarray, width: float, height: float, margin_px: int,
 def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
                  prior: tuple[float, float, float, float] | None = None) -> Reading:
     """Find, rectify, measure, classify and decode the barcode in `image` (module docstring)."""
+    return _read(image, candidates, prior, every=False)[0]
+
+
+def read_barcodes(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
+                  prior: tuple[float, float, float, float] | None = None) -> list[Reading]:
+    """Every symbol in `image` (up to `MAX_GROUPS`), each read as `read_barcode` reads one: first
+    the one `read_barcode` returns, then the others, the most bars first; [] where none is found."""
+    readings = _read(image, candidates, prior, every=True)
+    return [r for r in readings if r.found]
+
+
+def _read(image: np.ndarray, candidates: Sequence[Pattern] | None,
+          prior: tuple[float, float, float, float] | None, every: bool) -> list[Reading]:
     gray = np.ascontiguousarray(luma(image))
-    height, width = gray.shape
     symbols, searched, first = iter(()), "", None
     if prior is not None:
         u0, v0, u1, v1 = prior
         du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
-        symbols, searched = iter_barcodes(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
+        symbols, searched = iter_barcodes(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv), every), "prior"
         first = next(symbols, None)
     if first is None:
-        symbols, searched = iter_barcodes(gray), "image"
+        symbols, searched = iter_barcodes(gray, every=every), "image"
         first = next(symbols, None)
     if first is None:
-        return Reading(False, classified_as=UNREADABLE if candidates else None)
+        return [Reading(False, classified_as=UNREADABLE if candidates else None)]
     found = itertools.islice(itertools.chain([first], symbols), MAX_GROUPS)
     margin = 4
     tried, whole = [], {}
@@ -537,13 +553,22 @@ def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
         rectified, printed_px, bar_px = rectify(gray, corners, margin)
         decoded = _decode(image, corners, rectified, widest_px, whole)
         tried.append((corners, n_bars, rectified, printed_px, bar_px, decoded))
-        if decoded is not None and _clear_of_border(corners, gray.shape):
+        if not every and decoded is not None and _clear_of_border(corners, gray.shape):
             break
     # The first symbol decoded clear of the image's border, else the first decoded, else the one
     # with the most bars.
-    decoded_ones = [t for t in tried if t[-1] is not None]
-    clear = [t for t in decoded_ones if _clear_of_border(t[0], gray.shape)]
-    corners, n_bars, rectified, printed_px, bar_px, decoded = (clear + decoded_ones + tried)[0]
+    decoded_ones = [k for k, t in enumerate(tried) if t[-1] is not None]
+    clear = [k for k in decoded_ones if _clear_of_border(tried[k][0], gray.shape)]
+    best = (clear + decoded_ones + [0])[0]
+    order = [best] + ([k for k in range(len(tried)) if k != best] if every else [])
+    return [_reading(*tried[k], searched, margin, candidates, gray.shape) for k in order]
+
+
+def _reading(corners: np.ndarray, n_bars: int, rectified: np.ndarray, printed_px: float, bar_px: float,
+             decoded: str | None, searched: str, margin: int, candidates: Sequence[Pattern] | None,
+             shape: tuple[int, int]) -> Reading:
+    """The reading of one found symbol: measured, classified among `candidates` (if any)."""
+    height, width = shape
     reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, searched=searched, reason="")
     reading.decoded = decoded
     profile, spacing = _profile(rectified, printed_px, bar_px, margin)

@@ -2,6 +2,9 @@
 not, the barcode's corners in pixel coordinates (u right, v down; TL, TR, BR, BL), pixels per
 period, the class among --candidates, and the text zxing-cpp decodes. The candidates may be any
 Code 39 texts, of any length, in full-ASCII Code 39 where they need it, or Fig. 9's pattern names.
+With --all, every symbol found is read: the JSON object of an image (the best symbol's reading, as
+without --all) gains "symbols", the readings of all of them, that one first; the text output adds a
+block for each further symbol.
 
 Exit code 0 if a barcode was found in every image, 1 if in any it was not (the output is printed
 all the same), 2 for bad input: a missing or unreadable image file, or empty --candidates, reported
@@ -81,20 +84,32 @@ def load_image(path: Path):
 
 def run(args) -> int:
     from dexter_drake.app.report import print_reading
-    from dexter_drake.perception.reader import read_barcode
+    from dexter_drake.perception.classifier import UNREADABLE
+    from dexter_drake.perception.reader import Reading, read_barcode, read_barcodes
     from dexter_drake.plain_data import json_safe
 
     pool = candidate_patterns(args.candidates)
     paths = [Path(p) for p in args.image]
     images = [load_image(path) for path in paths]  # every file checked before any is read
-    readings = [read_barcode(image, pool) for image in images]
+    every = getattr(args, "all", False)
+    if every:  # each image's symbols, the one read_barcode reads first
+        symbols = [read_barcodes(image, pool) for image in images]
+        none = Reading(False, classified_as=UNREADABLE if pool else None)
+        readings = [s[0] if s else none for s in symbols]
+    else:
+        readings = [read_barcode(image, pool) for image in images]
     if args.json:
         data = [json_safe(r.to_dict()) for r in readings]
+        if every:
+            data = [{**d, "symbols": [json_safe(r.to_dict()) for r in s]}
+                    for d, s in zip(data, symbols, strict=True)]
         if len(paths) == 1:
             print(json.dumps(data[0], indent=2))
         else:
             print(json.dumps([{"path": str(p), **d} for p, d in zip(paths, data, strict=True)], indent=2))
     else:
-        for path, reading in zip(paths, readings, strict=True):
+        for k, (path, reading) in enumerate(zip(paths, readings, strict=True)):
             print_reading(path, reading)
+            for n, other in enumerate(symbols[k][1:] if every else (), start=2):
+                print_reading(f"{path} (symbol {n})", other)
     return 0 if all(r.found for r in readings) else EXIT_NOT_FOUND
