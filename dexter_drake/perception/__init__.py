@@ -26,7 +26,7 @@ from dexter_drake.perception.decision import (
     required_distance,
 )
 from dexter_drake.perception.decoder import decode_code39
-from dexter_drake.perception.reader import Reading, find_barcode, read_barcode
+from dexter_drake.perception.reader import Reading, find_barcode, find_barcodes, read_barcode, read_barcodes
 from dexter_drake.perception.stereo import BoxPoseFit, StereoFix, fit_box_pose, localize, triangulate
 
 __all__ = [
@@ -45,12 +45,14 @@ __all__ = [
     "code39_pattern",
     "decode_code39",
     "find_barcode",
+    "find_barcodes",
     "fit_box_pose",
     "label_pattern",
     "localize",
     "pattern_by_name",
     "pattern_names",
     "read_barcode",
+    "read_barcodes",
     "reliable_px_per_period",
     "required_distance",
     "triangulate",
