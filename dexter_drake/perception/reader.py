@@ -10,10 +10,15 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    whose minimum-area rectangle is elongated and well filled is a bar candidate. Bars are grouped
    (union-find) when they are parallel, of similar length, side by side (their centres offset
    along the bar axis by little, across it by less than a bar's length) and the group's bars end
-   in light pixels. The group with the most bars (at least `MIN_BARS`) is the barcode; none is
-   "not found", never a guess. With a `prior` region (u_min, v_min, u_max, v_max), e.g. predicted
-   from the robot's own estimate of where the label is, the search runs there first and in the
-   whole image only when the prior region holds no barcode.
+   in light pixels. Every group of at least `MIN_BARS` bars whose quadrilateral (step 2) is
+   plausible is a symbol (`find_barcodes`, the most bars first; bars of one group share one axis
+   sign, so bars near horizontal, a symbol turned 90°, are grouped as well as vertical ones); none
+   is "not found", never a guess. Where no group qualifies, the search is repeated on the image
+   framed by a band of its own white, so that bars running into the image's border end in light
+   there. The reading is of the first symbol that decodes clear of the image's border, else the
+   first that decodes, else the one with the most bars. With a `prior` region (u_min, v_min,
+   u_max, v_max), e.g. predicted from the robot's own estimate of where the label is, the search
+   runs there first and in the whole image only when the prior region holds no barcode.
 2. **Corners (sub-pixel).** Profiles along every grouped bar through both of its ends give the
    top and bottom edge points (the sub-pixel crossing of the midpoint between the bar's dark and
    the light beyond its end). The group may miss bars (a thin outer bar too faint for the mask,
@@ -24,7 +29,8 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    the four point sets meet in the corners TL, TR, BR, BL — the quadrilateral of the bars from the
    first bar to the last, top to bottom. Under a pinhole camera a planar label's straight edges
    stay straight, so this holds in perspective. "Left" is the image's −u side and "top" its −v
-   side (for in-plane rotations up to 45°).
+   side for bars nearer vertical than horizontal (in-plane rotations up to 45°); for bars nearer
+   horizontal "top" is the −u side and "left" the +v side (the quadrilateral turned with them).
 3. **Rectify.** A homography maps the quadrilateral onto a rectangle at the image's own mean
    resolution (the label read fronto-parallel: foreshortening no longer drifts the intervals);
    the profile is the mean of the middle `PROFILE_ROWS_FRACTION` of its rows.
@@ -36,12 +42,15 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    sampling theorem gates it: unreadable ("below_nyquist") when no candidate predicts ρ_c ≥ 2, and
    when the winner's own ρ_c is under 2 (the explanation that fits best would not be resolvable).
 6. **Decode** with zxing-cpp (Code 39) on the found region, then on the rectified symbol, then on
-   that with its shading flattened (divided by the local white).
+   that with its shading flattened (divided by the local white), then on the symbol rectified at
+   twice the resolution with cubic interpolation, then on the whole image (a symbol whose centre
+   lies inside the quadrilateral).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -50,7 +59,7 @@ import numpy as np
 from dexter_drake.perception.barcodes import Pattern, code39_modules
 from dexter_drake.perception.camera_model import luma
 from dexter_drake.perception.classifier import NYQUIST_PX_PER_PERIOD, UNREADABLE, match_intervals
-from dexter_drake.perception.decoder import decode_code39
+from dexter_drake.perception.decoder import decode_code39, decode_code39_symbols
 from dexter_drake.perception.subpixel import fit_line as _fit_line
 from dexter_drake.perception.subpixel import intersect as _intersect
 from dexter_drake.perception.subpixel import rising_crossing as _crossing
@@ -68,6 +77,10 @@ MAX_LENGTH_RATIO = 1.35
 PRIOR_MARGIN = 0.25  # the prior region is searched grown by this fraction of its size on each side
 PROFILE_ROWS_FRACTION = 0.6
 DECODE_MARGIN = 0.15  # the decoder's crop: the quadrilateral grown by this fraction of its size
+MAX_GROUPS = 6  # plausible symbols kept per image, the most bars first
+UPSAMPLE = 2  # the decoder's finer rectification, × the image's own resolution
+MAX_UPSAMPLED_PX = 4_000_000  # and its largest size
+BORDER_PX = 12  # the light frame of the second search, for bars that run into the image's border
 
 
 @dataclass
@@ -151,6 +164,21 @@ def bar_candidates(mask: np.ndarray) -> list[_Bar]:
     return bars
 
 
+def _aligned(group: Sequence[_Bar]) -> list[_Bar]:
+    """The group's bars with one consistent axis sign: that of the first bar, each bar's flipped to
+    agree with it, then the group's mean made v-positive where the bars are nearer vertical than
+    horizontal and u-positive otherwise (bars within a few degrees of horizontal would otherwise
+    keep the signs that making each one v-positive gave them, and their mean would vanish)."""
+    reference = group[0].axis
+    bars = [b if float(b.axis @ reference) >= 0 else _Bar(b.centre, -b.axis, b.length, b.width)
+            for b in group]
+    mean = np.sum([b.axis for b in bars], axis=0)
+    sign = mean[1] if abs(mean[1]) >= abs(mean[0]) else mean[0]
+    if sign < 0:
+        bars = [_Bar(b.centre, -b.axis, b.length, b.width) for b in bars]
+    return bars
+
+
 def _compatible(a: _Bar, b: _Bar) -> bool:
     if abs(float(a.axis @ b.axis)) < np.cos(np.deg2rad(MAX_ANGLE_DEG)):
         return False
@@ -164,6 +192,21 @@ def _compatible(a: _Bar, b: _Bar) -> bool:
     return along < 0.2 * length and across < 0.9 * length
 
 
+def _compatible_with(centre: np.ndarray, axis: np.ndarray, length: float, centres: np.ndarray,
+                     axes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """`_compatible` of one bar with each of several (their centres, axes and lengths as rows)."""
+    dot = axes @ axis
+    mean_axis = axis + axes * np.sign(dot)[:, None]
+    mean_axis /= np.maximum(np.linalg.norm(mean_axis, axis=1), 1e-12)[:, None]
+    d = centres - centre
+    along = np.abs(np.sum(d * mean_axis, axis=1))
+    across = np.abs(d[:, 1] * mean_axis[:, 0] - d[:, 0] * mean_axis[:, 1])
+    half = 0.5 * (length + lengths)
+    return ((np.abs(dot) >= np.cos(np.deg2rad(MAX_ANGLE_DEG)))
+            & (np.maximum(length, lengths) <= MAX_LENGTH_RATIO * np.minimum(length, lengths))
+            & (along < 0.2 * half) & (across < 0.9 * half))
+
+
 def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
     """Connected groups of pairwise-compatible bars (union-find), largest first."""
     parent = list(range(len(bars)))
@@ -174,13 +217,19 @@ def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
             i = parent[i]
         return i
 
-    order = np.argsort([b.centre[0] for b in bars])
+    if not bars:
+        return []
+    centres = np.array([b.centre for b in bars])
+    axes = np.array([b.axis for b in bars])
+    lengths = np.array([b.length for b in bars])
+    order = np.argsort(centres[:, 0])
     for n, i in enumerate(order):
-        for j in order[n + 1:]:
-            if bars[j].centre[0] - bars[i].centre[0] > max(bars[i].length, bars[j].length):
-                break
-            if _compatible(bars[i], bars[j]):
-                parent[root(i)] = root(j)
+        following = order[n + 1:]
+        # The bars to the right of bar i up to the first one farther than either's length.
+        beyond = centres[following, 0] - centres[i, 0] > np.maximum(lengths[i], lengths[following])
+        js = following[: int(np.argmax(beyond)) if beyond.any() else len(following)]
+        for j in js[_compatible_with(centres[i], axes[i], lengths[i], centres[js], axes[js], lengths[js])]:
+            parent[root(i)] = root(int(j))
     groups: dict[int, list[_Bar]] = {}
     for i, bar in enumerate(bars):
         groups.setdefault(root(i), []).append(bar)
@@ -216,11 +265,10 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
     edges are found on `SCANLINES` scanlines between the group's outermost bars, each followed
     outward through any further bar until a light run longer than the symbol's own widest gap
     (the quiet zone is wider) — see `_outer_edge`."""
+    group = _aligned(group)
     axis = np.mean([b.axis for b in group], axis=0)
     axis /= np.linalg.norm(axis)
-    across = np.array([-axis[1], axis[0]])
-    if across[0] < 0:
-        across = -across  # the scan direction runs left to right in the image
+    across = np.array([axis[1], -axis[0]])  # left to right in the image for v-positive bars
     bars = sorted(group, key=lambda b: float(b.centre @ across))
     ends = {-1.0: [], 1.0: []}
     for bar in bars:
@@ -342,34 +390,84 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
 def find_barcode(gray: np.ndarray, region: tuple[float, float, float, float] | None = None
                  ) -> tuple[np.ndarray, int, float] | None:
     """(corners TL, TR, BR, BL in image px, number of bars grouped, the widest one's width px) of
-    the barcode in `gray` — searched
-    only inside `region` (u_min, v_min, u_max, v_max) when given — or None."""
+    the barcode in `gray` — searched only inside `region` (u_min, v_min, u_max, v_max) when given —
+    or None: the first of `find_barcodes`."""
+    found = find_barcodes(gray, region)
+    return found[0] if found else None
+
+
+def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
+                  limit: int = MAX_GROUPS) -> list[tuple[np.ndarray, int, float]]:
+    """Every plausible barcode in `gray` (up to `limit`), as `find_barcode`'s triples, the one with
+    the most bars first (`iter_barcodes`)."""
+    return list(itertools.islice(iter_barcodes(gray, region), limit))
+
+
+def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
+                  every: bool = False) -> Iterator[tuple[np.ndarray, int, float]]:
+    """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
+    first, each found only when asked for.
+
+    Each bar group of at least `MIN_BARS` bars that ends in light, at either window size, is tried
+    in order of its number of bars; those whose quadrilateral is plausible are symbols, one per
+    symbol (a group centred inside a symbol already given is that symbol seen at the other window
+    size). Where there is none, the search is repeated on the image framed by `BORDER_PX` of its
+    own white (its 95th percentile): bars that run into the image's border then end in light
+    there, and the border is their top or bottom edge. With `every`, the framed search runs
+    after the symbols found without it as well, giving the symbols that run into the border."""
     height, width = gray.shape
     u0, v0, u1, v1 = (0, 0, width, height) if region is None else (
         max(int(np.floor(region[0])), 0), max(int(np.floor(region[1])), 0),
         min(int(np.ceil(region[2])) + 1, width), min(int(np.ceil(region[3])) + 1, height))
     if u1 - u0 < MIN_BAR_LENGTH_PX or v1 - v0 < MIN_BAR_LENGTH_PX:
-        return None
+        return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
-    best: list[_Bar] = []
+    given = []
+    for corners, n, w in _symbols_in(crop, region is not None):
+        given.append(corners.astype(np.float32).reshape(-1, 1, 2))
+        yield corners + [u0, v0], n, w
+    if not given or every:
+        white = float(np.percentile(crop, 95))
+        framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
+        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX):
+            corners = corners - BORDER_PX
+            centre = tuple(float(x) for x in corners.mean(axis=0))
+            if not any(cv2.pointPolygonTest(c, centre, False) >= 0 for c in given):
+                yield corners + [u0, v0], n, w
+
+
+def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
+                ) -> Iterator[tuple[np.ndarray, int, float]]:
+    groups = []
     for window in WINDOWS_PX:
-        for group in group_bars(bar_candidates(dark_mask(crop, window))):
-            if len(group) >= MIN_BARS and len(group) > len(best) and _ends_in_light(crop, group):
-                best = group
-            break  # groups are sorted, largest first
-    if not best:
-        return None
-    corners = bar_quadrilateral(crop, best)
-    if corners is None or not _plausible(corners, best):
-        return None
-    if region is not None and not _inside(corners, crop.shape):
-        return None  # an edge walked out of the region searched: not the symbol found in it
-    return corners + [u0, v0], len(best), max(b.width for b in best)
+        groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window)))
+                      if len(g) >= MIN_BARS)
+    groups.sort(key=len, reverse=True)  # stable: the smaller window first among equals
+    given: list[np.ndarray] = []
+    for group in groups:
+        centre = np.mean([b.centre for b in group], axis=0)
+        if any(cv2.pointPolygonTest(c, (float(centre[0]), float(centre[1])), False) >= 0 for c in given):
+            continue
+        if not _ends_in_light(crop, group):
+            continue
+        corners = bar_quadrilateral(crop, group)
+        if corners is None or not _plausible(corners, group):
+            continue
+        if in_region and not _inside(corners - border, (crop.shape[0] - 2 * border,
+                                                        crop.shape[1] - 2 * border)):
+            continue  # an edge walked out of the region searched: not the symbol found in it
+        given.append(corners.astype(np.float32).reshape(-1, 1, 2))
+        yield corners, len(group), max(b.width for b in group)
 
 
 def _inside(corners: np.ndarray, shape: tuple[int, int]) -> bool:
     """Every corner within the image of `shape` (rows, columns)."""
     return bool(np.all(corners >= -1.0) and np.all(corners <= np.array(shape[::-1]) + 1.0))
+
+
+def _clear_of_border(corners: np.ndarray, shape: tuple[int, int], margin_px: float = 1.0) -> bool:
+    """Every corner at least `margin_px` inside the image of `shape` (rows, columns)."""
+    return bool(np.all(corners >= margin_px) and np.all(corners <= np.array(shape[::-1]) - 1.0 - margin_px))
 
 
 def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
@@ -423,22 +521,56 @@ def _profile(rectified: np.ndarray, width: float, height: float, margin_px: int,
 def read_barcode(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
                  prior: tuple[float, float, float, float] | None = None) -> Reading:
     """Find, rectify, measure, classify and decode the barcode in `image` (module docstring)."""
+    return _read(image, candidates, prior, every=False)[0]
+
+
+def read_barcodes(image: np.ndarray, candidates: Sequence[Pattern] | None = None,
+                  prior: tuple[float, float, float, float] | None = None) -> list[Reading]:
+    """Every symbol in `image` (up to `MAX_GROUPS`), each read as `read_barcode` reads one: first
+    the one `read_barcode` returns, then the others, the most bars first; [] where none is found."""
+    readings = _read(image, candidates, prior, every=True)
+    return [r for r in readings if r.found]
+
+
+def _read(image: np.ndarray, candidates: Sequence[Pattern] | None,
+          prior: tuple[float, float, float, float] | None, every: bool) -> list[Reading]:
     gray = np.ascontiguousarray(luma(image))
-    height, width = gray.shape
-    found, searched = None, ""
+    symbols, searched, first = iter(()), "", None
     if prior is not None:
         u0, v0, u1, v1 = prior
         du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
-        found, searched = find_barcode(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv)), "prior"
-    if found is None:
-        found, searched = find_barcode(gray), "image"
-    if found is None:
-        return Reading(False, classified_as=UNREADABLE if candidates else None)
-    corners, n_bars, widest_px = found
+        symbols, searched = iter_barcodes(gray, (u0 - du, v0 - dv, u1 + du, v1 + dv), every), "prior"
+        first = next(symbols, None)
+    if first is None:
+        symbols, searched = iter_barcodes(gray, every=every), "image"
+        first = next(symbols, None)
+    if first is None:
+        return [Reading(False, classified_as=UNREADABLE if candidates else None)]
+    found = itertools.islice(itertools.chain([first], symbols), MAX_GROUPS)
     margin = 4
-    rectified, printed_px, bar_px = rectify(gray, corners, margin)
+    tried, whole = [], {}
+    for corners, n_bars, widest_px in found:
+        rectified, printed_px, bar_px = rectify(gray, corners, margin)
+        decoded = _decode(image, corners, rectified, widest_px, whole)
+        tried.append((corners, n_bars, rectified, printed_px, bar_px, decoded))
+        if not every and decoded is not None and _clear_of_border(corners, gray.shape):
+            break
+    # The first symbol decoded clear of the image's border, else the first decoded, else the one
+    # with the most bars.
+    decoded_ones = [k for k, t in enumerate(tried) if t[-1] is not None]
+    clear = [k for k in decoded_ones if _clear_of_border(tried[k][0], gray.shape)]
+    best = (clear + decoded_ones + [0])[0]
+    order = [best] + ([k for k in range(len(tried)) if k != best] if every else [])
+    return [_reading(*tried[k], searched, margin, candidates, gray.shape) for k in order]
+
+
+def _reading(corners: np.ndarray, n_bars: int, rectified: np.ndarray, printed_px: float, bar_px: float,
+             decoded: str | None, searched: str, margin: int, candidates: Sequence[Pattern] | None,
+             shape: tuple[int, int]) -> Reading:
+    """The reading of one found symbol: measured, classified among `candidates` (if any)."""
+    height, width = shape
     reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, searched=searched, reason="")
-    reading.decoded = _decode(image, corners, rectified, widest_px)
+    reading.decoded = decoded
     profile, spacing = _profile(rectified, printed_px, bar_px, margin)
     inside = bool(np.all((corners >= -0.5) & (corners <= [width - 0.5, height - 0.5])))
     if candidates:
@@ -505,14 +637,41 @@ def flatten_shading(gray: np.ndarray, widest_px: float) -> np.ndarray:
     return np.clip(255.0 * gray / np.maximum(white, 1.0), 0, 255).astype(np.float32)
 
 
-def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float) -> str | None:
+def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float,
+            whole: dict) -> str | None:
     """zxing-cpp on the found region, then on the rectified symbol given a quiet zone, then on
-    that with its shading flattened."""
+    that with its shading flattened, then on the symbol rectified at `UPSAMPLE`× with cubic
+    interpolation (thin bars that linear resampling softened), then on the whole image, keeping
+    only a symbol whose centre lies inside the quadrilateral (the whole image's symbols are kept
+    in `whole` for the next quadrilateral of the same image)."""
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     grow = DECODE_MARGIN * (hi - lo) + 10.0
     text = decode_code39(image, (*(lo - grow), *(hi + grow)))
     if text is None:
-        quiet = max(10, int(0.1 * rectified.shape[1]))
-        padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
-        text = decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
+        text = _decode_padded(rectified, widest_px)
+    if text is None:
+        gray = np.ascontiguousarray(luma(image))
+        c = np.asarray(corners, np.float32)
+        width = UPSAMPLE * 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
+        height = UPSAMPLE * 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
+        if width * height <= MAX_UPSAMPLED_PX:
+            target = np.array([[0, 0], [width, 0], [width, height], [0, height]], np.float32)
+            H = cv2.getPerspectiveTransform(c, target)
+            fine = cv2.warpPerspective(gray, H, (int(np.ceil(width)) + 1, int(np.ceil(height)) + 1),
+                                       flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+            text = _decode_padded(fine, UPSAMPLE * widest_px)
+    if text is None:
+        outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
+        if "symbols" not in whole:
+            whole["symbols"] = decode_code39_symbols(image)
+        for symbol, centre in whole["symbols"]:
+            if cv2.pointPolygonTest(outline, (float(centre[0]), float(centre[1])), False) >= 0:
+                return symbol
     return text
+
+
+def _decode_padded(rectified: np.ndarray, widest_px: float) -> str | None:
+    """zxing-cpp on a rectified symbol given a quiet zone, then on that with its shading flattened."""
+    quiet = max(10, int(0.1 * rectified.shape[1]))
+    padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
+    return decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
