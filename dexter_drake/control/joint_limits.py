@@ -9,7 +9,8 @@ whole stack; every joint whose next position q + T·q̇ (T the control period) w
 [q_min, q_max] is clamped — its column removed from every task, its velocity zero — and the
 stack is solved again over the free joints, until no free joint leaves its range. The superior
 tasks then get from the remaining joints what they still can, in the same strict priority; a
-joint moving back into its range is free again at the next tick.
+joint moving back into its range is free again at the next tick. An infinite limit (a continuous
+revolute joint, an unbounded prismatic one) never clamps: no finite q + T·q̇ leaves (−∞, ∞).
 
 With ``settle=True`` the subordinate levels are damped by how much of its desired rate the most
 superior task gets. With δ_0 the most superior level's own solution (over the free joints) and
@@ -66,7 +67,8 @@ def limit_clamped_solve(tasks, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarr
                         v_max=None, damping=1e-3, settle: bool = False) -> ClampedResult:
     """`prioritized_solve` over the joints whose next position stays in [q_min, q_max].
 
-    q: the commanded joints' positions; period T: the step q → q + T·q̇ the command is held for.
+    q: the commanded joints' positions (rad or m); q_min, q_max: their limits, ±inf for none (such
+    a joint is never clamped); period T (s): the step q → q + T·q̇ the command is held for.
     settle: damp the subordinate levels by the most superior level's achieved fraction
     (module docstring); the result's residuals are then the plain stack's.
     """

@@ -2,6 +2,10 @@
 
 c_rom(q) = −Σ cos(π (q_i − q̄_i)/(q_max − q_min)) (Eqs. 6–7, q̄ = (q_max + q_min)/2 the
 range's centre, as the text says); φ_rom follows p_rom = −dc_rom/dq (Eq. 8).
+
+Only bounded joints are weighed. A joint with an infinite limit (a URDF "continuous" revolute
+joint, an unbounded prismatic one) has no centre: φ_rom treats it as centred everywhere — its
+column of the gradient is 0 and it has no term in c_rom — so it moves only for the other tasks.
 """
 
 from __future__ import annotations
@@ -17,7 +21,8 @@ class RangeOfMotionController(PotentialField):
     """φ_rom: a 1 × n potential task descending c_rom over the commanded joints' limits.
 
     subset: the commanded joints in the field (Joint objects or names; default all of them; the
-    other columns are zero). Every joint in it needs finite position limits.
+    other columns are zero). A joint with an infinite limit is centred everywhere (column 0, no
+    term in c_rom; module docstring); a finite range must be non-empty (q_max > q_min).
 
     .. pydrake_system::
 
@@ -37,11 +42,11 @@ class RangeOfMotionController(PotentialField):
         self.gain = gain
         self.q_min = self.joints.lower_limits()[self.mask]
         self.q_max = self.joints.upper_limits()[self.mask]
-        unlimited = [n for n, lo, hi in zip(np.array(self.joints.names)[self.mask], self.q_min,
-                                            self.q_max, strict=True)
-                     if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo)]
-        if unlimited:
-            raise ValueError(f"φ_rom needs finite joint limits; joint(s) without: {', '.join(unlimited)}")
+        empty = [n for n, lo, hi in zip(np.array(self.joints.names)[self.mask], self.q_min,
+                                        self.q_max, strict=True)
+                 if np.isfinite(lo) and np.isfinite(hi) and not hi > lo]
+        if empty:
+            raise ValueError(f"φ_rom needs q_max > q_min; joint(s) without: {', '.join(empty)}")
         # The field's constants once, and the positions' indices of the joints in the field.
         self._centre, self._scale = rom_constants(self.q_min, self.q_max)
         self._q_index = self.joints.q[self.mask]

@@ -156,10 +156,12 @@ def default_joints(plant: MultibodyPlant, frames) -> list[Joint]:
 
 
 def mid_range(joints: CommandedJoints) -> np.ndarray:
-    """The middle of each joint's range (0 where a limit is infinite)."""
+    """The middle of each joint's range (rad or m); for a joint with an infinite limit (a continuous
+    revolute joint), 0 brought into its range (0 where both limits are infinite)."""
     lo, hi = joints.lower_limits(), joints.upper_limits()
-    mid = (lo + hi) / 2
-    return np.where(np.isfinite(mid), mid, 0.0)
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    mid = (np.where(bounded, lo, 0.0) + np.where(bounded, hi, 0.0)) / 2
+    return np.where(bounded, mid, np.clip(0.0, lo, hi))
 
 
 def _frame(robot: LoadedRobot, name: str):
