@@ -20,6 +20,7 @@ from dexter_drake.control.conditioning import (
     rom_gradient,
     rom_potential,
 )
+from dexter_drake.control.drivers import VelocityDriver, add_velocity_driver
 from dexter_drake.control.gaze import GazeController
 from dexter_drake.control.integrator import CommandIntegrator
 from dexter_drake.control.joint_limits import JointLimitedComposer, limit_clamped_solve
@@ -61,9 +62,11 @@ __all__ = [
     "PrioritizedResult",
     "RangeOfMotionController",
     "Task",
+    "VelocityDriver",
     "VisualConditioningController",
     "WrenchClosure",
     "add_law",
+    "add_velocity_driver",
     "connect_primitive",
     "kappa",
     "limit_clamped_solve",
