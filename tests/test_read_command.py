@@ -101,3 +101,32 @@ def test_all_reads_every_symbol_and_the_default_fields_stay_the_best_ones(capsys
     assert [s["decoded"] for s in data["symbols"]][:2] == ["165340", "001EC9476B0A"]
     assert main(["read", str(blank), "--all", "--json"]) == 1
     assert json.loads(capsys.readouterr().out)["symbols"] == []
+
+
+EXTENDED = Path(__file__).parent / "data" / "real_code39" / "zxing-code39-2-1.png"  # "Extended !?*#"
+
+
+def test_full_ascii_reports_the_extended_reading_beside_the_symbol_characters(capsys):
+    assert main(["read", str(EXTENDED), "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert "decoded_full_ascii" not in plain
+    assert main(["read", str(EXTENDED), "--json", "--full-ascii"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["decoded"] == plain["decoded"] == "E+X+T+E+N+D+E+D /A%J/J/C"
+    assert data["decoded_full_ascii"] == "Extended !?*#"
+    assert main(["read", str(EXTENDED), "--full-ascii"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == "  full ASCII: 'Extended !?*#'"
+
+
+PLAIN = Path(__file__).parent / "data" / "real_code39" / "zxing-code39-1-3.png"  # "MOROVIA"
+
+
+def test_full_ascii_adds_no_line_where_the_readings_agree_and_null_where_nothing_decoded(capsys, blank):
+    assert main(["read", str(PLAIN), "--full-ascii"]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == 2
+    assert main(["read", str(PLAIN), str(blank), "--json", "--full-ascii", "--all"]) == 1
+    found, none = json.loads(capsys.readouterr().out)
+    assert found["decoded_full_ascii"] == found["decoded"] == "MOROVIA"
+    assert all(s["decoded_full_ascii"] == s["decoded"] for s in found["symbols"])
+    assert none["decoded_full_ascii"] is None and none["symbols"] == []

@@ -76,3 +76,15 @@ def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(varia
             assert reading.found and reading.corners_px.shape == (4, 2)
     assert not wrong
     assert correct >= MIN_CORRECT[variant], correct
+
+
+def test_full_ascii_text_reads_every_ascii_character_back_from_its_symbol_characters():
+    from dexter_drake.perception.decoder import full_ascii_text, symbol_characters
+
+    every = "".join(map(chr, range(128)))
+    assert full_ascii_text(symbol_characters(every)) == every
+    assert full_ascii_text("E+X+T+E+N+D+E+D /A%J/J/C") == "Extended !?*#"
+    assert full_ascii_text("/M/N/Z%X%Y%Z") == "-.:\x7f\x7f\x7f"  # the second spellings
+    assert full_ascii_text("MOROVIA") == "MOROVIA"
+    for plain_only in ("A$", "$5", "%%", "+-", "/P"):  # a shift with no pair: plain Code 39 only
+        assert full_ascii_text(plain_only) is None

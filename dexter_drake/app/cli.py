@@ -114,6 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
     read.add_argument("--all", action="store_true",
                       help='read every symbol in each image (JSON "symbols": [...]); the default '
                       "output stays the best one")
+    read.add_argument("--full-ascii", action="store_true",
+                      help='also read each decoded text as extended (full-ASCII) Code 39: JSON '
+                      '"decoded_full_ascii" ("+A" is "a"), "decoded" stays the symbol characters')
 
     diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
     diagram.add_argument("--law", required=True,

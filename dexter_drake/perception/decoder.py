@@ -46,6 +46,48 @@ def symbol_characters(full_ascii_text: str) -> str:
     return "".join(FULL_ASCII_PAIRS[character] for character in full_ascii_text)
 
 
+def _full_ascii_readings() -> dict[str, str]:
+    """Code 39 pair → the ASCII character it stands for in full ASCII (ISO/IEC 16388 Annex):
+    `$A`–`$Z` are 1–26, `%A`–`%E` 27–31, `%F`–`%J` ";<=>?", `%K`–`%O` "[\\]^_", `%P`–`%T`
+    "{|}~" and DEL, `%U` NUL, `%V` "@", `%W` "`", `%X`–`%Z` DEL, `/A`–`/O` "!" to "/", `/Z` ":",
+    `+A`–`+Z` "a"–"z"."""
+    readings: dict[str, str] = {}
+    for i, letter in enumerate("ABCDEFGHIJKLMNOPQRSTUVWXYZ"):
+        readings["$" + letter] = chr(1 + i)
+        readings["+" + letter] = chr(ord("a") + i)
+    percent = "\x1b\x1c\x1d\x1e\x1f;<=>?[\\]^_{|}~\x7f\x00@`\x7f\x7f\x7f"
+    for letter, character in zip("ABCDEFGHIJKLMNOPQRSTUVWXYZ", percent, strict=True):
+        readings["%" + letter] = character
+    for letter in "ABCDEFGHIJKLMNO":
+        readings["/" + letter] = chr(ord(letter) - 32)
+    readings["/Z"] = ":"
+    return readings
+
+
+FULL_ASCII_READINGS = _full_ascii_readings()
+SHIFTS = frozenset("$%/+")
+
+
+def full_ascii_text(symbols: str) -> str | None:
+    """The full-ASCII (extended Code 39) reading of the plain symbol characters `symbols`: each of
+    `$`, `%`, `/`, `+` and the character after it read as one ASCII character
+    (`FULL_ASCII_READINGS`), any other character as itself. None where a shift character is last
+    or is followed by a character that makes no pair (such a text is plain Code 39 only)."""
+    out, k = [], 0
+    while k < len(symbols):
+        character = symbols[k]
+        if character in SHIFTS:
+            pair = symbols[k : k + 2]
+            if pair not in FULL_ASCII_READINGS:
+                return None
+            out.append(FULL_ASCII_READINGS[pair])
+            k += 2
+        else:
+            out.append(character)
+            k += 1
+    return "".join(out)
+
+
 def _is_full_ascii(result) -> bool:
     identifier = result.symbology_identifier
     return len(identifier) == 3 and identifier[:2] == "]A" and int(identifier[2], 16) & 4 != 0

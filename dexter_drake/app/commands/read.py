@@ -5,6 +5,11 @@ Code 39 texts, of any length, in full-ASCII Code 39 where they need it, or Fig. 
 With --all, every symbol found is read: the JSON object of an image (the best symbol's reading, as
 without --all) gains "symbols", the readings of all of them, that one first; the text output adds a
 block for each further symbol.
+With --full-ascii, each reading also gives the decoded text read as extended (full-ASCII) Code 39,
+where `$`, `%`, `/` and `+` with the character after them stand for one ASCII character ("+A" is
+"a"): JSON "decoded_full_ascii" beside "decoded" (which stays the plain symbol characters), null
+where nothing was decoded or the text has no full-ASCII reading; the text output adds a line
+"full ASCII: ..." where the two readings differ.
 
 Exit code 0 if a barcode was found in every image, 1 if in any it was not (the output is printed
 all the same), 2 for bad input: a missing or unreadable image file, or empty --candidates, reported
@@ -82,16 +87,40 @@ def load_image(path: Path):
     return np.ascontiguousarray(image[..., ::-1])
 
 
-def run(args) -> int:
+def full_ascii_fields(reading) -> dict:
+    """`--full-ascii`'s JSON field of one reading: {"decoded_full_ascii": the decoded symbol
+    characters read as full-ASCII Code 39, or None}."""
+    from dexter_drake.perception.decoder import full_ascii_text
+
+    text = reading.decoded
+    return {"decoded_full_ascii": None if text is None else full_ascii_text(text)}
+
+
+def _reading_dict(reading, full_ascii: bool) -> dict:
+    from dexter_drake.plain_data import json_safe
+
+    return json_safe({**reading.to_dict(), **(full_ascii_fields(reading) if full_ascii else {})})
+
+
+def _print_block(path, reading, full_ascii: bool) -> None:
     from dexter_drake.app.report import print_reading
+
+    print_reading(path, reading)
+    if full_ascii:
+        extended = full_ascii_fields(reading)["decoded_full_ascii"]
+        if extended is not None and extended != reading.decoded:
+            print(f"  full ASCII: {extended!r}")
+
+
+def run(args) -> int:
     from dexter_drake.perception.classifier import UNREADABLE
     from dexter_drake.perception.reader import Reading, read_barcode, read_barcodes
-    from dexter_drake.plain_data import json_safe
 
     pool = candidate_patterns(args.candidates)
     paths = [Path(p) for p in args.image]
     images = [load_image(path) for path in paths]  # every file checked before any is read
     every = getattr(args, "all", False)
+    full_ascii = getattr(args, "full_ascii", False)
     if every:  # each image's symbols, the one read_barcode reads first
         symbols = [read_barcodes(image, pool) for image in images]
         none = Reading(False, classified_as=UNREADABLE if pool else None)
@@ -99,9 +128,9 @@ def run(args) -> int:
     else:
         readings = [read_barcode(image, pool) for image in images]
     if args.json:
-        data = [json_safe(r.to_dict()) for r in readings]
+        data = [_reading_dict(r, full_ascii) for r in readings]
         if every:
-            data = [{**d, "symbols": [json_safe(r.to_dict()) for r in s]}
+            data = [{**d, "symbols": [_reading_dict(r, full_ascii) for r in s]}
                     for d, s in zip(data, symbols, strict=True)]
         if len(paths) == 1:
             print(json.dumps(data[0], indent=2))
@@ -109,7 +138,7 @@ def run(args) -> int:
             print(json.dumps([{"path": str(p), **d} for p, d in zip(paths, data, strict=True)], indent=2))
     else:
         for k, (path, reading) in enumerate(zip(paths, readings, strict=True)):
-            print_reading(path, reading)
+            _print_block(path, reading, full_ascii)
             for n, other in enumerate(symbols[k][1:] if every else (), start=2):
-                print_reading(f"{path} (symbol {n})", other)
+                _print_block(f"{path} (symbol {n})", other, full_ascii)
     return 0 if all(r.found for r in readings) else EXIT_NOT_FOUND
