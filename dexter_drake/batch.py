@@ -4,11 +4,17 @@ By default trials run in a local process pool (``--jobs N``); with ``--scheduler
 on a dask.distributed cluster through its `Client.get_executor()`, for users who outgrow one
 machine (``pip install "dexter_drake[dask]"``). Results come back in the order of the inputs, so
 a batch's report depends only on its seeds, never on which worker finished first.
+
+Ctrl-C (KeyboardInterrupt in the main process) stops a batch at once: the pending trials are
+cancelled, the pool's workers are terminated (they ignore SIGINT themselves, so the terminal's
+Ctrl-C reaches them as no traceback), and the KeyboardInterrupt goes on to the caller, whose
+`on_result` has seen every result that finished.
 """
 
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -35,8 +41,14 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
     whole inspections, whose stations and renderers a long-lived worker would accumulate (over a
     50-trial sweep, past 12 GB, until the kernel kills it)."""
     if scheduler is None:
-        with ProcessPoolExecutor(max_workers=max(1, jobs), max_tasks_per_child=tasks_per_worker) as pool:
+        pool = ProcessPoolExecutor(max_workers=max(1, jobs), max_tasks_per_child=tasks_per_worker,
+                                   initializer=_ignore_sigint)
+        try:
             yield pool
+        except BaseException:  # KeyboardInterrupt, or an error: nothing pending is worth running
+            _stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
         return
     try:
         from dask.distributed import Client
@@ -52,6 +64,24 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
         client.close()
 
 
+def _ignore_sigint() -> None:
+    """A pool worker's initializer: the terminal's Ctrl-C goes to the whole process group, and the
+    main process, not each worker, decides what it means (`_stop_pool`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_pool(pool: ProcessPoolExecutor, timeout_s: float = 1.0) -> None:
+    """Cancel `pool`'s pending work and terminate its workers without waiting for running tasks."""
+    processes = list((pool._processes or {}).values())  # the pool offers no public way to kill
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.terminate()
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(timeout_s)
+
+
 def run_batch(function: Callable[[Any], Any], inputs: Sequence[Any], executor: Executor | None,
               label: str = "trials", progress: bool = True,
               on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
@@ -59,32 +89,44 @@ def run_batch(function: Callable[[Any], Any], inputs: Sequence[Any], executor: E
 
     Shows a progress bar on stderr while it runs (tqdm) when `progress` and stderr is a terminal
     or `progress` is forced with the string "always". `on_result(i, result)` is called as each
-    result arrives (in completion order), e.g. to save a long batch's results as it goes.
+    result arrives (in completion order), e.g. to save a long batch's results as it goes. When the
+    loop is left by an exception (Ctrl-C's KeyboardInterrupt included), every pending task of
+    `executor` is cancelled before the exception goes on.
     """
     show = progress == "always" or (progress and sys.stderr.isatty())
     bar = _progress_bar(len(inputs), label) if show else None
     results: list[Any] = [None] * len(inputs)
-    if executor is None:
-        for i, x in enumerate(inputs):
-            results[i] = function(x)
-            if on_result:
-                on_result(i, results[i])
-            if bar:
-                bar.update(1)
-    else:
-        futures = {executor.submit(function, x): i for i, x in enumerate(inputs)}
-        for future in as_completed(futures):
-            try:
-                results[futures[future]] = future.result()
-            except BrokenProcessPool as e:
-                raise BatchError(f"a worker process died ({e}); out of memory? try fewer --jobs") from None
-            if on_result:
-                on_result(futures[future], results[futures[future]])
-            if bar:
-                bar.update(1)
-    if bar:
-        bar.close()
-    return results
+    try:
+        if executor is None:
+            for i, x in enumerate(inputs):
+                results[i] = function(x)
+                if on_result:
+                    on_result(i, results[i])
+                if bar:
+                    bar.update(1)
+            return results
+        futures: dict = {}
+        try:
+            for i, x in enumerate(inputs):
+                futures[executor.submit(function, x)] = i
+            for future in as_completed(futures):
+                try:
+                    results[futures[future]] = future.result()
+                except BrokenProcessPool as e:
+                    raise BatchError(f"a worker process died ({e}); out of memory? try fewer --jobs"
+                                     ) from None
+                if on_result:
+                    on_result(futures[future], results[futures[future]])
+                if bar:
+                    bar.update(1)
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+        return results
+    finally:
+        if bar:
+            bar.close()
 
 
 def _progress_bar(total: int, label: str):

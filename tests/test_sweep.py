@@ -73,3 +73,233 @@ def test_sweep_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message)
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err
     assert not out.exists() or not list(out.iterdir())
+
+
+# ---- interruptions: --resume, Ctrl-C, the --out lock --------------------------------------------
+# Every test below replaces the trial (a whole inspection, minutes of CPU) with `fake_row`.
+
+FAKE_TRIAL = '''
+import os, time
+
+def fake_row(plan):
+    held = plan["seed"] % 3 != 0
+    return {**{k: plan[k] for k in ("seed", "x", "y", "yaw", "pattern", "candidates")},
+            "localization_error_m": 0.001 * (plan["seed"] % 7), "yaw_error_rad": 0.01,
+            "held": held, "max_slip_m": 0.002, "stage_reached": "read" if held else "grasp",
+            "read_correct": held, "decoded": plan["pattern"] if held else None,
+            "reason": "" if held else "slipped 62 mm during phi_cg", "wall_s": 1.5}
+
+def slow_after_two(plan):
+    """The first two trials at once, every other one 60 s (a trial Ctrl-C must not wait for)."""
+    if plan["seed"] % 1000 >= 2:
+        time.sleep(60)
+    return fake_row(plan)
+'''
+
+
+@pytest.fixture
+def fake_trials(tmp_path, monkeypatch):
+    """The module `fake_trials` (FAKE_TRIAL), importable here and by spawned workers."""
+    import importlib
+    import sys
+
+    folder = tmp_path / "fake"
+    folder.mkdir()
+    (folder / "fake_trials.py").write_text(FAKE_TRIAL)
+    monkeypatch.syspath_prepend(str(folder))
+    sys.modules.pop("fake_trials", None)
+    return importlib.import_module("fake_trials")
+
+
+def _sweep(out, *extra, trials=7, seed=4):
+    return main(["sweep", "--trials", str(trials), "--seed", str(seed), "--jobs", "1", "--out",
+                 str(out), *extra])
+
+
+def _stop_after(count, fake):
+    """A trial function that raises KeyboardInterrupt (as Ctrl-C would) at its `count`-th call."""
+    calls = []
+
+    def trial(plan):
+        calls.append(plan["seed"])
+        if len(calls) > count:
+            raise KeyboardInterrupt
+        return fake.fake_row(plan)
+    return trial, calls
+
+
+def test_a_resumed_sweep_gives_the_uninterrupted_report_byte_for_byte(tmp_path, capsys, monkeypatch,
+                                                                      fake_trials):
+    import dexter_drake.experiments.sweep as sweep
+
+    monkeypatch.setattr(sweep, "_trial_job", fake_trials.fake_row)
+    whole = tmp_path / "whole"
+    assert _sweep(whole) == 0
+    whole_out = capsys.readouterr().out
+
+    stopped = tmp_path / "stopped"
+    trial, _ = _stop_after(3, fake_trials)
+    monkeypatch.setattr(sweep, "_trial_job", trial)
+    assert _sweep(stopped) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "3 of 7 trials finished" in err[0] and "--resume" in err[0]
+    partial = stopped / "sweep.partial.jsonl"
+    lines = partial.read_text().splitlines()
+    assert len(lines) == 4 and json.loads(lines[0])["sweep"]["seed"] == 4
+    assert not (stopped / "sweep.json").exists()
+    with open(partial, "a") as f:  # a kill in the middle of writing a row leaves part of it
+        f.write('{"seed": 4003, "x": 0.6')
+
+    assert _sweep(stopped) == 2  # without --resume: refused, the partial file kept
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "add --resume" in err[0] and partial.exists()
+
+    trial, calls = _stop_after(2, fake_trials)
+    monkeypatch.setattr(sweep, "_trial_job", trial)
+    assert _sweep(stopped, "--resume") == 130  # interrupted again, after two more
+    assert calls == [4003, 4004, 4005] and "5 of 7 trials finished" in capsys.readouterr().err
+
+    trial, calls = _stop_after(99, fake_trials)
+    monkeypatch.setattr(sweep, "_trial_job", trial)
+    assert _sweep(stopped, "--resume") == 0
+    assert calls == [4005, 4006]
+    resumed_out = capsys.readouterr().out
+    assert resumed_out.replace(str(stopped), "OUT") == whole_out.replace(str(whole), "OUT")
+    for name in ("sweep.json", "failure_reasons.md", "sweep_map.png"):
+        assert (stopped / name).read_bytes() == (whole / name).read_bytes(), name
+    assert not partial.exists() and not (stopped / ".dexter-drake.lock").exists()
+
+    assert _sweep(stopped, "--resume") == 2  # nothing left to resume
+    assert "nothing to resume" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("header", "message"), [
+    ({"seed": 5, "trials": 7, "region": "reachable"}, "another sweep (seed 5, 7 trials"),
+    ({"seed": 4, "trials": 8, "region": "reachable"}, "another sweep (seed 4, 8 trials"),
+    ({"seed": 4, "trials": 7, "region": "required"}, "region required"),
+    ({"seed": 4, "trials": 7, "region": "reachable", "code": "0" * 64}, "other code"),
+    (None, "other code"),
+])
+def test_a_partial_file_of_another_sweep_is_never_resumed_or_deleted(tmp_path, capsys, monkeypatch,
+                                                                     fake_trials, header, message):
+    import dexter_drake.experiments.sweep as sweep
+    from dexter_drake.cache import code_fingerprint
+
+    calls = []
+    monkeypatch.setattr(sweep, "_trial_job", lambda plan: calls.append(plan) or fake_trials.fake_row(plan))
+    out = tmp_path / "out"
+    out.mkdir()
+    partial = out / "sweep.partial.jsonl"
+    first = json.dumps({"sweep": {"code": code_fingerprint(), **header}} if header else {"seed": 4000})
+    partial.write_text(first + "\n")
+    before = partial.read_bytes()
+    assert _sweep(out, "--resume") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot resume" in err[0] and message in err[0]
+    assert _sweep(out) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and ("another sweep" in err[0] or "add --resume" in err[0])
+    assert partial.read_bytes() == before and not calls and not (out / "sweep.json").exists()
+
+
+def test_resume_needs_out(capsys):
+    assert main(["sweep", "--trials", "2", "--resume"]) == 2
+    assert "--resume needs --out" in capsys.readouterr().err
+
+
+def test_an_out_another_run_is_writing_is_refused_and_a_stale_lock_taken_over(tmp_path, capsys,
+                                                                              monkeypatch, fake_trials):
+    import subprocess
+    import sys
+
+    import dexter_drake.experiments.sweep as sweep
+    from dexter_drake.app.commands.common import out_lock
+
+    calls = []
+    monkeypatch.setattr(sweep, "_trial_job", lambda plan: calls.append(plan) or fake_trials.fake_row(plan))
+    out = tmp_path / "out"
+    out.mkdir()
+    with out_lock(out, "sweep"):  # a live writer (this process, through another open file)
+        for argv in (["sweep", "--trials", "2", "--jobs", "1"], ["inspect", "--no-playback"],
+                     ["sweep", "--trials", "2", "--jobs", "1", "--resume"]):
+            assert main([*argv, "--out", str(out)]) == 2
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and "being written by another run" in err[0], err
+            assert f"pid {__import__('os').getpid()}" in err[0]
+    assert not calls and sorted(p.name for p in out.iterdir()) == []
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True, check=True)
+    (out / ".dexter-drake.lock").write_text(f"{dead.stdout.strip()} sweep\n")  # left by a killed run
+    assert _sweep(out, trials=2) == 0 and len(calls) == 2
+    assert (out / "sweep.json").exists() and not (out / ".dexter-drake.lock").exists()
+
+
+@pytest.mark.skipif(__import__("os").name != "posix", reason="process groups and SIGINT")
+def test_ctrl_c_stops_the_pool_at_once_keeps_the_finished_trials_and_says_how_to_resume(tmp_path,
+                                                                                       fake_trials):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "out"
+    script = ("import sys, fake_trials, dexter_drake.experiments.sweep as s\n"
+              "from dexter_drake.app.cli import main\n"
+              "s._trial_job = fake_trials.slow_after_two\n"
+              "sys.exit(main(['sweep', '--trials', '6', '--seed', '3', '--jobs', '2', '--out', "
+              f"{str(out)!r}]))\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path / "fake"), *sys.path])}
+    process = subprocess.Popen([sys.executable, "-c", script], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)
+    partial = out / "sweep.partial.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (partial.exists()
+                                                and len(partial.read_text().splitlines()) == 3):
+        time.sleep(0.1)
+    assert len(partial.read_text().splitlines()) == 3, "the two fast trials did not finish"
+    time.sleep(0.5)  # the two slow trials are running, four are pending
+    os.killpg(process.pid, signal.SIGINT)  # as the terminal's Ctrl-C: the whole process group
+    start = time.monotonic()
+    _, err = process.communicate(timeout=30)
+    elapsed = time.monotonic() - start
+    assert process.returncode == 130, err
+    assert elapsed < 2.0, elapsed
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "2 of 6 trials finished" in lines[0] and "--resume" in lines[0], err
+    assert len(partial.read_text().splitlines()) == 3
+    assert not (out / ".dexter-drake.lock").exists()
+    left = None
+    for _ in range(30):  # no worker is left running (the last ones may take a moment to be reaped)
+        left = subprocess.run(["ps", "-o", "pid=,args=", "-g", str(process.pid)], capture_output=True,
+                              text=True).stdout.strip()
+        if not left:
+            break
+        time.sleep(0.1)
+    assert not left, left
+
+
+def test_inspect_removes_the_staging_folders_of_a_killed_run_before_its_own(tmp_path, capsys,
+                                                                           monkeypatch):
+    import dexter_drake.app.commands.inspect as inspect
+    import dexter_drake.app.report as report
+
+    out = tmp_path / "out"
+    (out / ".inspect-killed1").mkdir(parents=True)
+    (out / ".inspect-killed1" / "report.json").write_text("{}")
+    (out / ".inspect-killed2").mkdir()
+    (out / "mine.txt").write_text("kept")
+    seen = []
+
+    def fake_run(pattern, candidates, seed, folder, **kwargs):
+        seen.append(sorted(p.name for p in folder.iterdir()))
+        assert (folder / ".dexter-drake.lock").exists()
+        return {}
+    monkeypatch.setattr(inspect, "run_inspect", fake_run)
+    monkeypatch.setattr(report, "print_summary", lambda data: None)
+    assert main(["inspect", "--no-playback", "--out", str(out)]) == 0
+    assert seen == [[".dexter-drake.lock", "mine.txt"]]
+    assert "staging folder of an interrupted run" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]

@@ -152,6 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "less the poses out of the arms' reach) or the whole required region")
     sw.add_argument("--json", action="store_true", help="print the trials and summary as JSON")
     sw.add_argument("--out", metavar="DIR", help="write sweep.json, sweep_map.png, failure_reasons.md")
+    sw.add_argument("--resume", action="store_true",
+                    help="continue the interrupted sweep whose partial file is in --out (same "
+                         "--trials, --seed, --region and code)")
     fu = sub.add_parser("fusion", help="Kalman fusion of eyes and hands over seeded inspections (Sec. VII)")
     _batch_arguments(fu, "fusion", trials=20, json_help="print the report as JSON (without per-sample logs)")
     f6 = sub.add_parser("fig6", help="Fig. 6: MoL under phi_R3 <| phi_wc, one- and two-handed")

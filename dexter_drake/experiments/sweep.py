@@ -31,6 +31,7 @@ from dexter_drake.perception.barcodes import pattern_names
 
 SWEEP_KEYS = ("seed", "x", "y", "yaw", "pattern", "candidates", "localization_error_m", "yaw_error_rad",
               "held", "max_slip_m", "stage_reached", "read_correct", "decoded", "reason", "wall_s")
+PLAN_KEYS = ("seed", "x", "y", "yaw", "pattern", "candidates")  # a row's part that its plan fixes
 CODE39_ALPHABET = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ-. $/+%"
 MAX_RANDOM_LENGTH = 8
 
@@ -147,16 +148,31 @@ def summarize(rows: list[dict], region: Workspace = WORKSPACE) -> dict:
 
 
 def run_sweep(trials: int, seed: int, jobs: int = 2, scheduler: str | None = None,
-              progress: bool | str = True, on_row=None, region: Workspace = WORKSPACE) -> dict:
+              progress: bool | str = True, on_row=None, region: Workspace = WORKSPACE,
+              done: dict[int, dict] | None = None) -> dict:
     """{"trials": rows in seed order, "summary": `summarize`} on a process pool of `jobs` workers
-    or the dask cluster at `scheduler` (`batch`); `on_row(row)` as each one finishes."""
+    or the dask cluster at `scheduler` (`batch`); `on_row(row)` as each one finishes.
+
+    `done`: rows already measured (trial index → row, e.g. read back from an interrupted run's
+    partial file); only the other trials run, and the report is the one the whole run would give.
+    A `done` row that is not its trial's plan (seed, pose, pattern, candidates) is a ValueError."""
     from dexter_drake.batch import make_executor, run_batch
 
     plan = sweep_plan(trials, seed, region)
+    done = dict(done or {})
+    for i, row in done.items():
+        if not 0 <= i < trials or any(row.get(k) != plan[i][k] for k in PLAN_KEYS):
+            raise ValueError(f"row {i} (seed {row.get('seed')}) is not trial {i} of this sweep")
+    todo = [i for i in range(trials) if i not in done]
     each = (lambda i, row: on_row(row)) if on_row else None
-    if jobs <= 1 and scheduler is None:
-        rows = run_batch(_trial_job, plan, None, label="sweep", progress=progress, on_result=each)
+    work = [plan[i] for i in todo]
+    if not work:
+        ran = []
+    elif jobs <= 1 and scheduler is None:
+        ran = run_batch(_trial_job, work, None, label="sweep", progress=progress, on_result=each)
     else:
         with make_executor(jobs, scheduler, tasks_per_worker=1) as executor:
-            rows = run_batch(_trial_job, plan, executor, label="sweep", progress=progress, on_result=each)
+            ran = run_batch(_trial_job, work, executor, label="sweep", progress=progress, on_result=each)
+    rows_by_index = {**done, **dict(zip(todo, ran, strict=True))}
+    rows = [rows_by_index[i] for i in range(trials)]
     return {"seed": seed, "trials": rows, "summary": summarize(rows, region)}

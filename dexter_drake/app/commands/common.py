@@ -3,9 +3,12 @@ and outputs. Standard library only."""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import math
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 from dexter_drake.errors import DexterDrakeError
@@ -43,6 +46,92 @@ def output_dir(path: str) -> Path:
     if not os.access(out, os.W_OK):
         raise CommandError(f"--out directory {out} is not writable")
     return out
+
+
+LOCK_NAME = ".dexter-drake.lock"
+
+
+@contextlib.contextmanager
+def out_lock(out: Path, command: str) -> Iterator[Path]:
+    """Hold --out `out` for this run: CommandError if another live run holds it.
+
+    The lock is `LOCK_NAME` in `out`, holding the writer's pid and command ("PID COMMAND"), locked
+    with flock while the run lasts, and removed when it ends. A lock file left by a run that was
+    killed is taken over: the kernel released its flock with the process. Where flock is not
+    available (some network file systems), a lock file whose pid is running is taken as held."""
+    path = out / LOCK_NAME
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as e:
+            raise CommandError(f"cannot create the lock file {path}: {e.strerror}") from None
+        try:
+            if not _flock(fd, path):
+                raise CommandError(f"--out {out} is being written by another run ({_holder(path)}); "
+                                   f"wait for it to finish or give another --out")
+            try:  # the file may have been removed by the holder between our open and our lock
+                same = os.path.samestat(os.fstat(fd), os.stat(path))
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+        except BaseException:
+            os.close(fd)
+            raise
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()} {command}\n".encode())
+        yield path
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        os.close(fd)
+
+
+def _flock(fd: int, path: Path) -> bool:
+    """Take an exclusive flock on `fd` without waiting: False if another open file holds it."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX
+        return not _pid_running(path)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as e:
+        if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            return False
+        return not _pid_running(path)  # flock unsupported here: the pid in the file decides
+    return True
+
+
+def _lock_pid(path: Path) -> int | None:
+    try:
+        return int(path.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _pid_running(path: Path) -> bool:
+    pid = _lock_pid(path)
+    if pid is None or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def _holder(path: Path) -> str:
+    try:
+        words = path.read_text().split()
+    except OSError:
+        words = []
+    if len(words) >= 2 and words[0].isdigit():
+        return f"dexter-drake {words[1]}, pid {words[0]}"
+    return f"lock file {path}"
 
 
 def check_output_dir(path: str) -> Path:

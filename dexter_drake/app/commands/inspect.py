@@ -2,8 +2,12 @@
 its artefacts in --out: report.json, playback.html, the left camera's image at each stage and
 conditioning.png.
 
-Everything is written into a fresh temporary folder inside DIR and moved into place only when the
-run has finished, so an interrupted or failed run leaves nothing half-written in DIR.
+Everything is written into a fresh staging folder (``.inspect-*``) inside DIR and moved into place
+only when the run has finished, so an interrupted or failed run leaves nothing half-written in
+DIR; the artefacts of an earlier run that this one does not write (a stage's image, playback.html)
+are removed then, so DIR never mixes two runs. The run holds DIR's lock (`common.out_lock`): a
+second run into the same DIR is refused while the first lasts, and staging folders left by a run
+that was killed are removed when the next run takes the lock.
 """
 
 from __future__ import annotations
@@ -15,7 +19,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from dexter_drake.app.commands.common import CommandError, output_dir, seed_of
+from dexter_drake.app.commands.common import CommandError, out_lock, output_dir, seed_of
+
+STAGING_PREFIX = ".inspect-"
+ARTEFACTS = ("report.json", "playback.html", "conditioning.png", "left_camera_*.png")
 
 
 def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path,
@@ -30,7 +37,7 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
     from dexter_drake.phases.inspection import Inspection
 
     pool = candidate_pool(pattern, candidates)
-    staging = Path(tempfile.mkdtemp(prefix=".inspect-", dir=out))
+    staging = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out))
     try:
         start = time.perf_counter()
         meshcat = start_meshcat() if playback else None
@@ -50,6 +57,11 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
         report.wall_s = time.perf_counter() - start
         data = report.to_dict()
         (staging / "report.json").write_text(json.dumps(data, indent=2) + "\n")
+        written = {path.name for path in staging.iterdir()}
+        for pattern in ARTEFACTS:  # an earlier run's artefacts this run does not replace
+            for old in out.glob(pattern):
+                if old.name not in written and old.is_file():
+                    old.unlink()
         for path in staging.iterdir():
             path.replace(out / path.name)
         return data
@@ -75,7 +87,21 @@ def run(args) -> None:
     def progress(message: str) -> None:
         print(f"[inspect] {message}", file=sys.stderr, flush=True)
 
-    report = run_inspect(pattern, candidates, seed, out, playback=not args.no_playback,
-                         progress=progress, scenario=base, fixed=fixed, workspace=args.seed is not None)
+    with out_lock(out, "inspect"):
+        remove_stale_staging(out, progress)
+        report = run_inspect(pattern, candidates, seed, out, playback=not args.no_playback,
+                             progress=progress, scenario=base, fixed=fixed,
+                             workspace=args.seed is not None)
     print_summary(report)
     print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
+
+
+def remove_stale_staging(out: Path, progress=None) -> list[Path]:
+    """Remove the staging folders in `out` left by inspect runs that were killed; the caller holds
+    `out`'s lock, so no running inspection owns one. The folders removed."""
+    stale = sorted(p for p in out.glob(f"{STAGING_PREFIX}*") if p.is_dir() and not p.is_symlink())
+    for folder in stale:
+        shutil.rmtree(folder, ignore_errors=True)
+        if progress is not None:
+            progress(f"removed {folder}, the staging folder of an interrupted run")
+    return stale

@@ -1,15 +1,27 @@
 """`dexter-drake sweep`: the whole inspection over seeded placements; the trial table, success
 rates and failure reasons, or the trials and summary as JSON; sweep.json, sweep_map.png and
-failure_reasons.md in --out (and sweep.partial.jsonl there while it runs)."""
+failure_reasons.md in --out.
+
+While it runs, --out holds the lock of `common.out_lock` and sweep.partial.jsonl: a header line
+``{"sweep": {"seed", "trials", "region", "code"}}`` (the arguments that fix the trials and
+`cache.code_fingerprint`), then one row per finished trial. The file is removed when the report
+is written. A run that stops early (Ctrl-C, a kill) leaves it; ``--resume`` runs only the trials
+missing from it and gives the report the whole run would have given; a run without ``--resume``
+refuses to start over it, so no finished trial is ever deleted by a sweep.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shlex
+import sys
 from pathlib import Path
 
 from dexter_drake.app.commands.common import (
     CommandError,
+    out_lock,
     output_dir,
     positive,
     seed_of,
@@ -42,31 +54,164 @@ def write_sweep(data: dict, out: Path) -> list[Path]:
     return paths
 
 
-def run(args) -> None:
+PARTIAL_NAME = "sweep.partial.jsonl"
+EXIT_INTERRUPTED = 130  # the shell's code for a command stopped by SIGINT
+
+
+def partial_header(seed: int, trials: int, region: str) -> dict:
+    """The partial file's first line: what fixes the sweep's trials, and the code that runs them."""
+    from dexter_drake.cache import code_fingerprint
+
+    return {"sweep": {"seed": seed, "trials": trials, "region": region, "code": code_fingerprint()}}
+
+
+def read_partial(path: Path) -> tuple[dict | None, list[dict]]:
+    """The header (None when the first line is not one) and the rows of the partial file `path`.
+
+    A last line cut short (the run was killed while writing it) is dropped; a damaged line before
+    the last is a CommandError."""
+    try:
+        lines = path.read_text().splitlines(keepends=True)
+    except (OSError, UnicodeDecodeError) as e:
+        raise CommandError(f"cannot read {path}: {getattr(e, 'strerror', None) or e}") from None
+    if not lines:
+        return None, []
+    try:
+        header = json.loads(lines[0])
+        header = header if isinstance(header, dict) and isinstance(header.get("sweep"), dict) else None
+    except ValueError:
+        header = None
+    rows = []
+    for k, line in enumerate(lines[1:], start=2):
+        try:
+            row = json.loads(line)
+            if not isinstance(row, dict) or not isinstance(row.get("seed"), int):
+                raise ValueError
+        except ValueError:
+            if k == len(lines) and not line.endswith("\n"):
+                break  # a write cut short
+            raise CommandError(f"{path} is damaged at line {k}; delete it to start the sweep again"
+                               ) from None
+        rows.append(row)
+    return header, rows
+
+
+def _describe(header: dict | None) -> str:
+    if header is None:
+        return "a sweep of unknown arguments"
+    h = header["sweep"]
+    return f"seed {h.get('seed')}, {h.get('trials')} trials, region {h.get('region')}"
+
+
+def _difference(found: dict | None, wanted: dict) -> str | None:
+    """What makes the partial file's header `found` another sweep than `wanted`, or None."""
+    if found is None:
+        return "it has no sweep header (written by other code)"
+    f, w = found["sweep"], wanted["sweep"]
+    for key in ("seed", "trials", "region"):
+        if f.get(key) != w[key]:
+            return f"it is the partial file of another sweep ({_describe(found)})"
+    if f.get("code") != w["code"]:
+        return ("it was written by other code (the package, its models or the renderer's and "
+                "decoders' versions have changed since)")
+    return None
+
+
+def _resume_command(args, out: Path) -> str:
+    words = ["dexter-drake", "sweep", "--trials", str(args.trials), "--seed", str(args.seed),
+             "--region", args.region]
+    if args.scheduler is not None:
+        words += ["--scheduler", args.scheduler]
+    elif args.jobs_given:
+        words += ["--jobs", str(args.jobs)]
+    if args.json:
+        words.append("--json")
+    return shlex.join([*words, "--out", str(out), "--resume"])
+
+
+def run(args) -> int | None:
+    args.jobs_given, args.jobs = args.jobs is not None, 2 if args.jobs is None else args.jobs
+    positive(args, "trials", "jobs")
+    seed_of(args)
+    if args.scheduler is not None and args.jobs_given:
+        raise CommandError("give --jobs or --scheduler, not both")
+    if args.resume and not args.out:
+        raise CommandError("--resume needs --out DIR, the folder of the interrupted sweep")
+    if not args.out:
+        return _run(args, None)
+    out = output_dir(args.out)
+    with out_lock(out, "sweep"):
+        return _run(args, out)
+
+
+def _run(args, out: Path | None) -> int | None:
     from dexter_drake.app.report import print_sweep
     from dexter_drake.experiments.sweep import REGIONS, run_sweep
 
-    jobs_given, args.jobs = args.jobs is not None, 2 if args.jobs is None else args.jobs
-    positive(args, "trials", "jobs")
     seed = seed_of(args)
-    if args.scheduler is not None and jobs_given:
-        raise CommandError("give --jobs or --scheduler, not both")
-    out = output_dir(args.out) if args.out else None
-    partial = out / "sweep.partial.jsonl" if out is not None else None
+    partial = out / PARTIAL_NAME if out is not None else None
+    done: dict[int, dict] = {}
+    if partial is not None:
+        header = partial_header(seed, args.trials, args.region)
+        if partial.exists():
+            found, rows = read_partial(partial)
+            difference = _difference(found, header)
+            if not args.resume:
+                if difference is None:
+                    raise CommandError(f"{partial} holds {len(rows)} finished trials of this sweep, "
+                                       f"interrupted: add --resume to continue it, or delete the "
+                                       f"file to start again")
+                raise CommandError(f"{partial} holds {len(rows)} finished trials of another sweep "
+                                   f"({_describe(found)}): resume that one, give another --out, or "
+                                   f"delete the file")
+            if difference is not None:
+                raise CommandError(f"cannot resume from {partial}: {difference}")
+            done = {row["seed"] - 1000 * seed: row for row in rows}
+        elif args.resume:
+            raise CommandError(f"nothing to resume: no {partial} (a finished sweep leaves sweep.json "
+                               f"and no partial file)")
+        if done:  # the header and the rows kept, without a line a kill may have cut short
+            try:
+                write_lines(partial, [header, *done.values()])
+            except OSError as e:
+                raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    finished = [len(done)]
 
     def save_row(row: dict) -> None:  # a long sweep keeps what it has measured if it is stopped
-        with open(partial, "a") as f:
-            f.write(json.dumps(row, allow_nan=False) + "\n")
-    if partial is not None and partial.exists():
-        partial.unlink()
-    data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
-                     on_row=save_row if partial is not None else None, region=REGIONS[args.region])
-    written = write_sweep(data, out) if out is not None else []
-    if partial is not None and partial.exists():
-        partial.unlink()
+        if partial is not None:
+            if not finished[0]:  # the first row: a run that fails before any leaves no file
+                write_lines(partial, [header])
+            with open(partial, "a") as f:
+                f.write(json.dumps(row, allow_nan=False) + "\n")
+        finished[0] += 1
+    try:
+        try:
+            data = run_sweep(args.trials, seed, args.jobs, args.scheduler, progress=not args.json,
+                             on_row=save_row, region=REGIONS[args.region], done=done)
+        except ValueError as e:  # a resumed row that is not its trial's plan
+            raise CommandError(f"cannot resume from {partial}: {e}") from None
+        written = write_sweep(data, out) if out is not None else []
+    except KeyboardInterrupt:
+        kept = (f"kept in {partial}; continue with: {_resume_command(args, out)}" if partial is not None
+                else "nothing kept (no --out)")
+        print(f"dexter-drake sweep: interrupted: {finished[0]} of {args.trials} trials finished, {kept}",
+              file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    if partial is not None:
+        with contextlib.suppress(FileNotFoundError):
+            partial.unlink()
     if args.json:
         print(json.dumps({"trials": data["trials"], "summary": data["summary"]}, allow_nan=False))
-        return
+        return None
     print_sweep(data)
     for path in written:
         print(f"wrote {path}")
+    return None
+
+
+def write_lines(path: Path, items: list) -> None:
+    """`items` as JSON lines in `path`, written atomically (a temporary file, then a rename)."""
+    temporary = path.with_name(f".{path.name}.tmp")
+    with open(temporary, "w") as f:
+        f.writelines(json.dumps(item, allow_nan=False) + "\n" for item in items)
+    os.replace(temporary, path)
