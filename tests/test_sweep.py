@@ -303,3 +303,19 @@ def test_inspect_removes_the_staging_folders_of_a_killed_run_before_its_own(tmp_
     assert seen == [[".dexter-drake.lock", "mine.txt"]]
     assert "staging folder of an interrupted run" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]
+
+
+def test_inspect_leaves_one_runs_artefacts_in_out(tmp_path):
+    from dexter_drake.app.commands.inspect import move_into_place
+
+    out, staging = tmp_path / "out", tmp_path / "out" / ".inspect-x"
+    staging.mkdir(parents=True)
+    for name in ("report.json", "playback.html", "left_camera_table.png", "left_camera_acute.png",
+                 "notes.txt"):
+        (out / name).write_text("earlier")
+    for name in ("report.json", "left_camera_table.png", "conditioning.png"):
+        (staging / name).write_text("this run")
+    move_into_place(staging, out)
+    assert {p.name: p.read_text() for p in out.iterdir() if p.is_file()} == {
+        "report.json": "this run", "left_camera_table.png": "this run",
+        "conditioning.png": "this run", "notes.txt": "earlier"}

@@ -57,13 +57,7 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
         report.wall_s = time.perf_counter() - start
         data = report.to_dict()
         (staging / "report.json").write_text(json.dumps(data, indent=2) + "\n")
-        written = {path.name for path in staging.iterdir()}
-        for pattern in ARTEFACTS:  # an earlier run's artefacts this run does not replace
-            for old in out.glob(pattern):
-                if old.name not in written and old.is_file():
-                    old.unlink()
-        for path in staging.iterdir():
-            path.replace(out / path.name)
+        move_into_place(staging, out)
         return data
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -94,6 +88,18 @@ def run(args) -> None:
                              workspace=args.seed is not None)
     print_summary(report)
     print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
+
+
+def move_into_place(staging: Path, out: Path) -> None:
+    """Move the files of `staging` into `out`, first removing an earlier run's artefacts
+    (`ARTEFACTS`) that they do not replace, so that `out` holds one run's files."""
+    written = {path.name for path in staging.iterdir()}
+    for pattern in ARTEFACTS:
+        for old in out.glob(pattern):
+            if old.name not in written and old.is_file():
+                old.unlink()
+    for path in staging.iterdir():
+        path.replace(out / path.name)
 
 
 def remove_stale_staging(out: Path, progress=None) -> list[Path]:
