@@ -172,6 +172,12 @@ def test_a_resumed_sweep_gives_the_uninterrupted_report_byte_for_byte(tmp_path, 
     assert _sweep(stopped, "--resume") == 2  # nothing left to resume
     assert "nothing to resume" in capsys.readouterr().err
 
+    trial, _ = _stop_after(0, fake_trials)  # stopped before any trial finished: no file to resume
+    monkeypatch.setattr(sweep, "_trial_job", trial)
+    assert _sweep(tmp_path / "early") == 130
+    assert "0 of 7 trials finished, nothing kept" in capsys.readouterr().err
+    assert sorted(p.name for p in (tmp_path / "early").iterdir()) == []
+
 
 @pytest.mark.parametrize(("header", "message"), [
     ({"seed": 5, "trials": 7, "region": "reachable"}, "another sweep (seed 5, 7 trials"),

@@ -192,8 +192,10 @@ def _run(args, out: Path | None) -> int | None:
             raise CommandError(f"cannot resume from {partial}: {e}") from None
         written = write_sweep(data, out) if out is not None else []
     except KeyboardInterrupt:
-        kept = (f"kept in {partial}; continue with: {_resume_command(args, out)}" if partial is not None
-                else "nothing kept (no --out)")
+        if partial is not None and partial.exists():
+            kept = f"kept in {partial}; continue with: {_resume_command(args, out)}"
+        else:
+            kept = "nothing kept" + ("" if partial is not None else " (no --out)")
         print(f"dexter-drake sweep: interrupted: {finished[0]} of {args.trials} trials finished, {kept}",
               file=sys.stderr, flush=True)
         return EXIT_INTERRUPTED
