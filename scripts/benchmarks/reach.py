@@ -1,7 +1,7 @@
-"""The same seeded reach problems solved by strict priority, by pink 4.4 and by Drake's DiffIK.
+"""The same seeded reach problems solved by strict priority, Drake's DiffIK, pink 4.4 and mink 1.3.
 
-    pip install -e ".[robots,bench]"        # example-robot-data; pin-pink 4.4 and daqp (optional)
-    python scripts/benchmarks/reach.py [--problems 10] [--seed 0] [--max-steps 1000]
+    pip install -e ".[robots,bench]"   # example-robot-data; pin-pink 4.4, mink 1.3, daqp (optional)
+    python scripts/benchmarks/reach.py [--pose] [--problems 10] [--seed 0] [--max-steps 1000]
 
 Problems (per robot, seeded): Franka Panda (7 arm joints, fingers held), UR5 (6), Baxter's left
 arm (7; the rest held). Position only, orientation free; start at the middle of each joint's
@@ -20,22 +20,42 @@ model's joint velocity and position limits:
   (cost w = 0.01 and 0.1) + PostureTask (cost 1e-3, the mid-range posture), one weighted QP
   (daqp) per step, pinocchio's own limits;
 - Drake DoDifferentialInverseKinematics: V_WE = [0; v] with flags [F F F T T T], nominal posture
-  the mid-range, joint-centering gain 1/s, the same limits; it solves a QP with OSQP.
+  the mid-range, joint-centering gain 1/s, the same limits; it solves a QP with OSQP;
+- mink 1.3: FrameTask (position cost 1, orientation cost 0, gain 1) + PostureTask (cost 1e-3,
+  the mid-range posture), `mink.solve_ik` with daqp, ConfigurationLimit and VelocityLimit (the
+  same velocity limits). mink 1.3 has no manipulability task. Its MuJoCo model is compiled by
+  `mujoco.MjModel.from_xml_path` from a temporary copy of the same URDF with every <visual> and
+  <collision> removed (kinematics only; no meshes to find), the joints that are not commanded
+  made fixed at 0 (the plant's default there), and <mujoco><compiler fusestatic="false"/> so
+  that the end frame's link stays a body; its end-frame pose matches Drake's to 1e-15 m.
+
+--pose: pose targets (position and orientation). Target = the end frame's full pose X_WF at a
+random configuration drawn uniformly from the middle 90 % of each joint's range and kept only if
+the frame's origin lies between 93 % and 95 % of the arm's reach from the first commanded
+joint's origin (the reach: the largest such distance over 20 000 seeded draws from the same
+range), so every target is reachable and near the reach boundary. Ours runs
+φ_rom ◁ φ_kc ◁ φ_orient[F] ◁ φ_pos[F] (φ_orient: ω = k_p θa, no turn-rate cap, the same
+damping as φ_pos); DiffIK a full 6-D V_WE = [k_p θa; k_p (p_T − p)], flags all true; pink's and
+mink's FrameTasks position and orientation cost 1 (gain 1). Converged: position error below
+0.1 mm and orientation error below 1 mrad.
 
 Columns: converged problems, median steps to convergence, median final error, median final κ_m
 (sqrt(det(J Jᵀ)) of the 6 × n spatial Jacobian, measured by Drake for every solver), the minimum
-joint-limit margin over all problems and steps, median µs per step. Prints a Markdown table.
+joint-limit margin over all problems and steps, median µs per step (each solver's own kinematics
+included). With --pose also the median final orientation error (mrad). Prints a Markdown table.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsParameters,
     DoDifferentialInverseKinematics,
@@ -44,6 +64,7 @@ from pydrake.multibody.inverse_kinematics import (
 from dexter_drake.control import (
     CommandedJoints,
     ManipulabilityController,
+    OrientationController,
     PointTarget,
     PositionController,
     RangeOfMotionController,
@@ -51,12 +72,15 @@ from dexter_drake.control import (
 from dexter_drake.control.conditioning import manipulability
 from dexter_drake.control.joint_limits import limit_clamped_solve
 from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.control.position import orientation_error
 from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
 from dexter_drake.robots.loading import example_robot, load_robot
 
 DT = 0.01
 KP = 4.0
 TOLERANCE = 1e-4
+TOLERANCE_RAD = 1e-3
+REACH_FRACTION = (0.93, 0.95)  # --pose: targets at 93–95 % of the arm's reach
 ROBOTS = {  # name → (example robot, end frame, commanded joints)
     "Panda": ("panda", "panda_hand_tcp", [f"panda_joint{i}" for i in range(1, 8)]),
     "UR5": ("ur5", "tool0", ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
@@ -70,6 +94,7 @@ ROBOTS = {  # name → (example robot, end frame, commanded joints)
 class Problem:
     q0: np.ndarray  # the plant's positions at the start (commanded joints mid-range)
     target: np.ndarray
+    rotation: RotationMatrix | None = None  # R_WT, --pose only
 
 
 @dataclass
@@ -79,13 +104,14 @@ class Outcome:
     error: float
     kappa: float
     margin: float
+    angle: float = float("nan")  # final orientation error (rad), --pose only
     us_per_step: list[float] = field(default_factory=list)
 
 
 class Arm:
     """A robot's kinematic plant, commanded joints and end frame, and the problems on it."""
 
-    def __init__(self, label: str, problems: int, seed: int):
+    def __init__(self, label: str, problems: int, seed: int, pose: bool = False):
         name, frame, joint_names = ROBOTS[label]
         self.path, self.packages, _ = example_robot(name)
         self.robot = load_robot(self.path, self.packages)
@@ -100,6 +126,10 @@ class Arm:
         q_default = self.plant.GetPositions(self.context)
         rng = np.random.default_rng(seed)
         self.problems = []
+        self.reach = float("nan")
+        if pose:
+            self._pose_problems(problems, rng, q_default)
+            return
         for _ in range(problems):
             q = q_default.copy()
             q[self.joints.q] = rng.uniform(self.mid - 0.3 * (self.hi - self.lo),
@@ -109,40 +139,73 @@ class Arm:
             q[self.joints.q] = self.mid
             self.problems.append(Problem(q, target))
 
-    def measure(self, q_c: np.ndarray, q_full: np.ndarray) -> tuple[float, float]:
-        """(position error to the current problem's target, κ_m) at commanded positions q_c."""
+    def _pose_problems(self, problems: int, rng, q_default: np.ndarray) -> None:
+        """Full poses at configurations in the middle 90 % of the ranges, 93–95 % of the reach."""
+        first = self.plant.GetJointByName(self.joints.names[0])
+        self.plant.SetPositions(self.context, q_default)
+        shoulder = first.frame_on_parent().CalcPoseInWorld(self.context).translation().copy()
+        half = 0.45 * (self.hi - self.lo)
+
+        def draw():
+            q = q_default.copy()
+            q[self.joints.q] = rng.uniform(self.mid - half, self.mid + half)
+            self.plant.SetPositions(self.context, q)
+            X = self.frame.CalcPoseInWorld(self.context)
+            return q, X, float(np.linalg.norm(X.translation() - shoulder))
+
+        self.reach = max(draw()[2] for _ in range(20000))
+        lo, hi = (f * self.reach for f in REACH_FRACTION)
+        while len(self.problems) < problems:
+            q, X, r = draw()
+            if lo <= r <= hi:
+                q[self.joints.q] = self.mid
+                self.problems.append(Problem(q, X.translation().copy(), X.rotation()))
+
+    def measure(self, q_c: np.ndarray, q_full: np.ndarray) -> tuple[RigidTransform, float]:
+        """(X_WF, κ_m) at commanded positions q_c."""
         q = q_full.copy()
         q[self.joints.q] = q_c
         self.plant.SetPositions(self.context, q)
-        return self.kin.point(self.context), manipulability(self.kin.jacobian(self.context))
+        X = self.frame.CalcPoseInWorld(self.context)
+        return X, manipulability(self.kin.jacobian(self.context))
 
 
 def run(arm: Arm, problem: Problem, step, max_steps: int) -> Outcome:
     """Iterate `step(q_c) -> q_c` until converged or max_steps; time every step."""
     q_c = problem.q0[arm.joints.q].copy()
     margin, times = np.inf, []
+    angle = float("nan")
     for k in range(max_steps + 1):
         if not np.isfinite(q_c).all():  # a solver's failure: reported as not converged
-            return Outcome(False, k, float("nan"), float("nan"), margin, times)
-        p, _ = arm.measure(q_c, problem.q0)
-        error = float(np.linalg.norm(p - problem.target))
+            return Outcome(False, k, float("nan"), float("nan"), margin, float("nan"), times)
+        X, kappa = arm.measure(q_c, problem.q0)
+        error = float(np.linalg.norm(X.translation() - problem.target))
+        if problem.rotation is not None:
+            angle = float(np.linalg.norm(orientation_error(problem.rotation, X.rotation())))
         margin = min(margin, float(np.min(np.minimum(q_c - arm.lo, arm.hi - q_c))))
-        if error < TOLERANCE or k == max_steps:
+        converged = error < TOLERANCE and not angle >= TOLERANCE_RAD  # NaN angle: position only
+        if converged or k == max_steps:
             break
         start = time.perf_counter()
         q_c = step(q_c)
         times.append(1e6 * (time.perf_counter() - start))
-    _, kappa = arm.measure(q_c, problem.q0)
-    return Outcome(error < TOLERANCE, k, error, kappa, margin, times)
+    return Outcome(converged, k, error, kappa, margin, angle, times)
 
 
 def ours(arm: Arm, problem: Problem):
-    """φ_rom ◁ φ_kc ◁ φ_pos as a plain loop: tasks on one plant context, then the solve."""
+    """φ_rom ◁ φ_kc ◁ φ_pos (--pose: φ_rom ◁ φ_kc ◁ φ_orient[F] ◁ φ_pos[F]) as a plain loop: tasks
+    on one plant context, then the solve."""
     plant, joints = arm.plant, arm.joints
     pos = PositionController(plant, joints, [PointTarget(arm.frame)], kp=KP, max_speed=np.inf)
     pos.damping = ReachConfig.pos_damping
-    levels = [pos, ManipulabilityController(plant, joints, [arm.frame]),
-              RangeOfMotionController(plant, joints)]  # most superior first
+    levels = [pos]  # most superior first
+    if problem.rotation is not None:
+        orient = OrientationController(plant, joints, arm.frame, gain=KP)
+        orient.damping = ReachConfig.pos_damping
+        orient.R_WT = problem.rotation
+        levels.append(orient)
+    levels += [ManipulabilityController(plant, joints, [arm.frame]),
+               RangeOfMotionController(plant, joints)]
     damping = [p.damping for p in levels]
     pos.set_references([RigidTransform(problem.target)])
     context, q = plant.CreateDefaultContext(), problem.q0.copy()
@@ -158,12 +221,14 @@ def ours(arm: Arm, problem: Problem):
 
 
 def diffik(arm: Arm, problem: Problem):
-    """Drake's DoDifferentialInverseKinematics, position only, nominal posture mid-range."""
+    """Drake's DoDifferentialInverseKinematics (position only, or the full pose with --pose),
+    nominal posture mid-range."""
     plant, joints = arm.plant, arm.joints
     nq, nv = plant.num_positions(), plant.num_velocities()
     params = DifferentialInverseKinematicsParameters(nq, nv)
     params.set_time_step(DT)
-    params.set_end_effector_velocity_flag([False, False, False, True, True, True])
+    oriented = problem.rotation is not None
+    params.set_end_effector_velocity_flag([oriented] * 3 + [True] * 3)
     nominal = problem.q0.copy()
     params.set_nominal_joint_position(nominal)
     params.set_joint_centering_gain(np.eye(nv))
@@ -179,8 +244,9 @@ def diffik(arm: Arm, problem: Problem):
     def step(q_c):
         q[joints.q] = q_c
         plant.SetPositions(context, q)
-        p = plant.CalcPointsPositions(context, arm.frame, np.zeros(3), W)[:, 0]
-        V = np.concatenate([np.zeros(3), KP * (problem.target - p)])
+        X = plant.CalcRelativeTransform(context, W, arm.frame)
+        w = KP * orientation_error(problem.rotation, X.rotation()) if oriented else np.zeros(3)
+        V = np.concatenate([w, KP * (problem.target - X.translation())])
         result = DoDifferentialInverseKinematics(plant, context, V, arm.frame, params)
         if result.joint_velocities is None:
             return q_c
@@ -204,7 +270,9 @@ def pink_solver(arm: Arm, problem: Problem, weight: float):
     order = [arm.joints.names.index(n) for n in names]  # pink's coordinates in our column order
     data = model.createData()
     frame_name = arm.frame.name()
-    frame_task = FrameTask(frame_name, position_cost=1.0, orientation_cost=0.0)  # gain 1: pink's default
+    oriented = problem.rotation is not None
+    frame_task = FrameTask(frame_name, position_cost=1.0,  # gain 1: pink's default
+                           orientation_cost=1.0 if oriented else 0.0)
     manip = ManipulabilityTask(frame_name, model, cost=weight)
     posture = PostureTask(cost=1e-3)
     q_mid = np.empty(model.nq)
@@ -214,13 +282,70 @@ def pink_solver(arm: Arm, problem: Problem, weight: float):
 
     def step(q_c):
         configuration = pink.Configuration(model, data, q_c[order])
-        X = configuration.get_transform_frame_to_world(frame_name)
-        frame_task.set_target(pin.SE3(X.rotation, problem.target))  # orientation free
+        if oriented:
+            R = problem.rotation.matrix()
+        else:  # orientation free
+            R = configuration.get_transform_frame_to_world(frame_name).rotation
+        frame_task.set_target(pin.SE3(R, problem.target))
         v = pink.solve_ik(configuration, tasks, DT, solver="daqp")
         q_new = pin.integrate(model, configuration.q, v * DT)
         out = np.empty_like(q_c)
         out[order] = q_new
         return out
+
+    return step
+
+
+def mujoco_model(arm: Arm):
+    """MuJoCo's model of the same URDF: meshes stripped, uncommanded joints fixed, links kept."""
+    import mujoco
+
+    tree = ET.parse(arm.path)
+    root = tree.getroot()
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                link.remove(element)
+    keep = set(arm.joints.names)
+    for joint in root.findall("joint"):
+        if joint.get("type") != "fixed" and joint.get("name") not in keep:
+            joint.set("type", "fixed")  # held at 0, the plant's default there
+    for element in root.findall("transmission") + root.findall("gazebo"):
+        root.remove(element)
+    ET.SubElement(ET.SubElement(root, "mujoco"), "compiler", fusestatic="false",
+                  discardvisual="true", boundmass="1e-4", boundinertia="1e-8")
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        tree.write(f, encoding="unicode")
+    return mujoco.MjModel.from_xml_path(f.name)
+
+
+def mink_solver(arm: Arm, problem: Problem, model):
+    """mink 1.3: FrameTask + PostureTask, `mink.solve_ik` (daqp), configuration and velocity limits."""
+    import mink
+
+    order = [int(model.joint(n).qposadr[0]) for n in arm.joints.names]  # ours → mink's qpos
+    oriented = problem.rotation is not None
+    frame_task = mink.FrameTask(arm.frame.name(), "body", position_cost=1.0,
+                                orientation_cost=1.0 if oriented else 0.0)  # gain 1 (default)
+    R = problem.rotation.matrix() if oriented else np.eye(3)  # cost 0: any rotation
+    frame_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(R),
+                                                                 problem.target))
+    posture = mink.PostureTask(model, cost=1e-3)
+    q_mid = np.zeros(model.nq)
+    q_mid[order] = arm.mid
+    posture.set_target(q_mid)
+    tasks = [frame_task, posture]
+    limits = [mink.ConfigurationLimit(model),
+              mink.VelocityLimit(model, dict(zip(arm.joints.names, arm.v_max, strict=True)))]
+    configuration = mink.Configuration(model)
+    q = np.zeros(model.nq)
+
+    def step(q_c):
+        q[order] = q_c
+        configuration.update(q)
+        v = mink.solve_ik(configuration, tasks, DT, "daqp", limits=limits)
+        configuration.integrate_inplace(v, DT)
+        return configuration.q[order].copy()
 
     return step
 
@@ -232,15 +357,21 @@ def summarize(outcomes: list[Outcome]) -> dict:
     finite = [o for o in outcomes if np.isfinite(o.error)]
     return {"converged": len(done), "of": len(outcomes), "failed": len(outcomes) - len(finite),
             "steps": med([o.steps for o in done]), "error_mm": 1e3 * med([o.error for o in finite]),
-            "kappa": med([o.kappa for o in finite]),
+            "kappa": med([o.kappa for o in finite]), "angle_mrad": 1e3 * med([o.angle for o in finite]),
             "margin": min(o.margin for o in outcomes), "us": med(times)}
 
 
 def diagram_us_per_tick(arm: Arm, problem: Problem, steps: int) -> float:
     """µs per tick of the same law in the `reach` diagram (kinematic plant, no geometry)."""
     robot = load_robot(arm.path, arm.packages)
-    config = ReachConfig(duration=steps * DT, period=DT, kp=KP, max_speed=np.inf)
-    reach = build_reach(robot, [ReachTask(arm.frame.name(), tuple(problem.target))],
+    config = ReachConfig(duration=steps * DT, period=DT, kp=KP, max_speed=np.inf, kr=KP,
+                         max_rate=np.inf)
+    F = arm.frame.name()
+    rpy, law = None, None
+    if problem.rotation is not None:
+        rpy = tuple(RollPitchYaw(problem.rotation).vector())
+        law = f"rom <| kc <| orient[{F}] <| pos[{F}]"
+    reach = build_reach(robot, [ReachTask(F, tuple(problem.target), rpy)], law=law,
                         joints=arm.joints.names, config=config)
     return run_reach(reach)["us_per_tick"]
 
@@ -250,6 +381,8 @@ def main() -> None:
     parser.add_argument("--problems", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-steps", type=int, default=1000)
+    parser.add_argument("--pose", action="store_true",
+                        help="pose targets (position and orientation) at 93–95 %% of the reach")
     args = parser.parse_args()
     try:
         import pink  # noqa: F401
@@ -258,33 +391,50 @@ def main() -> None:
     except ImportError:
         weights = ()
         print("pink not installed (pip install pin-pink daqp): its rows are left out")
+    try:
+        import mink  # noqa: F401
+
+        has_mink = True
+    except ImportError:
+        has_mink = False
+        print("mink not installed (pip install mink daqp): its rows are left out")
+    law = "rom ◁ kc ◁ orient[F] ◁ pos[F]" if args.pose else "rom ◁ kc ◁ pos"
     rows = []
     for label in ROBOTS:
-        arm = Arm(label, args.problems, args.seed)
-        solvers = {"ours: rom ◁ kc ◁ pos (strict priority)": ours,
+        arm = Arm(label, args.problems, args.seed, pose=args.pose)
+        if args.pose:
+            print(f"  {label}: reach {arm.reach:.3f} m, targets at "
+                  f"{REACH_FRACTION[0]:.0%}–{REACH_FRACTION[1]:.0%} of it", flush=True)
+        solvers = {f"ours: {law} (strict priority)": ours,
                    "Drake DiffIK (nominal posture, centering 1/s)": diffik}
         for w in weights:
             solvers[f"pink 4.4 (manipulability cost {w})"] = (
                 lambda arm, problem, w=w: pink_solver(arm, problem, w))
+        if has_mink:
+            model = mujoco_model(arm)
+            solvers["mink 1.3 (posture cost 1e-3, no manipulability task)"] = (
+                lambda arm, problem, model=model: mink_solver(arm, problem, model))
         for name, make in solvers.items():
             outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
             rows.append((label, name, summarize(outcomes)))
             r = rows[-1][2]
-            print(f"  {label:12s} {name:48s} {r['converged']}/{r['of']} converged, "
+            print(f"  {label:12s} {name:56s} {r['converged']}/{r['of']} converged, "
                   f"{r['us']:.0f} us/step", flush=True)
         rows.append((label, "ours, the reach diagram (µs per tick only)",
                      {"us": diagram_us_per_tick(arm, arm.problems[0], 200)}))
     print()
-    print("| robot | solver | converged | steps (median) | final error mm (median) | final κ_m (median) "
-          "| min limit margin rad | µs/step (median) |")
-    print("|---|---|---|---|---|---|---|---|")
+    angle_head, angle_rule = (" final orientation error mrad (median) |", "---|") if args.pose else ("", "")
+    print(f"| robot | solver | converged | steps (median) | final error mm (median) |{angle_head} "
+          "final κ_m (median) | min limit margin rad | µs/step (median) |")
+    print(f"|---|---|---|---|---|{angle_rule}---|---|---|")
     for label, name, r in rows:
         if "converged" not in r:
-            print(f"| {label} | {name} | | | | | | {r['us']:.0f} |")
+            print(f"| {label} | {name} | | | |{' |' if args.pose else ''} | | {r['us']:.0f} |")
             continue
         failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
+        angle = f" {r['angle_mrad']:.4f} |" if args.pose else ""
         print(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
-              f"| {r['error_mm']:.4f} | {r['kappa']:.4f} | {r['margin']:.3f} | {r['us']:.0f} |")
+              f"| {r['error_mm']:.4f} |{angle} {r['kappa']:.4f} | {r['margin']:.3f} | {r['us']:.0f} |")
 
 
 if __name__ == "__main__":
