@@ -418,8 +418,9 @@ def main() -> None:
             outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
             rows.append((label, name, summarize(outcomes)))
             r = rows[-1][2]
+            reached = [k for k, o in enumerate(outcomes) if o.converged]
             print(f"  {label:12s} {name:56s} {r['converged']}/{r['of']} converged, "
-                  f"{r['us']:.0f} us/step", flush=True)
+                  f"{r['us']:.0f} us/step; problems reached: {reached}", flush=True)
         rows.append((label, "ours, the reach diagram (µs per tick only)",
                      {"us": diagram_us_per_tick(arm, arm.problems[0], 200)}))
     print()
