@@ -7,6 +7,7 @@ No case simulates anything: each refusal happens before a station is built.
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
 import math
 import os
@@ -18,7 +19,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dexter_drake.app.cli import main
-from dexter_drake.app.commands.common import MAX_DURATION_S, MAX_JOBS, MAX_TRIALS
+from dexter_drake.app.commands.common import (
+    MAX_DURATION_S,
+    MAX_JOBS,
+    MAX_TRIALS,
+    CommandError,
+    write_all,
+)
 from dexter_drake.dexter.scenario import (
     BOX_SIZE,
     PLACEMENT_LIMITS,
@@ -213,3 +220,90 @@ def test_reach_out_refused_where_the_folder_is_not_writable(tmp_path, monkeypatc
         line = refused(["reach", "--model", "m.urdf", "--task", "f=1,2,3", "--out", str(out)], "--out")
         assert "not writable" in line
     assert list(folder.iterdir()) == []
+
+
+# ---- images too large, loops, full disks ---------------------------------------------------------
+
+def png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says width × height (RGB) and whose pixels are a few bytes: what `read`
+    must refuse from the header alone, before decoding gigabytes."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(b"IEND", b""))
+
+
+@FAST
+@given(width=st.integers(1, 2**31 - 1), data=st.data())
+def test_an_image_too_large_to_decode_is_refused_from_its_header(width, data, tmp_path):
+    from dexter_drake.app.commands.read import MAX_IMAGE_PIXELS
+
+    height = data.draw(st.integers(MAX_IMAGE_PIXELS // width + 1, 2**31 - 1))
+    image = tmp_path / "huge.png"
+    image.write_bytes(png_header(width, height))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["read", str(image)])
+    (line,) = err.getvalue().strip().splitlines()
+    assert code == 2 and f"{width} x {height} pixels" in line
+
+
+LINK = "<link name='{}'/>"
+JOINT = ("<joint name='{}' type='revolute'><parent link='{}'/><child link='{}'/><axis xyz='0 0 1'/>"
+         "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint>")
+
+
+@settings(max_examples=6, deadline=None)
+@given(n=st.integers(2, 5), data=st.data())
+def test_a_kinematic_loop_is_one_line(n, data):
+    """A chain base → l1 → … → l(n) and one more joint from a link back to an earlier one (a loop
+    with a root) or from the last link to base (every link a child: no root at all). A second joint
+    between two links already joined is Drake's parser's one-line error; any other loop ours."""
+    links = ["base"] + [f"l{k}" for k in range(1, n + 1)]
+    joints = [JOINT.format(f"j{k}", links[k - 1], links[k]) for k in range(1, n + 1)]
+    a = data.draw(st.integers(0, n - 1))
+    b = data.draw(st.integers(a + 1, n))
+    joints.append(JOINT.format("closing", links[a], links[b]) if data.draw(st.booleans())
+                  else JOINT.format("closing", links[b], links[a]))
+    text = "<robot name='r'>" + "".join(map(LINK.format, links)) + "".join(joints) + "</robot>"
+    line = refused(["reach", "--model", "m.urdf", "--task", "l1=0.1,0,0", "--law", "pos"],
+                   ("kinematic loop", "is not allowed"), {"m.urdf": text})
+    assert "'closing'" in line
+
+
+@FAST
+@given(failing=st.integers(0, 2), written=st.integers(0, 4096),
+       cause=st.sampled_from([errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO]))
+def test_a_full_disk_leaves_nothing_half_written(failing, written, cause, tmp_path_factory):
+    """`write_all`, which `reach --out` and the figure commands write through: the writer of file
+    `failing` writes `written` bytes and fails as a full disk does; nothing is left in --out, the
+    folder is removed if the run created it, and the error is one line."""
+    out = tmp_path_factory.mktemp("out")
+
+    def writer(k):
+        def write(path):
+            path.write_bytes(b"x" * (written if k == failing else 100))
+            if k == failing:
+                raise OSError(cause, os.strerror(cause))
+        return write
+
+    with pytest.raises(CommandError, match=os.strerror(cause)) as raised:
+        write_all(out, {f"f{k}.bin": writer(k) for k in range(3)}, created=True)
+    assert "\n" not in str(raised.value)
+    assert not out.exists()
+    kept = tmp_path_factory.mktemp("kept")
+    (kept / "f0.bin").write_text("an earlier run's")
+    with pytest.raises(CommandError):
+        write_all(kept, {f"f{k}.bin": writer(k) for k in range(3)})
+    assert [p.name for p in kept.iterdir()] == ["f0.bin"]
+    assert (kept / "f0.bin").read_text() == "an earlier run's"
+
+
+def test_write_all_renames_every_file_into_place(tmp_path):
+    paths = write_all(tmp_path, {"a.json": lambda p: p.write_text("1"), "b.txt": lambda p: p.write_text("2")})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.txt"] == [p.name for p in paths]

@@ -7,6 +7,7 @@ self-contained page (~2–3 MB) that replays the run offline in any browser.
 
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 
@@ -37,10 +38,14 @@ class Recorder:
         self.visualizer.PublishRecording()
         html = self.meshcat.StaticHtml()
         path = Path(path)
-        with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", suffix=".tmp",
-                                         delete=False, encoding="utf-8") as f:
-            f.write(html)
-            tmp = Path(f.name)
-        tmp.chmod(0o644)
-        tmp.replace(path)
+        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        tmp = Path(temporary)
+        try:
+            with os.fdopen(handle, "w", encoding="utf-8") as f:
+                f.write(html)
+            tmp.chmod(0o644)
+            tmp.replace(path)
+        finally:
+            if tmp.exists():  # a failed write (a full disk) leaves nothing behind
+                tmp.unlink()
         return path

@@ -213,6 +213,29 @@ def strip_unusable_meshes(text: str, base_dir: Path,
     return ET.tostring(root, encoding="unicode"), dropped, bare
 
 
+def _check_tree(plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
+    """RobotModelError naming the joint that closes a kinematic loop among `model`'s joints (a
+    link reached by two joint paths): `MultibodyPlant` models trees only, and its own error comes
+    from Finalize as a paragraph."""
+    group: dict[int, int] = {}
+
+    def find(b: int) -> int:
+        while group.setdefault(b, b) != b:
+            b = group[b]
+        return b
+
+    for j in plant.GetJointIndices(model):
+        joint = plant.get_joint(j)
+        parent, child = joint.parent_body(), joint.child_body()
+        a, b = find(int(parent.index())), find(int(child.index()))
+        if a == b:
+            raise RobotModelError(
+                f"the joints form a kinematic loop: joint '{joint.name()}' joins links "
+                f"'{parent.name()}' and '{child.name()}', already joined by other joints "
+                f"(Drake models only trees of joints; see its troubleshooting page on loops)")
+        group[a] = b
+
+
 def _weld_roots(plant: MultibodyPlant, model: ModelInstanceIndex) -> None:
     """Weld each body of `model` that no joint moves (a free root) to the world."""
     children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
@@ -256,7 +279,7 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
 
     packages: package name → directory for ``package://`` URIs. scene_graph: register the plant's
     geometry there (for φ_obs and Meshcat); without it the plant is kinematics only. Raises
-    RobotModelError (one line) for a missing or unparsable file.
+    RobotModelError (one line) for a missing or unparsable file, or joints that form a loop.
     """
     path = Path(path)
     if not path.is_file():
@@ -292,7 +315,11 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     if len(models) != 1:
         raise RobotModelError(f"{path.name} holds {len(models)} models; expected one robot")
     model = models[0]
+    _check_tree(plant, model)
     _weld_roots(plant, model)
     skeleton = _add_skeleton(plant, model, bare) if scene_graph is not None else []
-    plant.Finalize()
+    try:
+        plant.Finalize()
+    except RuntimeError as e:
+        raise RobotModelError(f"cannot model {path.name}: {str(e).splitlines()[0]}") from None
     return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton)

@@ -210,18 +210,42 @@ def write_json_atomically(data, path: Path) -> Path:
     return path
 
 
+def write_all(out: Path, writers: dict, created: bool = False) -> list[Path]:
+    """Write each file of `writers` (file name → a function writing that file at the path it is
+    given) into `out`, all or none: each is written to a temporary file beside its target and the
+    temporaries are renamed into place only once every one is written. On an OSError (a full
+    disk, a folder made read-only meanwhile) every temporary is removed, and `out` too if this run
+    `created` it and it is empty, and CommandError names the cause."""
+    import tempfile
+
+    staged: dict[Path, Path] = {}
+    try:
+        for name, write in writers.items():
+            handle, temporary = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".part")
+            os.close(handle)
+            staged[out / name] = Path(temporary)
+            write(Path(temporary))
+        for target, temporary in staged.items():
+            os.chmod(temporary, 0o644)
+            os.replace(temporary, target)
+    except OSError as e:
+        for temporary in staged.values():
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only if empty
+        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+    return list(staged)
+
+
 def write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
-    """<name>.png and <name>.json in `out`, each written atomically."""
+    """<name>.png and <name>.json in `out`, both or neither (`write_all`)."""
     from dexter_drake.app.plots import save_atomically
 
-    try:
-        png = save_atomically(make_figure(data), out / f"{name}.png")
-        temporary = out / f".{name}.json.tmp"
-        temporary.write_text(json.dumps(data, indent=2))
-        os.replace(temporary, out / f"{name}.json")
-    except OSError as e:
-        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
-    return [png, out / f"{name}.json"]
+    figure = make_figure(data)
+    return write_all(out, {f"{name}.png": lambda path: save_atomically(figure, path),
+                           f"{name}.json": lambda path: path.write_text(json.dumps(data, indent=2))})
 
 
 def batch_command(args, experiment):

@@ -15,6 +15,7 @@ from dexter_drake.app.commands.common import (
     floats,
     output_dir,
     positive,
+    write_all,
     write_json_atomically,
 )
 
@@ -89,10 +90,13 @@ def run(args) -> None:
         from dexter_drake.app.playback import Recorder
         from dexter_drake.app.plots import reach_figure, save_atomically
 
+        existed = Path(args.out).is_dir()
         out = output_dir(args.out)
-        written = [write_json_atomically(data, out / "reach.json"),
-                   Recorder(meshcat, reach.visualizer).save(out / "playback.html"),
-                   save_atomically(reach_figure(data), out / "reach.png")]
+        figure = reach_figure(data)
+        written = write_all(out, {
+            "reach.json": lambda path: write_json_atomically(data, path),
+            "playback.html": lambda path: Recorder(meshcat, reach.visualizer).save(path),
+            "reach.png": lambda path: save_atomically(figure, path)}, created=not existed)
     if args.json:
         print(json.dumps({k: v for k, v in data.items()
                           if k not in ("ticks", "tolerance_m")}, allow_nan=False))
