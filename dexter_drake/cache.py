@@ -14,22 +14,33 @@ under the user's cache folder (``$DEXTER_DRAKE_CACHE_DIR``, else ``$XDG_CACHE_HO
 else ``~/.cache/dexter_drake``), keyed by
 
 - the function's module and name and its arguments (their ``repr``),
-- a fingerprint of every ``.py`` file of the package and every file of ``models/``, and the
-  versions of drake, numpy, opencv and zxing-cpp (the renderer, the camera model, the decoders),
+- a fingerprint of every ``.py`` file of the package and every file of ``models/``, the Python
+  implementation and version, and the versions of drake, numpy, opencv, zxing-cpp and
+  python-barcode (the renderer, the camera model, the decoders, the patterns' encoder),
 
 so a value computed by other code or other models is never read: any edit makes a new key. A
-cache that cannot be read or written is silently bypassed (the value is computed as without it);
-``DEXTER_DRAKE_NO_CACHE=1`` turns it off. Values are JSON floats (``inf`` included), written
-atomically (a temporary file renamed), so parallel workers never read half a file;
-`disk_cached_json` keeps any JSON value the same way (the eyes' detector calibration).
+record is trusted only as far as it can be checked: it holds its own key (the function, the
+arguments' ``repr`` and the fingerprint), which must equal the reader's, and its value must pass
+the function's `check` (ρ* within the range its sweep can give, a calibration with every field and
+each in range); a record that fails either (a file copied or planted under another name, another
+version's format, a truncated file) is measured afresh and replaced. Only values are kept: a
+measurement that fails raises, and nothing is written. A cache that cannot be read or written is
+silently bypassed (the value is computed as without it); ``DEXTER_DRAKE_NO_CACHE=1`` turns it
+off. Values are JSON floats (``inf`` included), written atomically (a temporary file renamed), so
+parallel workers never read half a file; `disk_cached_json` keeps any JSON value the same way (the
+eyes' detector calibration).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
+import inspect
 import json
+import math
 import os
+import platform
 import tempfile
 from collections.abc import Callable
 from importlib import metadata
@@ -38,7 +49,7 @@ from typing import Any
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 CHECKOUT_MODELS = PACKAGE_DIR.parent / "models"  # a source checkout's models (a wheel ships them inside)
-DISTRIBUTIONS = ("drake", "numpy", "opencv-python-headless", "zxing-cpp")
+DISTRIBUTIONS = ("drake", "numpy", "opencv-python-headless", "zxing-cpp", "python-barcode")
 
 
 def cache_dir() -> Path:
@@ -73,8 +84,9 @@ def writable_cache_dir(name: str) -> Path | None:
 
 @functools.cache
 def code_fingerprint() -> str:
-    """sha256 of the package's .py files, the models' files (paths and contents) and the
-    versions of the distributions that render and read (`DISTRIBUTIONS`)."""
+    """sha256 of the package's .py files, the models' files (paths and contents), the Python
+    implementation and version and the versions of the distributions that render, encode and read
+    (`DISTRIBUTIONS`)."""
     digest = hashlib.sha256()
     in_wheel = (PACKAGE_DIR / "dexter" / "sdf").is_dir()  # an installed wheel ships the models inside
     roots = [PACKAGE_DIR] + ([CHECKOUT_MODELS] if not in_wheel and CHECKOUT_MODELS.is_dir() else [])
@@ -89,45 +101,103 @@ def code_fingerprint() -> str:
         except metadata.PackageNotFoundError:
             version = "absent"
         digest.update(f"{name}=={version}".encode())
+    digest.update(f"{platform.python_implementation()}=={platform.python_version()}".encode())
     return digest.hexdigest()
 
 
+def key_record(func: Callable, args: tuple, kwargs: dict) -> list:
+    """What identifies `func(*args, **kwargs)`'s value (module doc): its module and name, its
+    arguments' ``repr`` and the code's fingerprint. A record on disk holds it, to be compared."""
+    return [func.__module__, func.__qualname__, [repr(a) for a in args],
+            sorted([k, repr(v)] for k, v in kwargs.items()), code_fingerprint()]
+
+
 def cache_key(func: Callable, args: tuple, kwargs: dict) -> str:
-    """The file stem of `func(*args, **kwargs)`'s value: its name and a hash of everything above."""
-    text = json.dumps([func.__module__, func.__qualname__, [repr(a) for a in args],
-                       sorted((k, repr(v)) for k, v in kwargs.items()), code_fingerprint()])
+    """The file stem of `func(*args, **kwargs)`'s value: its name and a hash of `key_record`."""
+    text = json.dumps(key_record(func, args, kwargs))
     return f"{func.__name__}-{hashlib.sha256(text.encode()).hexdigest()[:32]}"
 
 
-def disk_cached(func: Callable[..., float]) -> Callable[..., float]:
-    """`func` (deterministic, float-valued) with its values kept on disk across processes."""
-    return disk_cached_json(func, decode=float)
+def finite_or_inf(value: Any) -> float:
+    """A measured float: a number, finite or +inf (never NaN, −inf or a bool), else ValueError."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"not a number: {value!r}")
+    value = float(value)
+    if math.isnan(value) or value == -math.inf:
+        raise ValueError(f"not a measured value: {value}")
+    return value
 
 
-def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any], Any] = lambda value: value
+def disk_cached(func: Callable[..., float] | None = None, *,
+                check: Callable[..., None] | None = None) -> Callable:
+    """`func` (deterministic, float-valued) with its values kept on disk across processes.
+    `check(value, **arguments)` (the call's arguments by name, defaults included) raises
+    ValueError for a value outside the range `func` can give: such a record is measured again,
+    and such a computed value is not kept. Use as ``@disk_cached`` or ``@disk_cached(check=...)``."""
+    if func is None:
+        return functools.partial(disk_cached, check=check)
+
+    def decode(value, arguments):
+        value = finite_or_inf(value)
+        if check is not None:
+            check(value, **arguments)
+        return value
+
+    return disk_cached_json(func, decode=decode)
+
+
+def _write_record(path: Path, record: dict) -> None:
+    """`record` as JSON at `path`, atomically (a temporary file renamed); nothing where it fails."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    except OSError:
+        return
+    try:
+        with os.fdopen(handle, "w") as f:
+            json.dump(record, f)
+        os.replace(temporary, path)
+    except (OSError, TypeError, ValueError):
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+
+
+def _as_is(value: Any, arguments: dict) -> Any:
+    return value
+
+
+def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any, dict], Any] = _as_is
                      ) -> Callable[..., Any]:
     """`func` (deterministic, its value made of JSON types: numbers, strings, lists, dicts) with
     its values kept on disk across processes, as `disk_cached` keeps floats (the detector's
-    calibration, estimation.calibration, is a dict of them). `decode` checks and converts a value,
-    read or computed (a value it rejects on reading is computed again)."""
+    calibration, dexter.calibration, is a dict of them). `decode(value, arguments)` (the call's
+    arguments by name, defaults included) checks and converts a value, read or computed, raising
+    ValueError, KeyError or TypeError for one it rejects: a record it rejects is computed again,
+    a computed value it rejects is raised as ValueError and not kept."""
+    signature = inspect.signature(func)
 
     @functools.wraps(func)
     def cached(*args, **kwargs):
+        bound = signature.bind(*args, **kwargs)
+        bound.apply_defaults()
+        arguments = dict(bound.arguments)
         if os.environ.get("DEXTER_DRAKE_NO_CACHE") == "1":
-            return func(*args, **kwargs)
+            return decode(func(*args, **kwargs), arguments)
+        key = key_record(func, args, kwargs)
         path = cache_dir() / f"{cache_key(func, args, kwargs)}.json"
         try:
-            return decode(json.loads(path.read_text())["value"])
-        except (OSError, ValueError, KeyError, TypeError):
+            record = json.loads(path.read_text())
+            if record["key"] == key:
+                return decode(record["value"], arguments)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
             pass
-        value = decode(func(*args, **kwargs))
+        raw = func(*args, **kwargs)
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with tempfile.NamedTemporaryFile("w", dir=path.parent, suffix=".tmp", delete=False) as f:
-                json.dump({"value": value, "function": f"{func.__module__}.{func.__qualname__}"}, f)
-            os.replace(f.name, path)
-        except (OSError, TypeError, ValueError):
-            pass
+            value = decode(raw, arguments)
+        except (ValueError, KeyError, TypeError) as e:
+            raise ValueError(f"{func.__qualname__} measured a value out of its range: {e}") from None
+        _write_record(path, {"value": raw, "key": key,
+                             "function": f"{func.__module__}.{func.__qualname__}"})
         return value
 
     return cached

@@ -166,6 +166,7 @@ def test_calibration_subtracts_the_mean_error_and_keeps_the_rest_as_its_covarian
         return errors, [noise] * n, widths, [0.25e-8] * n, 7
 
     monkeypatch.setattr(calibration, "_pose_errors", fake_pose_errors)
+    monkeypatch.setattr(calibration, "CALIBRATION_POSES", n + 7)  # the range check's pose count
     first = calibration._measure("SYNTH")
     assert calibration._measure("SYNTH") == first and calls == ["SYNTH"]  # read from disk
     left, right = CAMERA_NAMES
@@ -179,10 +180,14 @@ def test_calibration_subtracts_the_mean_error_and_keeps_the_rest_as_its_covarian
     assert first["width_bias_m"] == pytest.approx(-0.0005, abs=2e-5)
     assert first["sigma_width_bias_m"] == pytest.approx(np.sqrt(k * (1e-8 - 0.25e-8)), rel=0.15)
     assert first["poses_used"] == n and first["outliers"] == 7
-    # Too few usable poses is no calibration: CalibrationError, and that outcome is cached too.
+    # Too few usable poses is no calibration: CalibrationError, remembered by the process only.
     monkeypatch.setattr(calibration, "_pose_errors", lambda label: (errors[:3], [noise] * 3, [], [], 57))
-    assert "3 of" in calibration._measure("FEW")["error"]
+    files = sorted(tmp_path.iterdir())
+    with pytest.raises(calibration.CalibrationError, match="3 of"):
+        calibration._measure("FEW")
+    assert sorted(tmp_path.iterdir()) == files  # nothing kept on disk
     calibration.detector_calibration.cache_clear()
+    monkeypatch.setattr(calibration, "_FAILED", {})
     with pytest.raises(calibration.CalibrationError):
         calibration.detector_calibration("FEW")
     calibration.detector_calibration.cache_clear()

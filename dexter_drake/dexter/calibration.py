@@ -35,7 +35,9 @@ leave the eyes overconfident; the calibration therefore estimates it and subtrac
 
 Deterministic for a label and the code; computed once per code version and label (~1 s a pose of
 renders) and kept on disk like ρ* (`cache.disk_cached_json`), so `inspect` and each
-batch worker read it instead.
+batch worker read it instead. A record is used only if it holds every field, each in range
+(`check_calibration`); a calibration that fails (too few poses) is not kept on disk, only
+remembered by the process that measured it.
 """
 
 from __future__ import annotations
@@ -120,13 +122,20 @@ class CalibrationError(DexterDrakeError, RuntimeError):
     """The detector cannot be calibrated on this label: the eyes cannot take part in fusion."""
 
 
+_FAILED: dict[str, str] = {}  # label → why it could not be calibrated, in this process
+
+
 @functools.cache
 def detector_calibration(label_text: str) -> DetectorCalibration:
     """The calibration of the module doc for the label `label_text` (a scenario barcode), read
     from the disk cache when this code has measured it before; CalibrationError if it cannot be."""
-    measured = _measure(label_text)
-    if "error" in measured:
-        raise CalibrationError(measured["error"])
+    if label_text in _FAILED:
+        raise CalibrationError(_FAILED[label_text])
+    try:
+        measured = _measure(label_text)
+    except CalibrationError as e:
+        _FAILED[label_text] = str(e)
+        raise
     fields = dict(measured)
     fields["bias_px"] = {n: np.array(v) for n, v in measured["bias_px"].items()}
     fields["bias_cov_px"] = np.array(measured["bias_cov_px"])
@@ -184,15 +193,48 @@ def upper_confidence_factor(n: int, confidence: float = CONFIDENCE) -> float:
     return (n - 1) / chi2_quantile(1.0 - confidence, n - 1)
 
 
-@disk_cached_json
+def check_calibration(value: dict, label_text: str = "") -> dict:
+    """`value` if it is a calibration `_measure` can give (every field of `DetectorCalibration`,
+    finite, in range: biases within `OUTLIER_PX`, a symmetric positive semi-definite 8 × 8
+    covariance, MIN_POSES … CALIBRATION_POSES poses), else ValueError naming the first bad field."""
+    names = {f.name for f in dataclasses.fields(DetectorCalibration)}
+    if not isinstance(value, dict) or set(value) != names:
+        raise ValueError(f"not the calibration's fields: {value!r:.80}")
+    bias = value["bias_px"]
+    if not isinstance(bias, dict) or set(bias) != set(CAMERA_NAMES):
+        raise ValueError("bias_px must hold a vector per camera")
+    for name in CAMERA_NAMES:
+        b = np.asarray(bias[name], dtype=float)
+        if b.shape != (4,) or not np.all(np.abs(b) <= OUTLIER_PX):
+            raise ValueError(f"bias_px of {name} is not 4 numbers within ±{OUTLIER_PX} px")
+    C = np.asarray(value["bias_cov_px"], dtype=float)
+    if C.shape != (8, 8) or not np.all(np.isfinite(C)) or not np.allclose(C, C.T) \
+            or np.linalg.eigvalsh(C).min() < -1e-9 * max(1.0, float(np.abs(C).max())):
+        raise ValueError("bias_cov_px is not a symmetric positive semi-definite 8 x 8 matrix")
+    for name, low, high in (("width_bias_m", -BOX_SIZE[1], BOX_SIZE[1]),
+                            ("sigma_width_bias_m", 0.0, BOX_SIZE[1]),
+                            ("rms_error_px", 0.0, OUTLIER_PX), ("residual_rms_px", 0.0, OUTLIER_PX),
+                            ("noise_sigma_px", 0.0, OUTLIER_PX)):
+        if isinstance(value[name], bool) or not isinstance(value[name], int | float) \
+                or not low <= value[name] <= high:
+            raise ValueError(f"{name} {value[name]!r} is not within [{low}, {high}]")
+    used, outliers = value["poses_used"], value["outliers"]
+    if not (type(used) is int and type(outliers) is int and MIN_POSES <= used <= CALIBRATION_POSES
+            and 0 <= outliers <= CALIBRATION_POSES - used):
+        raise ValueError(f"poses_used {used!r} and outliers {outliers!r} do not fit "
+                         f"{CALIBRATION_POSES} poses")
+    return value
+
+
+@functools.partial(disk_cached_json, decode=lambda value, arguments: check_calibration(value, **arguments))
 def _measure(label_text: str) -> dict:
-    """The calibration's fields as JSON (module doc), or {"error": why} — failures are cached too,
-    so a label the detector cannot see costs its renders once."""
+    """The calibration's fields as JSON (module doc); CalibrationError (nothing kept on disk) if
+    the detector found the label at fewer than `MIN_POSES` poses."""
     errors, noise_cov, width_errors, width_var, outliers = _pose_errors(label_text)
     n = len(errors)
     if n < MIN_POSES:
-        return {"error": f"the eyes' label detector found the {label_text} label at {n} of the "
-                         f"{CALIBRATION_POSES} calibration poses (at least {MIN_POSES} needed)"}
+        raise CalibrationError(f"the eyes' label detector found the {label_text} label at {n} of the "
+                               f"{CALIBRATION_POSES} calibration poses (at least {MIN_POSES} needed)")
     E = np.array(errors)
     mean = E.mean(axis=0)
     S = np.cov(E.T)

@@ -6,7 +6,8 @@ welds or joints itself to the world, like the UR5's URDF, is left as it is) and 
 plant. Meshes Drake cannot use are handled before parsing: an .stl (for which Drake cannot build
 the convex hull a collision shape needs) is converted to an .obj in the per-user cache folder
 (``<cache_dir()>/meshes``, `dexter_drake.cache`; a private temporary folder, removed at exit,
-where that cannot be written), keyed by the STL's content; Collada .dae
+where that cannot be written or others may write there), keyed by the STL's content and checked
+against the hash in its first line before each use; Collada .dae
 is dropped. Kinematics never depends on meshes. A link left without visuals is drawn with its
 collision shapes (the converted meshes), or as a stick figure (a sphere at its origin, a rod to
 each child joint) if it has none.
@@ -138,31 +139,58 @@ def read_stl(data: bytes) -> np.ndarray:
     return np.array(vertices).reshape(-1, 3, 3)
 
 
+MESH_FORMAT = "dexter_drake stl-to-obj 1"  # the converter's version, in each file's first line
+
+
+def _private(folder: Path) -> bool:
+    """Whether `folder` is this user's and no one else may write in it (a cache another user can
+    write could hand us their geometry)."""
+    info = folder.stat()
+    return (not hasattr(os, "getuid") or info.st_uid == os.getuid()) and not info.st_mode & 0o022
+
+
 @functools.cache
 def mesh_cache_dir() -> Path:
-    """Where converted meshes go: ``<cache_dir()>/meshes`` when writable, else a private
-    temporary folder of this process (removed at exit)."""
+    """Where converted meshes go: ``<cache_dir()>/meshes`` when it is writable and private to
+    this user (`_private`), else a private temporary folder of this process (removed at exit)."""
     folder = writable_cache_dir("meshes")
-    if folder is None:
+    if folder is None or not _private(folder):
         folder = Path(tempfile.mkdtemp(prefix="dexter_drake_meshes_"))
         atexit.register(shutil.rmtree, folder, True)
     return folder
 
 
+def _verified(obj: Path) -> bool:
+    """Whether the converted mesh `obj` is whole and unaltered: its first line names
+    `MESH_FORMAT` and the sha256 of the rest of the file, which must match."""
+    try:
+        data = obj.read_bytes()
+    except OSError:
+        return False
+    header, _, body = data.partition(b"\n")
+    return header == f"# {MESH_FORMAT} sha256 {hashlib.sha256(body).hexdigest()}".encode()
+
+
 def stl_as_obj(path: Path) -> Path:
-    """An .obj with the STL's triangles, in `mesh_cache_dir()`, keyed by the file's content;
-    written atomically (a temporary file renamed), so parallel processes never read half a file."""
+    """An .obj with the STL's triangles, in `mesh_cache_dir()`, named by the sha256 of the STL's
+    content; used from there only when `_verified` (else converted again), written atomically (a
+    temporary file renamed), so parallel processes never read half a file."""
     data = path.read_bytes()
     folder = mesh_cache_dir()
-    obj = folder / f"{hashlib.sha1(data).hexdigest()}.obj"
-    if not obj.exists():
+    obj = folder / f"{hashlib.sha256(data).hexdigest()}.obj"
+    if not _verified(obj):
         triangles = read_stl(data)
         lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in triangles.reshape(-1, 3)]
         lines += [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(len(triangles))]
+        body = ("\n".join(lines) + "\n").encode()
         handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(handle, "w") as f:
-            f.write("\n".join(lines) + "\n")
-        os.replace(temporary, obj)
+        try:
+            with os.fdopen(handle, "wb") as f:
+                f.write(f"# {MESH_FORMAT} sha256 {hashlib.sha256(body).hexdigest()}\n".encode() + body)
+            os.replace(temporary, obj)
+        finally:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
     return obj
 
 
