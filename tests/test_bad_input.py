@@ -307,3 +307,53 @@ def test_a_full_disk_leaves_nothing_half_written(failing, written, cause, tmp_pa
 def test_write_all_renames_every_file_into_place(tmp_path):
     paths = write_all(tmp_path, {"a.json": lambda p: p.write_text("1"), "b.txt": lambda p: p.write_text("2")})
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.txt"] == [p.name for p in paths]
+
+
+# ---- fusion checkpoints ------------------------------------------------------------------------
+
+def test_a_fusion_checkpoint_cut_short_or_from_other_code_is_measured_again(tmp_path, monkeypatch, capsys):
+    """Of three saved trials, the one cut short, the one from other code and the one of another
+    seed under this seed's name are run again; only the whole one of this code is read back."""
+    import json
+
+    import dexter_drake.experiments.fusion as fusion
+
+    calls = []
+
+    def trial(job):
+        seed, _ = job
+        calls.append(seed)
+        return {"seed": seed, "failure": f"fake {seed}", "held": False, "stages": [], "wall_s": 0.0}
+
+    def inline(function, jobs, executor, label, progress, on_result):  # run_batch without a pool
+        results = [function(job) for job in jobs]
+        for i, result in enumerate(results):
+            on_result(i, result)
+        return results
+
+    monkeypatch.setattr(fusion, "fusion_trial", trial)
+    monkeypatch.setattr(fusion, "run_batch", inline)
+    folder = tmp_path / "fusion_trials"
+    report, _ = fusion.fusion(4, seed=10, jobs=1, progress=False, checkpoint=folder)
+    assert calls == [10, 11, 12, 13] and sorted(p.name for p in folder.iterdir()) == [
+        f"trial_{s}.json" for s in range(10, 14)]
+    assert fusion.read_checkpoint(folder / "trial_12.json", 12)["failure"] == "fake 12"
+
+    whole = (folder / "trial_11.json").read_text()
+    (folder / "trial_11.json").write_text(whole[: len(whole) // 2])  # a kill while writing
+    record = json.loads((folder / "trial_12.json").read_text())
+    record["key"]["code"] = "0" * 64  # measured by other code
+    (folder / "trial_12.json").write_text(json.dumps(record))
+    (folder / "trial_13.json").write_text(whole)  # seed 11's trial under seed 13's name
+    calls.clear()
+    again, _ = fusion.fusion(4, seed=10, jobs=1, progress=True, checkpoint=folder)
+    assert calls == [11, 12, 13]
+    assert [t["failure"] for t in again["trials"]] == [f"fake {s}" for s in range(10, 14)]
+    assert again == report
+    err = capsys.readouterr().err
+    assert "running again 3 saved trials" in err and len(err.strip().splitlines()) == 1
+    for s in range(10, 14):
+        assert fusion.read_checkpoint(folder / f"trial_{s}.json", s) is not None
+    legacy = {"seed": 10, "failure": "old", "stages": []}  # a checkpoint of the format keyed by seed alone
+    (folder / "trial_10.json").write_text(json.dumps(legacy))
+    assert fusion.read_checkpoint(folder / "trial_10.json", 10) is None

@@ -25,11 +25,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from dexter_drake.batch import make_executor, run_batch
+from dexter_drake.cache import code_fingerprint
 from dexter_drake.estimation.kalman import nees_bounds
 from dexter_drake.phases.inspection import Inspection
 from dexter_drake.plain_data import json_safe
@@ -151,13 +154,54 @@ def _fraction(flags):
     return sum(flags) / len(flags) if flags else None
 
 
+def checkpoint_key(seed: int) -> dict:
+    """What a saved trial must have been measured with to be read back: the trial's arguments
+    (seed, pattern, the inspection's options) and the code's fingerprint (`cache.code_fingerprint`:
+    the package, the models and the libraries that render and read)."""
+    return {"format": 1, "seed": seed, "pattern": PATTERN, "stop_when_reliable": False, "fusion": True,
+            "code": code_fingerprint()}
+
+
+def read_checkpoint(path: Path, seed: int) -> dict | None:
+    """The trial of `seed` saved at `path`, or None where there is none to trust: no file, a file
+    cut short (a run killed while writing it, a full disk), another format, or a trial measured
+    by other code or with other arguments. Such a trial is run again."""
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("key") != checkpoint_key(seed):
+        return None
+    trial = record.get("trial")
+    if (not isinstance(trial, dict) or trial.get("seed") != seed
+            or not isinstance(trial.get("stages"), list) or "failure" not in trial):
+        return None
+    return trial
+
+
+def write_checkpoint(path: Path, trial: dict) -> None:
+    """`trial` (its images left out) with its `checkpoint_key` at `path`, atomically."""
+    record = {"key": checkpoint_key(trial["seed"]),
+              "trial": json_safe({k: v for k, v in trial.items() if k != "_images"})}
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as f:
+            json.dump(record, f)
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+
+
 def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None = None,
            progress=True, checkpoint: Path | None = None) -> tuple[dict, dict]:
     """The batch (module doc): (report, the first trial's left-camera images per stage).
 
-    `checkpoint`: a folder where each finished trial is saved (``trial_<seed>.json``) as it
-    arrives; a trial already saved there is read back instead of run again, so an interrupted
-    batch resumes where it stopped (the first trial's images are then not redrawn).
+    `checkpoint`: a folder where each finished trial is saved (``trial_<seed>.json``, with its
+    `checkpoint_key`) as it arrives; a trial saved there by this code with these arguments is read
+    back instead of run again (`read_checkpoint`), so an interrupted batch resumes where it
+    stopped (the first trial's images are then not redrawn); any other file there is run again
+    and replaced.
     """
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
@@ -165,17 +209,21 @@ def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None
     results: list[dict | None] = [None] * trials
     if checkpoint is not None:
         checkpoint.mkdir(parents=True, exist_ok=True)
+        stale = []
         for k, s in enumerate(seeds):
             saved = checkpoint / f"trial_{s}.json"
-            if saved.exists():
-                results[k] = json.loads(saved.read_text())
+            results[k] = read_checkpoint(saved, s)
+            if results[k] is None and saved.exists():
+                stale.append(saved.name)
+        if stale and progress:
+            print(f"fusion: running again {len(stale)} saved trials in {checkpoint} that are cut "
+                  f"short or from other code ({', '.join(stale[:3])}{', ...' if len(stale) > 3 else ''})",
+                  file=sys.stderr, flush=True)
     todo = [k for k in range(trials) if results[k] is None]
 
     def save(i: int, trial: dict) -> None:
         if checkpoint is not None:
-            temporary = checkpoint / f".trial_{trial['seed']}.json.tmp"
-            temporary.write_text(json.dumps(json_safe({k: v for k, v in trial.items() if k != "_images"})))
-            os.replace(temporary, checkpoint / f"trial_{trial['seed']}.json")
+            write_checkpoint(checkpoint / f"trial_{trial['seed']}.json", trial)
 
     jobs_in = [(seeds[k], k == 0) for k in todo]
     with make_executor(jobs, scheduler, tasks_per_worker=1) as executor:
