@@ -3,19 +3,29 @@
 Parsing imports nothing heavy; the command that runs is imported only then, from
 ``dexter_drake.app.commands`` (one module per command, each with ``run(args)``). Every command
 prints its results; bad input (a missing or malformed scenario, model or image, a value out of
-range) is one line on stderr naming the problem and exit code 2.
+range) is one line on stderr naming the problem and exit code 2. Ctrl-C, SIGTERM or SIGHUP stop a
+run within a second with one line on stderr and exit code 128 + the signal (130, 143, 129): the
+pending trials are cancelled and the workers stopped, staging folders removed, and `sweep` and
+`fusion` keep the trials that finished in --out.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import re
 import signal
 import sys
 
 from dexter_drake import __version__
-from dexter_drake.app.commands.common import EXIT_BAD_INPUT
+from dexter_drake.app.commands.common import (
+    EXIT_BAD_INPUT,
+    interrupted_by,
+    interrupted_exit_code,
+    stop_signals_interrupt,
+    was_stopped,
+)
 from dexter_drake.errors import DexterDrakeError
 
 # Each command's module under dexter_drake.app.commands, imported when the command runs.
@@ -203,20 +213,79 @@ def _joined_option_values(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """Parse `argv` (default: sys.argv[1:]), run the command; its exit code."""
-    if argv is None and hasattr(signal, "SIGPIPE"):  # `dexter-drake table1 | head` ends quietly
-        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = build_parser()
     try:
         args = parser.parse_args(_joined_option_values(sys.argv[1:] if argv is None else argv))
     except SystemExit as e:  # --help, --version (0) or a usage error (2), already printed
         return int(e.code or 0)
-    command = importlib.import_module(COMMANDS[args.command])
-    try:
-        code = command.run(args)
-    except DexterDrakeError as e:
-        print(f"dexter-drake {args.command}: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    with stop_signals_interrupt():
+        try:
+            command = importlib.import_module(COMMANDS[args.command])
+            code = command.run(args)
+            sys.stdout.flush()
+        except BrokenPipeError:  # `dexter-drake table1 | head`: the reader left; end quietly
+            _silence_stdout()
+            code = EXIT_BROKEN_PIPE
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM; sweep and fusion say what they kept
+            code = _interrupted(args.command)
+        except DexterDrakeError as e:
+            if not was_stopped():
+                print(f"dexter-drake {args.command}: error: {e}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            code = _interrupted(args.command)  # a worker killed by the same SIGTERM as this process
+    if code and code > 128 and argv is None:
+        _exit_now(code)
     return code or 0
+
+
+# The shell's code for a command whose output pipe closed (128 + SIGPIPE). SIGPIPE itself stays
+# ignored, as Python sets it: its default action would kill this process the moment a worker's
+# pipe broke (a worker stopped by SIGTERM or killed for memory), before it could say so.
+EXIT_BROKEN_PIPE = 141
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's last flush does not fail again."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def _exit_now(code: int) -> None:
+    """End the process with `code` at once, as a stopped run should: its files are closed and its
+    workers stopped, the exit handlers run, and only the interpreter's teardown of the loaded
+    libraries (pydrake's, ~1 s) is skipped."""
+    import atexit
+    import os
+
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    atexit._run_exitfuncs()
+    os._exit(code)
+
+
+def _interrupted(command: str) -> int:
+    """The one line of a run stopped before it finished (its workers are stopped, its staging
+    folders removed, nothing half-written), and its exit code: 130 for Ctrl-C, 143 for SIGTERM."""
+    with _sigint_ignored():  # a second Ctrl-C now would only cut this line short
+        print(f"dexter-drake {command}: interrupted{interrupted_by()}: stopped before it finished, "
+              f"nothing written", file=sys.stderr, flush=True)
+    return interrupted_exit_code()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":

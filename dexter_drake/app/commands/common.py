@@ -8,6 +8,7 @@ import errno
 import json
 import math
 import os
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from dexter_drake.errors import DexterDrakeError
 
 EXIT_NOT_FOUND = 1  # `read`: no barcode found in an image
 EXIT_BAD_INPUT = 2  # a usage error or bad input, reported as one line on stderr
+EXIT_INTERRUPTED = 130  # the shell's code for a command stopped by SIGINT (128 + the signal)
 
 # The most work one command line may ask for; past these a typo (an extra zero, `inf`), not an
 # experiment, is the likely cause, and the run would go on for days or exhaust the machine before
@@ -30,6 +32,57 @@ MAX_TRIALS = 10_000
 MAX_JOBS = max(64, 4 * (os.cpu_count() or 1))
 # The upper limit of each bounded option, by its attribute name in the parsed arguments.
 LIMITS = {"duration": MAX_DURATION_S, "trials": MAX_TRIALS, "jobs": MAX_JOBS}
+
+
+# Signals that stop a run as Ctrl-C does (`stop_signals_interrupt`), and the last one received.
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+_received: list[int] = []
+_handling_pid: list[int] = []  # the process that installed the handlers (not a forked worker)
+
+
+def _interrupt(signum, frame):
+    if os.getpid() not in _handling_pid:  # a worker forked with the handler: die as by default
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
+    _received.append(signum)
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def stop_signals_interrupt() -> Iterator[None]:
+    """While the block runs, SIGTERM (and SIGHUP, the terminal closing) raise KeyboardInterrupt in
+    the main thread, as Ctrl-C's SIGINT does: a run that is told to stop cancels its pending
+    trials, terminates its workers, keeps what finished and removes its staging folders instead
+    of dying where it stands. The handlers before it are restored after it."""
+    _received.clear()
+    _handling_pid[:] = [os.getpid()]
+    try:
+        previous = {s: signal.signal(s, _interrupt) for s in STOP_SIGNALS}
+    except ValueError:  # not the main thread: signals cannot be handled here
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def interrupted_by() -> str:
+    """" by SIGTERM" (or SIGHUP) where that signal stopped this run; "" for Ctrl-C."""
+    return f" by {signal.Signals(_received[-1]).name}" if _received else ""
+
+
+def interrupted_exit_code() -> int:
+    """128 + the signal that stopped this run: 130 for Ctrl-C, 143 for SIGTERM."""
+    return 128 + (_received[-1] if _received else signal.SIGINT)
+
+
+def was_stopped() -> bool:
+    """Whether a stop signal other than SIGINT has arrived during this run (`stop_signals_interrupt`):
+    an error raised then (a worker killed by the same signal) is a consequence of the stop."""
+    return bool(_received)
 
 
 class CommandError(DexterDrakeError):
@@ -228,14 +281,16 @@ def write_all(out: Path, writers: dict, created: bool = False) -> list[Path]:
         for target, temporary in staged.items():
             os.chmod(temporary, 0o644)
             os.replace(temporary, target)
-    except OSError as e:
+    except BaseException as e:  # an OSError, or Ctrl-C while writing: none is left half-written
         for temporary in staged.values():
             with contextlib.suppress(OSError):
                 temporary.unlink()
         if created:
             with contextlib.suppress(OSError):
                 out.rmdir()  # only if empty
-        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+        if isinstance(e, OSError):
+            raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+        raise
     return list(staged)
 
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 import json
 
 from dexter_drake.app.commands.common import (
-    CommandError,
     output_dir,
     positive,
     seed_of,
+    write_all,
     write_json_atomically,
 )
 
@@ -30,11 +30,9 @@ def run(args) -> None:
     if out is not None:
         from dexter_drake.app.plots import fig5_figure, save_atomically
 
-        try:
-            png = save_atomically(fig5_figure(data), out / "fig5.png")
-            written = write_json_atomically(data, out / "fig5.json")
-        except OSError as e:
-            raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+        figure = fig5_figure(data)
+        png, written = write_all(out, {"fig5.png": lambda path: save_atomically(figure, path),
+                                       "fig5.json": lambda path: write_json_atomically(data, path)})
     if args.json:
         trials = [{k: r[k] for k in FIG5_JSON_KEYS} for r in data["trials"]]
         print(json.dumps({"trials": trials}, allow_nan=False))

@@ -21,6 +21,8 @@ from pathlib import Path
 
 from dexter_drake.app.commands.common import (
     CommandError,
+    interrupted_by,
+    interrupted_exit_code,
     out_lock,
     output_dir,
     positive,
@@ -55,7 +57,6 @@ def write_sweep(data: dict, out: Path) -> list[Path]:
 
 
 PARTIAL_NAME = "sweep.partial.jsonl"
-EXIT_INTERRUPTED = 130  # the shell's code for a command stopped by SIGINT
 
 
 def partial_header(seed: int, trials: int, region: str) -> dict:
@@ -196,9 +197,9 @@ def _run(args, out: Path | None) -> int | None:
             kept = f"kept in {partial}; continue with: {_resume_command(args, out)}"
         else:
             kept = "nothing kept" + ("" if partial is not None else " (no --out)")
-        print(f"dexter-drake sweep: interrupted: {finished[0]} of {args.trials} trials finished, {kept}",
-              file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
+        print(f"dexter-drake sweep: interrupted{interrupted_by()}: {finished[0]} of {args.trials} trials "
+              f"finished, {kept}", file=sys.stderr, flush=True)
+        return interrupted_exit_code()
     if partial is not None:
         with contextlib.suppress(FileNotFoundError):
             partial.unlink()
