@@ -254,15 +254,17 @@ def _silence_stdout() -> None:
 
 def _exit_now(code: int) -> None:
     """End the process with `code` at once, as a stopped run should: its files are closed and its
-    workers stopped, the exit handlers run, and only the interpreter's teardown of the loaded
-    libraries (pydrake's, ~1 s) is skipped."""
+    workers stopped, the exit handlers and finalizers run, and only the interpreter's teardown of
+    the loaded libraries (pydrake's, ~1 s) is skipped."""
     import atexit
+    import gc
     import os
 
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError):
             stream.flush()
-    atexit._run_exitfuncs()
+    atexit._run_exitfuncs()  # the pool's threads joined, temporary folders removed
+    gc.collect()  # the pool's queues finalized: their semaphores released, not reported leaked
     os._exit(code)
 
 

@@ -196,7 +196,8 @@ def upper_confidence_factor(n: int, confidence: float = CONFIDENCE) -> float:
 def check_calibration(value: dict, label_text: str = "") -> dict:
     """`value` if it is a calibration `_measure` can give (every field of `DetectorCalibration`,
     finite, in range: biases within `OUTLIER_PX`, a symmetric positive semi-definite 8 × 8
-    covariance, MIN_POSES … CALIBRATION_POSES poses), else ValueError naming the first bad field."""
+    covariance within `OUTLIER_PX`², MIN_POSES … CALIBRATION_POSES poses), else ValueError naming
+    the first bad field."""
     names = {f.name for f in dataclasses.fields(DetectorCalibration)}
     if not isinstance(value, dict) or set(value) != names:
         raise ValueError(f"not the calibration's fields: {value!r:.80}")
@@ -208,9 +209,10 @@ def check_calibration(value: dict, label_text: str = "") -> dict:
         if b.shape != (4,) or not np.all(np.abs(b) <= OUTLIER_PX):
             raise ValueError(f"bias_px of {name} is not 4 numbers within ±{OUTLIER_PX} px")
     C = np.asarray(value["bias_cov_px"], dtype=float)
-    if C.shape != (8, 8) or not np.all(np.isfinite(C)) or not np.allclose(C, C.T) \
+    if C.shape != (8, 8) or not np.all(np.abs(C) <= OUTLIER_PX**2) or not np.allclose(C, C.T) \
             or np.linalg.eigvalsh(C).min() < -1e-9 * max(1.0, float(np.abs(C).max())):
-        raise ValueError("bias_cov_px is not a symmetric positive semi-definite 8 x 8 matrix")
+        raise ValueError(f"bias_cov_px is not a symmetric positive semi-definite 8 x 8 matrix "
+                         f"within {OUTLIER_PX}² px²")
     for name, low, high in (("width_bias_m", -BOX_SIZE[1], BOX_SIZE[1]),
                             ("sigma_width_bias_m", 0.0, BOX_SIZE[1]),
                             ("rms_error_px", 0.0, OUTLIER_PX), ("residual_rms_px", 0.0, OUTLIER_PX),

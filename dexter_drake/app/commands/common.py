@@ -241,9 +241,9 @@ def floats(text: str, what: str) -> list[float]:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise CommandError(f"{what} must be comma-separated numbers, got '{text}'") from None
+        raise CommandError(f"{what} must be comma-separated numbers, got {text!r}") from None
     if not all(math.isfinite(v) for v in values):
-        raise CommandError(f"{what} must be finite numbers, got '{text}'")
+        raise CommandError(f"{what} must be finite numbers, got {text!r}")
     return values
 
 

@@ -29,7 +29,7 @@ def reach_tasks(specs: list[str]):
     for spec in specs:
         frame, sep, xyz = spec.rpartition("=")
         if not sep or not frame:
-            raise CommandError(f"--task must be FRAME=X,Y,Z[,R,P,Y], got '{spec}'")
+            raise CommandError(f"--task must be FRAME=X,Y,Z[,R,P,Y], got {spec!r}")
         target = floats(xyz, f"--task {frame}")
         if len(target) not in (3, 6):
             raise CommandError(f"--task {frame} needs three coordinates X,Y,Z and optionally three "
@@ -46,7 +46,7 @@ def packages(specs: list[str]) -> dict[str, Path]:
     for spec in specs:
         name, sep, directory = spec.partition("=")
         if not sep or not name or not directory:
-            raise CommandError(f"--package must be NAME=DIR, got '{spec}'")
+            raise CommandError(f"--package must be NAME=DIR, got {spec!r}")
         found[name] = Path(directory)
     return found
 
