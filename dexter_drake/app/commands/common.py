@@ -41,12 +41,24 @@ _handling_pid: list[int] = []  # the process that installed the handlers (not a 
 
 
 def _interrupt(signum, frame):
-    if os.getpid() not in _handling_pid:  # a worker forked with the handler: die as by default
+    if os.getpid() not in _handling_pid:  # a process forked with the handler: die as by default
         signal.signal(signum, signal.SIG_DFL)
         os.kill(os.getpid(), signum)
         return
     _received.append(signum)
     raise KeyboardInterrupt
+
+
+def _default_in_child() -> None:
+    """After a fork: a pool worker dies of SIGTERM at once, as by default, even inside a long call
+    into C++ (where a Python handler would wait for it to return)."""
+    for s in STOP_SIGNALS:
+        if signal.getsignal(s) is _interrupt:
+            signal.signal(s, signal.SIG_DFL)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_default_in_child)
 
 
 @contextlib.contextmanager
