@@ -357,3 +357,49 @@ def test_a_fusion_checkpoint_cut_short_or_from_other_code_is_measured_again(tmp_
     legacy = {"seed": 10, "failure": "old", "stages": []}  # a checkpoint of the format keyed by seed alone
     (folder / "trial_10.json").write_text(json.dumps(legacy))
     assert fusion.read_checkpoint(folder / "trial_10.json", 10) is None
+
+
+def test_a_full_disk_during_a_batch_is_one_line_and_keeps_the_saved_trials(tmp_path, monkeypatch):
+    """`fusion --out` and `sweep --out` on a disk that fills up while they run: exit 2, one line
+    naming the cause, the trials saved before it whole (a later run reads them back)."""
+    import dexter_drake.app.commands.sweep as sweep_command
+    import dexter_drake.experiments.fusion as fusion
+    import dexter_drake.experiments.sweep as sweep
+
+    def inline(function, jobs, executor, label, progress, on_result):
+        results = []
+        for i, job in enumerate(jobs):
+            results.append(function(job))
+            on_result(i, results[-1])
+        return results
+
+    monkeypatch.setattr(fusion, "fusion_trial", lambda job: {"seed": job[0], "failure": "fake", "stages": []})
+    monkeypatch.setattr(fusion, "run_batch", inline)
+    real_write = fusion.write_checkpoint
+
+    def disk_full(*args):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    def fills_after_the_first(path, trial):
+        (real_write if trial["seed"] < 1 else disk_full)(path, trial)
+
+    monkeypatch.setattr(fusion, "write_checkpoint", fills_after_the_first)
+
+    def one_line_exit(argv):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+        (line,) = err.getvalue().strip().splitlines()
+        assert code == 2 and os.strerror(errno.ENOSPC) in line, line
+        return line
+
+    assert "cannot save trial 1" in one_line_exit(["fusion", "--trials", "3", "--jobs", "1", "--out",
+                                                   str(tmp_path / "f")])
+    saved = tmp_path / "f" / "fusion_trials"
+    assert [p.name for p in saved.iterdir()] == ["trial_0.json"]
+    assert fusion.read_checkpoint(saved / "trial_0.json", 0) is not None
+
+    monkeypatch.setattr(sweep, "_trial_job", lambda plan: {"seed": plan["seed"]})
+    monkeypatch.setattr(sweep_command, "write_lines", disk_full)
+    one_line_exit(["sweep", "--trials", "2", "--jobs", "1", "--out", str(tmp_path / "s")])
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == []

@@ -33,6 +33,7 @@ import numpy as np
 
 from dexter_drake.batch import make_executor, run_batch
 from dexter_drake.cache import code_fingerprint
+from dexter_drake.errors import DexterDrakeError
 from dexter_drake.estimation.kalman import nees_bounds
 from dexter_drake.phases.inspection import Inspection
 from dexter_drake.plain_data import json_safe
@@ -154,6 +155,11 @@ def _fraction(flags):
     return sum(flags) / len(flags) if flags else None
 
 
+class CheckpointError(DexterDrakeError, OSError):
+    """A finished trial cannot be saved in the checkpoint folder (a full disk, a folder made
+    read-only): the batch stops, the trials saved before it kept."""
+
+
 def checkpoint_key(seed: int) -> dict:
     """What a saved trial must have been measured with to be read back: the trial's arguments
     (seed, pattern, the inspection's options) and the code's fingerprint (`cache.code_fingerprint`:
@@ -208,7 +214,10 @@ def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None
     seeds = [seed + k for k in range(trials)]
     results: list[dict | None] = [None] * trials
     if checkpoint is not None:
-        checkpoint.mkdir(parents=True, exist_ok=True)
+        try:
+            checkpoint.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise CheckpointError(f"cannot create {checkpoint}: {e.strerror or e}") from None
         stale = []
         for k, s in enumerate(seeds):
             saved = checkpoint / f"trial_{s}.json"
@@ -223,7 +232,11 @@ def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None
 
     def save(i: int, trial: dict) -> None:
         if checkpoint is not None:
-            write_checkpoint(checkpoint / f"trial_{trial['seed']}.json", trial)
+            try:
+                write_checkpoint(checkpoint / f"trial_{trial['seed']}.json", trial)
+            except OSError as e:  # a full disk: the trials saved so far stay, whole
+                raise CheckpointError(f"cannot save trial {trial['seed']} in {checkpoint}: "
+                                      f"{e.strerror or e}") from None
 
     jobs_in = [(seeds[k], k == 0) for k in todo]
     with make_executor(jobs, scheduler, tasks_per_worker=1) as executor:

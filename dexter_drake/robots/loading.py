@@ -183,13 +183,17 @@ def stl_as_obj(path: Path) -> Path:
         lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in triangles.reshape(-1, 3)]
         lines += [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(len(triangles))]
         body = ("\n".join(lines) + "\n").encode()
-        handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        temporary = None
         try:
+            handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
             with os.fdopen(handle, "wb") as f:
                 f.write(f"# {MESH_FORMAT} sha256 {hashlib.sha256(body).hexdigest()}\n".encode() + body)
             os.replace(temporary, obj)
+        except OSError as e:  # a full disk
+            raise RobotModelError(f"cannot write the OBJ copy of {path.name} in {folder}: "
+                                  f"{e.strerror or e}") from None
         finally:
-            if os.path.exists(temporary):
+            if temporary is not None and os.path.exists(temporary):
                 os.unlink(temporary)
     return obj
 

@@ -27,6 +27,7 @@ from dexter_drake.app.commands.common import (
     output_dir,
     positive,
     seed_of,
+    write_all,
     write_json_atomically,
 )
 
@@ -38,22 +39,16 @@ def write_sweep(data: dict, out: Path) -> list[Path]:
     from dexter_drake.dexter.workspace import out_of_reach_map
 
     summary = data["summary"]
-    try:
-        paths = [write_json_atomically({"trials": data["trials"], "summary": summary},
-                                       out / "sweep.json")]
-        title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
-        workspace = summary["workspace"]
-        reach_maps = [out_of_reach_map(yaw, *map_bounds(workspace))
-                      for yaw in map_yaws(data["trials"], workspace)]
-        paths.append(save_atomically(success_map_figure(data["trials"], workspace, title,
-                                                        reach_maps=reach_maps), out / "sweep_map.png"))
-        temporary = out / ".failure_reasons.md.tmp"
-        temporary.write_text(failure_table(summary))
-        os.replace(temporary, out / "failure_reasons.md")
-        paths.append(out / "failure_reasons.md")
-    except OSError as e:
-        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
-    return paths
+    title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
+    workspace = summary["workspace"]
+    reach_maps = [out_of_reach_map(yaw, *map_bounds(workspace))
+                  for yaw in map_yaws(data["trials"], workspace)]
+    figure = success_map_figure(data["trials"], workspace, title, reach_maps=reach_maps)
+    return write_all(out, {
+        "sweep.json": lambda path: write_json_atomically({"trials": data["trials"], "summary": summary},
+                                                         path),
+        "sweep_map.png": lambda path: save_atomically(figure, path),
+        "failure_reasons.md": lambda path: path.write_text(failure_table(summary))})
 
 
 PARTIAL_NAME = "sweep.partial.jsonl"
@@ -180,10 +175,14 @@ def _run(args, out: Path | None) -> int | None:
 
     def save_row(row: dict) -> None:  # a long sweep keeps what it has measured if it is stopped
         if partial is not None:
-            if not finished[0]:  # the first row: a run that fails before any leaves no file
-                write_lines(partial, [header])
-            with open(partial, "a") as f:
-                f.write(json.dumps(row, allow_nan=False) + "\n")
+            try:
+                if not finished[0]:  # the first row: a run that fails before any leaves no file
+                    write_lines(partial, [header])
+                with open(partial, "a") as f:
+                    f.write(json.dumps(row, allow_nan=False) + "\n")
+            except OSError as e:  # a full disk: the rows kept so far stay resumable
+                raise CommandError(f"cannot write to --out {out}: {e.strerror or e}; {finished[0]} "
+                                   f"finished trials kept in {partial} (--resume continues)") from None
         finished[0] += 1
     try:
         try:
