@@ -403,3 +403,44 @@ def test_a_full_disk_during_a_batch_is_one_line_and_keeps_the_saved_trials(tmp_p
     monkeypatch.setattr(sweep_command, "write_lines", disk_full)
     one_line_exit(["sweep", "--trials", "2", "--jobs", "1", "--out", str(tmp_path / "s")])
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == []
+
+
+# ---- interruptions, in this process ------------------------------------------------------------
+
+STOPPABLE = {  # command line → (module, name) of the work it does, replaced by a stop
+    "fig5": ("dexter_drake.experiments.fig5", "fig5"),
+    "fig10": ("dexter_drake.experiments.fig10", "fig10"),
+    "fusion": ("dexter_drake.experiments.fusion", "fusion"),
+    "inspect --no-playback": ("dexter_drake.phases.inspection", "Inspection"),
+    "hold": ("dexter_drake.experiments.hold", "hold_posture"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(STOPPABLE))
+@pytest.mark.parametrize("stop", ["SIGINT", "SIGTERM"])
+def test_a_stopped_command_says_so_in_one_line_and_leaves_nothing(command, stop, tmp_path, monkeypatch):
+    """Ctrl-C (KeyboardInterrupt) or a SIGTERM sent to this process while the command works: one
+    line, exit 128 + the signal, no traceback, nothing in --out (no staging folder, no lock)."""
+    import importlib
+    import signal
+
+    module, name = STOPPABLE[command]
+
+    def stopped(*args, **kwargs):
+        if stop == "SIGINT":
+            raise KeyboardInterrupt
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler main installs raises KeyboardInterrupt
+        raise AssertionError("SIGTERM did not stop the run")
+
+    monkeypatch.setattr(importlib.import_module(module), name, stopped)
+    out = tmp_path / "out"
+    argv = command.split() + (["--out", str(out)] if command != "hold" else [])
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(argv)
+    lines = [line for line in err.getvalue().strip().splitlines() if not line.startswith("[inspect]")]
+    assert code == 128 + getattr(signal, stop), err.getvalue()
+    assert len(lines) == 1 and "interrupted" in lines[0] and "Traceback" not in err.getvalue(), lines
+    assert (stop == "SIGTERM") == ("by SIGTERM" in lines[0])
+    assert not out.exists() or list(out.rglob("*")) == []
+    assert getattr(signal.getsignal(signal.SIGTERM), "__name__", "") != "_interrupt"  # restored

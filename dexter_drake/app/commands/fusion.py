@@ -4,6 +4,7 @@ inspections; errors in mm per stage; fusion.png and fusion.json in --out (and ea
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -26,6 +27,8 @@ def _kept(args, checkpoint: Path | None) -> str:
     seeds = range(args.seed, args.seed + args.trials)
     kept = sum(read_checkpoint(checkpoint / f"trial_{s}.json", s) is not None for s in seeds)
     if not kept:
+        with contextlib.suppress(OSError):
+            checkpoint.rmdir()  # only if empty: nothing to continue from
         return f"0 of {args.trials} trials finished, nothing kept"
     return (f"{kept} of {args.trials} trials finished, kept in {checkpoint}; the same command "
             f"continues from them")
