@@ -7,6 +7,7 @@ No case simulates anything: each refusal happens before a station is built.
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
 import math
 import os
@@ -18,7 +19,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dexter_drake.app.cli import main
-from dexter_drake.app.commands.common import MAX_DURATION_S, MAX_JOBS, MAX_TRIALS
+from dexter_drake.app.commands.common import (
+    MAX_DURATION_S,
+    MAX_JOBS,
+    MAX_TRIALS,
+    CommandError,
+    write_all,
+)
 from dexter_drake.dexter.scenario import (
     BOX_SIZE,
     PLACEMENT_LIMITS,
@@ -213,3 +220,227 @@ def test_reach_out_refused_where_the_folder_is_not_writable(tmp_path, monkeypatc
         line = refused(["reach", "--model", "m.urdf", "--task", "f=1,2,3", "--out", str(out)], "--out")
         assert "not writable" in line
     assert list(folder.iterdir()) == []
+
+
+# ---- images too large, loops, full disks ---------------------------------------------------------
+
+def png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says width × height (RGB) and whose pixels are a few bytes: what `read`
+    must refuse from the header alone, before decoding gigabytes."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(b"IEND", b""))
+
+
+@FAST
+@given(width=st.integers(1, 2**31 - 1), data=st.data())
+def test_an_image_too_large_to_decode_is_refused_from_its_header(width, data, tmp_path):
+    from dexter_drake.app.commands.read import MAX_IMAGE_PIXELS
+
+    height = data.draw(st.integers(MAX_IMAGE_PIXELS // width + 1, 2**31 - 1))
+    image = tmp_path / "huge.png"
+    image.write_bytes(png_header(width, height))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["read", str(image)])
+    (line,) = err.getvalue().strip().splitlines()
+    assert code == 2 and f"{width} x {height} pixels" in line
+
+
+LINK = "<link name='{}'/>"
+JOINT = ("<joint name='{}' type='revolute'><parent link='{}'/><child link='{}'/><axis xyz='0 0 1'/>"
+         "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint>")
+
+
+@settings(max_examples=6, deadline=None)
+@given(n=st.integers(2, 5), data=st.data())
+def test_a_kinematic_loop_is_one_line(n, data):
+    """A chain base → l1 → … → l(n) and one more joint from a link back to an earlier one (a loop
+    with a root) or from the last link to base (every link a child: no root at all). A second joint
+    between two links already joined is Drake's parser's one-line error; any other loop ours."""
+    links = ["base"] + [f"l{k}" for k in range(1, n + 1)]
+    joints = [JOINT.format(f"j{k}", links[k - 1], links[k]) for k in range(1, n + 1)]
+    a = data.draw(st.integers(0, n - 1))
+    b = data.draw(st.integers(a + 1, n))
+    joints.append(JOINT.format("closing", links[a], links[b]) if data.draw(st.booleans())
+                  else JOINT.format("closing", links[b], links[a]))
+    text = "<robot name='r'>" + "".join(map(LINK.format, links)) + "".join(joints) + "</robot>"
+    line = refused(["reach", "--model", "m.urdf", "--task", "l1=0.1,0,0", "--law", "pos"],
+                   ("kinematic loop", "is not allowed"), {"m.urdf": text})
+    assert "'closing'" in line
+
+
+@FAST
+@given(failing=st.integers(0, 2), written=st.integers(0, 4096),
+       cause=st.sampled_from([errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO]))
+def test_a_full_disk_leaves_nothing_half_written(failing, written, cause, tmp_path_factory):
+    """`write_all`, which `reach --out` and the figure commands write through: the writer of file
+    `failing` writes `written` bytes and fails as a full disk does; nothing is left in --out, the
+    folder is removed if the run created it, and the error is one line."""
+    out = tmp_path_factory.mktemp("out")
+
+    def writer(k):
+        def write(path):
+            path.write_bytes(b"x" * (written if k == failing else 100))
+            if k == failing:
+                raise OSError(cause, os.strerror(cause))
+        return write
+
+    with pytest.raises(CommandError, match=os.strerror(cause)) as raised:
+        write_all(out, {f"f{k}.bin": writer(k) for k in range(3)}, created=True)
+    assert "\n" not in str(raised.value)
+    assert not out.exists()
+    kept = tmp_path_factory.mktemp("kept")
+    (kept / "f0.bin").write_text("an earlier run's")
+    with pytest.raises(CommandError):
+        write_all(kept, {f"f{k}.bin": writer(k) for k in range(3)})
+    assert [p.name for p in kept.iterdir()] == ["f0.bin"]
+    assert (kept / "f0.bin").read_text() == "an earlier run's"
+
+
+def test_write_all_renames_every_file_into_place(tmp_path):
+    paths = write_all(tmp_path, {"a.json": lambda p: p.write_text("1"), "b.txt": lambda p: p.write_text("2")})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.txt"] == [p.name for p in paths]
+
+
+# ---- fusion checkpoints ------------------------------------------------------------------------
+
+def test_a_fusion_checkpoint_cut_short_or_from_other_code_is_measured_again(tmp_path, monkeypatch, capsys):
+    """Of three saved trials, the one cut short, the one from other code and the one of another
+    seed under this seed's name are run again; only the whole one of this code is read back."""
+    import json
+
+    import dexter_drake.experiments.fusion as fusion
+
+    calls = []
+
+    def trial(job):
+        seed, _ = job
+        calls.append(seed)
+        return {"seed": seed, "failure": f"fake {seed}", "held": False, "stages": [], "wall_s": 0.0}
+
+    def inline(function, jobs, executor, label, progress, on_result):  # run_batch without a pool
+        results = [function(job) for job in jobs]
+        for i, result in enumerate(results):
+            on_result(i, result)
+        return results
+
+    monkeypatch.setattr(fusion, "fusion_trial", trial)
+    monkeypatch.setattr(fusion, "run_batch", inline)
+    folder = tmp_path / "fusion_trials"
+    report, _ = fusion.fusion(4, seed=10, jobs=1, progress=False, checkpoint=folder)
+    assert calls == [10, 11, 12, 13] and sorted(p.name for p in folder.iterdir()) == [
+        f"trial_{s}.json" for s in range(10, 14)]
+    assert fusion.read_checkpoint(folder / "trial_12.json", 12)["failure"] == "fake 12"
+
+    whole = (folder / "trial_11.json").read_text()
+    (folder / "trial_11.json").write_text(whole[: len(whole) // 2])  # a kill while writing
+    record = json.loads((folder / "trial_12.json").read_text())
+    record["key"]["code"] = "0" * 64  # measured by other code
+    (folder / "trial_12.json").write_text(json.dumps(record))
+    (folder / "trial_13.json").write_text(whole)  # seed 11's trial under seed 13's name
+    calls.clear()
+    again, _ = fusion.fusion(4, seed=10, jobs=1, progress=True, checkpoint=folder)
+    assert calls == [11, 12, 13]
+    assert [t["failure"] for t in again["trials"]] == [f"fake {s}" for s in range(10, 14)]
+    assert again == report
+    err = capsys.readouterr().err
+    assert "running again 3 saved trials" in err and len(err.strip().splitlines()) == 1
+    for s in range(10, 14):
+        assert fusion.read_checkpoint(folder / f"trial_{s}.json", s) is not None
+    legacy = {"seed": 10, "failure": "old", "stages": []}  # a checkpoint of the format keyed by seed alone
+    (folder / "trial_10.json").write_text(json.dumps(legacy))
+    assert fusion.read_checkpoint(folder / "trial_10.json", 10) is None
+
+
+def test_a_full_disk_during_a_batch_is_one_line_and_keeps_the_saved_trials(tmp_path, monkeypatch):
+    """`fusion --out` and `sweep --out` on a disk that fills up while they run: exit 2, one line
+    naming the cause, the trials saved before it whole (a later run reads them back)."""
+    import dexter_drake.app.commands.sweep as sweep_command
+    import dexter_drake.experiments.fusion as fusion
+    import dexter_drake.experiments.sweep as sweep
+
+    def inline(function, jobs, executor, label, progress, on_result):
+        results = []
+        for i, job in enumerate(jobs):
+            results.append(function(job))
+            on_result(i, results[-1])
+        return results
+
+    monkeypatch.setattr(fusion, "fusion_trial", lambda job: {"seed": job[0], "failure": "fake", "stages": []})
+    monkeypatch.setattr(fusion, "run_batch", inline)
+    real_write = fusion.write_checkpoint
+
+    def disk_full(*args):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    def fills_after_the_first(path, trial):
+        (real_write if trial["seed"] < 1 else disk_full)(path, trial)
+
+    monkeypatch.setattr(fusion, "write_checkpoint", fills_after_the_first)
+
+    def one_line_exit(argv):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+        (line,) = err.getvalue().strip().splitlines()
+        assert code == 2 and os.strerror(errno.ENOSPC) in line, line
+        return line
+
+    assert "cannot save trial 1" in one_line_exit(["fusion", "--trials", "3", "--jobs", "1", "--out",
+                                                   str(tmp_path / "f")])
+    saved = tmp_path / "f" / "fusion_trials"
+    assert [p.name for p in saved.iterdir()] == ["trial_0.json"]
+    assert fusion.read_checkpoint(saved / "trial_0.json", 0) is not None
+
+    monkeypatch.setattr(sweep, "_trial_job", lambda plan: {"seed": plan["seed"]})
+    monkeypatch.setattr(sweep_command, "write_lines", disk_full)
+    one_line_exit(["sweep", "--trials", "2", "--jobs", "1", "--out", str(tmp_path / "s")])
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == []
+
+
+# ---- interruptions, in this process ------------------------------------------------------------
+
+STOPPABLE = {  # command line → (module, name) of the work it does, replaced by a stop
+    "fig5": ("dexter_drake.experiments.fig5", "fig5"),
+    "fig10": ("dexter_drake.experiments.fig10", "fig10"),
+    "fusion": ("dexter_drake.experiments.fusion", "fusion"),
+    "inspect --no-playback": ("dexter_drake.phases.inspection", "Inspection"),
+    "hold": ("dexter_drake.experiments.hold", "hold_posture"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(STOPPABLE))
+@pytest.mark.parametrize("stop", ["SIGINT", "SIGTERM"])
+def test_a_stopped_command_says_so_in_one_line_and_leaves_nothing(command, stop, tmp_path, monkeypatch):
+    """Ctrl-C (KeyboardInterrupt) or a SIGTERM sent to this process while the command works: one
+    line, exit 128 + the signal, no traceback, nothing in --out (no staging folder, no lock)."""
+    import importlib
+    import signal
+
+    module, name = STOPPABLE[command]
+
+    def stopped(*args, **kwargs):
+        if stop == "SIGINT":
+            raise KeyboardInterrupt
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler main installs raises KeyboardInterrupt
+        raise AssertionError("SIGTERM did not stop the run")
+
+    monkeypatch.setattr(importlib.import_module(module), name, stopped)
+    out = tmp_path / "out"
+    argv = command.split() + (["--out", str(out)] if command != "hold" else [])
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(argv)
+    lines = [line for line in err.getvalue().strip().splitlines() if not line.startswith("[inspect]")]
+    assert code == 128 + getattr(signal, stop), err.getvalue()
+    assert len(lines) == 1 and "interrupted" in lines[0] and "Traceback" not in err.getvalue(), lines
+    assert (stop == "SIGTERM") == ("by SIGTERM" in lines[0])
+    assert not out.exists() or list(out.rglob("*")) == []
+    assert getattr(signal.getsignal(signal.SIGTERM), "__name__", "") != "_interrupt"  # restored

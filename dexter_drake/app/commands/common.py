@@ -8,6 +8,7 @@ import errno
 import json
 import math
 import os
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from dexter_drake.errors import DexterDrakeError
 
 EXIT_NOT_FOUND = 1  # `read`: no barcode found in an image
 EXIT_BAD_INPUT = 2  # a usage error or bad input, reported as one line on stderr
+EXIT_INTERRUPTED = 130  # the shell's code for a command stopped by SIGINT (128 + the signal)
 
 # The most work one command line may ask for; past these a typo (an extra zero, `inf`), not an
 # experiment, is the likely cause, and the run would go on for days or exhaust the machine before
@@ -30,6 +32,69 @@ MAX_TRIALS = 10_000
 MAX_JOBS = max(64, 4 * (os.cpu_count() or 1))
 # The upper limit of each bounded option, by its attribute name in the parsed arguments.
 LIMITS = {"duration": MAX_DURATION_S, "trials": MAX_TRIALS, "jobs": MAX_JOBS}
+
+
+# Signals that stop a run as Ctrl-C does (`stop_signals_interrupt`), and the last one received.
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+_received: list[int] = []
+_handling_pid: list[int] = []  # the process that installed the handlers (not a forked worker)
+
+
+def _interrupt(signum, frame):
+    if os.getpid() not in _handling_pid:  # a process forked with the handler: die as by default
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
+    _received.append(signum)
+    raise KeyboardInterrupt
+
+
+def _default_in_child() -> None:
+    """After a fork: a pool worker dies of SIGTERM at once, as by default, even inside a long call
+    into C++ (where a Python handler would wait for it to return)."""
+    for s in STOP_SIGNALS:
+        if signal.getsignal(s) is _interrupt:
+            signal.signal(s, signal.SIG_DFL)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_default_in_child)
+
+
+@contextlib.contextmanager
+def stop_signals_interrupt() -> Iterator[None]:
+    """While the block runs, SIGTERM (and SIGHUP, the terminal closing) raise KeyboardInterrupt in
+    the main thread, as Ctrl-C's SIGINT does: a run that is told to stop cancels its pending
+    trials, terminates its workers, keeps what finished and removes its staging folders instead
+    of dying where it stands. The handlers before it are restored after it."""
+    _received.clear()
+    _handling_pid[:] = [os.getpid()]
+    try:
+        previous = {s: signal.signal(s, _interrupt) for s in STOP_SIGNALS}
+    except ValueError:  # not the main thread: signals cannot be handled here
+        yield
+        return
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def interrupted_by() -> str:
+    """" by SIGTERM" (or SIGHUP) where that signal stopped this run; "" for Ctrl-C."""
+    return f" by {signal.Signals(_received[-1]).name}" if _received else ""
+
+
+def interrupted_exit_code() -> int:
+    """128 + the signal that stopped this run: 130 for Ctrl-C, 143 for SIGTERM."""
+    return 128 + (_received[-1] if _received else signal.SIGINT)
+
+
+def was_stopped() -> bool:
+    """Whether a stop signal other than SIGINT has arrived during this run (`stop_signals_interrupt`):
+    an error raised then (a worker killed by the same signal) is a consequence of the stop."""
+    return bool(_received)
 
 
 class CommandError(DexterDrakeError):
@@ -188,9 +253,9 @@ def floats(text: str, what: str) -> list[float]:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise CommandError(f"{what} must be comma-separated numbers, got '{text}'") from None
+        raise CommandError(f"{what} must be comma-separated numbers, got {text!r}") from None
     if not all(math.isfinite(v) for v in values):
-        raise CommandError(f"{what} must be finite numbers, got '{text}'")
+        raise CommandError(f"{what} must be finite numbers, got {text!r}")
     return values
 
 
@@ -210,18 +275,44 @@ def write_json_atomically(data, path: Path) -> Path:
     return path
 
 
+def write_all(out: Path, writers: dict, created: bool = False) -> list[Path]:
+    """Write each file of `writers` (file name → a function writing that file at the path it is
+    given) into `out`, all or none: each is written to a temporary file beside its target and the
+    temporaries are renamed into place only once every one is written. On an OSError (a full
+    disk, a folder made read-only meanwhile) every temporary is removed, and `out` too if this run
+    `created` it and it is empty, and CommandError names the cause."""
+    import tempfile
+
+    staged: dict[Path, Path] = {}
+    try:
+        for name, write in writers.items():
+            handle, temporary = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".part")
+            os.close(handle)
+            staged[out / name] = Path(temporary)
+            write(Path(temporary))
+        for target, temporary in staged.items():
+            os.chmod(temporary, 0o644)
+            os.replace(temporary, target)
+    except BaseException as e:  # an OSError, or Ctrl-C while writing: none is left half-written
+        for temporary in staged.values():
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only if empty
+        if isinstance(e, OSError):
+            raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
+        raise
+    return list(staged)
+
+
 def write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
-    """<name>.png and <name>.json in `out`, each written atomically."""
+    """<name>.png and <name>.json in `out`, both or neither (`write_all`)."""
     from dexter_drake.app.plots import save_atomically
 
-    try:
-        png = save_atomically(make_figure(data), out / f"{name}.png")
-        temporary = out / f".{name}.json.tmp"
-        temporary.write_text(json.dumps(data, indent=2))
-        os.replace(temporary, out / f"{name}.json")
-    except OSError as e:
-        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
-    return [png, out / f"{name}.json"]
+    figure = make_figure(data)
+    return write_all(out, {f"{name}.png": lambda path: save_atomically(figure, path),
+                           f"{name}.json": lambda path: path.write_text(json.dumps(data, indent=2))})
 
 
 def batch_command(args, experiment):

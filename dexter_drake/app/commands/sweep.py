@@ -21,10 +21,13 @@ from pathlib import Path
 
 from dexter_drake.app.commands.common import (
     CommandError,
+    interrupted_by,
+    interrupted_exit_code,
     out_lock,
     output_dir,
     positive,
     seed_of,
+    write_all,
     write_json_atomically,
 )
 
@@ -36,26 +39,19 @@ def write_sweep(data: dict, out: Path) -> list[Path]:
     from dexter_drake.dexter.workspace import out_of_reach_map
 
     summary = data["summary"]
-    try:
-        paths = [write_json_atomically({"trials": data["trials"], "summary": summary},
-                                       out / "sweep.json")]
-        title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
-        workspace = summary["workspace"]
-        reach_maps = [out_of_reach_map(yaw, *map_bounds(workspace))
-                      for yaw in map_yaws(data["trials"], workspace)]
-        paths.append(save_atomically(success_map_figure(data["trials"], workspace, title,
-                                                        reach_maps=reach_maps), out / "sweep_map.png"))
-        temporary = out / ".failure_reasons.md.tmp"
-        temporary.write_text(failure_table(summary))
-        os.replace(temporary, out / "failure_reasons.md")
-        paths.append(out / "failure_reasons.md")
-    except OSError as e:
-        raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
-    return paths
+    title = f"sweep seed {data['seed']}, held {100 * summary['held_rate']:.0f} %"
+    workspace = summary["workspace"]
+    reach_maps = [out_of_reach_map(yaw, *map_bounds(workspace))
+                  for yaw in map_yaws(data["trials"], workspace)]
+    figure = success_map_figure(data["trials"], workspace, title, reach_maps=reach_maps)
+    return write_all(out, {
+        "sweep.json": lambda path: write_json_atomically({"trials": data["trials"], "summary": summary},
+                                                         path),
+        "sweep_map.png": lambda path: save_atomically(figure, path),
+        "failure_reasons.md": lambda path: path.write_text(failure_table(summary))})
 
 
 PARTIAL_NAME = "sweep.partial.jsonl"
-EXIT_INTERRUPTED = 130  # the shell's code for a command stopped by SIGINT
 
 
 def partial_header(seed: int, trials: int, region: str) -> dict:
@@ -179,10 +175,14 @@ def _run(args, out: Path | None) -> int | None:
 
     def save_row(row: dict) -> None:  # a long sweep keeps what it has measured if it is stopped
         if partial is not None:
-            if not finished[0]:  # the first row: a run that fails before any leaves no file
-                write_lines(partial, [header])
-            with open(partial, "a") as f:
-                f.write(json.dumps(row, allow_nan=False) + "\n")
+            try:
+                if not finished[0]:  # the first row: a run that fails before any leaves no file
+                    write_lines(partial, [header])
+                with open(partial, "a") as f:
+                    f.write(json.dumps(row, allow_nan=False) + "\n")
+            except OSError as e:  # a full disk: the rows kept so far stay resumable
+                raise CommandError(f"cannot write to --out {out}: {e.strerror or e}; {finished[0]} "
+                                   f"finished trials kept in {partial} (--resume continues)") from None
         finished[0] += 1
     try:
         try:
@@ -196,9 +196,9 @@ def _run(args, out: Path | None) -> int | None:
             kept = f"kept in {partial}; continue with: {_resume_command(args, out)}"
         else:
             kept = "nothing kept" + ("" if partial is not None else " (no --out)")
-        print(f"dexter-drake sweep: interrupted: {finished[0]} of {args.trials} trials finished, {kept}",
-              file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
+        print(f"dexter-drake sweep: interrupted{interrupted_by()}: {finished[0]} of {args.trials} trials "
+              f"finished, {kept}", file=sys.stderr, flush=True)
+        return interrupted_exit_code()
     if partial is not None:
         with contextlib.suppress(FileNotFoundError):
             partial.unlink()
