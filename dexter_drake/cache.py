@@ -34,6 +34,7 @@ eyes' detector calibration).
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import functools
 import hashlib
 import inspect
@@ -166,6 +167,21 @@ def _as_is(value: Any, arguments: dict) -> Any:
     return value
 
 
+_ON_MEASURE: contextvars.ContextVar[Callable[[Callable, dict], None] | None] = contextvars.ContextVar(
+    "dexter_drake_on_measure", default=None)
+
+
+@contextlib.contextmanager
+def announcing_measurements(callback: Callable[[Callable, dict], None]):
+    """Within this block, `callback(func, arguments)` is called before a cached function measures
+    a value it found no record of (so a command can say it is doing work it does once)."""
+    token = _ON_MEASURE.set(callback)
+    try:
+        yield
+    finally:
+        _ON_MEASURE.reset(token)
+
+
 def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any, dict], Any] = _as_is
                      ) -> Callable[..., Any]:
     """`func` (deterministic, its value made of JSON types: numbers, strings, lists, dicts) with
@@ -191,6 +207,9 @@ def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any, dict], Any
                 return decode(record["value"], arguments)
         except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
             pass
+        announce = _ON_MEASURE.get()
+        if announce is not None:
+            announce(func, arguments)
         raw = func(*args, **kwargs)
         try:
             value = decode(raw, arguments)

@@ -37,6 +37,19 @@ def test_a_value_is_computed_once_and_then_read_from_disk(counted, tmp_path):
     assert not list(tmp_path.glob("*.tmp"))
 
 
+def test_a_measurement_without_a_record_is_announced_once(counted):
+    """`announcing_measurements`: the inspection's progress line before a once-per-install
+    measurement; a value read from disk is not announced, nor one outside the block."""
+    f, calls = counted
+    announced = []
+    with measurement_cache.announcing_measurements(
+            lambda func, arguments: announced.append((func.__name__, arguments["name"]))):
+        f("medium")
+        f("medium")
+    f("other")
+    assert announced == [("measure", "medium")] and len(calls) == 2
+
+
 def test_other_arguments_code_or_models_make_another_key(counted, monkeypatch):
     f, calls = counted
     f("low")

@@ -51,6 +51,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
+from dexter_drake.cache import announcing_measurements
 from dexter_drake.control.conditioning import localizability_3d
 from dexter_drake.control.law import R1, parse_law
 from dexter_drake.dexter.control import DexterControl
@@ -234,7 +235,8 @@ class Inspection:
         # A custom label is judged like the paper's class of the same smallest period.
         rho_class = self.frequency_class if self.frequency_class in ("low", "medium", "high") else (
             "high" if label.period_mm <= 3 else "medium" if label.period_mm <= 10 else "low")
-        self.rho_star = rendered_reliable_px_per_period(rho_class)
+        with announcing_measurements(self._announce):
+            self.rho_star = rendered_reliable_px_per_period(rho_class)
         self.context = self.cs.create_context()
         # φ_pos holds the palms where they are until the reach has its targets.
         pos = self.cs.primitives["pos"]
@@ -260,9 +262,21 @@ class Inspection:
             from dexter_drake.phases.fusion_observer import FusionObserver
 
             try:
-                self.fusion = FusionObserver(self)
+                with announcing_measurements(self._announce):
+                    self.fusion = FusionObserver(self)
             except CalibrationError as e:  # fusion rides along: the inspection goes on without it
                 self.fusion_unavailable = str(e)
+
+    def _announce(self, func, arguments: dict) -> None:
+        """A progress line before a measurement made once per install (and code version)."""
+        name = f"{func.__module__}.{func.__qualname__}"
+        if name == "dexter_drake.dexter.read_reliability.rendered_reliable_px_per_period":
+            what = f"measuring the read threshold ρ* of the {arguments['frequency_class']} class"
+        elif name == "dexter_drake.dexter.calibration._measure":
+            what = f"calibrating the eyes' label detector on {arguments['label_text']!r}"
+        else:
+            what = f"measuring {func.__qualname__}"
+        self.on_progress(f"{what} (once per install, then cached)")
 
     # Reads ------------------------------------------------------------------------------------
     def read(self, stage: str) -> StageRead:
