@@ -57,9 +57,9 @@ def _refine_side(signal: np.ndarray, a: np.ndarray, b: np.ndarray, centre: np.nd
     s = np.arange(-PROFILE_HALF_PX, PROFILE_HALF_PX + 1e-9, PROFILE_STEP_PX)
     base = a[None, :] + np.linspace(0.2, 0.8, SIDE_SAMPLES)[:, None] * (b - a)[None, :]
     profiles = sample(signal, base[:, None, :] + s[None, :, None] * n[None, None, :])
+    insides, outsides = np.median(profiles[:, s < -3], axis=1), np.median(profiles[:, s > 3], axis=1)
     points = []
-    for p0, profile in zip(base, profiles, strict=True):
-        inside, outside = np.median(profile[s < -3]), np.median(profile[s > 3])
+    for p0, profile, inside, outside in zip(base, profiles, insides, outsides, strict=True):
         if inside - outside < 20.0:
             continue
         i = rising_crossing(-profile, -0.5 * (inside + outside))  # white inside → face outside
