@@ -263,7 +263,9 @@ def print_summary(report: dict, file=None) -> None:
     else:
         print("no stage gave a reliable read", file=file)
     print_fusion(report.get("fusion") or {}, file)
-    print(f"wall time {report['wall_s']:.1f} s", file=file)
+    parts = report.get("timing_s") or {}
+    split = ", ".join(f"{name} {seconds:.1f}" for name, seconds in parts.items() if seconds >= 0.05)
+    print(f"wall time {report['wall_s']:.1f} s" + (f" ({split} s)" if split else ""), file=file)
 
 
 def print_fusion(fusion: dict, file=None) -> None:

@@ -40,6 +40,7 @@ conditions a point, which has no orientation.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
@@ -149,6 +150,8 @@ class InspectionReport:
     failure: str = ""  # the failed stage and why ("" when the run went through)
     stage_reached: str = ""  # the last of RUN_STAGES that completed
     wall_s: float = 0.0
+    # Wall seconds by part: setup, calibration, localization, simulation, reads, fusion, series.
+    timing_s: dict = field(default_factory=dict)
     fusion: dict = field(default_factory=dict)  # eyes, hands and their Kalman fusion (when run)
 
     def to_dict(self) -> dict:
@@ -218,53 +221,61 @@ class Inspection:
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
                  stop_when_reliable: bool = True, scenario: Scenario | None = None,
                  fixed: frozenset[str] = frozenset(), workspace: bool = False, fusion: bool = False):
-        texts = tuple(p.text for p in pool if p.text) if pool else ()
-        self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts, workspace)
-        self.meshcat = meshcat
-        self.on_progress = on_progress or (lambda message: None)
-        self.stop_when_reliable = stop_when_reliable
-        self.cs: ControlledStation = build_controlled_station(LAWS, INSPECTION_PRIMITIVES, self.scenario,
-                                                              meshcat=meshcat)
-        self.station = self.cs.station
-        label = self.station.label
-        self.pool = pool if pool is not None else (
-            candidates(label.frequency_class) if label.frequency_class in ("low", "medium", "high")
-            else (label,))
-        self.frequency_class = label.frequency_class
-        # A custom label is judged like the paper's class of the same smallest period.
-        rho_class = self.frequency_class if self.frequency_class in ("low", "medium", "high") else (
-            "high" if label.period_mm <= 3 else "medium" if label.period_mm <= 10 else "low")
-        self.rho_star = rendered_reliable_px_per_period(rho_class)
-        self.context = self.cs.create_context()
-        # φ_pos holds the palms where they are until the reach has its targets.
-        pos = self.cs.primitives["pos"]
-        plant_context = self.cs.plant_context(self.context)
-        here = [self.cs.plant.CalcRelativeTransform(plant_context, self.cs.plant.world_frame(), frame)
-                for frame in pos.frames]
-        pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(self.context), here)
-        self.simulator = Simulator(self.cs.diagram, self.context)
-        self.images: dict[str, np.ndarray] = {}
-        self.stage_positions: dict[str, np.ndarray] = {}  # the plant's q at each read
-        self.stage_beliefs: dict[str, np.ndarray] = {}  # the believed X_WB (4 × 4) at each read
-        self.phase_starts: list[tuple[str, float]] = []
-        # What the robot knows of the box: the stereo fix (world-fixed) until the grasp closes,
-        # then X_PB_estimate, fixed in the left palm P (`believed_box_pose`).
-        self.palm = self.cs.plant.GetFrameByName("palm_surface", self.station.indices.left_hand)
-        self.X_WB_estimate: RigidTransform | None = None
-        self.X_PB_estimate: RigidTransform | None = None
-        # Eyes-and-hands fusion rides along (estimation/, Sec. VII); it never acts on the plant.
-        self.fusion = None
-        self.fusion_unavailable = ""
-        if fusion:
-            from dexter_drake.dexter.calibration import CalibrationError
-            from dexter_drake.phases.fusion_observer import FusionObserver
+        self.timing = _Timing()
+        with self.timing.part("setup"):  # the diagram, ρ* and the eyes' calibration
+            texts = tuple(p.text for p in pool if p.text) if pool else ()
+            self.scenario = inspection_scenario(pattern, seed, scenario, fixed, texts, workspace)
+            self.meshcat = meshcat
+            self.on_progress = on_progress or (lambda message: None)
+            self.stop_when_reliable = stop_when_reliable
+            self.cs: ControlledStation = build_controlled_station(LAWS, INSPECTION_PRIMITIVES, self.scenario,
+                                                                  meshcat=meshcat)
+            self.station = self.cs.station
+            label = self.station.label
+            self.pool = pool if pool is not None else (
+                candidates(label.frequency_class) if label.frequency_class in ("low", "medium", "high")
+                else (label,))
+            self.frequency_class = label.frequency_class
+            # A custom label is judged like the paper's class of the same smallest period.
+            rho_class = self.frequency_class if self.frequency_class in ("low", "medium", "high") else (
+                "high" if label.period_mm <= 3 else "medium" if label.period_mm <= 10 else "low")
+            with self.timing.part("calibration"):
+                self.rho_star = rendered_reliable_px_per_period(rho_class)
+            self.context = self.cs.create_context()
+            # φ_pos holds the palms where they are until the reach has its targets.
+            pos = self.cs.primitives["pos"]
+            plant_context = self.cs.plant_context(self.context)
+            here = [self.cs.plant.CalcRelativeTransform(plant_context, self.cs.plant.world_frame(), frame)
+                    for frame in pos.frames]
+            pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(self.context), here)
+            self.simulator = Simulator(self.cs.diagram, self.context)
+            self.images: dict[str, np.ndarray] = {}
+            self.stage_positions: dict[str, np.ndarray] = {}  # the plant's q at each read
+            self.stage_beliefs: dict[str, np.ndarray] = {}  # the believed X_WB (4 × 4) at each read
+            self.phase_starts: list[tuple[str, float]] = []
+            # What the robot knows of the box: the stereo fix (world-fixed) until the grasp closes,
+            # then X_PB_estimate, fixed in the left palm P (`believed_box_pose`).
+            self.palm = self.cs.plant.GetFrameByName("palm_surface", self.station.indices.left_hand)
+            self.X_WB_estimate: RigidTransform | None = None
+            self.X_PB_estimate: RigidTransform | None = None
+            # Eyes-and-hands fusion rides along (estimation/, Sec. VII); it never acts on the plant.
+            self.fusion = None
+            self.fusion_unavailable = ""
+            if fusion:
+                from dexter_drake.dexter.calibration import CalibrationError
+                from dexter_drake.phases.fusion_observer import FusionObserver
 
-            try:
-                self.fusion = FusionObserver(self)
-            except CalibrationError as e:  # fusion rides along: the inspection goes on without it
-                self.fusion_unavailable = str(e)
+                try:
+                    with self.timing.part("calibration"):
+                        self.fusion = FusionObserver(self)
+                except CalibrationError as e:  # fusion rides along: the inspection goes on without it
+                    self.fusion_unavailable = str(e)
 
     # Reads ------------------------------------------------------------------------------------
+    def _timed_read(self, stage: str) -> StageRead:
+        with self.timing.part("reads"):
+            return self.read(stage)
+
     def read(self, stage: str) -> StageRead:
         """Render the left camera and read it with the pixels-only reader, searching first where
         the robot believes the label is; the plant's truth only scores the read."""
@@ -274,7 +285,8 @@ class Inspection:
         rgb_L, _ = capture_stereo(station, context, rng=self.scenario.seed * 100 + STAGES.index(stage))
         self.images[stage] = rgb_L
         if self.fusion is not None:
-            self.fusion.on_read(stage)
+            with self.timing.part("fusion"):
+                self.fusion.on_read(stage)
         X_WC = camera_pose(station, context, "left_camera")  # the head's forward kinematics
         X_WB_believed = self.believed_box_pose(plant_context)
         self.stage_beliefs[stage] = X_WB_believed.GetAsMatrix4()
@@ -348,7 +360,8 @@ class Inspection:
 
     # Phases -----------------------------------------------------------------------------------
     def _advance_until(self, until, timeout, step=0.05) -> bool:
-        return advance_until(self.simulator, until, timeout, step)
+        with self.timing.part("simulation"):
+            return advance_until(self.simulator, until, timeout, step)
 
     def _phase(self, law: str) -> None:
         self.cs.select(self.context, law)
@@ -365,18 +378,21 @@ class Inspection:
 
         def finish(failure: str = "") -> InspectionReport:
             report.failure = failure
-            report.series = self._series()
+            with self.timing.part("series"):
+                report.series = self._series()
             if self.fusion is not None:
                 report.fusion = self.fusion.report()
             elif self.fusion_unavailable:
                 report.fusion = {"started": False, "stages": [], "reason": self.fusion_unavailable}
             report.wall_s = time.perf_counter() - wall0
+            report.timing_s = self.timing.totals()
             return report
 
         report.box_yaw = float(self.scenario.box_yaw)
         self.on_progress("localizing the box (stereo, background subtraction)")
         try:
-            fix = localize_box(self.scenario)
+            with self.timing.part("localization"):
+                fix = localize_box(self.scenario)
         except ValueError as e:
             return finish(str(e) if str(e).startswith("localization") else f"localization: {e}")
         report.localization_error_m = float(fix.error_m)
@@ -386,7 +402,7 @@ class Inspection:
         self.on_progress("reading on the table")
         self.X_WB_estimate = stereo_estimate(fix)  # what the robot believes from now on
         cs.primitives["track"].set_feature(cs.plant.world_frame(), self.X_WB_estimate @ X_BQ.translation())
-        report.stages.append(self.read("table"))
+        report.stages.append(self._timed_read("table"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "table"
             report.stage_reached = "read"
@@ -410,7 +426,9 @@ class Inspection:
         self.on_progress("grasping (wrench closure)")
         self._phase("wc")
         wc = cs.primitives["wc"]
-        if not advance_until_closed(self.simulator, wc, CLOSE_TIMEOUT):
+        with self.timing.part("simulation"):
+            closed = advance_until_closed(self.simulator, wc, CLOSE_TIMEOUT)
+        if not closed:
             return finish(closure_failure(wc.grasp_state(context), CLOSE_TIMEOUT))
         g = wc.grasp_state(context)
         report.grasp["residual_N"] = g.residual_N
@@ -440,13 +458,15 @@ class Inspection:
         X_PB0 = X_PB
         slip = [0.0]
         if self.fusion is not None:
-            self.fusion.on_grasp()
+            with self.timing.part("fusion"):
+                self.fusion.on_grasp()
 
         def track_slip():
             X = cs.plant.CalcRelativeTransform(plant_context, palm, station.box.body_frame())
             slip[0] = max(slip[0], float(np.linalg.norm(X.translation() - X_PB0.translation())))
             if self.fusion is not None:
-                self.fusion.on_sample(self.phase_starts[-1][0])
+                with self.timing.part("fusion"):
+                    self.fusion.on_sample(self.phase_starts[-1][0])
             return False
 
         self.on_progress("conditioning the grasp (φ_cg = R2 ◁ φ_wc)")
@@ -457,7 +477,7 @@ class Inspection:
         if failure:
             return finish(failure)
         report.stage_reached = "cg"
-        report.stages.append(self.read("manipulable"))
+        report.stages.append(self._timed_read("manipulable"))
         if self.stop_when_reliable and report.stages[-1].reliable:
             report.stopped_after = "manipulable"
             report.stage_reached = "read"
@@ -477,7 +497,7 @@ class Inspection:
         if failure:
             return finish(failure)
         report.stage_reached = "acute"
-        report.stages.append(self.read("acute"))
+        report.stages.append(self._timed_read("acute"))
         report.stopped_after = "acute"
         report.stage_reached = "read"
         return finish()
@@ -527,3 +547,28 @@ def recorded_inspection(pattern: str = "ROBOT", seed: int = 0) -> tuple[dict, di
     report = inspection.run().to_dict()
     report["believed_box_poses"] = {stage: X.tolist() for stage, X in inspection.stage_beliefs.items()}
     return report, {stage: q.copy() for stage, q in inspection.stage_positions.items()}
+
+
+class _Timing:
+    """Wall seconds by part of a run. A part entered inside another is charged to the inner one
+    only (the fusion's samples inside the simulation's loop, the fusion's fix inside a read)."""
+
+    def __init__(self):
+        self._totals: dict[str, float] = {}
+        self._stack: list[list] = []  # [name, start, seconds charged to parts inside it]
+
+    @contextlib.contextmanager
+    def part(self, name: str):
+        start = time.perf_counter()
+        self._stack.append([name, start, 0.0])
+        try:
+            yield
+        finally:
+            _, _, inner = self._stack.pop()
+            elapsed = time.perf_counter() - start
+            self._totals[name] = self._totals.get(name, 0.0) + elapsed - inner
+            if self._stack:
+                self._stack[-1][2] += elapsed
+
+    def totals(self) -> dict[str, float]:
+        return dict(self._totals)
