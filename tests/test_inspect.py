@@ -31,6 +31,9 @@ def test_robot_is_grasped_classified_and_decoded_at_the_acute_stage(run):
     mol = [stages[n]["mol"] for n in ("table", "manipulable", "acute")]
     assert mol == sorted(mol)  # ... and its localizability rises
     assert report["wall_s"] > 0
+    parts = report["timing_s"]
+    assert {"setup", "localization", "simulation", "reads", "series"} <= set(parts)
+    assert 0 < sum(parts.values()) <= report["wall_s"]
 
 
 def test_artefacts_are_written_and_nothing_half_written_is_left(run):
@@ -69,6 +72,7 @@ def test_same_seed_same_report(run, tmp_path):
     second = json.loads((tmp_path / "report.json").read_text())
     for report in (first, second):
         report.pop("wall_s")
+        report.pop("timing_s")
     assert first == second
 
 
