@@ -15,9 +15,10 @@ systematic error (dexter.calibration), which fixes of nearly the same view share
   changes, stationary at the latest fix's calibrated bias covariance Σ_c (c ← a c + w,
   a = exp(−dt/τ), Q_c = (1 − a²) Σ_c): what remains of the detector's error after the
   calibration's mean is subtracted changes with the view.
-- Eyes: z_v = p + c + w_v, R = the noise part of Σ_v (Eq. 3), every `VISUAL_PERIOD` s of simulated
-  time and at each read; a fix whose innovation's NIS exceeds χ²₃(0.999) is logged but not fused
-  (a wrong match). Hands: z_k = p + b + w_k, R = Σ_k (Eq. 1), every `KINEMATIC_PERIOD` s.
+- Eyes: z_v = p + c + w_v, R = the noise part of Σ_v (Eq. 3), at each read and — unless the
+  observer's `visual_period` is None — every `visual_period` s of simulated time (`VISUAL_PERIOD`);
+  a fix whose innovation's NIS exceeds χ²₃(0.999) is logged but not fused (a wrong match).
+  Hands: z_k = p + b + w_k, R = Σ_k (Eq. 1), every `KINEMATIC_PERIOD` s.
 - Start (grasp closed): the eyes' fix p̂_0 = p + c + w_0 is recorded in the palms (encoder error
   e_0, Σ_e0), so b = c + w_0 − e_0 to first order. With estimates p̂_0, b̂ = ĉ = 0 the errors are
   e_p = c + w_0, e_c = −c, e_b = −b: P_pp = Σ_c + Σ_w, P_pc = −Σ_c, P_pb = −(Σ_c + Σ_w), P_cc = Σ_c,
@@ -63,8 +64,9 @@ def _sigma(R) -> float:
 class FusionObserver:
     """Eyes, hands and their Kalman fusion over one inspection (module doc)."""
 
-    def __init__(self, inspection, seed: int | None = None):
+    def __init__(self, inspection, seed: int | None = None, visual_period: float | None = VISUAL_PERIOD):
         self.inspection = inspection
+        self.visual_period = visual_period  # None: the eyes fix M at the reads only
         seed = inspection.scenario.seed if seed is None else seed
         station = inspection.station
         self.plant = station.plant
@@ -174,7 +176,8 @@ class FusionObserver:
         w = self.hands.width(q_read)
         self.sizes["hands"].append((w.value_m, w.sigma_m, w.sigma_bias_m))
         eyes = None
-        if force_visual or t - self.t_visual >= VISUAL_PERIOD - 1e-9:
+        periodic = self.visual_period is not None and t - self.t_visual >= self.visual_period - 1e-9
+        if force_visual or periodic:
             eyes = self.eyes.measure(self.inspection.context, *self._prior())
             self.t_visual = t
             if eyes is not None:
@@ -257,7 +260,7 @@ class FusionObserver:
         stages = [self.stages[s] for s in ("table", "manipulable", "acute") if s in self.stages]
         return {"stages": stages, "size": self.size_estimate(), "grasp": self.grasp, "samples": self.samples,
                 "model": {"sigma_a_m_s2": SIGMA_A, "sigma_bias_m_sqrt_s": SIGMA_BIAS,
-                          "encoder_sigma_rad": self.hands.sigma_q, "visual_period_s": VISUAL_PERIOD,
+                          "encoder_sigma_rad": self.hands.sigma_q, "visual_period_s": self.visual_period,
                           "kinematic_period_s": KINEMATIC_PERIOD, "noise_draws": self.eyes.noise_draws,
                           "detector_calibration": None if self.eyes.calibration is None
                           else self.eyes.calibration.summary()},

@@ -215,12 +215,17 @@ robot's estimate of the label (the stereo fix, then the grasp-time estimate in t
 
 
 class Inspection:
-    """One inspection run's diagram and state; `run()` goes through the stages."""
+    """One inspection run's diagram and state; `run()` goes through the stages.
+
+    With `fusion`, a `FusionObserver` rides along; with `fusion_at_reads_only` too, its eyes fix
+    M when the grasp closes and at each read only (what the report's fusion block is about; the
+    fixes every 0.5 s in between are `experiments.fusion`'s, which studies the filter)."""
 
     def __init__(self, pattern: str = "ROBOT", pool: tuple[Pattern, ...] | None = None, seed: int = 0,
                  meshcat=None, on_progress: Callable[[str], None] | None = None,
                  stop_when_reliable: bool = True, scenario: Scenario | None = None,
-                 fixed: frozenset[str] = frozenset(), workspace: bool = False, fusion: bool = False):
+                 fixed: frozenset[str] = frozenset(), workspace: bool = False, fusion: bool = False,
+                 fusion_at_reads_only: bool = False):
         self.timing = _Timing()
         with self.timing.part("setup"):  # the diagram, ρ* and the eyes' calibration
             texts = tuple(p.text for p in pool if p.text) if pool else ()
@@ -267,7 +272,8 @@ class Inspection:
 
                 try:
                     with self.timing.part("calibration"):
-                        self.fusion = FusionObserver(self)
+                        options = {"visual_period": None} if fusion_at_reads_only else {}
+                        self.fusion = FusionObserver(self, **options)
                 except CalibrationError as e:  # fusion rides along: the inspection goes on without it
                     self.fusion_unavailable = str(e)
 

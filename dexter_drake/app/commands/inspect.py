@@ -43,7 +43,7 @@ def run_inspect(pattern: str, candidates: list[str] | None, seed: int, out: Path
         meshcat = start_meshcat() if playback else None
         inspection = Inspection(pattern, pool, seed, meshcat=meshcat, on_progress=progress,
                                 stop_when_reliable=True, scenario=scenario, fixed=fixed,
-                                workspace=workspace, fusion=True)
+                                workspace=workspace, fusion=True, fusion_at_reads_only=True)
         recorder = None
         if meshcat is not None:
             recorder = Recorder(meshcat, inspection.station.visualizer)
