@@ -117,7 +117,11 @@ def test_report_has_the_fusion_block_of_eyes_and_hands(run):
     assert fusion["model"]["detector_calibration"]["poses_used"] >= 10
     errors = [e for s in fusion["samples"] if "pixel_error_px" in s and s["phase"] != "table"
               for e in s["pixel_error_px"]["left_camera"] + s["pixel_error_px"]["right_camera"]]
-    assert len(errors) >= 40 and abs(sum(errors) / len(errors)) < 0.05
+    assert len(errors) == 24 and abs(sum(errors) / len(errors)) < 0.05  # 3 held fixes × 2 views × 4
+    # inspect's eyes fix M on the table, when the grasp closes and at each later read only.
+    fixes = [s["phase"] for s in fusion["samples"] if "visual" in s]
+    assert fixes == ["table", "grasp", "manipulable", "acute"]
+    assert fusion["model"]["visual_period_s"] is None
 
 
 def test_fused_error_is_no_worse_than_the_better_sensor_at_every_stage(run):
