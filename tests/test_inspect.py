@@ -31,6 +31,9 @@ def test_robot_is_grasped_classified_and_decoded_at_the_acute_stage(run):
     mol = [stages[n]["mol"] for n in ("table", "manipulable", "acute")]
     assert mol == sorted(mol)  # ... and its localizability rises
     assert report["wall_s"] > 0
+    parts = report["timing_s"]
+    assert {"setup", "localization", "simulation", "reads", "series"} <= set(parts)
+    assert 0 < sum(parts.values()) <= report["wall_s"]
 
 
 def test_artefacts_are_written_and_nothing_half_written_is_left(run):
@@ -69,6 +72,7 @@ def test_same_seed_same_report(run, tmp_path):
     second = json.loads((tmp_path / "report.json").read_text())
     for report in (first, second):
         report.pop("wall_s")
+        report.pop("timing_s")
     assert first == second
 
 
@@ -113,7 +117,11 @@ def test_report_has_the_fusion_block_of_eyes_and_hands(run):
     assert fusion["model"]["detector_calibration"]["poses_used"] >= 10
     errors = [e for s in fusion["samples"] if "pixel_error_px" in s and s["phase"] != "table"
               for e in s["pixel_error_px"]["left_camera"] + s["pixel_error_px"]["right_camera"]]
-    assert len(errors) >= 40 and abs(sum(errors) / len(errors)) < 0.05
+    assert len(errors) == 24 and abs(sum(errors) / len(errors)) < 0.05  # 3 held fixes × 2 views × 4
+    # inspect's eyes fix M on the table, when the grasp closes and at each later read only.
+    fixes = [s["phase"] for s in fusion["samples"] if "visual" in s]
+    assert fixes == ["table", "grasp", "manipulable", "acute"]
+    assert fusion["model"]["visual_period_s"] is None
 
 
 def test_fused_error_is_no_worse_than_the_better_sensor_at_every_stage(run):
