@@ -168,12 +168,15 @@ def build_parser() -> argparse.ArgumentParser:
     reach.add_argument("--model", required=True, metavar="FILE", help="URDF, SDFormat or MJCF file")
     reach.add_argument("--package", action="append", default=[], metavar="NAME=DIR",
                        help="a package:// name and its directory (repeatable)")
-    reach.add_argument("--task", action="append", required=True, metavar="FRAME=X,Y,Z[,R,P,Y]",
+    reach.add_argument("--task", action="append", default=[], metavar="FRAME=X,Y,Z[,R,P,Y]",
                        help="drive FRAME's origin to (X,Y,Z) in the world, m, and with R,P,Y its "
-                       "rotation in the world to RollPitchYaw(R,P,Y), rad (repeatable)")
+                       "rotation in the world to RollPitchYaw(R,P,Y), rad; FRAME A/B: A's pose in "
+                       "frame B (repeatable; needed unless the --law file gives targets)")
     reach.add_argument("--law", default=None,
-                       help='control law, e.g. "rom <| kc <| orient[FRAME] <| pos[FRAME]" (default '
-                       '"rom <| kc <| pos", with a task orientation "rom <| kc <| orient <| pos")')
+                       help='control law, e.g. "rom <| kc(gain=10) <| orient[FRAME] <| pos[FRAME]" '
+                       '(default "rom <| kc <| pos", with a task orientation "rom <| kc <| orient '
+                       '<| pos"), or a YAML law file (FILE.yaml: levels with frames, targets, '
+                       'parameters)')
     reach.add_argument("--joints", metavar="J1,J2,...",
                        help="commanded joints (default: every joint from the root to the task frames)")
     reach.add_argument("--q0", metavar="V1,V2,...", help="initial positions of the commanded joints "

@@ -96,6 +96,10 @@ def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, 
     D = np.zeros((nq + nv, 2 * n))
     D[joints.q, np.arange(n)] = 1.0
     D[nq + joints.v, n + np.arange(n)] = 1.0
+    for coupler in joints.couplers:  # a mimic joint's desired state follows its leader's
+        k = joints.column(coupler.leader)
+        D[coupler.follower.position_start(), k] = coupler.ratio
+        D[nq + coupler.follower.velocity_start(), n + k] = coupler.ratio
     y0 = np.concatenate([q0, np.zeros(nv)])
     desired = builder.AddNamedSystem("desired_state", AffineSystem(D=D, y0=y0))
     pid = builder.AddNamedSystem("state_pid", PidController(

@@ -63,9 +63,9 @@ class CommandIntegrator(LeafSystem):
             q + self.period * self._velocity.Eval(context))
 
     def full_positions(self, q_commanded: np.ndarray) -> np.ndarray:
-        q = self.q_full0.copy()
-        q[self.joints.q] = q_commanded
-        return q
+        """The plant's positions: the commanded joints at q_commanded (and the mimic joints
+        following them), the others at their values in q_full0."""
+        return self.joints.full_positions(self.q_full0.copy(), q_commanded)
 
     def _calc_commanded(self, context, output: BasicVector) -> None:
         output.SetFromVector(context.get_discrete_state(self._state).get_value())

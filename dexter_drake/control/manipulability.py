@@ -50,6 +50,11 @@ class ManipulabilityController(PotentialField):
         self.frames = list(frames)
         self._chains, self._columns = [], []
         for frame in self.frames:
+            followers = self.joints.followers_moving(frame)
+            if followers:
+                raise ValueError(f"φ_kc: frame '{frame.name()}' is moved by mimic joint(s) "
+                                 f"{', '.join(j.name() for j in followers)}; κ_m's closed-form "
+                                 "gradient takes a chain of independent joints")
             chain, columns = self.joints.chain_to(frame)
             if len(chain) < 6:
                 raise ValueError(

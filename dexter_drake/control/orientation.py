@@ -12,6 +12,10 @@ tick, so that a face of the held object (outward normal n_F through point p_F, f
 horizontally at the mean of the `toward` frames' origins (e.g. both cameras): a box grasped
 yawed on the table is turned to show its label square to the eyes, while its tilt stays as
 grasped (the label upright).
+
+With `relative_to` = B, φ_orient holds R_BF (F's orientation in B) at R_BT instead: J is the
+angular rows of Drake's Jacobian of F's spatial velocity measured and expressed in B, the error
+θ·a of R_BT·R_BFᵀ in B (``orient[F/B]`` in a law; `face` applies to world references only).
 """
 
 from __future__ import annotations
@@ -40,9 +44,10 @@ class OrientationController(Primitive):
     """
 
     def __init__(self, plant: MultibodyPlant, joints, frame, gain: float = 2.0,
-                 max_rate: float = float("inf"), name: str = "orient"):
+                 max_rate: float = float("inf"), name: str = "orient", relative_to=None):
         super().__init__(plant, joints, name)
         self.frame = frame
+        self.relative_to = relative_to  # B (a Frame), or None: the world
         self.gain = gain
         self.max_rate = max_rate  # rad/s: the commanded turn's rate at most
         self.R_WT = RotationMatrix()
@@ -66,7 +71,7 @@ class OrientationController(Primitive):
     def reference(self, plant_context, X_WF) -> RotationMatrix:
         """R_WT now (X_WF: the frame's pose at plant_context): the held orientation, turned about
         the vertical when facing."""
-        if self._facing is None:
+        if self._facing is None or self.relative_to is not None:
             return self.R_WT
         normal_F, point_F, toward = self._facing
         W = self.plant.world_frame()
@@ -78,7 +83,7 @@ class OrientationController(Primitive):
         return RotationMatrix.MakeZRotation(float(np.angle(np.exp(1j * turn)))) @ self.R_WT
 
     def compute_task(self, plant_context) -> Task:
-        W = self.plant.world_frame()
+        W = self.plant.world_frame() if self.relative_to is None else self.relative_to
         J_w = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W))[:3]
         X_WF = self.plant.CalcRelativeTransform(plant_context, W, self.frame)

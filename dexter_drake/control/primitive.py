@@ -88,6 +88,12 @@ class Primitive(LeafSystem):
     (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
     potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
 
+    `weights` (None, or one positive number per task row): per-axis weights within the level,
+    W = diag(w) applied as (W·J, W·e) before the composer damps and inverts it. Where the level
+    can be met exactly the weights change nothing; where it cannot (a singular or conflicting
+    task, or a damped one) the rows with larger weights are met first. Set them with
+    `set_weights`.
+
     .. pydrake_system::
 
         name: Primitive
@@ -100,6 +106,7 @@ class Primitive(LeafSystem):
     """
 
     damping: float = 1e-3
+    weights: np.ndarray | None = None
 
     def __init__(self, plant: MultibodyPlant, joints, name: str):
         super().__init__()
@@ -131,12 +138,35 @@ class Primitive(LeafSystem):
         self._value = float("nan")
         self._input_in_progress: bytes | None = None
 
+    def set_weights(self, weights) -> None:
+        """Per-row weights of this level's task (class docstring); None: unweighted."""
+        if weights is None:
+            self.weights = None
+        else:
+            w = np.asarray(weights, dtype=float).ravel()
+            if w.size == 0 or not (np.isfinite(w).all() and (w > 0).all()):
+                raise ValueError(f"{self.get_name()}: weights must be positive finite numbers, "
+                                 f"got {list(w)}")
+            self.weights = w
+        self.forget()
+
+    def _weighted(self, task: Task) -> Task:
+        w = self.weights
+        if w is None:
+            return task
+        if w.size != task.error.size:
+            raise ValueError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
+        return Task(task.jacobian * w[:, None], task.error * w, task.value)
+
     # Subclasses -------------------------------------------------------------------------------
     def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def commanded_columns(self, J_full: np.ndarray) -> np.ndarray:
-        """Columns of a plant-velocity Jacobian (… × nv) for the commanded joints, in order."""
+        """Columns of a plant-velocity Jacobian (… × nv) for the commanded joints, in order (a
+        mimic joint's column folded onto its leader's, `CommandedJoints.fold`)."""
+        if self.joints.couplers:
+            return self.joints.fold(J_full)
         return J_full[..., self.joints.v]
 
     # Evaluation -------------------------------------------------------------------------------
@@ -158,7 +188,7 @@ class Primitive(LeafSystem):
         """The task at the context's state; computed once per distinct input (ports share it)."""
         x, key = self._input_key(context)
         if key != self._memo_key:
-            self._memo = self.compute_task(self._prepared(context, x, key))
+            self._memo = self._weighted(self.compute_task(self._prepared(context, x, key)))
             self._memo_key = key
             self._input_in_progress = None
         return self._memo
@@ -174,7 +204,7 @@ class Primitive(LeafSystem):
             plant_context = self._prepared(context, x, key)
             value = self.compute_value(plant_context)
             if value is None:  # no cheaper path: the task itself
-                self._memo = self.compute_task(plant_context)
+                self._memo = self._weighted(self.compute_task(plant_context))
                 self._memo_key = key
             else:
                 self._value, self._value_key = value, key

@@ -26,6 +26,7 @@ the ``dexter-drake reach`` command prints (schema in `run_reach`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -88,6 +89,9 @@ class ReachConfig:
     kc_gain: float = 5.0  # φ_kc: q̇ = α ∇κ_m in its level
     kr: float = 2.0  # 1/s, φ_orient gain: ω = k_r·θ·a
     max_rate: float = 1.0  # rad/s, φ_orient turn-rate cap per frame
+    # pose (position and orientation in one level): the orientation rows are scaled by this
+    # length (m/rad) before damping, so that a radian weighs as this many metres.
+    pose_length: float = 0.2
     rom_gain: float = 2.0  # φ_rom
     # Damp the subordinate levels where the most superior task cannot be met (`JointLimitedComposer`
     # settle): without it, the arm at an unreachable target ends reversing its velocity every tick.
@@ -106,6 +110,41 @@ class ReachTask:
     def rotation(self) -> RotationMatrix | None:
         """R_WT, the target rotation, or None for a position-only task."""
         return None if self.rpy is None else RollPitchYaw(np.asarray(self.rpy, float)).ToRotationMatrix()
+
+
+def law_file_tasks(content, tasks: Sequence[ReachTask] = ()) -> list[ReachTask]:
+    """`tasks` and the targets a law file's levels give (`dexter_drake.control.law_file`): a pos
+    level's X,Y,Z (or X,Y,Z,R,P,Y), an orient level's R,P,Y, a pose level's X,Y,Z,R,P,Y, merged
+    by frame. A frame given by both a --task and the file, or a level's target of the wrong
+    size, raises ReachError."""
+    sizes = {"pos": (3, 6), "orient": (3,), "pose": (6,)}
+    positions, rotations = {}, {}
+    for primitive, frame, target in content.targets():
+        if primitive not in sizes or len(target) not in sizes[primitive]:
+            allowed = " or ".join(map(str, sizes.get(primitive, ())))
+            raise ReachError(f"law file: the target of {primitive}[{frame}] has {len(target)} "
+                             f"numbers" + (f" (expected {allowed})" if allowed else
+                                           f"; {primitive} takes no target"))
+        if primitive == "orient":
+            parts = {"rpy": target}
+        else:
+            parts = {"xyz": target[:3], **({"rpy": target[3:]} if len(target) == 6 else {})}
+        for part, values in parts.items():
+            found = positions if part == "xyz" else rotations
+            if frame in found and found[frame] != values:
+                raise ReachError(f"law file: two different targets for frame '{frame}'")
+            found[frame] = values
+    given = [t.frame for t in tasks]
+    out = list(tasks)
+    for frame in dict.fromkeys([*positions, *rotations]):
+        if frame in given:
+            raise ReachError(f"frame '{frame}' has a target in the law file and a --task")
+        if frame not in positions:
+            raise ReachError(f"law file: frame '{frame}' has an orientation target but no "
+                             f"position target (give pos[{frame}] a target)")
+        rpy = rotations.get(frame)
+        out.append(ReachTask(frame, tuple(positions[frame]), None if rpy is None else tuple(rpy)))
+    return out
 
 
 def default_law(tasks: Sequence[ReachTask]) -> str:
@@ -138,17 +177,21 @@ class Reach:
     visualizer: MeshcatVisualizer | None = None
     task_frames: list = field(default_factory=list)
     velocity_logger: VectorLogSink | None = None  # the composer's q̇ at every sample
+    relative: list[TaskFrame] = field(default_factory=list)  # each task's frames (A, and B or None)
 
     @property
     def plant(self) -> MultibodyPlant:
         return self.robot.plant
 
 
-def default_joints(plant: MultibodyPlant, frames) -> list[Joint]:
-    """Every 1-DOF joint on the chains from the root to `frames`, root to tip, frame by frame."""
+def default_joints(plant: MultibodyPlant, frames, couplers=()) -> list[Joint]:
+    """Every 1-DOF joint on the chains from the root to `frames`, root to tip, frame by frame; a
+    mimic joint (a follower of one of `couplers`) is represented by its leader."""
+    leader_of = {c.follower.index(): c.leader for c in couplers}
     joints, seen = [], set()
     for frame in frames:
         for joint in inboard_joints(plant, frame):
+            joint = leader_of.get(joint.index(), joint)
             if joint.num_velocities() == 1 and joint.index() not in seen:
                 seen.add(joint.index())
                 joints.append(joint)
@@ -174,7 +217,7 @@ def _frame(robot: LoadedRobot, name: str):
 def _resolve_joints(robot: LoadedRobot, names: Sequence[str] | None, frames) -> CommandedJoints:
     plant = robot.plant
     if names is None:
-        joints = default_joints(plant, frames)
+        joints = default_joints(plant, frames, robot.couplers)
     else:
         known = robot.joint_names()
         joints = []
@@ -183,7 +226,7 @@ def _resolve_joints(robot: LoadedRobot, names: Sequence[str] | None, frames) -> 
                 raise ReachError(f"unknown joint '{name}' (known: {', '.join(known)})")
             joints.append(plant.GetJointByName(name, robot.model))
     try:
-        return CommandedJoints.of(plant, joints)
+        return CommandedJoints.of(plant, joints, robot.couplers)
     except ValueError as e:
         raise ReachError(str(e)) from None
 
@@ -201,52 +244,72 @@ def _check_q0(joints: CommandedJoints, q0) -> np.ndarray:
     return q0
 
 
-def _instance_frame(frames, instance: str, what: str):
-    for frame in frames:
-        if frame.name() == instance:
-            return frame
+@dataclass(frozen=True)
+class TaskFrame:
+    """A task's frames: `frame` (A) driven in the world, or in `base` (B) for a relative task
+    ``A/B``; `key` is the task's name in a law (``pos[key]``), `oriented` whether it has an
+    orientation target."""
+
+    key: str
+    frame: object  # pydrake Frame
+    base: object | None = None
+    oriented: bool = False
+
+
+def _instance_task(tasks: Sequence[TaskFrame], instance: str, what: str) -> TaskFrame:
+    for task in tasks:
+        if task.key == instance:
+            return task
     raise ReachError(f"law controller {what}[{instance}]: no --task for frame '{instance}'"
                      + (" with an orientation" if what == "orient" else ""))
 
 
-def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig,
-               instance: str | None = None) -> Primitive:
+def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
+               instance: str | None = None, orientation: bool = False) -> Primitive:
+    """φ_pos on every task (or the `instance` one); with `orientation` (``pose``) the oriented
+    tasks' orientation rows too, scaled by `config.pose_length`."""
     if instance is not None:
-        frames = [_instance_frame(frames, instance, "pos")]
-    pos = PositionController(robot.plant, joints, [PointTarget(f) for f in frames],
-                             kp=config.kp, max_speed=config.max_speed)
+        tasks = [_instance_task(tasks, instance, "pose" if orientation else "pos")]
+    targets = [PointTarget(t.frame, orientation=orientation and t.oriented, relative_to=t.base)
+               for t in tasks]
+    pos = PositionController(robot.plant, joints, targets, kp=config.kp, kr=config.kr,
+                             max_speed=config.max_speed,
+                             length=config.pose_length if orientation else 1.0)
     pos.damping = config.pos_damping
     return pos
 
 
-def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig,
+def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
                   instance: str | None = None) -> Primitive:
-    """φ_orient on a task frame; `frames` are the task frames with an orientation. The target
-    rotation is set by `build_reach` (``R_WT``)."""
+    """φ_orient on a task frame (of the tasks with an orientation). The target rotation is set by
+    `build_reach` (``R_WT``)."""
+    oriented = [t for t in tasks if t.oriented]
     if instance is not None:
-        frame = _instance_frame(frames, instance, "orient")
-    elif len(frames) == 1:
-        frame = frames[0]
-    elif not frames:
+        task = _instance_task(oriented, instance, "orient")
+    elif len(oriented) == 1:
+        task = oriented[0]
+    elif not oriented:
         raise ReachError("law controller orient needs a task with an orientation "
                          "(--task FRAME=X,Y,Z,R,P,Y)")
     else:
-        raise ReachError(f"law controller orient: {len(frames)} tasks have an orientation; "
+        raise ReachError(f"law controller orient: {len(oriented)} tasks have an orientation; "
                          f"name one per level, orient[FRAME]")
-    orient = OrientationController(robot.plant, joints, frame, gain=config.kr,
-                                   max_rate=config.max_rate)
+    orient = OrientationController(robot.plant, joints, task.frame, gain=config.kr,
+                                   max_rate=config.max_rate, relative_to=task.base)
     orient.damping = config.pos_damping
     return orient
 
 
-def _reach_kc(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig,
+def _reach_kc(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
               instance: str | None = None) -> Primitive:
     if instance is not None:
         frames = [_frame(robot, instance)]
+    else:
+        frames = list({t.frame.index(): t.frame for t in tasks}.values())
     return ManipulabilityController(robot.plant, joints, frames, gain=config.kc_gain)
 
 
-def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, frames, config: ReachConfig) -> Primitive:
+def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig) -> Primitive:
     if not has_collision_geometry(robot.plant):
         raise ReachError("law controller obs needs collision geometry; the model has none Drake can use")
     return CollisionAvoidance(robot.plant, joints)
@@ -254,37 +317,118 @@ def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, frames, config: Reac
 
 REACH_PRIMITIVES = PrimitiveRegistry({
     "pos": _reach_pos,
+    "pose": lambda robot, joints, tasks, config, instance=None: _reach_pos(
+        robot, joints, tasks, config, instance, orientation=True),
     "orient": _reach_orient,
     "kc": _reach_kc,
-    "rom": lambda robot, joints, frames, config: RangeOfMotionController(robot.plant, joints,
-                                                                         gain=config.rom_gain),
+    "rom": lambda robot, joints, tasks, config: RangeOfMotionController(robot.plant, joints,
+                                                                        gain=config.rom_gain),
     "obs": _reach_obs,
 })
-"""The law names `reach` builds on any robot, from (robot, commanded joints, task frames, config);
-``pos``, ``orient`` and ``kc`` also as instances ``name[FRAME]`` (``instance=FRAME``). For
-``orient`` the task frames passed are those with an orientation."""
+"""The law names `reach` builds on any robot, from (robot, commanded joints, the tasks'
+`TaskFrame`s, config); ``pos``, ``pose``, ``orient`` and ``kc`` also as instances ``name[FRAME]``
+(``instance=FRAME``; a relative task's FRAME is ``A/B``)."""
+
+# The parameters a law may give each primitive in reach: law name → ReachConfig field. Every
+# primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`) and ``damping``.
+REACH_PARAMETERS = {
+    "pos": {"gain": "kp", "max_speed": "max_speed"},
+    "pose": {"gain": "kp", "max_speed": "max_speed", "kr": "kr", "length": "pose_length"},
+    "orient": {"gain": "kr", "max_rate": "max_rate"},
+    "kc": {"gain": "kc_gain"},
+    "rom": {"gain": "rom_gain"},
+    "obs": {},
+}
+GENERIC_PARAMETERS = ("weight", "damping")
 
 
-def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, frames,
-                    config: ReachConfig) -> Primitive:
+def _configured(name: str, parameters: dict, config: ReachConfig) -> ReachConfig:
+    """`config` with the law's parameters of level `name` in place of the defaults."""
+    base, _ = split_instance(name)
+    known = REACH_PARAMETERS.get(base, {})
+    changes = {}
+    for key, value in parameters.items():
+        if key in GENERIC_PARAMETERS:
+            continue
+        if key not in known:
+            raise ReachError(f"law controller {name}: unknown parameter '{key}' "
+                             f"({base} takes: {', '.join([*known, *GENERIC_PARAMETERS])})")
+        if isinstance(value, tuple) or not (math.isfinite(value) and value > 0):
+            raise ReachError(f"law controller {name}: parameter '{key}' must be one positive "
+                             f"number, got {value}")
+        changes[known[key]] = float(value)
+    return dataclasses.replace(config, **changes) if changes else config
+
+
+def _parametrized(primitive: Primitive, name: str, parameters: dict) -> Primitive:
+    """The primitive with the law's ``weight`` and ``damping`` of level `name` applied."""
+    if "damping" in parameters:
+        damping = parameters["damping"]
+        if isinstance(damping, tuple) or not (math.isfinite(damping) and damping >= 0):
+            raise ReachError(f"law controller {name}: parameter 'damping' must be one number ≥ 0, "
+                             f"got {damping}")
+        primitive.damping = float(damping)
+    if "weight" in parameters:
+        weight = parameters["weight"]
+        weight = weight if isinstance(weight, tuple) else (weight,)
+        rows = _expected_rows(primitive)
+        if rows is not None and len(weight) != rows:
+            raise ReachError(f"law controller {name}: parameter 'weight' has {len(weight)} values "
+                             f"for its {rows} task rows")
+        try:
+            primitive.set_weights(weight)
+        except ValueError as e:
+            raise ReachError(f"law controller {name}: parameter 'weight': {e}") from None
+    return primitive
+
+
+def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, tasks,
+                    config: ReachConfig, parameters: dict | None = None) -> Primitive:
     base, _ = split_instance(name)
     if base in UNSUPPORTED:
         raise ReachError(f"law controller {UNSUPPORTED[base]}")
     if name not in REACH_PRIMITIVES:
         raise ReachError(f"law controller '{name}' is not supported by reach")
+    parameters = parameters or {}
     try:
-        return REACH_PRIMITIVES.build(name, robot, joints, frames, config)
+        primitive = REACH_PRIMITIVES.build(name, robot, joints, tasks,
+                                           _configured(name, parameters, config))
     except ReachError:
         raise
     except ValueError as e:  # LawError included: an instance of a primitive that takes none
         raise ReachError(f"law controller {name}: {e}") from None
+    return _parametrized(primitive, name, parameters)
 
 
-def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None = None,
+def _task_frames(robot: LoadedRobot, tasks: Sequence[ReachTask]) -> list[TaskFrame]:
+    out = []
+    for t in tasks:
+        frame, sep, base = t.frame.partition("/")
+        if sep and (not frame or not base or "/" in base):
+            raise ReachError(f"a relative task is FRAME/BASE, got '{t.frame}'")
+        A, B = _frame(robot, frame), _frame(robot, base) if sep else None
+        if B is not None and A.index() == B.index():
+            raise ReachError(f"relative task '{t.frame}': a frame relative to itself")
+        out.append(TaskFrame(t.frame, A, B, t.rpy is not None))
+    return out
+
+
+def _expected_rows(primitive: Primitive) -> int | None:
+    """The task rows of a reach primitive, known before it runs (for the weights' check)."""
+    if isinstance(primitive, PositionController):
+        return sum(6 if t.orientation else 3 for t in primitive.targets)
+    if isinstance(primitive, OrientationController):
+        return 3
+    if isinstance(primitive, (ManipulabilityController, RangeOfMotionController)):
+        return 1
+    return None
+
+
+def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | Law | None = None,
                 joints: Sequence[str] | None = None, q0=None, config: ReachConfig | None = None,
                 meshcat: Meshcat | None = None) -> Reach:
-    """The closed-loop reach diagram for `robot` (module docstring); `law` None: `default_law`.
-    Raises ReachError."""
+    """The closed-loop reach diagram for `robot` (module docstring); `law` (a law string or a
+    `Law`, e.g. a law file's) None: `default_law`. Raises ReachError."""
     config = config or ReachConfig()
     if not tasks:
         raise ReachError("at least one --task FRAME=X,Y,Z is needed")
@@ -300,15 +444,16 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
     if not (config.duration > 0 and config.period > 0 and math.isfinite(config.duration)):
         raise ReachError("duration and period must be positive")
     try:
-        parsed = parse_law(law)
+        parsed = law if isinstance(law, Law) else parse_law(law)
     except LawError as e:
         raise ReachError(str(e)) from None
-    if "pos" not in parsed.primitives:
-        raise ReachError(f"law '{law}' has no pos: nothing drives the task frames")
+    if "pos" not in parsed.primitives and "pose" not in parsed.primitives:
+        raise ReachError(f"law '{parsed}' has no pos: nothing drives the task frames")
     plant = robot.plant
-    frames = [_frame(robot, n) for n in names]
-    oriented = [f for f, t in zip(frames, tasks, strict=True) if t.rpy is not None]
-    commanded = _resolve_joints(robot, joints, frames)
+    task_frames = _task_frames(robot, tasks)
+    frames = [t.frame for t in task_frames]
+    bases = [t.base for t in task_frames if t.base is not None]
+    commanded = _resolve_joints(robot, joints, frames + bases)
     for f in frames:
         try:
             commanded.chain_to(f)
@@ -319,7 +464,7 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
     if q0 is None and not (np.all(lo <= q_c0) and np.all(q_c0 <= hi)):
         raise ReachError("the joints' mid-range posture is outside their limits")
     q_full0 = plant.GetPositions(plant.CreateDefaultContext())
-    q_full0[commanded.q] = q_c0
+    commanded.full_positions(q_full0, q_c0)  # the mimic joints too
 
     builder = DiagramBuilder()
     scene_graph = robot.scene_graph
@@ -328,8 +473,8 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
     integrator = builder.AddSystem(CommandIntegrator(plant, commanded, q_full0, config.period))
     primitives = {}
     for name in sorted(set(parsed.names)):
-        built = _make_primitive(name, robot, commanded,
-                                oriented if split_instance(name)[0] == "orient" else frames, config)
+        built = _make_primitive(name, robot, commanded, task_frames, config,
+                                parsed.parameters_of(name))
         if name != split_instance(name)[0]:
             built.set_name(name)
         primitive = builder.AddSystem(built)
@@ -337,17 +482,20 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
         if primitive.HasInputPort("query_object"):
             builder.Connect(scene_graph.get_query_output_port(), primitive.GetInputPort("query_object"))
         primitives[name] = primitive
-    targets = [RigidTransform(np.asarray(t.target, float)) for t in tasks]
-    task_of = {f.index(): k for k, f in enumerate(frames)}
+    # X_WT (X_BT for a relative task): the target position, and rotation where one is given.
+    targets = [RigidTransform(RotationMatrix() if t.rpy is None else t.rotation(),
+                              np.asarray(t.target, float)) for t in tasks]
+    task_of = {_task_key(t.frame, t.base): k for k, t in enumerate(task_frames)}
     driven, turned = set(), set()
     for primitive in primitives.values():
         if isinstance(primitive, PositionController):
-            ks = [task_of[f.index()] for f in primitive.frames]
+            ks = [task_of[_task_key(t.frame, t.relative_to)] for t in primitive.targets]
             driven.update(ks)
+            turned.update(k for k, t in zip(ks, primitive.targets, strict=True) if t.orientation)
             source = builder.AddSystem(ConstantValueSource(AbstractValue.Make([targets[k] for k in ks])))
             builder.Connect(source.get_output_port(), primitive.GetInputPort("reference"))
         elif isinstance(primitive, OrientationController):
-            k = task_of[primitive.frame.index()]
+            k = task_of[_task_key(primitive.frame, primitive.relative_to)]
             turned.add(k)
             primitive.R_WT = tasks[k].rotation()
     for k, t in enumerate(tasks):
@@ -356,7 +504,7 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
                              f"(add pos[{t.frame}] or a plain pos)")
         if t.rpy is not None and k not in turned:
             raise ReachError(f"law '{parsed}' has no orient for the orientation of task frame "
-                             f"'{t.frame}' (add orient[{t.frame}])")
+                             f"'{t.frame}' (add orient[{t.frame}] or pose[{t.frame}])")
     v_max = commanded.velocity_limits()
     v_max = v_max if np.isfinite(v_max).any() else None
     composer = add_law(builder, parsed, primitives, v_max=v_max,
@@ -375,6 +523,8 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
         if meshcat is not None:
             visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
             for k, X in enumerate(targets):
+                if task_frames[k].base is not None:  # a relative target moves with its base
+                    continue
                 meshcat.SetObject(f"targets/{k}", Sphere(0.015), Rgba(0.9, 0.2, 0.2, 0.8))
                 meshcat.SetTransform(f"targets/{k}", X)
     diagram = builder.Build()
@@ -383,7 +533,11 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
         obs = primitives["obs"]
         obs.ignore_pairs_within(obs.GetMyContextFromRoot(diagram.CreateDefaultContext()), obs.clearance)
     return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
-                 logger, config, meshcat, visualizer, frames, velocity_logger)
+                 logger, config, meshcat, visualizer, frames, velocity_logger, task_frames)
+
+
+def _task_key(frame, base) -> tuple:
+    return frame.index(), None if base is None else base.index()
 
 
 def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
@@ -403,7 +557,8 @@ def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
     rotations = [t.rotation() for t in reach.tasks]
     for q in q_samples.T:
         plant.SetPositions(context, reach.integrator.full_positions(q))
-        poses = [plant.CalcRelativeTransform(context, W, f) for f in reach.task_frames]
+        poses = [plant.CalcRelativeTransform(context, W if t.base is None else t.base, t.frame)
+                 for t in reach.relative]
         errors.append([float(np.linalg.norm(X.translation() - np.asarray(t.target, float)))
                        for X, t in zip(poses, reach.tasks, strict=True)])
         angles.append([math.nan if R is None else

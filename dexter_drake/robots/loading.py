@@ -40,6 +40,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from dexter_drake.cache import writable_cache_dir
+from dexter_drake.control.joints import Coupler
 from dexter_drake.errors import DexterDrakeError
 
 USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")
@@ -109,6 +110,9 @@ class LoadedRobot:
     path: Path
     dropped_meshes: int = 0  # visual/collision meshes Drake cannot use or convert, dropped
     skeleton_bodies: list[str] = field(default_factory=list)
+    # The mimic joints of the model (URDF <mimic>, SDFormat <drake:mimic>), which Drake makes
+    # coupler constraints but does not list in Python; pass them to `CommandedJoints.of`.
+    couplers: tuple[Coupler, ...] = ()
 
     def frame_names(self) -> list[str]:
         """The model's link (body) frames, the frames a task names."""
@@ -284,8 +288,10 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
                     return None
 
             text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent, resolve)
+            mimics = mimic_elements(text)
             models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
         else:
+            mimics = []
             models = parser.AddModels(str(path))
     except (RuntimeError, UnicodeDecodeError) as e:
         raise RobotModelError(f"cannot parse {path.name}: {str(e).splitlines()[0]}") from None
@@ -295,4 +301,32 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     _weld_roots(plant, model)
     skeleton = _add_skeleton(plant, model, bare) if scene_graph is not None else []
     plant.Finalize()
-    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton)
+    couplers = _couplers(plant, model, mimics)
+    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers)
+
+
+def mimic_elements(text: str) -> list[tuple[str, str, float, float]]:
+    """(follower, leader, multiplier, offset) of each joint's ``<mimic>`` (URDF) or
+    ``<drake:mimic>`` (SDFormat) element in a model's text: q_follower = multiplier·q_leader + offset."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return []
+    found = []
+    for joint in root.iter("joint"):
+        for element in joint:
+            if isinstance(element.tag, str) and element.tag.split("}")[-1].split(":")[-1] == "mimic":
+                found.append((joint.get("name"), element.get("joint"),
+                              float(element.get("multiplier", 1.0)), float(element.get("offset", 0.0))))
+    return found
+
+
+def _couplers(plant: MultibodyPlant, model, mimics) -> tuple[Coupler, ...]:
+    couplers = []
+    for follower, leader, ratio, offset in mimics:
+        if not (plant.HasJointNamed(follower, model) and plant.HasJointNamed(leader, model)):
+            continue
+        joints = plant.GetJointByName(follower, model), plant.GetJointByName(leader, model)
+        if all(j.num_velocities() == 1 for j in joints):  # a fixed joint's mimic means nothing
+            couplers.append(Coupler(*joints, ratio, offset))
+    return tuple(couplers)

@@ -61,6 +61,16 @@ def run(args) -> None:
     if args.out:
         check_output_dir(args.out)  # before the run, which can take minutes
     tasks = reach_tasks(args.task)
+    law = args.law
+    if law is not None and law.strip().lower().endswith((".yaml", ".yml")):
+        from dexter_drake.control.law_file import load_law_file
+        from dexter_drake.experiments.reach import law_file_tasks
+
+        content = load_law_file(law)  # LawFileError (a DexterDrakeError): one line, exit 2
+        law = content.law()
+        tasks = law_file_tasks(content, tasks)
+    if not tasks:
+        raise CommandError("reach needs a --task FRAME=X,Y,Z (or a --law file with targets)")
     joints = [j.strip() for j in args.joints.split(",")] if args.joints else None
     q0 = floats(args.q0, "--q0") if args.q0 else None
     package_dirs = packages(args.package)
@@ -70,7 +80,7 @@ def run(args) -> None:
     try:
         def build(meshcat=None):
             robot = load_robot(args.model, package_dirs, SceneGraph())
-            return build_reach(robot, tasks, law=args.law, joints=joints, q0=q0,
+            return build_reach(robot, tasks, law=law, joints=joints, q0=q0,
                                config=ReachConfig(duration=args.duration), meshcat=meshcat)
 
         reach = build()  # every input checked before anything starts or is written
