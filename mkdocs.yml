@@ -7,6 +7,7 @@ nav:
   - Home: index.md
   - Command line: cli.md
   - Scenarios: scenario.md
+  - Tutorial: tutorial.md
   - Any robot: any_robot.md
   - Results: results.md
   - Sweep and workspace: sweep.md

@@ -1,4 +1,6 @@
-"""Every Python block of the README and docs/ runs as written, in a fresh interpreter."""
+"""Every Python block of the README and docs/ runs as written, in a fresh interpreter; on a page
+marked `IN_SEQUENCE` (a tutorial, whose steps build on each other) its blocks run one after the
+other in one interpreter."""
 
 from __future__ import annotations
 
@@ -14,12 +16,18 @@ from dexter_drake.robots.loading import example_robot_data_dir
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
+IN_SEQUENCE = "<!-- the python blocks of this page run in sequence -->"
 
 
 def python_blocks():
     for page in PAGES:
-        for k, match in enumerate(BLOCK.finditer(page.read_text())):
-            yield pytest.param(match.group(1), id=f"{page.relative_to(ROOT)}#{k}")
+        text = page.read_text()
+        blocks = [match.group(1) for match in BLOCK.finditer(text)]
+        if IN_SEQUENCE in text:
+            yield pytest.param("\n".join(blocks), id=f"{page.relative_to(ROOT)}#all")
+            continue
+        for k, block in enumerate(blocks):
+            yield pytest.param(block, id=f"{page.relative_to(ROOT)}#{k}")
 
 
 @pytest.mark.parametrize("code", list(python_blocks()))

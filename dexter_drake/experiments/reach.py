@@ -178,6 +178,7 @@ class Reach:
     task_frames: list = field(default_factory=list)
     velocity_logger: VectorLogSink | None = None  # the composer's q̇ at every sample
     relative: list[TaskFrame] = field(default_factory=list)  # each task's frames (A, and B or None)
+    context: object | None = None  # the diagram context of the last `run_reach` (its logs)
 
     @property
     def plant(self) -> MultibodyPlant:
@@ -583,7 +584,7 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
     control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m.
     """
     config = reach.config
-    context = reach.diagram.CreateDefaultContext()
+    context = reach.context = reach.diagram.CreateDefaultContext()
     simulator = Simulator(reach.diagram, context)
     if record and reach.visualizer is not None:
         reach.visualizer.StartRecording(set_transforms_while_recording=False)

@@ -2,7 +2,9 @@
 
 For each robot, seeded reachable position targets (an end frame's position at a random
 configuration in the middle 60 % of the joints' ranges), reached from mid-range with both laws;
-prints the final κ_m of each, their ratio, and whether both converged. Medians over the problems.
+prints the ratio of their final κ_m (median, min, max over the problems), whether both converged,
+and how the law's run ends: the largest ‖q̇‖ over its last second (rad/s) and the smallest
+step-to-step cosine of q̇ there (−1: the command reverses every tick).
 
     python scripts/benchmarks/kc_margin.py [--robots ur5 xarm7 kinova] [--problems 5] [--law LAW]
 """
@@ -65,15 +67,31 @@ def main() -> None:
     logging.getLogger("drake").setLevel(logging.ERROR)
     print(f"law '{args.law}' beside 'pos'; {args.problems} problems per robot, seed {args.seed}")
     for name in args.robots:
-        ratios, converged = [], 0
+        ratios, converged, speeds, cosines = [], 0, [], []
         for task in targets(name, args.problems, args.seed):
             config = ReachConfig(duration=args.duration)
-            runs = [run_reach(build_reach(load(name)[0], [task], law=law, config=config))
-                    for law in (args.law, "pos")]
+            runs = []
+            for law in (args.law, "pos"):
+                reach = build_reach(load(name)[0], [task], law=law, config=config)
+                runs.append(run_reach(reach))
+                runs[-1]["q_dot"] = reach.velocity_logger.FindLog(reach.context).data()
             ratios.append(runs[0]["mom"][-1] / runs[1]["mom"][-1])
             converged += runs[0]["converged"] and runs[1]["converged"]
+            last = int(round(1.0 / config.period))
+            speed = np.array(runs[0]["joint_speed"][-last:])
+            speeds.append(speed.max())
+            cosines.append(step_cosine(runs[0]["q_dot"][:, -last:]))
         print(f"{name:7s} κ_m(law)/κ_m(pos) median {np.median(ratios):.4f}  min {np.min(ratios):.4f}"
-              f"  max {np.max(ratios):.4f}  both converged {converged}/{len(ratios)}")
+              f"  max {np.max(ratios):.4f}  both converged {converged}/{len(ratios)}"
+              f"  last second: max ‖q̇‖ {np.max(speeds):.4f} rad/s, min cos {np.min(cosines):.3f}")
+
+
+def step_cosine(q_dot: np.ndarray) -> float:
+    """The smallest cosine between consecutive velocity commands (columns), 1 where q̇ ≈ 0."""
+    a, b = q_dot[:, :-1], q_dot[:, 1:]
+    norms = np.linalg.norm(a, axis=0) * np.linalg.norm(b, axis=0)
+    moving = norms > 1e-12
+    return float(np.min(np.sum(a * b, axis=0)[moving] / norms[moving])) if moving.any() else 1.0
 
 
 if __name__ == "__main__":
