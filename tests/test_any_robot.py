@@ -11,6 +11,7 @@ import json
 import numpy as np
 import pytest
 from pydrake.geometry import SceneGraph
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.app.cli import main
@@ -352,3 +353,33 @@ def test_add_law_with_a_period_samples_the_law_for_a_continuous_plant():
     assert live.hold is None and off_sample > 1e-3 and live_distance < 5e-3
     with pytest.raises(ValueError, match="period must be positive"):
         run(0.0)
+
+
+def nullspace_gradient(reach, q_commanded) -> float:
+    """‖N ∇κ_m‖ / ‖∇κ_m‖ at the commanded positions: how much of κ_m's gradient the position
+    task leaves free (N the projector onto its Jacobian's nullspace)."""
+    plant = reach.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, reach.integrator.full_positions(np.asarray(q_commanded)))
+    pos, kc = reach.primitives["pos"], reach.primitives["kc"]
+    pos.set_references([RigidTransform(np.asarray(t.target)) for t in reach.tasks])
+    J, g = pos.compute_task(context).jacobian, kc.compute_task(context).jacobian[0]
+    N = np.eye(len(g)) - np.linalg.pinv(J) @ J
+    return float(np.linalg.norm(N @ g) / np.linalg.norm(g))
+
+
+@pytest.mark.parametrize("name", ("ur5", "panda"))
+def test_the_conditioning_acts_where_the_nullspace_allows(kinematic, name):
+    """reach's default law ends with κ_m at least 1 % above φ_pos alone's on seeded reachable
+    targets (issue 18's target), unless φ_pos alone already ends where the nullspace holds no
+    κ_m gradient (then there is nothing to gain)."""
+    ratios = []
+    for seed in (1, 2, 3):
+        tasks = reachable_tasks(*kinematic[name], seed=seed)
+        alone = build_reach(load(name)[0], tasks, "pos")
+        runs = [run_reach(build_reach(load(name)[0], tasks)), run_reach(alone)]
+        assert runs[0]["converged"] and runs[1]["converged"]
+        if nullspace_gradient(build_reach(load(name)[0], tasks), runs[1]["q_final"]) < 1e-3:
+            continue
+        ratios.append(runs[0]["mom"][-1] / runs[1]["mom"][-1])
+    assert len(ratios) >= 2 and min(ratios) >= 1.01, ratios

@@ -86,7 +86,9 @@ class ReachConfig:
     # unreachable target command ~100× its velocity limit along the singular direction, and the
     # saturation that keeps the command's direction then slows every other direction alike.
     pos_damping: float = 0.05
-    kc_gain: float = 5.0  # φ_kc: q̇ = α ∇κ_m in its level
+    # φ_kc: q̇ = α ∇κ_m in its level. 20 (Dexter: 5): at 5 the conditioning moved κ_m by under 1 %
+    # on some 6- and 7-joint arms in 6 s (docs/benchmarks.md, scripts/benchmarks/kc_margin.py).
+    kc_gain: float = 20.0
     kr: float = 2.0  # 1/s, φ_orient gain: ω = k_r·θ·a
     max_rate: float = 1.0  # rad/s, φ_orient turn-rate cap per frame
     # pose (position and orientation in one level): the orientation rows are scaled by this
