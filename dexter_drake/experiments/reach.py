@@ -6,6 +6,12 @@ world (Drake `RollPitchYaw`, rad); φ_orient then drives R_WF to it, and the def
 its own level just below position, φ_rom ◁ φ_kc ◁ φ_orient ◁ φ_pos, so that the orientation is
 met only with the joints the position leaves free (no weighting of radians against metres).
 
+A task may also be relative, ``A/B``: frame A's pose in frame B (target and rotation in B's
+frame; `PointTarget.relative_to`). ``pose`` puts a frame's position and orientation in one level,
+the orientation rows scaled to metres by `ReachConfig.pose_length`. A law's levels may carry
+parameters, ``pos[F](gain=2, weight=[1, 1, 0.5])`` (`REACH_PARAMETERS`), and a law may come from a
+YAML law file (`law_file_tasks` takes its targets). Mimic joints move with their leaders.
+
 Instances in the law name the frame a primitive acts on: ``pos[F]`` drives only task frame F,
 ``orient[F]`` only F's orientation, ``kc[F]`` conditions F's chain alone; plain ``pos`` drives
 every task frame, plain ``orient`` the one task with an orientation. Every task frame must be
@@ -179,7 +185,7 @@ class Reach:
     visualizer: MeshcatVisualizer | None = None
     task_frames: list = field(default_factory=list)
     velocity_logger: VectorLogSink | None = None  # the composer's q̇ at every sample
-    relative: list[TaskFrame] = field(default_factory=list)  # each task's frames (A, and B or None)
+    task_frame_pairs: list[TaskFrame] = field(default_factory=list)  # each task's A, and B or None
     context: object | None = None  # the diagram context of the last `run_reach` (its logs)
 
     @property
@@ -307,8 +313,11 @@ def _reach_kc(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachC
               instance: str | None = None) -> Primitive:
     if instance is not None:
         frames = [_frame(robot, instance)]
-    else:
+    else:  # the world tasks' frames that independent joints move (all, if none is)
         frames = list({t.frame.index(): t.frame for t in tasks}.values())
+        free = [f for f in frames if not joints.followers_moving(f)
+                and any(t.base is None and t.frame.index() == f.index() for t in tasks)]
+        frames = free or frames
     return ManipulabilityController(robot.plant, joints, frames, gain=config.kc_gain)
 
 
@@ -561,7 +570,7 @@ def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
     for q in q_samples.T:
         plant.SetPositions(context, reach.integrator.full_positions(q))
         poses = [plant.CalcRelativeTransform(context, W if t.base is None else t.base, t.frame)
-                 for t in reach.relative]
+                 for t in reach.task_frame_pairs]
         errors.append([float(np.linalg.norm(X.translation() - np.asarray(t.target, float)))
                        for X, t in zip(poses, reach.tasks, strict=True)])
         angles.append([math.nan if R is None else
