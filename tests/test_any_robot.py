@@ -133,7 +133,9 @@ def test_strict_priority_on_every_model(kinematic, name):
     errors follow pos alone's course to the Euler integrator's O(T) (< 0.5 mm at T = 10 ms, and
     about half that at 5 ms on the Panda); κ_m ends higher on the redundant arms (Panda, Baxter)."""
     tasks = reachable_tasks(*kinematic[name], seed=5)
-    config = ReachConfig(duration=4.0)
+    # φ_kc at Dexter's gain 5: the O(T) course difference grows with the nullspace speed (on
+    # Baxter 0.73 mm at reach's default 20; measured 2026-12-20).
+    config = ReachConfig(duration=4.0, kc_gain=5.0)
     law = build_reach(load(name)[0], tasks, "rom <| kc <| pos", config=config)
     checked, ticks, worst = step_and_check_priority(law)
     assert checked >= 0.9 * ticks

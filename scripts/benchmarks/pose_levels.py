@@ -6,7 +6,7 @@ seeded configuration, 93–95 % of the arm's reach, start mid-range); each law r
 --duration s at the reach command's defaults. Prints, per law, the converged problems
 (position error < 1 mm and angle < 1 mrad at the end), the median final errors and κ_m.
 
-    python scripts/benchmarks/pose_levels.py [--robot panda] [--problems 10] [--seed 0]
+    python scripts/benchmarks/pose_levels.py [--robot Panda] [--problems 10] [--seed 0]
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, 
 from dexter_drake.robots.loading import load_robot
 
 sys.path.insert(0, str(Path(__file__).parent))
-from reach import Arm  # noqa: E402  (the benchmark's problems, not a package)
+from reach import ROBOTS, Arm  # noqa: E402  (the benchmark's problems, not a package)
 
 LAWS = ("rom <| kc <| orient <| pos", "rom <| kc <| pose(length=1)", "rom <| kc <| pose(length=0.5)",
         "rom <| kc <| pose")
@@ -31,7 +31,7 @@ LAWS = ("rom <| kc <| orient <| pos", "rom <| kc <| pose(length=1)", "rom <| kc 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="panda", choices=("panda", "ur5", "baxter"))
+    parser.add_argument("--robot", default="Panda", choices=tuple(ROBOTS))
     parser.add_argument("--problems", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=6.0)
