@@ -288,3 +288,22 @@ def test_bad_law_files_give_one_line_and_exit_2(tmp_path, capsys, text, message)
     code = main(["reach", "--model", str(MIMIC_URDF), "--law", str(path), "--task", "palm=0.2,0,0.3"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "law file" in err[0], err
+
+
+def test_the_velocity_driver_moves_a_mimic_joint_with_its_leader():
+    """add_velocity_driver's desired state: the follower's rows are ρ times its leader's."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from dexter_drake.control import add_velocity_driver
+
+    robot = load_robot(MIMIC_URDF, time_step=1e-3)
+    plant = robot.plant
+    joints = CommandedJoints.of(plant, ["shoulder_yaw", "shoulder_pitch", "elbow",
+                                        "left_finger_joint"], robot.couplers)
+    builder = DiagramBuilder()
+    builder.AddSystem(plant)
+    driver = add_velocity_driver(builder, plant, joints, 0.01)
+    D, n, nq = driver.desired_state.D(), len(joints), plant.num_positions()
+    follower = robot.couplers[0].follower
+    np.testing.assert_array_equal(D[follower.position_start(), :n], [0, 0, 0, 0.5])
+    np.testing.assert_array_equal(D[nq + follower.velocity_start(), n:], [0, 0, 0, 0.5])

@@ -63,7 +63,9 @@ def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, 
     dynamics on the plant (its own model), whose generalized force goes to the plant's
     ``applied_generalized_force`` input, the plant's ``state`` output feeding both.
 
-    joints: the law's commanded joints (a CommandedJoints, Joint objects or names). q0: the
+    joints: the law's commanded joints (a CommandedJoints, Joint objects or names; a
+    CommandedJoints with mimic couplers makes each follower's desired state follow its leader's,
+    q_d,f = q0_f + ρ·(q_d,l − q0_l), q̇_d,f = ρ·q̇_l). q0: the
     plant's positions the desired state starts from (nq; default the plant's default positions,
     `MultibodyPlant.SetDefaultPositions`); the DOFs not commanded are held there. kp (1/s²),
     kd (1/s; default 2√kp), ki (1/s³): the PID gains on every DOF. The plant must have
