@@ -98,8 +98,9 @@ class ReachConfig:
     kr: float = 2.0  # 1/s, φ_orient gain: ω = k_r·θ·a
     max_rate: float = 1.0  # rad/s, φ_orient turn-rate cap per frame
     # pose (position and orientation in one level): the orientation rows are scaled by this
-    # length (m/rad) before damping, so that a radian weighs as this many metres.
-    pose_length: float = 0.2
+    # length (m/rad) before damping, so that a radian weighs as this many metres (on Panda pose
+    # targets at 94 % of the reach 0.3-1 m converged best; docs/benchmarks.md).
+    pose_length: float = 0.5
     rom_gain: float = 2.0  # φ_rom
     # Damp the subordinate levels where the most superior task cannot be met (`JointLimitedComposer`
     # settle): without it, the arm at an unreachable target ends reversing its velocity every tick.

@@ -6,7 +6,7 @@ seeded configuration, 93–95 % of the arm's reach, start mid-range); each law r
 --duration s at the reach command's defaults. Prints, per law, the converged problems
 (position error < 1 mm and angle < 1 mrad at the end), the median final errors and κ_m.
 
-    python scripts/benchmarks/pose_levels.py [--robot Panda] [--problems 10] [--seed 0]
+    python scripts/benchmarks/pose_levels.py [--robot Panda] [--problems 10] [--seed 0] [--laws LAW ...]
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ def main() -> None:
     parser.add_argument("--problems", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=6.0)
+    parser.add_argument("--laws", nargs="+", default=list(LAWS), help="the laws to run")
     args = parser.parse_args()
     logging.getLogger("drake").setLevel(logging.ERROR)
     arm = Arm(args.robot, args.problems, args.seed, pose=True)
@@ -43,7 +44,7 @@ def main() -> None:
           f"seed {args.seed}, {args.duration:g} s at 10 ms")
     print("| law | converged | median error (mm) | median angle (mrad) | median final κ_m |")
     print("|---|---|---|---|---|")
-    for law in LAWS:
+    for law in args.laws:
         results = []
         for problem in arm.problems:
             task = ReachTask(frame, tuple(problem.target), tuple(RollPitchYaw(problem.rotation).vector()))

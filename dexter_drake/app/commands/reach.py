@@ -1,7 +1,8 @@
 """`dexter-drake reach`: run a control law on any robot model (URDF, SDFormat, MJCF), driving task
 frames' origins to targets in the world frame (m), and optionally their rotations to RollPitchYaw
-targets (rad), kinematic closed loop; reach.json,
-playback.html and reach.png in --out."""
+targets (rad), kinematic closed loop (a task A/B: frame A's pose in frame B); --law takes a law
+string or a YAML law file (`dexter_drake.control.law_file`, whose targets add to --task);
+reach.json, playback.html and reach.png in --out."""
 
 from __future__ import annotations
 
