@@ -307,3 +307,15 @@ def test_the_velocity_driver_moves_a_mimic_joint_with_its_leader():
     follower = robot.couplers[0].follower
     np.testing.assert_array_equal(D[follower.position_start(), :n], [0, 0, 0, 0.5])
     np.testing.assert_array_equal(D[nq + follower.velocity_start(), n:], [0, 0, 0, 0.5])
+
+
+def test_dexter_refuses_parameters_it_would_ignore():
+    """Dexter's station takes its gains from its configuration: a law with parameters is refused
+    before anything is built, not silently run without them."""
+    from dexter_drake.dexter.controlled_station import build_controlled_station
+
+    def never(name, station):
+        raise AssertionError("nothing is built")
+
+    with pytest.raises(LawError, match=r"take no parameters in the law \(kc\(gain\)\)"):
+        build_controlled_station({"reach": parse_law("rom <| kc(gain=3) <| pos")}, never)

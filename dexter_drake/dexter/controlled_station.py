@@ -32,7 +32,7 @@ from pydrake.systems.primitives import (
 )
 
 from dexter_drake.control.composer import NullspaceComposer
-from dexter_drake.control.law import Law, add_law, connect_primitive
+from dexter_drake.control.law import Law, LawError, add_law, connect_primitive
 from dexter_drake.control.primitive import Primitive, share_kinematics
 from dexter_drake.dexter.robot import commanded_velocity_limits
 from dexter_drake.dexter.scenario import Scenario
@@ -121,6 +121,11 @@ def build_controlled_station(
     """Build the station with `laws` (name → Law); `make_primitive(name, station)` builds each
     primitive the laws use. `references` gives constant values for primitives' extra abstract
     inputs, keyed "primitive.port" (e.g. {"pos.reference": [X_WT_left, X_WT_right]})."""
+    for law in laws.values():  # Dexter's primitives take their gains from its configuration
+        given = [f"{k}({', '.join(dict(p))})" for k, p in zip(law.names, law.parameters, strict=True) if p]
+        if given:
+            raise LawError(f"law '{law}': Dexter's controllers take no parameters in the law "
+                           f"({'; '.join(given)})")
     builder = DiagramBuilder()
     station = build_station(scenario, meshcat=meshcat)
     station_system = builder.AddNamedSystem("station", station.diagram)
