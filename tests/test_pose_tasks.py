@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake.app.cli import main
 from dexter_drake.control.joints import CommandedJoints
@@ -234,10 +235,40 @@ def test_reach_on_a_mimic_gripper_converges_with_the_coupling_kept():
     assert 0.005 <= q_f <= 0.02 and q_l == pytest.approx(0.04 / 3, abs=1e-4)  # 0.02 + 1.5 q_l + 0.01 = 0.05
 
 
-def test_kc_refuses_a_frame_moved_by_a_mimic_joint(panda):
-    tasks = [ReachTask("panda_rightfinger", (0.45, 0.1, 0.45))]
-    with pytest.raises(ReachError, match="moved by mimic joint.*panda_finger_joint2"):
-        build_reach(panda, tasks, "kc <| pos")
+def test_kc_on_a_frame_a_mimic_joint_moves(panda):
+    """φ_kc of the Panda's right finger (moved by finger_joint2, which mimics finger_joint1): κ_m
+    of the folded 6 × 8 Jacobian, its gradient equal to central differences of that κ_m over the
+    coupled plant (1e-6 relative)."""
+    from dexter_drake.control import ManipulabilityController
+    from dexter_drake.control.conditioning import kappa
+
+    plant = panda.plant
+    finger = plant.GetFrameByName("panda_rightfinger")
+    names = [f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint1"]
+    joints = CommandedJoints.of(plant, names, panda.couplers)
+    kc = ManipulabilityController(plant, joints, [finger], gain=1.0)
+    q_c = np.array([0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.5, 0.02])
+    context = plant.CreateDefaultContext()
+
+    def folded_kappa(q):
+        plant.SetPositions(context, joints.full_positions(plant.GetPositions(context), q))
+        return kappa(kc.commanded_columns(plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, finger, np.zeros(3), plant.world_frame(),
+            plant.world_frame())))
+
+    task = task_at(kc, joints.full_positions(plant.GetPositions(context), q_c))
+    assert task.value == pytest.approx(folded_kappa(q_c), rel=1e-9)
+    h, differences = 1e-6, []
+    for k in range(len(joints)):
+        up, down = q_c.copy(), q_c.copy()
+        up[k] += h
+        down[k] -= h
+        differences.append((folded_kappa(up) - folded_kappa(down)) / (2 * h))
+    np.testing.assert_allclose(task.jacobian[0], differences, rtol=1e-6,
+                               atol=1e-6 * np.abs(differences).max())
+    # The finger's own entry is 0 (1e-10 by differences): sliding the reference point along a
+    # prismatic tip joint is a unimodular change of J's linear rows, κ_m unchanged.
+    assert abs(task.jacobian[0][-1]) < 1e-9
 
 
 LAW_FILE = """\
