@@ -179,8 +179,8 @@ class Law:
 
 
 def parse_law(text: str) -> Law:
-    """Parse "rom <| kc <| pos <| obs" (or with ◁, with instances "pos[FRAME]", with parameters
-    "pos[FRAME](gain=2)") into a Law; errors name the bad token."""
+    """Parse ``"rom <| kc <| pos <| obs"`` (or with ◁, with instances ``"pos[FRAME]"``, with
+    parameters ``"pos[FRAME](gain=2)"``) into a Law; errors name the bad token."""
     if not isinstance(text, str) or not text.strip():
         raise LawError("empty control law")
     tokens = _OPERATOR.split(text.strip())
