@@ -55,6 +55,7 @@ def test_missing_scenario_file(capsys):
 FIG5_KEYS = {"seed", "held", "max_slip_m", "residual_N", "t", "mom_left", "mom_right", "mom_mean"}
 
 
+@pytest.mark.slow
 def test_fig5_json_schema_one_short_trial(capsys):
     assert main(["fig5", "--trials", "1", "--json", "--duration", "5", "--jobs", "1"]) == 0
     out = capsys.readouterr().out
@@ -69,6 +70,7 @@ def test_fig5_json_schema_one_short_trial(capsys):
     assert trial["t"][-1] >= 5.0 - 0.01
 
 
+@pytest.mark.slow
 def test_fig4_writes_png(tmp_path, capsys):
     assert main(["fig4", "--out", str(tmp_path), "--duration", "1"]) == 0
     png = tmp_path / "fig4.png"

@@ -45,6 +45,7 @@ def run(controlled, law, duration):
     return context
 
 
+@pytest.mark.slow
 def test_kc_alone_raises_manipulability_monotonically(controlled):
     context = run(controlled, "kc", 6.0)
     t, kappa = controlled.log(context, "kc")
@@ -54,6 +55,7 @@ def test_kc_alone_raises_manipulability_monotonically(controlled):
     assert kappa[-1] - kappa[t > 5.0][0] < 0.1 * (kappa[t > 1.0][0] - kappa[0])
 
 
+@pytest.mark.slow
 def test_rom_alone_converges_to_the_range_centre(controlled):
     context = run(controlled, "rom", 6.0)
     plant = controlled.plant
@@ -67,6 +69,7 @@ def test_rom_alone_converges_to_the_range_centre(controlled):
     assert np.isfinite(q).all()
 
 
+@pytest.mark.slow
 def test_pos_alone_and_kc_subject_to_pos(controlled):
     """φ_pos reaches the target within 1 mm; φ_kc ◁ φ_pos reaches it too, with a higher κ_m."""
     context = run(controlled, "pos", 4.0)
@@ -84,6 +87,7 @@ def test_pos_alone_and_kc_subject_to_pos(controlled):
     assert np.all(np.diff(kappa[settled]) > -1e-4)
 
 
+@pytest.mark.slow
 def test_vc_alone_raises_the_localizability_of_a_hand_held_point(controlled):
     context = run(controlled, "vc", 3.0)
     _, mol = controlled.log(context, "vc")
@@ -91,6 +95,7 @@ def test_vc_alone_raises_the_localizability_of_a_hand_held_point(controlled):
     assert np.all(np.diff(mol) > -1e-9)
 
 
+@pytest.mark.slow
 def test_orient_facing_turns_a_face_about_the_vertical_toward_the_cameras(controlled):
     """φ_orient's `face`: a direction fixed in the palm (a held label's normal) ends looking
     horizontally at the cameras' midpoint, its tilt from the horizontal kept."""

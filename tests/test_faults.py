@@ -24,6 +24,7 @@ def _grasp(**faults):
 
 @pytest.mark.parametrize("faults", [{"box_mass_kg": 1.2}, {"table_friction_scale": 0.5}],
                          ids=["box 2x heavier", "table friction halved"])
+@pytest.mark.slow
 def test_grasp_faults_hold_or_say_why(faults):
     trial = _grasp(**faults)
     if trial.held:

@@ -14,7 +14,7 @@ from dexter_drake.phases.inspection import ACUTE_TIMEOUT
 
 # One worker runs the modules that share `recorded_inspection` (a per-process cache): see
 # pyproject.toml's --dist loadgroup.
-pytestmark = pytest.mark.xdist_group("recorded_inspection")
+pytestmark = [pytest.mark.xdist_group("recorded_inspection"), pytest.mark.slow]
 
 
 

@@ -17,6 +17,7 @@ def trial():
     return run_grasp_trial(scenario_for(0.65, 0.0, 0.0), seed=1, cg_duration=6.0)
 
 
+@pytest.mark.slow
 def test_reach_and_wrench_closure(trial):
     assert trial.reason == "" and trial.held
     assert trial.reach_time < 8.0
@@ -25,6 +26,7 @@ def test_reach_and_wrench_closure(trial):
     assert min(trial.squeeze_N) > 0.8 * 15.0
 
 
+@pytest.mark.slow
 def test_cg_lifts_and_holds_without_slip(trial):
     assert trial.t[-1] >= 5.0
     assert trial.lift_m > LIFT_MIN
@@ -32,6 +34,7 @@ def test_cg_lifts_and_holds_without_slip(trial):
     assert trial.min_squeeze_N > 3.0  # never let go
 
 
+@pytest.mark.slow
 def test_cg_raises_mean_manipulability_monotonically(trial):
     t, mom = np.array(trial.t), np.array(trial.mom_mean)
     settled = t >= SETTLE_S

@@ -16,6 +16,7 @@ def run(tmp_path_factory):
     return out, json.loads((out / "report.json").read_text())
 
 
+@pytest.mark.slow
 def test_robot_is_grasped_classified_and_decoded_at_the_acute_stage(run):
     _, report = run
     assert report["pattern"] == "ROBOT" and report["seed"] == 0
@@ -36,6 +37,7 @@ def test_robot_is_grasped_classified_and_decoded_at_the_acute_stage(run):
     assert 0 < sum(parts.values()) <= report["wall_s"]
 
 
+@pytest.mark.slow
 def test_artefacts_are_written_and_nothing_half_written_is_left(run):
     out, _ = run
     names = sorted(p.name for p in out.iterdir())
@@ -66,6 +68,7 @@ def test_unwritable_out_is_exit_2(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_same_seed_same_report(run, tmp_path):
     _, first = run
     assert main(["inspect", "--no-playback", "--out", str(tmp_path)]) == 0
@@ -84,6 +87,7 @@ def test_custom_candidates_share_the_label_module():
     assert len({(p.module_mm, p.size_mm) for p in pool}) == 1
 
 
+@pytest.mark.slow
 def test_a_low_frequency_pattern_is_read_on_the_table_and_the_robot_goes_no_further(tmp_path):
     """The decision of Sec. VI-C: a 30 mm-period pattern needs no grasp at all."""
     assert main(["inspect", "--pattern", "LOW-2", "--no-playback", "--out", str(tmp_path)]) == 0
@@ -93,6 +97,7 @@ def test_a_low_frequency_pattern_is_read_on_the_table_and_the_robot_goes_no_furt
     assert report["grasp"]["attempted"] is False
 
 
+@pytest.mark.slow
 def test_report_has_the_fusion_block_of_eyes_and_hands(run):
     """Sec. VII's future work: each stage's error of eyes, hands and their fusion, and the width."""
     _, report = run
@@ -124,6 +129,7 @@ def test_report_has_the_fusion_block_of_eyes_and_hands(run):
     assert fusion["model"]["visual_period_s"] is None
 
 
+@pytest.mark.slow
 def test_fused_error_is_no_worse_than_the_better_sensor_at_every_stage(run):
     """The closed loop: at the end of φ_cg and of φ_R3 ◁ φ_wc, the fused estimate of M is at least
     as good as the better of eyes and hands alone — within the fused estimate's own 1σ, since the
@@ -139,6 +145,7 @@ def test_fused_error_is_no_worse_than_the_better_sensor_at_every_stage(run):
             assert s["error_fused_m"] < s["error_kinematic_m"]
 
 
+@pytest.mark.slow
 def test_fusion_command_prints_the_table_and_writes_figure_and_json(run, tmp_path, capsys, monkeypatch):
     """`dexter-drake fusion` on the inspect run's own fusion block (the batch itself is what
     `experiments.fusion.fusion` does with N such runs; its summary is computed here for real)."""

@@ -23,6 +23,7 @@ def trial():
     return run_one_handed_grasp(move_duration=5.0, extra_laws={"R3wc": R3_WC}, keep_simulation=True)
 
 
+@pytest.mark.slow
 def test_grasps_and_holds_the_cube_while_the_arm_moves(trial):
     assert trial.held, trial.reason
     assert trial.residual_N <= RESIDUAL_BOUND_N
@@ -32,6 +33,7 @@ def test_grasps_and_holds_the_cube_while_the_arm_moves(trial):
     assert min(np.array(trial.object_z) - trial.object_position[2]) > -0.005  # never pressed into the table
 
 
+@pytest.mark.slow
 def test_the_reach_aims_at_the_stereo_estimate_and_vc_follows_it_in_the_palm(trial):
     # Measured: 0.5 mm and 0.07 deg from the rendered stereo pair (README).
     assert trial.localization_error_m < 0.003, trial.localization_error_m
@@ -44,12 +46,14 @@ def test_the_reach_aims_at_the_stereo_estimate_and_vc_follows_it_in_the_palm(tri
     np.testing.assert_allclose(vc.p_BF, trial.p_PO_believed)  # the grasp-time estimate, fixed
 
 
+@pytest.mark.slow
 def test_record_is_plain_data(trial):
     d = trial.to_dict()
     assert "grasped" not in d
     json.dumps(d, allow_nan=False)
 
 
+@pytest.mark.slow
 def test_a_later_law_continues_from_the_grasped_state(trial):
     g = trial.grasped
     plant_context = g.cs.plant_context(g.context)

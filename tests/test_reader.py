@@ -45,6 +45,7 @@ def medium_view():
     return left, barcode_corners_px(camera_pose(station, context, "left_camera"), X_WB, station.label)
 
 
+@pytest.mark.slow
 def test_inspection_reads_every_stage_from_pixels_where_the_robot_believes_the_label_is():
     report, _ = recorded_inspection("ROBOT", 0)
     stages = {s["name"]: s for s in report["stages"]}

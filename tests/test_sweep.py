@@ -41,6 +41,7 @@ def test_the_required_region_keeps_the_poses_out_of_reach():
 # On the worker that runs the modules sharing `recorded_inspection` (a per-process cache,
 # tests/conftest.py): elsewhere this test would simulate the whole inspection again.
 @pytest.mark.xdist_group("recorded_inspection")
+@pytest.mark.slow
 def test_a_row_from_a_real_inspection_and_the_summary():
     from dexter_drake.phases.inspection import recorded_inspection
 
