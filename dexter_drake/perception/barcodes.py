@@ -77,6 +77,9 @@ class Pattern:
     period_mm: float
     text: str | None = None
     size_mm: float = PAPER_SQUARE_MM
+    # The print is exactly `intervals` (a label the robot printed itself); False for a print of
+    # unknown wide:narrow ratio and ink spread (a picture's), which the classifier estimates.
+    print_known: bool = True
 
     @property
     def printed_width_mm(self) -> float:

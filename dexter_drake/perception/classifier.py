@@ -30,6 +30,32 @@ Steps, for a scanline across the pattern's square:
    disagree about bar versus space, a mean-squared error that needs no correspondence between
    elements (a merged or missing narrow element costs its width, not a whole misalignment).
    The class is the candidate of least MSE; `margin` is the runner-up's MSE minus the winner's.
+
+**Prints of unknown ratio and ink spread** (a picture's label, `Pattern.print_known` False).
+Code 39 allows any wide:narrow ratio from 2:1 to 3:1 (ISO/IEC 16388), ink spread or a camera's
+blur grows every bar and shrinks every space by one amount, and a label photographed off-axis,
+curved, or rectified from slightly wrong corners is stretched unevenly along its length (a smooth
+drift of up to ~2.5 modules over a symbol was measured on the real set, tests/data/real_code39,
+with each element's own width right to 0.05–0.15 module). Step 5 then becomes:
+
+5a. **Ratio and bias from the image** (`estimate_print`): the perceived bars' widths and spaces'
+    widths are each split in two (the split of greatest between-class variance, Otsu's in 1-D);
+    with the narrow and wide bar (n_b, w_b) and space (n_s, w_s) medians, the narrow element is
+    n = (n_b + n_s)/2, the bias β = (n_b − n_s)/(2n) narrow modules and the ratio
+    R = 1 + ((w_b − n_b) + (w_s − n_s))/(2n), clamped to 2 … 3. No candidate is consulted.
+5b. **Templates of that print**: each candidate's narrow elements 1, wide ones R, bars + β,
+    spaces − β (`print_edges`).
+5c. **Warped MSE** (`warped_mse`): the step-5 MSE under the best piecewise-linear stretch of the
+    template whose knots are its characters' boundaries (each character and its gap one linear
+    piece), found by dynamic programming over knot shifts of up to `WARP_SHIFT_MODULES` in steps of
+    `WARP_STEP_MODULES`, each character stretched by at most `WARP_STRETCH`; the first bar's start
+    and the last bar's end stay put. A character keeps its own structure — only its place and
+    scale move — so a wrong text gains little from the freedom.
+5d. **Accept** only when the winner's warped MSE is at most `FITTED_MAX_MSE` and the runner-up's
+    exceeds it by at least `FITTED_MIN_MARGIN` of the runner-up's (``no_match`` otherwise). Both
+    limits are read off the measured distributions of the true text's and the best distractor's
+    scores on the real and rendered sets (docs/benchmarks.md, "Classification of real prints";
+    scripts/benchmarks/classifier_scores.py), placed so that no distractor that won was accepted.
 """
 
 from __future__ import annotations
@@ -47,6 +73,13 @@ UNREADABLE = "unreadable"
 NYQUIST_PX_PER_PERIOD = 2.0
 MSE_GRID = 4096
 THRESHOLD_WINDOW_PERIODS = 1.0
+RATIO_RANGE = (2.0, 3.0)  # Code 39's wide:narrow ratios (ISO/IEC 16388)
+MAX_BIAS_MODULES = 0.5  # |bar growth| the estimate is clamped to, in narrow modules
+WARP_SHIFT_MODULES = 2.5
+WARP_STEP_MODULES = 0.25
+WARP_STRETCH = 0.1
+FITTED_MAX_MSE = 0.30
+FITTED_MIN_MARGIN = 0.15
 
 
 @dataclass(frozen=True)
@@ -60,6 +93,8 @@ class Classification:
     mse: dict[str, float] = field(default_factory=dict)
     margin: float = float("nan")
     perceived: tuple[tuple[bool, float], ...] = ()  # normalised (is_bar, width) string
+    wide_narrow: float = float("nan")  # the print's estimated ratio (unknown prints only)
+    bar_bias: float = float("nan")  # its estimated bar growth, narrow modules
 
 
 
@@ -135,6 +170,90 @@ def perceived_intervals(
         return ()
     widths = np.diff(edges) / (edges[-1] - edges[0])
     return tuple((i % 2 == 0, float(w)) for i, w in enumerate(widths))
+
+
+def _otsu_medians(values: np.ndarray) -> tuple[float, float] | None:
+    """Medians of the two parts of `values` split where the between-class variance is greatest."""
+    v = np.sort(values)
+    if len(v) < 4:
+        return None
+    k = np.arange(1, len(v))
+    csum = np.cumsum(v)[:-1]
+    low, high = csum / k, (v.sum() - csum) / (len(v) - k)
+    split = int(k[np.argmax(k * (len(v) - k) * (high - low) ** 2)])
+    return float(np.median(v[:split])), float(np.median(v[split:]))
+
+
+def estimate_print(perceived: Sequence[tuple[bool, float]]) -> tuple[float, float] | None:
+    """(wide:narrow ratio, bar bias in narrow modules) of a Code 39 print from its perceived
+    interval string (module docstring, 5a), or None with fewer than four bars or spaces."""
+    widths = np.array([w for _, w in perceived])
+    is_bar = np.array([b for b, _ in perceived], dtype=bool)
+    bars, spaces = _otsu_medians(widths[is_bar]), _otsu_medians(widths[~is_bar])
+    if bars is None or spaces is None:
+        return None
+    (n_bar, w_bar), (n_space, w_space) = bars, spaces
+    narrow = 0.5 * (n_bar + n_space)
+    ratio = 1.0 + 0.5 * ((w_bar - n_bar) + (w_space - n_space)) / narrow
+    bias = 0.5 * (n_bar - n_space) / narrow
+    return (float(np.clip(ratio, *RATIO_RANGE)),
+            float(np.clip(bias, -MAX_BIAS_MODULES, MAX_BIAS_MODULES)))
+
+
+def print_edges(pattern: Pattern, ratio: float, bias: float) -> tuple[np.ndarray, float]:
+    """`pattern`'s element edges (0 … 1) printed at wide:narrow `ratio` with bars grown by `bias`
+    narrow modules (spaces shrunk by as much), and its width in narrow modules (module doc, 5b)."""
+    modules = np.array([w for _, w in pattern.intervals]) / pattern.module_mm
+    is_bar = np.array([b for b, _ in pattern.intervals], dtype=bool)
+    widths = np.where(modules > 2.0, ratio, 1.0) + np.where(is_bar, bias, -bias)
+    edges = np.concatenate([[0.0], np.cumsum(widths)])
+    return edges / edges[-1], float(edges[-1])
+
+
+def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio: float,
+               bias: float) -> float:
+    """The interval MSE of `perceived` against `pattern` printed at `ratio` and `bias`, under the
+    best piecewise-linear stretch with knots at its characters' boundaries (module doc, 5c).
+
+    Exact: the perceived string's bar measure up to x is piecewise linear between its edges, so a
+    stretched template element's disagreement is its length less (a bar) or plus (a space) the
+    perceived bar measure it covers."""
+    edges, modules = print_edges(pattern, ratio, bias)
+    n = len(pattern.intervals)
+    seen = np.concatenate([[0.0], np.cumsum([w for _, w in perceived])])
+    seen /= seen[-1]
+    bar_measure = np.concatenate([[0.0], np.cumsum([w * b for b, w in perceived])]) / seen[-1]
+    first = np.arange(0, n, 10)  # a character is 9 elements and its gap
+    knots = np.append(edges[first], 1.0)
+    piece = np.diff(knots)
+    index = np.minimum(first[:, None] + np.arange(11)[None, :], n)  # the last one has no gap
+    frac = (edges[index] - knots[:-1, None]) / piece[:, None]  # K × 11 element edges in 0 … 1
+    half = int(round(WARP_SHIFT_MODULES / WARP_STEP_MODULES))
+    size = 2 * half + 1
+    shifts = np.arange(-half, half + 1) * WARP_STEP_MODULES / modules
+    band = int(np.ceil(WARP_STRETCH * piece.max() / (WARP_STEP_MODULES / modules)))
+    ends = np.arange(size)[:, None] + np.arange(-band, band + 1)[None, :]  # start shift → end shift
+    valid = (ends >= 0) & (ends < size)
+    ends = np.clip(ends, 0, size - 1)
+    a = knots[:-1, None, None] + shifts[None, :, None]  # K × size × 1
+    length = knots[1:, None, None] + shifts[ends][None] - a  # K × size × band
+    x = a[..., None] + frac[:, None, None, :] * length[..., None]
+    covered = np.diff(np.interp(x, seen, bar_measure), axis=-1)
+    is_bar = np.arange(10) % 2 == 0
+    cost = np.sum(np.where(is_bar, np.diff(x, axis=-1) - covered, covered), axis=-1)
+    stretched = np.abs(length / piece[:, None, None] - 1.0) > WARP_STRETCH
+    cost[stretched | ~valid[None]] = np.inf
+    best = np.full(size, np.inf)
+    best[half] = 0.0
+    for k in range(len(piece)):
+        total = best[:, None] + cost[k]
+        following = np.full(size, np.inf)
+        for d in range(-band, band + 1):  # end shift = start shift + d
+            lo, hi = max(0, -d), min(size, size - d)
+            np.minimum(following[lo + d: hi + d], total[lo:hi, d + band],
+                       out=following[lo + d: hi + d])
+        best = following
+    return float(best[half])
 
 
 def _occupancy(intervals: Sequence[tuple[bool, float]], u: np.ndarray) -> np.ndarray:
@@ -215,9 +334,25 @@ def match_intervals(
     fewest = min(sum(is_bar for is_bar, _ in p.intervals) for p in candidates)
     if n_bars < max(2.0, 0.5 * fewest):
         return unreadable("too_few_transitions", perceived=perceived)
+    if not all(p.print_known for p in candidates) and all(p.text for p in candidates):
+        return _match_unknown_print(perceived, candidates, px_per_period)
     mse = {p.name: interval_mse(perceived, p) for p in candidates}
     ranked = sorted(mse, key=mse.get)
     margin = mse[ranked[1]] - mse[ranked[0]] if len(ranked) > 1 else float("inf")
     if mse[ranked[0]] > max_mse:
         return unreadable("no_match", mse=mse, margin=margin, perceived=perceived)
     return Classification(ranked[0], True, "", px_per_period, mse, margin, perceived)
+
+
+def _match_unknown_print(perceived: tuple[tuple[bool, float], ...], candidates: Sequence[Pattern],
+                         px_per_period: float) -> Classification:
+    """Steps 5a-5d of the module docstring: Code 39 candidates whose print is not known."""
+    ratio, bias = estimate_print(perceived) or (RATIO_RANGE[1], 0.0)
+    mse = {p.name: warped_mse(perceived, p, ratio, bias) for p in candidates}
+    ranked = sorted(mse, key=mse.get)
+    runner_up = mse[ranked[1]] if len(ranked) > 1 else float("inf")
+    margin = runner_up - mse[ranked[0]]
+    accepted = mse[ranked[0]] <= FITTED_MAX_MSE and margin >= FITTED_MIN_MARGIN * runner_up
+    return Classification(ranked[0] if accepted else UNREADABLE, accepted,
+                          "" if accepted else "no_match", px_per_period, mse, margin, perceived,
+                          ratio, bias)

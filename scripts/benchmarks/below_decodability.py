@@ -32,14 +32,23 @@ view through `synthesize_view`'s `camera`). Per symbol, density and trial:
 - *zxing-cpp*: `zxingcpp.read_barcodes` (Code 39) on the degraded image; `zxing ×3` on it enlarged
   three times with cubic interpolation. Correct when a returned text is the expected one (as
   full-ASCII or plain symbol characters); wrong when a text is returned and none is.
-- *ours*: the interval-string classifier (`classifier.match_intervals`, its default accept limit)
-  among three candidates — the true text and two seeded random texts of the same number of symbol
-  characters (so the same module count and width) — on the known mid-height scanline from 1.5 px
-  before the first bar to 1.5 px after the last, read both ways as the reader does (the paper's
-  setting: where the label is is known, its text is not decoded); unreadable below 2 px/period.
-  Correct, wrong (a readable pick that is not the true text) or unreadable.
-- *reader*: `reader.read_barcode(image, candidates)` with no pose: found, classified correctly,
-  wrong picks.
+- *ours*: the interval-string classifier (`classifier.match_intervals`) among three candidates —
+  the true text and two seeded random texts of the same number of symbol characters (so the same
+  module count and width) — on the known mid-height scanline from 1.5 px before the first bar to
+  1.5 px after the last, read both ways as the reader does (the paper's setting: where the label
+  is is known, its text is not decoded); unreadable below 2 px/period. The candidates' print is
+  unknown (`Pattern.print_known` False, as `dexter-drake read` gives them): the classifier
+  estimates the wide:narrow ratio and bar bias and scores stretch-tolerant templates of that print
+  (classifier module docstring, 5a-5d). Correct, wrong (a readable pick that is not the true text)
+  or unreadable. *3:1*: the same with the candidates' print taken as known, ideal 3:1 templates
+  and the 0.25 limit (the classifier for the robot's own labels).
+- *reader*: `reader.read_barcode(image, candidates)` with no pose (print unknown): found,
+  classified correctly, wrong picks.
+
+A second table gives, per set and density, the distribution of the true text's score (warped MSE)
+and of the best distractor's, and of the relative margin (runner-up − winner) / runner-up where a
+distractor won; the classifier's accept limits (`FITTED_MAX_MSE`, `FITTED_MIN_MARGIN`) are read off
+it, and a third counts what a grid of limits would accept.
 
 Deterministic for a given `--seed`.
 """
@@ -47,6 +56,7 @@ Deterministic for a given `--seed`.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -58,6 +68,8 @@ from dexter_drake.app.commands.read import picture_pattern
 from dexter_drake.perception.barcodes import code39_modules, code39_pattern, label_pattern
 from dexter_drake.perception.camera_model import CameraModel, apply_camera_model, luma
 from dexter_drake.perception.classifier import (
+    FITTED_MAX_MSE,
+    FITTED_MIN_MARGIN,
     NYQUIST_PX_PER_PERIOD,
     match_intervals,
     sample_scanline,
@@ -228,6 +240,7 @@ class Tally:
     def __init__(self):
         self.n = 0
         self.counts: dict[str, int] = {}
+        self.scores: list[tuple[float, float]] = []  # (true text's, best distractor's)
 
     def add(self, **outcome: bool) -> None:
         for key, value in outcome.items():
@@ -246,9 +259,16 @@ def trial(gray, framed, start, end, rho, candidates, accepted: set[str], true_na
     texts = zxing_texts(gray)
     big = cv2.resize(gray, None, fx=3, fy=3, interpolation=cv2.INTER_CUBIC)
     texts3 = zxing_texts(big)
-    result = classify_known(gray, start, end, candidates, rho)
+    unknown = tuple(dataclasses.replace(c, print_known=False) for c in candidates)
+    known = tuple(dataclasses.replace(c, print_known=True) for c in candidates)
+    result = classify_known(gray, start, end, unknown, rho)
     picked = result is not None and result.readable
-    reading = read_barcode(framed, candidates)
+    ideal = classify_known(gray, start, end, known, rho)
+    ideal_picked = ideal is not None and ideal.readable
+    reading = read_barcode(framed, unknown)
+    if result is not None and len(result.mse) == len(candidates):
+        others = [m for name, m in result.mse.items() if name != true_name]
+        tally.scores.append((result.mse[true_name], min(others)))
     tally.add(
         zx=any(t in accepted for t in texts),
         zx_wrong=bool(texts) and not any(t in accepted for t in texts),
@@ -256,6 +276,8 @@ def trial(gray, framed, start, end, rho, candidates, accepted: set[str], true_na
         zx3_wrong=bool(texts3) and not any(t in accepted for t in texts3),
         ours=picked and result.classified_as == true_name,
         ours_wrong=picked and result.classified_as != true_name,
+        ideal=ideal_picked and ideal.classified_as == true_name,
+        ideal_wrong=ideal_picked and ideal.classified_as != true_name,
         reader_found=reading.found,
         reader=reading.readable and reading.classified_as == true_name,
         reader_wrong=reading.readable and reading.classified_as != true_name,
@@ -293,14 +315,61 @@ def main() -> None:
 
     print(f"real: {len(real)} symbols read and decoded as given (skipped: {', '.join(skipped) or 'none'}); "
           f"rendered: {args.rendered} texts; {args.trials} seeded draws each; seed {args.seed}")
-    print("| set | px/period | n | zxing-cpp | zxing ×3 | ours: correct | ours: wrong | "
-          "reader: found | reader: correct | reader: wrong |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| set | px/period | n | zxing-cpp | zxing ×3 | ours: correct | ours: wrong | 3:1: correct | "
+          "3:1: wrong | reader: found | reader: correct | reader: wrong |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (name, rho), t in tallies.items():
         print(f"| {name} | {rho:g} | {t.n} | {t.share('zx')} ({t.count('zx_wrong')} wrong) | "
               f"{t.share('zx3')} ({t.count('zx3_wrong')} wrong) | "
               f"{t.share('ours')} | {t.count('ours_wrong')} | "
+              f"{t.share('ideal')} | {t.count('ideal_wrong')} | "
               f"{t.share('reader_found')} | {t.share('reader')} | {t.count('reader_wrong')} |")
+    print_score_distribution(tallies)
+
+
+def _q(values, q) -> str:
+    return f"{np.percentile(values, q):.3f}" if len(values) else "–"
+
+
+def print_score_distribution(tallies: dict) -> None:
+    """The true text's and the best distractor's warped MSE, and the relative margins of the
+    distractors that won, per set and density; then what a grid of accept limits accepts."""
+    print()
+    print("| set | px/period | scored | true: median | true: 90th % | true: max | best distractor: min | "
+          "best distractor: 10th % | distractor won | its MSE: min | its relative margin: max |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for (name, rho), t in tallies.items():
+        if not t.scores:
+            continue
+        true, other = (np.array(v) for v in zip(*t.scores, strict=True))
+        lost = other < true
+        rel = (true[lost] - other[lost]) / true[lost]
+        print(f"| {name} | {rho:g} | {len(true)} | {_q(true, 50)} | {_q(true, 90)} | {true.max():.3f} | "
+              f"{other.min():.3f} | {_q(other, 10)} | {int(lost.sum())} | "
+              f"{other[lost].min() if lost.any() else float('nan'):.3f} | "
+              f"{rel.max() if lost.any() else float('nan'):.3f} |")
+    everything = [s for t in tallies.values() for s in t.scores]
+    at = {key: t.scores for key, t in tallies.items() if key[1] == 2.5}
+    print()
+    print("| accept: MSE ≤ | and margin ≥ | correct, all scored | wrong, all scored | "
+          "correct at 2.5 px/period, real | rendered |")
+    print("|---|---|---|---|---|---|")
+    for limit in (0.25, FITTED_MAX_MSE, 0.35):
+        for margin in (0.0, 0.1, FITTED_MIN_MARGIN, 0.2):
+            def accepted(scores, limit=limit, margin=margin):
+                out = []
+                for true, other in scores:
+                    win, run = min(true, other), max(true, other)
+                    out.append((win <= limit and run - win >= margin * run, true <= other))
+                return out
+            every = accepted(everything)
+            shares = []
+            for key in (("real", 2.5), ("rendered", 2.5)):
+                a = accepted(at.get(key, []))
+                shares.append(f"{100.0 * sum(x and ok for x, ok in a) / max(len(a), 1):.0f} %")
+            print(f"| {limit:g} | {margin:g} | "
+                  f"{100.0 * sum(x and ok for x, ok in every) / max(len(every), 1):.0f} % | "
+                  f"{sum(x and not ok for x, ok in every)} | {shares[0]} | {shares[1]} |")
 
 
 if __name__ == "__main__":

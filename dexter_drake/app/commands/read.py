@@ -19,6 +19,7 @@ as one line before any image is read.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from dexter_drake.app.commands.common import EXIT_NOT_FOUND, CommandError
@@ -42,14 +43,16 @@ def picture_pattern(text: str):
             raise ValueError(f"not valid in Code 39, even full ASCII: {', '.join(map(repr, bad))}")
         symbols = "".join(FULL_ASCII_PAIRS[c] for c in text)
     size_mm = float(len(code39_modules(symbols)) + 2 * CODE39_QUIET_MODULES)
-    return code39_pattern(symbols, module_mm=1.0, size_mm=size_mm, name=text)
+    return replace(code39_pattern(symbols, module_mm=1.0, size_mm=size_mm, name=text),
+                   print_known=False)
 
 
 def candidate_patterns(text: str | None):
     """The --candidates option as patterns (None: decode only), or CommandError. Each comma-
     separated name (spaces around it dropped) is one of Fig. 9's nine patterns by name, a Code 39
     text that fits the simulated 180 mm label (the label the inspection prints for it), or any
-    other Code 39 text (`picture_pattern`)."""
+    other Code 39 text (`picture_pattern`); each Code 39 one with its print unknown
+    (`Pattern.print_known`), so the classifier fits the picture's wide:narrow ratio and ink spread."""
     from dexter_drake.perception.barcodes import label_pattern, pattern_names
 
     if text is None:
@@ -71,7 +74,8 @@ def candidate_patterns(text: str | None):
                 patterns.append(picture_pattern(name))
         except ValueError as e:
             raise CommandError(f"--candidates: {e}") from None
-    return tuple(patterns)
+    # A picture's print is not the robot's own: its ratio and ink spread are estimated.
+    return tuple(replace(p, print_known=False) if p.text else p for p in patterns)
 
 
 def load_image(path: Path):
