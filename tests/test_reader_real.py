@@ -78,6 +78,36 @@ def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(varia
     assert correct >= MIN_CORRECT[variant], correct
 
 
+# Classified correctly among the true text and two seeded random texts of its length, of the 30
+# (measured: 29 as given and turned 90°, 24 tilted, 27 keystoned; the rest "no_match" or
+# "out_of_view", never another candidate).
+MIN_CLASSIFIED = {0: 29, 1: 29, "tilted": 24, "keystoned": 27}
+ALPHABET = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+
+
+@pytest.mark.parametrize("variant", list(MIN_CLASSIFIED))
+def test_real_prints_are_classified_among_candidates_and_never_as_another(variant):
+    from dexter_drake.app.commands.read import picture_pattern
+
+    correct = 0
+    for entry in ENTRIES:
+        gray = _gray(entry)
+        if variant == "tilted":
+            gray = _tilted(gray)
+        elif variant == "keystoned":
+            gray = _keystoned(gray)
+        else:
+            gray = np.ascontiguousarray(np.rot90(gray, variant))
+        symbols = symbol_characters(entry["text"])
+        rng = np.random.default_rng(len(symbols))
+        others = ["".join(rng.choice(list(ALPHABET), len(symbols))) for _ in range(2)]
+        pool = tuple(picture_pattern(t) for t in [symbols, *others])
+        reading = read_barcode(gray, pool)
+        assert reading.classified_as in (symbols, "unreadable"), (entry["file"], reading.mse)
+        correct += reading.classified_as == symbols
+    assert correct >= MIN_CLASSIFIED[variant], correct
+
+
 def test_full_ascii_text_reads_every_ascii_character_back_from_its_symbol_characters():
     from dexter_drake.perception.decoder import full_ascii_text, symbol_characters
 

@@ -38,9 +38,13 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    candidate c of printed width W_c and smallest period T_c predicts ρ_c = W·T_c/W_c px/period
    (Table I's quantity). Without candidates ρ is from the decoded text's modules, else unknown.
 5. **Classify** by the interval MSE of Sec. VI-C (`classifier.match_intervals`) among the
-   candidates, the profile read both ways (a symbol upside down is read right to left). The
-   sampling theorem gates it: unreadable ("below_nyquist") when no candidate predicts ρ_c ≥ 2, and
-   when the winner's own ρ_c is under 2 (the explanation that fits best would not be resolvable).
+   candidates, the profile read both ways (a symbol upside down is read right to left); for
+   candidates whose print is unknown (`Pattern.print_known` False: a picture's label) with the
+   print's wide:narrow ratio and ink spread estimated and the templates stretched character by
+   character (`classifier` module docstring, 5a-5d). The sampling theorem gates it: unreadable
+   ("below_nyquist") when no candidate predicts ρ_c ≥ 2 (an unknown print counted at 2:1, its
+   densest), and when the winner's own ρ_c is under 2 (at the estimated ratio); "out_of_view" when
+   the rows read (the middle of the bars, first bar to last) leave the image.
 6. **Decode** with zxing-cpp (Code 39) on the found region, then on the rectified symbol, then on
    that with its shading flattened (divided by the local white), then on the symbol rectified at
    twice the resolution with cubic interpolation, then on the whole image (a symbol whose centre
@@ -58,7 +62,13 @@ import numpy as np
 
 from dexter_drake.perception.barcodes import Pattern, code39_modules
 from dexter_drake.perception.camera_model import luma
-from dexter_drake.perception.classifier import NYQUIST_PX_PER_PERIOD, UNREADABLE, match_intervals
+from dexter_drake.perception.classifier import (
+    NYQUIST_PX_PER_PERIOD,
+    RATIO_RANGE,
+    UNREADABLE,
+    match_intervals,
+    print_edges,
+)
 from dexter_drake.perception.decoder import decode_code39, decode_code39_symbols
 from dexter_drake.perception.subpixel import fit_line as _fit_line
 from dexter_drake.perception.subpixel import intersect as _intersect
@@ -354,21 +364,24 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
         if not is_dark[a] and 0 < a and b < len(is_dark) and profile[a:b].max() < near_white:
             is_dark[a:b] = True
     k0 = int(np.flatnonzero(inside)[-1])
-    if not is_dark[max(k0 - int(2 / STEP_PX), 0): k0 + int(2 / STEP_PX)].any():
+    near = max(k0 - int(2 / STEP_PX), 0)
+    dark_near = np.flatnonzero(is_dark[near: k0 + int(2 / STEP_PX)])
+    if not len(dark_near):
         return None  # the scanline misses the bar (its end or a gap in the mask)
-    last_dark = max(i for i in range(max(k0 - int(2 / STEP_PX), 0), min(k0 + int(2 / STEP_PX), len(t)))
-                    if is_dark[i])
+    last_dark = near + int(dark_near[-1])
+    # Where each run of is_dark ends: run_end(i) is the first index past i's run.
+    ends = np.append(np.flatnonzero(is_dark[1:] != is_dark[:-1]) + 1, len(t))
+
+    def run_end(i: int) -> int:
+        return int(ends[np.searchsorted(ends, i, side="right")])
+
     i = last_dark + 1
     while i < len(t):
-        light_run = 0
-        while i < len(t) and not is_dark[i]:
-            light_run += 1
-            i += 1
+        run_start = run_end(i) if not is_dark[i] else i
+        light_run, i = run_start - i, run_start
         if i >= len(t) or light_run * STEP_PX > gap_limit:
             break
-        run_start = i
-        while i < len(t) and is_dark[i]:
-            i += 1
+        i = run_end(i)
         width = (i - run_start) * STEP_PX
         strong = 1.0 - float(profile[run_start:i].min()) >= 0.5 * (1.0 - dark)
         if i >= len(t) or width > widest_bar or not (strong or width <= FAINT_BAR_MAX_PX):
@@ -572,7 +585,7 @@ def _reading(corners: np.ndarray, n_bars: int, rectified: np.ndarray, printed_px
     reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, searched=searched, reason="")
     reading.decoded = decoded
     profile, spacing = _profile(rectified, printed_px, bar_px, margin)
-    inside = bool(np.all((corners >= -0.5) & (corners <= [width - 0.5, height - 0.5])))
+    inside = _profile_in_view(corners, shape)
     if candidates:
         _classify(reading, profile, spacing, candidates, inside)
     else:
@@ -582,9 +595,34 @@ def _reading(corners: np.ndarray, n_bars: int, rectified: np.ndarray, printed_px
     return reading
 
 
+def _profile_in_view(corners: np.ndarray, shape: tuple[int, int], margin_px: float = 0.0) -> bool:
+    """The rows `_profile` reads — the middle `PROFILE_ROWS_FRACTION` of the bars' height, from
+    `margin_px` before the first bar to as far past the last — lie wholly in the image of `shape`
+    (rows, columns); bars cut off above or below them do not matter, nor a symbol whose first or
+    last bar is the image's edge."""
+    tl, tr, br, bl = np.asarray(corners, float)
+    points = []
+    for f in (0.5 - 0.5 * PROFILE_ROWS_FRACTION, 0.5 + 0.5 * PROFILE_ROWS_FRACTION):
+        left, right = tl + f * (bl - tl), tr + f * (br - tr)
+        outward = (right - left) / max(float(np.linalg.norm(right - left)), 1e-9)
+        points += [left - margin_px * outward, right + margin_px * outward]
+    points = np.array(points)
+    return bool(np.all((points >= -1.0) & (points <= [shape[1], shape[0]])))  # ½ px beyond the edge
+
+
+def _periods(pattern: Pattern, ratio: float | None = None) -> float:
+    """Narrow periods (bar + space) in `pattern`'s printed width: at its own print, or — a print of
+    unknown ratio — at the wide:narrow `ratio` (2:1 gives the most, the densest reading)."""
+    if pattern.print_known or ratio is None or not pattern.text:
+        return pattern.printed_width_mm / pattern.period_mm
+    return 0.5 * print_edges(pattern, ratio, 0.0)[1]
+
+
 def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates: Sequence[Pattern],
               inside: bool) -> None:
-    rho = {p.name: reading.printed_width_px * p.period_mm / p.printed_width_mm for p in candidates}
+    # ρ_c per candidate; a print of unknown ratio is gated at the 2:1 that resolves it best, and its
+    # winner measured at the ratio the classifier estimates.
+    rho = {p.name: reading.printed_width_px / _periods(p, RATIO_RANGE[0]) for p in candidates}
     reading.classified_as = UNREADABLE
     if not inside:
         reading.reason = "out_of_view"
@@ -600,6 +638,8 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
     best = min((0, 1), key=lambda k: min(results[k].mse.values(), default=np.inf))
     result = results[best]
     reading.mse, reading.margin, reading.reversed = result.mse, result.margin, bool(best)
+    if np.isfinite(result.wide_narrow):
+        rho = {p.name: reading.printed_width_px / _periods(p, result.wide_narrow) for p in candidates}
     if result.readable and rho[result.classified_as] < NYQUIST_PX_PER_PERIOD:
         reading.reason = "below_nyquist"
         reading.px_per_period = rho[result.classified_as]
