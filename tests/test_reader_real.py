@@ -54,18 +54,20 @@ def _keystoned(gray: np.ndarray, top: float = 0.75) -> np.ndarray:
     return cv2.warpPerspective(gray, H, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
+def _variant(gray: np.ndarray, variant) -> np.ndarray:
+    """`gray` tilted, keystoned, or turned `variant` quarter turns."""
+    if variant == "tilted":
+        return _tilted(gray)
+    if variant == "keystoned":
+        return _keystoned(gray)
+    return np.ascontiguousarray(np.rot90(gray, variant))
+
+
 @pytest.mark.parametrize("variant", list(MIN_CORRECT))
 def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(variant):
     correct, wrong = 0, []
     for entry in ENTRIES:
-        gray = _gray(entry)
-        if variant == "tilted":
-            gray = _tilted(gray)
-        elif variant == "keystoned":
-            gray = _keystoned(gray)
-        else:
-            gray = np.ascontiguousarray(np.rot90(gray, variant))
-        reading = read_barcode(gray)
+        reading = read_barcode(_variant(_gray(entry), variant))
         accepted = {entry["text"], symbol_characters(entry["text"])}
         others = {t for o in entry["also"] for t in (o, symbol_characters(o))}
         if reading.decoded in accepted:
@@ -91,13 +93,7 @@ def test_real_prints_are_classified_among_candidates_and_never_as_another(varian
 
     correct = 0
     for entry in ENTRIES:
-        gray = _gray(entry)
-        if variant == "tilted":
-            gray = _tilted(gray)
-        elif variant == "keystoned":
-            gray = _keystoned(gray)
-        else:
-            gray = np.ascontiguousarray(np.rot90(gray, variant))
+        gray = _variant(_gray(entry), variant)
         symbols = symbol_characters(entry["text"])
         rng = np.random.default_rng(len(symbols))
         others = ["".join(rng.choice(list(ALPHABET), len(symbols))) for _ in range(2)]
