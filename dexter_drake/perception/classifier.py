@@ -78,6 +78,9 @@ MAX_BIAS_MODULES = 0.5  # |bar growth| the estimate is clamped to, in narrow mod
 WARP_SHIFT_MODULES = 2.5
 WARP_STEP_MODULES = 0.25
 WARP_STRETCH = 0.1
+# Read off the measured score distributions (docs/benchmarks.md, "Classification of real prints"):
+# below every winning distractor's warped MSE, above most true texts'; a margin well beyond the
+# largest by which a distractor beat the true text.
 FITTED_MAX_MSE = 0.30
 FITTED_MIN_MARGIN = 0.15
 
@@ -317,7 +320,9 @@ def match_intervals(
     """Steps 3-5 of the module docstring on a sampled `profile` (`spacing_px` between samples,
     `px_per_period` sets the threshold window): binarise, interval string, least-MSE candidate.
 
-    No `candidates`: "unreadable" with reason "no_candidates" and the perceived string."""
+    Code 39 candidates of which any has an unknown print (`Pattern.print_known` False) are matched
+    by steps 5a-5d, whose limits replace `max_mse`. No `candidates`: "unreadable" with reason
+    "no_candidates" and the perceived string."""
 
     def unreadable(reason: str, **extra) -> Classification:
         return Classification(UNREADABLE, False, reason, px_per_period, **extra)
