@@ -6,7 +6,9 @@ Each image of the real set (`tests/data/real_code39/expected.json`: photographs,
 screenshots from public barcode-reader test suites) is read as given, turned 90°, 180° and 270°,
 tilted 30° in the image plane (about its centre, on a canvas grown to hold it all, the border
 replicated) and keystoned (a perspective warp that narrows the top edge to 75 % of the bottom one,
-as a camera pitched towards the label's lower edge sees it). Printed per reader and variant:
+as a camera pitched towards the label's lower edge sees it); the canvas beyond the picture is its
+edge replicated, and in two more variants the picture's white (its 95th percentile) — replication
+smears a bar that runs into the picture's edge into a long streak. Printed per reader and variant:
 
 - found: the share of images where the reader reports a symbol (ours: `Reading.found`; zxing-cpp:
   any Code 39 result; OpenCV: any detected barcode);
@@ -51,24 +53,32 @@ def load(data: Path) -> list[tuple[str, np.ndarray, set[str], set[str]]]:
     return items
 
 
-def tilted(gray: np.ndarray, degrees: float) -> np.ndarray:
+def _border(gray: np.ndarray, white: bool) -> dict:
+    """warpAffine/warpPerspective border arguments: the image's edge replicated, or its white
+    (95th percentile) where `white`."""
+    if white:
+        return {"borderMode": cv2.BORDER_CONSTANT, "borderValue": int(np.percentile(gray, 95))}
+    return {"borderMode": cv2.BORDER_REPLICATE}
+
+
+def tilted(gray: np.ndarray, degrees: float, white: bool = False) -> np.ndarray:
     """`gray` rotated by `degrees` about its centre on a canvas that holds all of it."""
     h, w = gray.shape
     M = cv2.getRotationMatrix2D((0.5 * (w - 1), 0.5 * (h - 1)), degrees, 1.0)
     c, s = abs(M[0, 0]), abs(M[0, 1])
     size = (int(np.ceil(w * c + h * s)), int(np.ceil(w * s + h * c)))
     M[:, 2] += 0.5 * (np.array(size) - [w, h])
-    return cv2.warpAffine(gray, M, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return cv2.warpAffine(gray, M, size, flags=cv2.INTER_LINEAR, **_border(gray, white))
 
 
-def keystoned(gray: np.ndarray, top: float = KEYSTONE_TOP) -> np.ndarray:
+def keystoned(gray: np.ndarray, top: float = KEYSTONE_TOP, white: bool = False) -> np.ndarray:
     """`gray` warped so that its top edge is `top` times as long as its bottom edge."""
     h, w = gray.shape
     inset = 0.5 * (1.0 - top) * w
     source = np.float32([[0, 0], [w, 0], [w, h], [0, h]])
     target = np.float32([[inset, 0], [w - inset, 0], [w, h], [0, h]])
     H = cv2.getPerspectiveTransform(source, target)
-    return cv2.warpPerspective(gray, H, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return cv2.warpPerspective(gray, H, (w, h), flags=cv2.INTER_LINEAR, **_border(gray, white))
 
 
 VARIANTS = {
@@ -78,6 +88,8 @@ VARIANTS = {
     "turned 270°": lambda g: np.ascontiguousarray(np.rot90(g, 3)),
     "tilted 30°": lambda g: tilted(g, TILT_DEG),
     "keystoned": keystoned,
+    "tilted 30°, white canvas": lambda g: tilted(g, TILT_DEG, white=True),
+    "keystoned, white canvas": lambda g: keystoned(g, white=True),
 }
 
 
