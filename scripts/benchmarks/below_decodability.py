@@ -48,7 +48,9 @@ view through `synthesize_view`'s `camera`). Per symbol, density and trial:
 A second table gives, per set and density, the distribution of the true text's score (warped MSE)
 and of the best distractor's, and of the relative margin (runner-up − winner) / runner-up where a
 distractor won; the classifier's accept limits (`FITTED_MAX_MSE`, `FITTED_MIN_MARGIN`) are read off
-it, and a third counts what a grid of limits would accept.
+it, and a third counts what a grid of limits would accept, over all scored trials — also with the
+true text taken out of the pool (the two distractors alone: an accepted one is a wrong pick of a
+label that is none of the candidates).
 
 Deterministic for a given `--seed`.
 """
@@ -240,7 +242,7 @@ class Tally:
     def __init__(self):
         self.n = 0
         self.counts: dict[str, int] = {}
-        self.scores: list[tuple[float, float]] = []  # (true text's, best distractor's)
+        self.scores: list[tuple[float, ...]] = []  # (true text's, the distractors' ascending)
 
     def add(self, **outcome: bool) -> None:
         for key, value in outcome.items():
@@ -267,8 +269,8 @@ def trial(gray, framed, start, end, rho, candidates, accepted: set[str], true_na
     ideal_picked = ideal is not None and ideal.readable
     reading = read_barcode(framed, unknown)
     if result is not None and len(result.mse) == len(candidates):
-        others = [m for name, m in result.mse.items() if name != true_name]
-        tally.scores.append((result.mse[true_name], min(others)))
+        others = sorted(m for name, m in result.mse.items() if name != true_name)
+        tally.scores.append((result.mse[true_name], *others))
     tally.add(
         zx=any(t in accepted for t in texts),
         zx_wrong=bool(texts) and not any(t in accepted for t in texts),
@@ -341,7 +343,7 @@ def print_score_distribution(tallies: dict) -> None:
     for (name, rho), t in tallies.items():
         if not t.scores:
             continue
-        true, other = (np.array(v) for v in zip(*t.scores, strict=True))
+        true, other = (np.array(v) for v in list(zip(*t.scores, strict=True))[:2])
         lost = other < true
         rel = (true[lost] - other[lost]) / true[lost]
         print(f"| {name} | {rho:g} | {len(true)} | {_q(true, 50)} | {_q(true, 90)} | {true.max():.3f} | "
@@ -352,24 +354,27 @@ def print_score_distribution(tallies: dict) -> None:
     at = {key: t.scores for key, t in tallies.items() if key[1] == 2.5}
     print()
     print("| accept: MSE ≤ | and margin ≥ | correct, all scored | wrong, all scored | "
-          "correct at 2.5 px/period, real | rendered |")
-    print("|---|---|---|---|---|---|")
+          "correct at 2.5 px/period, real | rendered | true text absent: a distractor accepted |")
+    print("|---|---|---|---|---|---|---|")
     for limit in (0.25, FITTED_MAX_MSE, 0.35):
         for margin in (0.0, 0.1, FITTED_MIN_MARGIN, 0.2):
-            def accepted(scores, limit=limit, margin=margin):
+            def accepted(scores, limit=limit, margin=margin, absent=False):
                 out = []
-                for true, other in scores:
-                    win, run = min(true, other), max(true, other)
-                    out.append((win <= limit and run - win >= margin * run, true <= other))
+                for true, *others in scores:
+                    ranked = sorted(others if absent else [true, *others])
+                    win, run = ranked[0], ranked[1]
+                    out.append((win <= limit and run - win >= margin * run, true <= others[0]))
                 return out
             every = accepted(everything)
+            absent = accepted([s for s in everything if len(s) > 2], absent=True)
             shares = []
             for key in (("real", 2.5), ("rendered", 2.5)):
                 a = accepted(at.get(key, []))
                 shares.append(f"{100.0 * sum(x and ok for x, ok in a) / max(len(a), 1):.0f} %")
             print(f"| {limit:g} | {margin:g} | "
                   f"{100.0 * sum(x and ok for x, ok in every) / max(len(every), 1):.0f} % | "
-                  f"{sum(x and not ok for x, ok in every)} | {shares[0]} | {shares[1]} |")
+                  f"{sum(x and not ok for x, ok in every)} | {shares[0]} | {shares[1]} | "
+                  f"{100.0 * sum(x for x, _ in absent) / max(len(absent), 1):.0f} % |")
 
 
 if __name__ == "__main__":
