@@ -358,11 +358,11 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
     # Hysteresis: a light run that never comes near white (sensor noise on a grey band right at
     # the threshold) separates nothing — it belongs to the dark around it.
     flips = np.flatnonzero(np.diff(is_dark.astype(np.int8))) + 1
-    bounds = np.concatenate([[0], flips, [len(is_dark)]])
+    starts, stops = np.concatenate([[0], flips]), np.concatenate([flips, [len(is_dark)]])
     near_white = light - 0.15 * (light - dark)
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-        if not is_dark[a] and 0 < a and b < len(is_dark) and profile[a:b].max() < near_white:
-            is_dark[a:b] = True
+    grey = ((~is_dark[starts]) & (starts > 0) & (stops < len(is_dark))
+            & (np.maximum.reduceat(profile, starts) < near_white))
+    is_dark |= np.repeat(grey, stops - starts)
     k0 = int(np.flatnonzero(inside)[-1])
     near = max(k0 - int(2 / STEP_PX), 0)
     dark_near = np.flatnonzero(is_dark[near: k0 + int(2 / STEP_PX)])
