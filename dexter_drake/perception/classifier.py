@@ -34,9 +34,9 @@ Steps, for a scanline across the pattern's square:
 **Prints of unknown ratio and ink spread** (a picture's label, `Pattern.print_known` False).
 Code 39 allows any wide:narrow ratio from 2:1 to 3:1 (ISO/IEC 16388), ink spread or a camera's
 blur grows every bar and shrinks every space by one amount, and a label photographed off-axis,
-curved, or rectified from slightly wrong corners is stretched unevenly along its length (a smooth
-drift of up to ~2.5 modules over a symbol was measured on the real set, tests/data/real_code39,
-with each element's own width right to 0.05–0.15 module). Step 5 then becomes:
+curved, or rectified from slightly wrong corners is stretched unevenly along its length while each
+element keeps its own width (docs/benchmarks.md measures both on tests/data/real_code39). Step 5
+then becomes:
 
 5a. **Ratio and bias from the image** (`estimate_print`): the perceived bars' widths and spaces'
     widths are each split in two (the split of greatest between-class variance, Otsu's in 1-D);
@@ -55,7 +55,7 @@ with each element's own width right to 0.05–0.15 module). Step 5 then becomes:
     exceeds it by at least `FITTED_MIN_MARGIN` of the runner-up's (``no_match`` otherwise). Both
     limits are read off the measured distributions of the true text's and the best distractor's
     scores on the real and rendered sets (docs/benchmarks.md, "Classification of real prints";
-    scripts/benchmarks/classifier_scores.py), placed so that no distractor that won was accepted.
+    scripts/benchmarks/below_decodability.py), placed so that no distractor that won was accepted.
 """
 
 from __future__ import annotations
