@@ -81,6 +81,19 @@ def test_candidates_are_any_code39_texts_of_any_length_full_ascii_or_starting_wi
     assert data["classified_as"] == "unreadable"  # none of them is the symbol's text
 
 
+def test_the_pictures_wide_narrow_ratio_and_ink_spread_are_estimated_and_reported(capsys):
+    """zxing's code39-1/4.png ("ABC123") is a clean rendering at 2.2:1 with bars 0.2 narrow module
+    thinner and spaces as much wider (a least-squares fit of its element widths: 2.19, −0.19, no
+    residual); the classifier reads both off the image."""
+    path = Path(__file__).parent / "data" / "real_code39" / "zxing-code39-1-4.png"
+    assert main(["read", str(path), "--candidates", "ABC123,PJVGD2,GNRU7L", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["classified_as"] == "ABC123" and data["readable"]
+    assert data["wide_narrow"] == pytest.approx(2.2, abs=0.05)
+    assert data["bar_bias"] == pytest.approx(-0.2, abs=0.05)
+    assert data["mse"]["ABC123"] < 0.01 < 0.2 < min(data["mse"]["PJVGD2"], data["mse"]["GNRU7L"])
+
+
 def test_a_candidate_no_code39_encodes_is_one_line_and_exit_2(capsys):
     assert main(["read", str(REAL), "--candidates", "ROBOT,\u00e9"]) == 2
     captured = capsys.readouterr()

@@ -112,6 +112,8 @@ class Reading:
     searched: str = ""  # "prior" or "image": where the barcode was found
     mse: dict[str, float] = field(default_factory=dict)
     margin: float = float("nan")
+    wide_narrow: float = float("nan")  # the print's ratio the classifier estimated (unknown prints)
+    bar_bias: float = float("nan")  # and its bar growth, narrow modules
 
     def to_dict(self) -> dict:
         """The JSON fields of `dexter-drake read` plus the diagnostics."""
@@ -130,6 +132,8 @@ class Reading:
             "reversed": self.reversed,
             "searched": self.searched,
             "mse": dict(self.mse),
+            "wide_narrow": self.wide_narrow,
+            "bar_bias": self.bar_bias,
         }
 
 
@@ -638,6 +642,7 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
     best = min((0, 1), key=lambda k: min(results[k].mse.values(), default=np.inf))
     result = results[best]
     reading.mse, reading.margin, reading.reversed = result.mse, result.margin, bool(best)
+    reading.wide_narrow, reading.bar_bias = result.wide_narrow, result.bar_bias
     if np.isfinite(result.wide_narrow):
         rho = {p.name: reading.printed_width_px / _periods(p, result.wide_narrow) for p in candidates}
     if result.readable and rho[result.classified_as] < NYQUIST_PX_PER_PERIOD:
