@@ -54,18 +54,20 @@ def _keystoned(gray: np.ndarray, top: float = 0.75) -> np.ndarray:
     return cv2.warpPerspective(gray, H, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
+def _variant(gray: np.ndarray, variant) -> np.ndarray:
+    """`gray` tilted, keystoned, or turned `variant` quarter turns."""
+    if variant == "tilted":
+        return _tilted(gray)
+    if variant == "keystoned":
+        return _keystoned(gray)
+    return np.ascontiguousarray(np.rot90(gray, variant))
+
+
 @pytest.mark.parametrize("variant", list(MIN_CORRECT))
 def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(variant):
     correct, wrong = 0, []
     for entry in ENTRIES:
-        gray = _gray(entry)
-        if variant == "tilted":
-            gray = _tilted(gray)
-        elif variant == "keystoned":
-            gray = _keystoned(gray)
-        else:
-            gray = np.ascontiguousarray(np.rot90(gray, variant))
-        reading = read_barcode(gray)
+        reading = read_barcode(_variant(_gray(entry), variant))
         accepted = {entry["text"], symbol_characters(entry["text"])}
         others = {t for o in entry["also"] for t in (o, symbol_characters(o))}
         if reading.decoded in accepted:
@@ -76,6 +78,30 @@ def test_real_images_decode_as_often_as_measured_and_never_to_a_wrong_text(varia
             assert reading.found and reading.corners_px.shape == (4, 2)
     assert not wrong
     assert correct >= MIN_CORRECT[variant], correct
+
+
+# Classified correctly among the true text and two seeded random texts of its length, of the 30
+# (measured: 29 as given and turned 90°, 24 tilted, 27 keystoned; the rest "no_match" or
+# "out_of_view", never another candidate).
+MIN_CLASSIFIED = {0: 29, 1: 29, "tilted": 24, "keystoned": 27}
+ALPHABET = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+
+
+@pytest.mark.parametrize("variant", list(MIN_CLASSIFIED))
+def test_real_prints_are_classified_among_candidates_and_never_as_another(variant):
+    from dexter_drake.app.commands.read import picture_pattern
+
+    correct = 0
+    for entry in ENTRIES:
+        gray = _variant(_gray(entry), variant)
+        symbols = symbol_characters(entry["text"])
+        rng = np.random.default_rng(len(symbols))
+        others = ["".join(rng.choice(list(ALPHABET), len(symbols))) for _ in range(2)]
+        pool = tuple(picture_pattern(t) for t in [symbols, *others])
+        reading = read_barcode(gray, pool)
+        assert reading.classified_as in (symbols, "unreadable"), (entry["file"], reading.mse)
+        correct += reading.classified_as == symbols
+    assert correct >= MIN_CLASSIFIED[variant], correct
 
 
 def test_full_ascii_text_reads_every_ascii_character_back_from_its_symbol_characters():
