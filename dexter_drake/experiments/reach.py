@@ -48,10 +48,12 @@ from dexter_drake.control.joint_limits import JointLimitedComposer
 from dexter_drake.control.joints import CommandedJoints
 from dexter_drake.control.kinematics import ChainKinematics, inboard_joints
 from dexter_drake.control.law import Law, LawError, add_law, parse_law, split_instance
+from dexter_drake.control.limits import AccelerationLimit, JointPositionLimit
 from dexter_drake.control.manipulability import ManipulabilityController
 from dexter_drake.control.orientation import OrientationController
 from dexter_drake.control.position import PointTarget, PositionController, orientation_error
 from dexter_drake.control.primitive import Primitive
+from dexter_drake.control.qp_composer import add_qp_law
 from dexter_drake.control.range_of_motion import RangeOfMotionController
 from dexter_drake.control.registry import PrimitiveRegistry
 from dexter_drake.errors import DexterDrakeError
@@ -92,6 +94,11 @@ class ReachConfig:
     # Damp the subordinate levels where the most superior task cannot be met (`JointLimitedComposer`
     # settle): without it, the arm at an unreachable target ends reversing its velocity every tick.
     settle: bool = True
+    # "nullspace": `JointLimitedComposer` (clamping at the joint limits); "qp": the
+    # `HierarchicalQPComposer` with the joint position limits (and velocity limits, and with
+    # accel_limit an acceleration limit, rad/s²) as inequality levels above the law.
+    composer: str = "nullspace"
+    accel_limit: float | None = None
 
 
 @dataclass
@@ -130,7 +137,7 @@ class Reach:
     joints: CommandedJoints
     tasks: list[ReachTask]
     primitives: dict[str, Primitive]
-    composer: JointLimitedComposer
+    composer: JointLimitedComposer  # or a HierarchicalQPComposer (ReachConfig.composer "qp")
     integrator: CommandIntegrator
     logger: VectorLogSink
     config: ReachConfig
@@ -359,10 +366,15 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
                              f"'{t.frame}' (add orient[{t.frame}])")
     v_max = commanded.velocity_limits()
     v_max = v_max if np.isfinite(v_max).any() else None
-    composer = add_law(builder, parsed, primitives, v_max=v_max,
-                       joint_limits=(lo, hi, config.period), settle=config.settle)
+    if config.composer == "qp":
+        composer = _add_qp_composer(builder, parsed, primitives, integrator, commanded, v_max, config)
+    elif config.composer == "nullspace":
+        composer = add_law(builder, parsed, primitives, v_max=v_max,
+                           joint_limits=(lo, hi, config.period), settle=config.settle)
+        builder.Connect(integrator.GetOutputPort("commanded_positions"), composer.GetInputPort("positions"))
+    else:
+        raise ReachError(f"unknown composer '{config.composer}' (known: nullspace, qp)")
     builder.Connect(composer.GetOutputPort("velocity"), integrator.GetInputPort("velocity"))
-    builder.Connect(integrator.GetOutputPort("commanded_positions"), composer.GetInputPort("positions"))
     logger = LogVectorOutput(integrator.GetOutputPort("commanded_positions"), builder, config.period)
     velocity_logger = LogVectorOutput(composer.GetOutputPort("velocity"), builder, config.period)
     visualizer = None
@@ -384,6 +396,19 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
         obs.ignore_pairs_within(obs.GetMyContextFromRoot(diagram.CreateDefaultContext()), obs.clearance)
     return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
                  logger, config, meshcat, visualizer, frames, velocity_logger)
+
+
+def _add_qp_composer(builder, law: Law, primitives, integrator, joints: CommandedJoints, v_max,
+                     config: ReachConfig):
+    """The law under a `HierarchicalQPComposer` with the joint position limits (and, given
+    config.accel_limit, an acceleration limit) above it, and v_max above those."""
+    plant = primitives[law.names[0]].plant
+    limits = {"joint_limits": builder.AddSystem(JointPositionLimit(plant, joints, config.period))}
+    builder.Connect(integrator.GetOutputPort("state"), limits["joint_limits"].GetInputPort("state"))
+    if config.accel_limit is not None:
+        limits["accel_limits"] = builder.AddSystem(
+            AccelerationLimit(len(joints), config.accel_limit, config.period))
+    return add_qp_law(builder, law, primitives, limits, v_max=v_max, settle=config.settle)
 
 
 def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:

@@ -1,0 +1,241 @@
+"""A strict hierarchy of equality and inequality levels: the subject-to operator ◁ with limits.
+
+`prioritized_solve` composes equality tasks (J_k q̇ = e_k) only; a limit there is a clamp or an
+equality row. Here a level is either a task (J_k, e_k) or a set of bounds l_k ≤ A_k q̇ ≤ u_k that
+acts only where it is active, and the levels are solved lexicographically (most superior first),
+as a hierarchical QP (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber 2014):
+
+* a bounds level minimises its violation ‖v‖ (v = A q̇ − clip(A q̇, l, u), each row of A scaled
+  to unit norm) subject to every level above; its rows then bound every level below, relaxed by
+  that optimal violation only (so a feasible level is a hard constraint for all below it);
+* a task level minimises ½‖J_k q̇ − e_k‖² over the room the levels above leave: q̇ = q̇_{k−1} + Z δ,
+  Z an orthonormal basis of the nullspace of the tasks above (as in `prioritized_solve`), δ
+  subject to every bound above; the rows of J_k Z it uses are then fixed for all below.
+
+The damping of a task level is `prioritized_solve`'s: with ε = damping·‖J_k‖_F and J_k Z = U S Vᵀ,
+the level's objective is ½ δᵀ H δ − rᵀ J_k Z δ, H = V diag(max(σ_i², ε²)) Vᵀ (r = e_k − J_k q̇_{k−1}),
+whose unconstrained minimiser is V diag(min(1/σ_i, σ_i/ε²)) Uᵀ r — exactly the nullspace
+composer's damped gain. So where no bound is active the two compositions give the same q̇ (to
+rounding); only an active bound changes it, and then within its QP.
+
+Each QP is solved by DAQP (Arnström, Bemporad & Axehill 2022, `daqp`), a dual active-set solver
+for small dense QPs: exact to its tolerances (an active set, not a penalty), warm in a few
+microseconds at these sizes, and maintained. A level whose unconstrained solution already
+satisfies the bounds above needs no QP at all (the common case away from the limits).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import daqp
+import numpy as np
+
+from dexter_drake.control.prioritized import prioritized_solve
+
+DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
+FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
+VIOLATION_REGULARIZATION = 1e-6  # μ: a bounds level minimises ½‖v‖² + ½μ²‖δ‖²
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """An inequality level: lower ≤ matrix · q̇ ≤ upper, row by row (±inf for no bound).
+
+    matrix: m × n (a 1-D matrix is one row); lower, upper: m. `names` optionally labels the rows
+    (e.g. the joint or the body pair), for diagnostics.
+    """
+
+    matrix: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    names: tuple[str, ...] = ()
+
+    @classmethod
+    def box(cls, lower, upper, names: Sequence[str] = ()) -> Bounds:
+        """lower ≤ q̇ ≤ upper, elementwise (n rows of the identity)."""
+        lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+        return cls(np.eye(len(lower)), lower, upper, tuple(names))
+
+
+@dataclass(frozen=True)
+class HierarchicalResult:
+    """q̇ and, per level (most superior first): residual (a task's ‖e_k − J_k q̇‖, a bounds
+    level's violation ‖v‖ in its unit-norm rows), active (for a bounds level the rows at a bound,
+    boolean; None for a task), and qps, the number of QPs solved (0: no bound was active)."""
+
+    velocity: np.ndarray
+    residuals: np.ndarray
+    active: tuple
+    qps: int
+
+
+def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3,
+                       rank_tol: float = 1e-10) -> HierarchicalResult:
+    """The joint velocity q̇ (n,) of `levels` in strict priority (module docstring).
+
+    levels: MOST SUPERIOR FIRST, each a task (J_k, e_k) — J_k m_k × n (1-D: one row), e_k (m_k) —
+    or a `Bounds`. damping: each task level's (one value for all, or one per level; a bounds
+    level's entry is ignored). rank_tol: singular values of J_k Z below rank_tol·‖J_k‖_F leave
+    their directions free for the levels below (as in `prioritized_solve`).
+    Raises ValueError naming the level for mismatched shapes, NaN, or a bound with lower > upper.
+    """
+    levels = _validated(levels)
+    n = levels[0][1].shape[1]
+    K = len(levels)
+    dampings = np.broadcast_to(np.asarray(damping, dtype=float), (K,))
+    if np.any(dampings < 0) or not np.all(np.isfinite(dampings)):
+        raise ValueError(f"damping must be finite and >= 0, got {damping}")
+    tasks = [(level[1], level[2]) for level in levels if level[0] == "task"]
+    bounds = [level[1:] for level in levels if level[0] == "bounds"]
+    # Where no bound is active at the plain stack's solution, that solution is the hierarchy's:
+    # every bounds level is met (violation 0) and every task level at its unconstrained optimum.
+    x = np.zeros(n)
+    if tasks:
+        task_damping = [float(d) for d, level in zip(dampings, levels, strict=True) if level[0] == "task"]
+        x = prioritized_solve(tasks, None, task_damping, rank_tol).velocity
+    if all(_feasible(A @ x, lo, hi) for A, lo, hi in bounds):
+        return _result(x, levels, 0)
+    x = np.zeros(n)
+    Z = np.eye(n)
+    # The bounds of the levels above, their rows scaled to unit norm and relaxed by their optimal
+    # violation: C_lo ≤ C q̇ ≤ C_hi.
+    C = np.zeros((0, n))
+    C_lo = C_hi = np.zeros(0)
+    qps = 0
+    for k, level in enumerate(levels):
+        if level[0] == "bounds":
+            _, A, lo, hi = level
+            x, solved = _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi)
+            qps += solved
+            Ax = A @ x
+            C = np.vstack([C, A])
+            C_lo = np.concatenate([C_lo, np.minimum(lo, Ax)])
+            C_hi = np.concatenate([C_hi, np.maximum(hi, Ax)])
+            continue
+        _, J, e = level
+        size = math.sqrt(float(np.vdot(J, J)))
+        if size > 0 and Z.shape[1] > 0:
+            x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi)
+            qps += solved
+    return _result(x, levels, qps)
+
+
+def _result(x, levels, qps) -> HierarchicalResult:
+    residuals, active = [], []
+    for level in levels:
+        if level[0] == "bounds":
+            _, A, lo, hi = level
+            Ax = A @ x
+            residuals.append(float(np.linalg.norm(Ax - np.clip(Ax, lo, hi))))
+            active.append((Ax <= lo + FEASIBILITY_TOL) | (Ax >= hi - FEASIBILITY_TOL))
+        else:
+            residuals.append(float(np.linalg.norm(level[2] - level[1] @ x)))
+            active.append(None)
+    return HierarchicalResult(x, np.array(residuals), tuple(active), qps)
+
+
+def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
+    """One task level: (q̇, the new nullspace basis, QPs solved)."""
+    A = J @ Z
+    r = e - J @ x
+    U, s, Vh = np.linalg.svd(A, full_matrices=True)
+    rank = int(np.count_nonzero(s > rank_tol * size))
+    floor = max(eps, 1e-12 * size)  # damping 0: the free directions still get a unique minimiser
+    gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
+    delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
+    solved = 0
+    if C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
+        curvature = np.zeros(Z.shape[1])
+        curvature[: len(s)] = s * s
+        H = (Vh.T * np.maximum(curvature, floor * floor)) @ Vh
+        delta = _qp(H, -(A.T @ r), C @ Z, *_room(C, C_lo, C_hi, x))
+        solved = 1
+    x = x + Z @ delta
+    return x, Z @ Vh[rank:].T, solved
+
+
+def _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi):
+    """One bounds level: (q̇ moved, within the room left, to minimise the violation; QPs solved)."""
+    if Z.shape[1] == 0 or _feasible(A @ x, lo, hi):  # no room, or nothing to do
+        return x, 0
+    m, d = A.shape[0], Z.shape[1]
+    # Variables (δ, v): lo ≤ A(x + Zδ) − v ≤ hi (v the violation) and the bounds above.
+    H = np.diag(np.concatenate([np.full(d, VIOLATION_REGULARIZATION ** 2), np.ones(m)]))
+    rows = np.vstack([np.hstack([A @ Z, -np.eye(m)]), np.hstack([C @ Z, np.zeros((C.shape[0], m))])])
+    room_lo, room_hi = _room(C, C_lo, C_hi, x)
+    lower = np.concatenate([lo - A @ x, room_lo])
+    upper = np.concatenate([hi - A @ x, room_hi])
+    y = _qp(H, np.zeros(d + m), rows, lower, upper)
+    return x + Z @ y[:d], 1
+
+
+def _room(C, C_lo, C_hi, x):
+    """The bounds above on a step y from x: C_lo − Cx ≤ C y ≤ C_hi − Cx, widened to contain
+    y = 0 (x satisfies them by construction; this absorbs rounding)."""
+    Cx = C @ x
+    return np.minimum(C_lo - Cx, 0.0), np.maximum(C_hi - Cx, 0.0)
+
+
+def _feasible(values, lower, upper) -> bool:
+    return bool((values >= lower - FEASIBILITY_TOL).all() and (values <= upper + FEASIBILITY_TOL).all())
+
+
+def _qp(H, f, rows, lower, upper) -> np.ndarray:
+    """argmin ½yᵀHy + fᵀy s.t. lower ≤ rows·y ≤ upper, by DAQP (rows without a finite bound, and
+    rows no y moves, dropped: those contain 0 by construction)."""
+    keep = np.any(np.abs(rows) > 1e-14, axis=1) & (np.isfinite(lower) | np.isfinite(upper))
+    if not keep.any():
+        return np.linalg.solve(H, -f)
+    rows, lower, upper = rows[keep], lower[keep], upper[keep]
+    lower, upper = np.maximum(lower, -DAQP_INFINITY), np.minimum(upper, DAQP_INFINITY)
+    y, _, exitflag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f),
+                                   np.ascontiguousarray(rows), np.ascontiguousarray(upper),
+                                   np.ascontiguousarray(lower), np.zeros(len(rows), dtype=np.int32),
+                                   )
+    if exitflag < 1:
+        raise ValueError(f"the hierarchical QP failed (DAQP exit flag {exitflag})")
+    return np.asarray(y)
+
+
+def _validated(levels) -> list[tuple]:
+    out, n = [], None
+    for k, level in enumerate(levels):
+        if isinstance(level, Bounds):
+            A = np.atleast_2d(np.asarray(level.matrix, dtype=float))
+            lo = np.asarray(level.lower, dtype=float).reshape(-1)
+            hi = np.asarray(level.upper, dtype=float).reshape(-1)
+            if lo.shape != (A.shape[0],) or hi.shape != (A.shape[0],):
+                raise ValueError(f"level {k}: bounds {A.shape}, lower {lo.shape}, upper {hi.shape} "
+                                 "do not match")
+            if not np.all(np.isfinite(A)) or np.isnan(lo).any() or np.isnan(hi).any():
+                raise ValueError(f"level {k}: bounds contain NaN or inf")
+            if np.any(lo > hi):
+                raise ValueError(f"level {k}: a lower bound exceeds its upper bound")
+            norms = np.linalg.norm(A, axis=1)
+            keep = norms > 0
+            if np.any(~keep & ((lo > 0) | (hi < 0))):
+                raise ValueError(f"level {k}: a zero row with bounds that exclude 0")
+            scale = norms[keep]
+            entry = ("bounds", A[keep] / scale[:, None], lo[keep] / scale, hi[keep] / scale)
+            cols = A.shape[1]
+        else:
+            J, e = level
+            if not (type(J) is np.ndarray and J.dtype == np.float64 and J.ndim == 2):
+                J = np.atleast_2d(np.asarray(J, dtype=float))
+            if not (type(e) is np.ndarray and e.dtype == np.float64 and e.ndim == 1):
+                e = np.asarray(e, dtype=float).reshape(-1)
+            if J.ndim != 2 or e.shape != (J.shape[0],) or J.shape[0] == 0:
+                raise ValueError(f"level {k}: J {J.shape} and e {e.shape} do not match")
+            if not (math.isfinite(float(np.abs(J).max())) and math.isfinite(float(np.abs(e).max()))):
+                raise ValueError(f"level {k}: J or e contains NaN or inf")
+            entry, cols = ("task", J, e), J.shape[1]
+        n = cols if n is None else n
+        if cols != n:
+            raise ValueError(f"level {k}: {cols} columns, level 0 has {n}")
+        out.append(entry)
+    if n is None:
+        raise ValueError("no levels")
+    return out
