@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dexter_drake.control import prioritized_solve, prioritized_velocity
+from dexter_drake.control.hierarchical import Bounds, hierarchical_solve
 
 RANK_TOL = 1e-10  # prioritized_solve's default
 EPS = np.finfo(float).eps
@@ -245,3 +246,94 @@ def test_settle_damps_the_subordinates_only_where_the_most_superior_task_is_not_
     assert 0 < s < 0.05
     np.testing.assert_allclose(settled.velocity, top + s * (plain.velocity - top), atol=1e-15)
     np.testing.assert_allclose(J0 @ settled.velocity, J0 @ plain.velocity, atol=1e-15)
+
+
+# The hierarchy with inequality levels (`hierarchical_solve`) ---------------------------------
+
+@st.composite
+def hierarchies(draw, max_levels=5):
+    """2-5 levels on n ∈ [3, 10] joints, most superior first: tasks (well-conditioned, rates in
+    10^±2) and bounds levels (a box, or general rows) that all contain q̇ = 0 — so every bounds
+    level can be met together; `feasible` tasks ask for J_k x* (x* strictly inside every bound)."""
+    n = draw(st.integers(3, 10))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    feasible = draw(st.booleans())
+    x_star = rng.uniform(-0.3, 0.3, n)
+    levels = []
+    for _ in range(draw(st.integers(2, max_levels))):
+        if draw(st.booleans()):
+            if draw(st.booleans()):
+                levels.append(Bounds.box(-rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n)))
+            else:
+                m = draw(st.integers(1, 2 * n))
+                A = rng.normal(size=(m, n))
+                # rows scaled to norms in [0.1, 10]; bounds at ≥ 1.5·|a·x*| + 0.1 around 0
+                A *= (10.0 ** rng.uniform(-1, 1, m) / np.linalg.norm(A, axis=1))[:, None]
+                reach = 1.5 * np.abs(A @ x_star) + rng.uniform(0.1, 1, m)
+                lower = np.where(rng.random(m) < 0.3, -np.inf, -reach)
+                levels.append(Bounds(A, lower, reach))
+        else:
+            m = draw(st.integers(1, min(n, 3)))
+            J = rng.normal(size=(m, n)) * 10.0 ** rng.uniform(-2, 2)
+            e = J @ x_star if feasible else rng.normal(size=m) * 10.0 ** rng.uniform(-2, 2)
+            levels.append((J, e))
+    return levels, feasible
+
+
+def _violation(bounds: Bounds, v: np.ndarray) -> float:
+    Av = bounds.matrix @ v
+    scale = np.linalg.norm(bounds.matrix, axis=1)
+    return float(np.max(np.maximum(bounds.lower - Av, Av - bounds.upper) / scale, initial=0.0))
+
+
+@settings(deadline=None, max_examples=150)
+@given(hierarchies())
+def test_hierarchy_keeps_every_bound_and_gives_each_level_what_the_levels_above_leave(case):
+    """Each level gets what the levels above leave it and the levels below never take it away:
+    a level's residual (a task's ‖e − Jq̇‖, a bounds level's violation) in the whole hierarchy is
+    that of the hierarchy cut below it. Bounds above every task (all contain 0) are never
+    violated; where every level can be met (tasks asking J x*), every row holds."""
+    levels, feasible = case
+    result = hierarchical_solve(levels, damping=1e-6)
+    v = result.velocity
+    bound_tol = 1e-8 * max(1.0, float(np.linalg.norm(v)))
+    first_task = next((k for k, level in enumerate(levels) if not isinstance(level, Bounds)), len(levels))
+    for k, level in enumerate(levels):
+        cut = hierarchical_solve(levels[: k + 1], damping=1e-6).residuals[k]
+        if isinstance(level, Bounds):
+            assert _violation(level, v) <= (0.0 if k < first_task or feasible else
+                                            _violation(level, hierarchical_solve(levels[: k + 1],
+                                                                                 damping=1e-6).velocity)
+                                            ) + bound_tol
+            continue
+        J, e = level
+        tol = 1e-6 * (np.linalg.norm(e) + np.linalg.norm(J) * np.linalg.norm(v))
+        assert result.residuals[k] <= cut + tol
+        if feasible:
+            assert result.residuals[k] <= tol
+
+
+@settings(deadline=None, max_examples=150)
+@given(task_stacks(exponents=(-3, 3)))
+def test_hierarchy_without_bounds_is_the_nullspace_composition(tasks):
+    """No bounds level: the same q̇ as `prioritized_solve` (no saturation), to rounding."""
+    expected = prioritized_solve(tasks).velocity
+    got = hierarchical_solve(tasks).velocity
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
+
+
+def test_an_active_bound_ranks_above_a_task_and_a_subordinate_bound_yields():
+    """x0 ≤ 0.5 above the task x0 + x1 = 2 (met with x0 at its bound, x1 = 1.5); a bounds level
+    below the task that it contradicts (x1 ≤ 0) is violated as little as the task allows."""
+    cap = Bounds(np.array([[1.0, 0.0, 0.0]]), np.array([-np.inf]), np.array([0.5]))
+    task = (np.array([[1.0, 1.0, 0.0]]), np.array([2.0]))
+    below = Bounds(np.array([[0.0, 1.0, 0.0]]), np.array([-np.inf]), np.array([0.0]))
+    result = hierarchical_solve([cap, task, below])
+    np.testing.assert_allclose(result.velocity, [0.5, 1.5, 0.0], atol=1e-8)
+    assert result.active[0].tolist() == [True] and result.active[2].tolist() == [True]  # beyond it
+    assert result.residuals[1] < 1e-8 and abs(result.residuals[2] - 1.5) < 1e-8
+    assert result.qps >= 1
+    with pytest.raises(ValueError, match="level 1: a lower bound exceeds"):
+        hierarchical_solve([task, Bounds(np.eye(3), np.ones(3), np.zeros(3))])
+    with pytest.raises(ValueError, match="level 0: J or e contains NaN"):
+        hierarchical_solve([(np.ones((1, 3)), np.array([np.nan]))])

@@ -13,9 +13,10 @@ as a hierarchical QP (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber 
   subject to every bound above; the rows of J_k Z it uses are then fixed for all below.
 
 The damping of a task level is `prioritized_solve`'s: with ε = damping·‖J_k‖_F and J_k Z = U S Vᵀ,
-the level's objective is ½ δᵀ H δ − rᵀ J_k Z δ, H = V diag(max(σ_i², ε²)) Vᵀ (r = e_k − J_k q̇_{k−1}),
-whose unconstrained minimiser is V diag(min(1/σ_i, σ_i/ε²)) Uᵀ r — exactly the nullspace
-composer's damped gain. So where no bound is active the two compositions give the same q̇ (to
+the level's objective is ½ δᵀ H δ − rᵀ J_k Z δ, H = V diag(max(σ_i², ε²)) Vᵀ over the level's
+directions (σ_i above the rank threshold; r = e_k − J_k q̇_{k−1}) and a 10⁻⁶·‖J_k‖_F regularisation
+over the rest, whose unconstrained minimiser is V diag(min(1/σ_i, σ_i/ε²)) Uᵀ r — exactly the
+nullspace composer's damped gain. So where no bound is active the two compositions give the same q̇ (to
 rounding); only an active bound changes it, and then within its QP.
 
 Each QP is solved by DAQP (Arnström, Bemporad & Axehill 2022, `daqp`), a dual active-set solver
@@ -37,7 +38,10 @@ from dexter_drake.control.prioritized import prioritized_solve
 
 DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
 FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
-VIOLATION_REGULARIZATION = 1e-6  # μ: a bounds level minimises ½‖v‖² + ½μ²‖δ‖²
+# μ: a bounds level minimises ½‖v‖² + ½μ²‖δ‖² (its violation v first, then the least change δ)
+VIOLATION_REGULARIZATION = 1e-3
+NULL_REGULARIZATION = 1e-12  # relative to ‖J_k‖_F: damping 0 still leaves a bounded gain
+PROXIMAL = (1e-5, 1e-3, 1e-7)  # DAQP's proximal-point weights: exact minimisers of a semidefinite H
 
 
 @dataclass(frozen=True)
@@ -63,8 +67,8 @@ class Bounds:
 @dataclass(frozen=True)
 class HierarchicalResult:
     """q̇ and, per level (most superior first): residual (a task's ‖e_k − J_k q̇‖, a bounds
-    level's violation ‖v‖ in its unit-norm rows), active (for a bounds level the rows at a bound,
-    boolean; None for a task), and qps, the number of QPs solved (0: no bound was active)."""
+    level's violation ‖v‖ in its unit-norm rows), active (for a bounds level the rows at or beyond
+    a bound, boolean; None for a task), and qps, the number of QPs solved (0: none was needed)."""
 
     velocity: np.ndarray
     residuals: np.ndarray
@@ -143,14 +147,17 @@ def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
     r = e - J @ x
     U, s, Vh = np.linalg.svd(A, full_matrices=True)
     rank = int(np.count_nonzero(s > rank_tol * size))
-    floor = max(eps, 1e-12 * size)  # damping 0: the free directions still get a unique minimiser
+    floor = max(eps, NULL_REGULARIZATION * size)  # damping 0: still a strictly convex QP
     gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
     delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
     solved = 0
     if C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
+        # The level's own directions damped as in the closed form; the directions it does not
+        # use (an active bound may move along them) only regularised, so that there the level's
+        # rows still hold to ~NULL_REGULARIZATION² where they can.
         curvature = np.zeros(Z.shape[1])
-        curvature[: len(s)] = s * s
-        H = (Vh.T * np.maximum(curvature, floor * floor)) @ Vh
+        curvature[:rank] = np.maximum(s[:rank] ** 2, floor * floor)
+        H = (Vh.T * curvature) @ Vh
         delta = _qp(H, -(A.T @ r), C @ Z, *_room(C, C_lo, C_hi, x))
         solved = 1
     x = x + Z @ delta
@@ -158,18 +165,25 @@ def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
 
 
 def _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi):
-    """One bounds level: (q̇ moved, within the room left, to minimise the violation; QPs solved)."""
+    """One bounds level: (q̇ moved, within the room left, to meet the bounds or else to minimise
+    their violation; QPs solved)."""
     if Z.shape[1] == 0 or _feasible(A @ x, lo, hi):  # no room, or nothing to do
         return x, 0
     m, d = A.shape[0], Z.shape[1]
-    # Variables (δ, v): lo ≤ A(x + Zδ) − v ≤ hi (v the violation) and the bounds above.
-    H = np.diag(np.concatenate([np.full(d, VIOLATION_REGULARIZATION ** 2), np.ones(m)]))
-    rows = np.vstack([np.hstack([A @ Z, -np.eye(m)]), np.hstack([C @ Z, np.zeros((C.shape[0], m))])])
     room_lo, room_hi = _room(C, C_lo, C_hi, x)
+    AZ, CZ = A @ Z, C @ Z
+    # First as hard bounds: the least change δ with lo ≤ A(x + Zδ) ≤ hi and the bounds above.
+    y = _qp(np.eye(d), np.zeros(d), np.vstack([AZ, CZ]), np.concatenate([lo - A @ x, room_lo]),
+            np.concatenate([hi - A @ x, room_hi]), infeasible_ok=True)
+    if y is not None:
+        return x + Z @ y, 1
+    # They cannot all be met: variables (δ, v), lo ≤ A(x + Zδ) − v ≤ hi, v the violation.
+    H = np.diag(np.concatenate([np.full(d, VIOLATION_REGULARIZATION ** 2), np.ones(m)]))
+    rows = np.vstack([np.hstack([AZ, -np.eye(m)]), np.hstack([CZ, np.zeros((C.shape[0], m))])])
     lower = np.concatenate([lo - A @ x, room_lo])
     upper = np.concatenate([hi - A @ x, room_hi])
     y = _qp(H, np.zeros(d + m), rows, lower, upper)
-    return x + Z @ y[:d], 1
+    return x + Z @ y[:d], 2
 
 
 def _room(C, C_lo, C_hi, x):
@@ -183,21 +197,52 @@ def _feasible(values, lower, upper) -> bool:
     return bool((values >= lower - FEASIBILITY_TOL).all() and (values <= upper + FEASIBILITY_TOL).all())
 
 
-def _qp(H, f, rows, lower, upper) -> np.ndarray:
+def _qp(H, f, rows, lower, upper, infeasible_ok: bool = False) -> np.ndarray | None:
     """argmin ½yᵀHy + fᵀy s.t. lower ≤ rows·y ≤ upper, by DAQP (rows without a finite bound, and
-    rows no y moves, dropped: those contain 0 by construction)."""
-    keep = np.any(np.abs(rows) > 1e-14, axis=1) & (np.isfinite(lower) | np.isfinite(upper))
+    rows no y moves, dropped: those contain 0 by construction), then re-solved on DAQP's active
+    set (`_polished`). infeasible_ok: None where DAQP finds the bounds infeasible (y = 0 need
+    not satisfy them then), instead of raising."""
+    moved = np.any(np.abs(rows) > 1e-14, axis=1)
+    if infeasible_ok and not _feasible(np.zeros(int(np.count_nonzero(~moved))), lower[~moved], upper[~moved]):
+        return None  # a row no y moves, at a value outside its bounds
+    keep = moved & (np.isfinite(lower) | np.isfinite(upper))
     if not keep.any():
-        return np.linalg.solve(H, -f)
+        return np.linalg.lstsq(H, -f, rcond=None)[0]
     rows, lower, upper = rows[keep], lower[keep], upper[keep]
     lower, upper = np.maximum(lower, -DAQP_INFINITY), np.minimum(upper, DAQP_INFINITY)
-    y, _, exitflag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(f),
-                                   np.ascontiguousarray(rows), np.ascontiguousarray(upper),
-                                   np.ascontiguousarray(lower), np.zeros(len(rows), dtype=np.int32),
-                                   )
-    if exitflag < 1:
+    args = (np.ascontiguousarray(H), np.ascontiguousarray(f), np.ascontiguousarray(rows),
+            np.ascontiguousarray(upper), np.ascontiguousarray(lower), np.zeros(len(rows), dtype=np.int32))
+    # A proximal weight can stall on a nearly degenerate problem (DAQP then reports it infeasible,
+    # though y = 0 is feasible): the next weight is tried.
+    for proximal in (0.0,) if infeasible_ok else PROXIMAL:  # infeasible_ok: H = I
+        y, _, exitflag, _ = daqp.solve(*args, eps_prox=proximal)
+        if exitflag >= 1:
+            break
+    else:
+        if infeasible_ok and exitflag == -1:
+            return None
         raise ValueError(f"the hierarchical QP failed (DAQP exit flag {exitflag})")
-    return np.asarray(y)
+    return _polished(H, f, rows, lower, upper, np.asarray(y))
+
+
+def _polished(H, f, rows, lower, upper, y) -> np.ndarray:
+    """y re-solved exactly on its active set: the rows at a bound (to 1e-7) held there, the KKT
+    system solved in the least-squares sense. DAQP's proximal iterations stop at their own
+    tolerance (~1e-6 relative); the polished point is kept where it is feasible and no worse."""
+    values = rows @ y
+    at_upper = values >= upper - 1e-7 * (1.0 + np.abs(upper))
+    at_lower = ~at_upper & (values <= lower + 1e-7 * (1.0 + np.abs(lower)))
+    active = at_upper | at_lower
+    A = rows[active]
+    d = len(y)
+    K = np.block([[H, A.T], [A, np.zeros((len(A), len(A)))]])
+    rhs = np.concatenate([-f, np.where(at_upper, upper, lower)[active]])
+    z = np.linalg.lstsq(K, rhs, rcond=None)[0][:d]
+    polished_values = rows @ z
+    if not _feasible(polished_values, lower, upper):
+        return y
+    objective = lambda v: 0.5 * v @ H @ v + f @ v  # noqa: E731
+    return z if objective(z) <= objective(y) + 1e-12 * (1.0 + abs(objective(y))) else y
 
 
 def _validated(levels) -> list[tuple]:
