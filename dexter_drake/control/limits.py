@@ -48,14 +48,15 @@ class Limit(LeafSystem):
         - bounds
     """
 
-    def __init__(self, num_joints: int, name: str):
+    def __init__(self, num_joints: int, name: str, state_only: bool = False):
         super().__init__()
         self.set_name(name)
         self.num_joints = num_joints
         n = num_joints
+        # state_only: the bounds depend on the discrete state alone (no feedthrough, no loop).
         self.DeclareAbstractOutputPort(
             "bounds", lambda: AbstractValue.Make(Bounds(np.zeros((0, n)), np.zeros(0), np.zeros(0))),
-            self._calc_bounds)
+            self._calc_bounds, {self.xd_ticket() if state_only else self.all_sources_ticket()})
         self._memo_key: bytes | None = None
         self._memo: Bounds | None = None
 
@@ -175,7 +176,7 @@ class AccelerationLimit(Limit):
 
     def __init__(self, num_joints: int, a_max, period: float, initial_velocity=None,
                  name: str = "acceleration_limit"):
-        super().__init__(num_joints, name)
+        super().__init__(num_joints, name, state_only=True)
         _check_period_and_gain(period, 1.0)
         a = np.broadcast_to(np.asarray(a_max, float), (num_joints,)).copy()
         if not np.all(a > 0):

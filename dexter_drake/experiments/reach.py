@@ -48,7 +48,12 @@ from dexter_drake.control.joint_limits import JointLimitedComposer
 from dexter_drake.control.joints import CommandedJoints
 from dexter_drake.control.kinematics import ChainKinematics, inboard_joints
 from dexter_drake.control.law import Law, LawError, add_law, parse_law, split_instance
-from dexter_drake.control.limits import AccelerationLimit, JointPositionLimit
+from dexter_drake.control.limits import (
+    AccelerationLimit,
+    CartesianPositionLimit,
+    CollisionDistanceLimit,
+    JointPositionLimit,
+)
 from dexter_drake.control.manipulability import ManipulabilityController
 from dexter_drake.control.orientation import OrientationController
 from dexter_drake.control.position import PointTarget, PositionController, orientation_error
@@ -99,6 +104,11 @@ class ReachConfig:
     # accel_limit an acceleration limit, rad/s²) as inequality levels above the law.
     composer: str = "nullspace"
     accel_limit: float | None = None
+    # With composer "qp" only: keep every monitored collision pair at least this far apart (m; a
+    # `CollisionDistanceLimit`, the model's collision geometry), and frames' origins in boxes
+    # [(frame, (x, y, z) lower, (x, y, z) upper)] (world, m; `CartesianPositionLimit`s).
+    min_distance: float | None = None
+    cartesian_limits: list = field(default_factory=list)
 
 
 @dataclass
@@ -367,7 +377,7 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
     v_max = commanded.velocity_limits()
     v_max = v_max if np.isfinite(v_max).any() else None
     if config.composer == "qp":
-        composer = _add_qp_composer(builder, parsed, primitives, integrator, commanded, v_max, config)
+        composer = _add_qp_composer(builder, robot, parsed, primitives, integrator, commanded, v_max, config)
     elif config.composer == "nullspace":
         composer = add_law(builder, parsed, primitives, v_max=v_max,
                            joint_limits=(lo, hi, config.period), settle=config.settle)
@@ -391,23 +401,40 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | None 
                 meshcat.SetTransform(f"targets/{k}", X)
     diagram = builder.Build()
     diagram.set_name(f"reach[{parsed}]")
-    if "obs" in primitives:  # pairs touching at the start belong to the model (Baxter's links)
-        obs = primitives["obs"]
-        obs.ignore_pairs_within(obs.GetMyContextFromRoot(diagram.CreateDefaultContext()), obs.clearance)
+    context = None
+    for system in diagram.GetSystems():
+        # pairs touching at the start belong to the model (Baxter's links)
+        if isinstance(system, (CollisionAvoidance, CollisionDistanceLimit)):
+            context = context or diagram.CreateDefaultContext()
+            margin = system.clearance if isinstance(system, CollisionAvoidance) else system.d_min
+            system.ignore_pairs_within(system.GetMyContextFromRoot(context), margin)
     return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
                  logger, config, meshcat, visualizer, frames, velocity_logger)
 
 
-def _add_qp_composer(builder, law: Law, primitives, integrator, joints: CommandedJoints, v_max,
-                     config: ReachConfig):
-    """The law under a `HierarchicalQPComposer` with the joint position limits (and, given
-    config.accel_limit, an acceleration limit) above it, and v_max above those."""
-    plant = primitives[law.names[0]].plant
-    limits = {"joint_limits": builder.AddSystem(JointPositionLimit(plant, joints, config.period))}
-    builder.Connect(integrator.GetOutputPort("state"), limits["joint_limits"].GetInputPort("state"))
+def _add_qp_composer(builder, robot: LoadedRobot, law: Law, primitives, integrator,
+                     joints: CommandedJoints, v_max, config: ReachConfig):
+    """The law under a `HierarchicalQPComposer` with the joint position limits above it (then, as
+    configured, the collision distance, the Cartesian boxes and an acceleration limit), and v_max
+    above them all."""
+    plant, T = robot.plant, config.period
+    limits = {"joint_limits": JointPositionLimit(plant, joints, T)}
+    if config.min_distance is not None:
+        if not has_collision_geometry(plant):
+            raise ReachError("min_distance needs collision geometry; the model has none Drake can use")
+        limits["collision"] = CollisionDistanceLimit(plant, joints, T, d_min=config.min_distance,
+                                                     influence=config.min_distance + 0.05)
+    for frame, lower, upper in config.cartesian_limits:
+        limits[f"box[{frame}]"] = CartesianPositionLimit(plant, joints, _frame(robot, frame), T,
+                                                         lower=lower, upper=upper)
     if config.accel_limit is not None:
-        limits["accel_limits"] = builder.AddSystem(
-            AccelerationLimit(len(joints), config.accel_limit, config.period))
+        limits["accel_limits"] = AccelerationLimit(len(joints), config.accel_limit, T)
+    for limit in limits.values():
+        builder.AddSystem(limit)
+        if limit.HasInputPort("state"):
+            builder.Connect(integrator.GetOutputPort("state"), limit.GetInputPort("state"))
+        if limit.HasInputPort("query_object"):
+            builder.Connect(robot.scene_graph.get_query_output_port(), limit.GetInputPort("query_object"))
     return add_qp_law(builder, law, primitives, limits, v_max=v_max, settle=config.settle)
 
 
