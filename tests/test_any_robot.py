@@ -17,7 +17,14 @@ from dexter_drake.app.cli import main
 from dexter_drake.control import CommandedJoints, ManipulabilityController
 from dexter_drake.control.conditioning import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, default_joints, run_reach
+from dexter_drake.experiments.reach import (
+    ReachConfig,
+    ReachTask,
+    build_reach,
+    default_joints,
+    run_reach,
+    trajectory_measures,
+)
 from dexter_drake.robots.loading import example_robot, example_robot_data_dir, load_robot
 
 pytestmark = pytest.mark.skipif(example_robot_data_dir() is None,
@@ -352,3 +359,47 @@ def test_add_law_with_a_period_samples_the_law_for_a_continuous_plant():
     assert live.hold is None and off_sample > 1e-3 and live_distance < 5e-3
     with pytest.raises(ValueError, match="period must be positive"):
         run(0.0)
+
+
+def conflict_run(seed: int, composer: str, duration: float = 8.0):
+    """Baxter's left gripper held on its target (its start) above its elbow asked 1 m away (a
+    seeded direction), from a seeded start in the middle 60 % of the joint ranges: per sample the
+    gripper's error (m), ‖q̇‖ (rad/s) and the step-to-step cosine of q̇."""
+    robot, _ = load("baxter")
+    plant = robot.plant
+    gripper, elbow = plant.GetFrameByName("left_gripper"), plant.GetFrameByName("left_lower_elbow")
+    joints = CommandedJoints.of(plant, default_joints(plant, [gripper]))
+    q0 = middle_configurations(joints, 1, seed)[0]
+    context = plant.CreateDefaultContext()
+    q = plant.GetPositions(context)
+    q[joints.q] = q0
+    plant.SetPositions(context, q)
+    away = np.random.default_rng(seed).normal(size=3)
+    tasks = [ReachTask("left_gripper", tuple(gripper.CalcPoseInWorld(context).translation())),
+             ReachTask("left_lower_elbow", tuple(elbow.CalcPoseInWorld(context).translation()
+                                                 + away / np.linalg.norm(away)))]
+    reach = build_reach(robot, tasks, "pos[left_lower_elbow] <| pos[left_gripper]", joints=joints.names,
+                        q0=q0, config=ReachConfig(duration=duration, composer=composer))
+    diagram_context = reach.diagram.CreateDefaultContext()
+    Simulator(reach.diagram, diagram_context).AdvanceTo(duration)
+    v = reach.velocity_logger.FindLog(diagram_context).data()
+    measures = trajectory_measures(reach, reach.logger.FindLog(diagram_context).data())
+    speed = np.linalg.norm(v, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cosine = np.sum(v[:, 1:] * v[:, :-1], axis=0) / (speed[1:] * speed[:-1])
+    return measures["errors"][:, 0], speed, np.nan_to_num(cosine, nan=1.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_conflict_the_lower_task_stops_without_chatter_and_the_higher_holds(seed):
+    """Gripper on its target (higher) vs elbow 1 m away (lower), under the QP composer (joint
+    limits as inequality levels): the velocity dies out without reversing (step-to-step cosine
+    > −0.5 at every tick; ‖q̇‖ < 0.01 rad/s over the last second) and the gripper's error over
+    the last second stays below 1e-6 m. The transient drift while the elbow moves (Euler's
+    O(T²‖q̇‖²), corrected at φ_pos's gain) is measured in docs/benchmarks.md, not bounded here."""
+    error, speed, cosine = conflict_run(seed, "qp")
+    last = slice(-100, None)
+    assert error[last].max() < 1e-6
+    assert speed[last].max() < 0.01
+    assert cosine.min() > -0.5
+

@@ -22,11 +22,20 @@ from dexter_drake.control.conditioning import (
 )
 from dexter_drake.control.drivers import VelocityDriver, add_velocity_driver
 from dexter_drake.control.gaze import GazeController
+from dexter_drake.control.hierarchical import Bounds, HierarchicalResult, hierarchical_solve
 from dexter_drake.control.integrator import CommandIntegrator
 from dexter_drake.control.joint_limits import JointLimitedComposer, limit_clamped_solve
 from dexter_drake.control.joints import CommandedJoints
 from dexter_drake.control.kinematics import ChainKinematics
 from dexter_drake.control.law import Law, LawError, add_law, connect_primitive, parse_law
+from dexter_drake.control.limits import (
+    AccelerationLimit,
+    CartesianPositionLimit,
+    CollisionDistanceLimit,
+    JointPositionLimit,
+    Limit,
+    VelocityLimit,
+)
 from dexter_drake.control.localizability import VisualConditioningController
 from dexter_drake.control.manipulability import ManipulabilityController
 from dexter_drake.control.orientation import OrientationController
@@ -37,20 +46,29 @@ from dexter_drake.control.prioritized import (
     prioritized_solve,
     prioritized_velocity,
 )
+from dexter_drake.control.qp_composer import HierarchicalQPComposer, add_qp_law
 from dexter_drake.control.range_of_motion import RangeOfMotionController
 from dexter_drake.control.registry import PrimitiveRegistry
 from dexter_drake.control.wrench_closure import HandPreshapes, WrenchClosure
 
 __all__ = [
+    "AccelerationLimit",
+    "Bounds",
+    "CartesianPositionLimit",
     "ChainKinematics",
     "CollisionAvoidance",
+    "CollisionDistanceLimit",
     "CommandIntegrator",
     "CommandedJoints",
     "GazeController",
     "HandPreshapes",
+    "HierarchicalQPComposer",
+    "HierarchicalResult",
     "JointLimitedComposer",
+    "JointPositionLimit",
     "Law",
     "LawError",
+    "Limit",
     "ManipulabilityController",
     "NullspaceComposer",
     "OrientationController",
@@ -63,11 +81,14 @@ __all__ = [
     "RangeOfMotionController",
     "Task",
     "VelocityDriver",
+    "VelocityLimit",
     "VisualConditioningController",
     "WrenchClosure",
     "add_law",
+    "add_qp_law",
     "add_velocity_driver",
     "connect_primitive",
+    "hierarchical_solve",
     "kappa",
     "limit_clamped_solve",
     "localizability_2d",

@@ -27,6 +27,7 @@ satisfies the bounds above needs no QP at all (the common case away from the lim
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -56,24 +57,62 @@ class Bounds:
     lower: np.ndarray
     upper: np.ndarray
     names: tuple[str, ...] = ()
+    unit_rows: bool = False  # every row of `matrix` has norm 1 (a box): no scaling needed
 
     @classmethod
     def box(cls, lower, upper, names: Sequence[str] = ()) -> Bounds:
         """lower ≤ q̇ ≤ upper, elementwise (n rows of the identity)."""
         lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-        return cls(np.eye(len(lower)), lower, upper, tuple(names))
+        return cls(_identity(len(lower)), lower, upper, tuple(names), unit_rows=True)
 
 
-@dataclass(frozen=True)
+def _identity(n: int) -> np.ndarray:
+    eye = _IDENTITIES.get(n)
+    if eye is None:
+        eye = _IDENTITIES[n] = np.eye(n)
+        eye.flags.writeable = False
+    return eye
+
+
+_IDENTITIES: dict[int, np.ndarray] = {}
+
+
 class HierarchicalResult:
-    """q̇ and, per level (most superior first): residual (a task's ‖e_k − J_k q̇‖, a bounds
+    """q̇ and, per level (most superior first): residuals (a task's ‖e_k − J_k q̇‖, a bounds
     level's violation ‖v‖ in its unit-norm rows), active (for a bounds level the rows at or beyond
-    a bound, boolean; None for a task), and qps, the number of QPs solved (0: none was needed)."""
+    a bound, boolean; None for a task) — both computed when first read — and qps, the number of
+    QPs solved (0: none was needed). `levels`: the validated levels (`hierarchical_solve`)."""
 
-    velocity: np.ndarray
-    residuals: np.ndarray
-    active: tuple
-    qps: int
+    def __init__(self, velocity: np.ndarray, qps: int = 0, levels: Sequence = ()):
+        self.velocity, self.qps, self._levels = velocity, qps, levels
+
+    @functools.cached_property
+    def residuals(self) -> np.ndarray:
+        x = self.velocity
+        out = []
+        for level in self._levels:
+            if level[0] == "bounds":
+                Ax = level[1] @ x
+                out.append(float(np.linalg.norm(Ax - np.clip(Ax, level[2], level[3]))))
+            else:
+                out.append(float(np.linalg.norm(level[2] - level[1] @ x)))
+        return np.array(out)
+
+    @functools.cached_property
+    def active(self) -> tuple:
+        x = self.velocity
+        out = []
+        for level in self._levels:
+            if level[0] == "bounds":
+                Ax = level[1] @ x
+                out.append((Ax <= level[2] + FEASIBILITY_TOL) | (Ax >= level[3] - FEASIBILITY_TOL))
+            else:
+                out.append(None)
+        return tuple(out)
+
+    def with_velocity(self, velocity: np.ndarray) -> HierarchicalResult:
+        """The same levels and QP count, another command (e.g. a settled one)."""
+        return HierarchicalResult(velocity, self.qps, self._levels)
 
 
 def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3,
@@ -128,17 +167,7 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3
 
 
 def _result(x, levels, qps) -> HierarchicalResult:
-    residuals, active = [], []
-    for level in levels:
-        if level[0] == "bounds":
-            _, A, lo, hi = level
-            Ax = A @ x
-            residuals.append(float(np.linalg.norm(Ax - np.clip(Ax, lo, hi))))
-            active.append((Ax <= lo + FEASIBILITY_TOL) | (Ax >= hi - FEASIBILITY_TOL))
-        else:
-            residuals.append(float(np.linalg.norm(level[2] - level[1] @ x)))
-            active.append(None)
-    return HierarchicalResult(x, np.array(residuals), tuple(active), qps)
+    return HierarchicalResult(x, qps, levels)
 
 
 def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
@@ -245,10 +274,20 @@ def _polished(H, f, rows, lower, upper, y) -> np.ndarray:
     return z if objective(z) <= objective(y) + 1e-12 * (1.0 + abs(objective(y))) else y
 
 
+def _plain(a) -> bool:
+    return type(a) is np.ndarray and a.dtype == np.float64 and a.ndim == 1
+
+
 def _validated(levels) -> list[tuple]:
     out, n = [], None
     for k, level in enumerate(levels):
-        if isinstance(level, Bounds):
+        if isinstance(level, Bounds) and level.unit_rows and _plain(level.lower) and _plain(level.upper) \
+                and level.lower.shape == level.upper.shape == (level.matrix.shape[0],):
+            lo, hi = level.lower, level.upper
+            if not (lo <= hi).all():  # also NaN
+                raise ValueError(f"level {k}: a lower bound exceeds its upper bound (or is NaN)")
+            entry, cols = ("bounds", level.matrix, lo, hi), level.matrix.shape[1]
+        elif isinstance(level, Bounds):
             A = np.atleast_2d(np.asarray(level.matrix, dtype=float))
             lo = np.asarray(level.lower, dtype=float).reshape(-1)
             hi = np.asarray(level.upper, dtype=float).reshape(-1)

@@ -83,7 +83,7 @@ class HierarchicalQPComposer(LeafSystem):
         self.DeclareVectorOutputPort("velocity", n, self._calc_velocity)
         self.DeclareAbstractOutputPort(
             "diagnostics",
-            lambda: AbstractValue.Make(HierarchicalResult(np.zeros(n), np.zeros(0), (), 0)),
+            lambda: AbstractValue.Make(HierarchicalResult(np.zeros(n))),
             self._calc_diagnostics)
         self._memo_key = None
         self._memo = None
@@ -108,8 +108,7 @@ class HierarchicalQPComposer(LeafSystem):
         if key != self._memo_key:
             tasks = [lv for lv in levels if not isinstance(lv, Bounds) and lv[0].size]
             if not tasks and not any(isinstance(lv, Bounds) and lv.matrix.size for lv in levels):
-                self._memo = HierarchicalResult(np.zeros(self.num_joints), np.zeros(len(levels)),
-                                                (None,) * len(levels), 0)
+                self._memo = HierarchicalResult(np.zeros(self.num_joints))
             else:
                 try:
                     self._memo = self._solved(_nonempty(levels, self.num_joints))
@@ -130,8 +129,7 @@ class HierarchicalQPComposer(LeafSystem):
         s = 1.0 if ee == 0.0 else min(1.0, max(0.0, float(e0 @ (J0 @ top)) / ee))
         if s >= 1.0 - 1e-12:  # the task is met (to rounding): the plain hierarchy's command
             return result
-        return HierarchicalResult(top + s * (result.velocity - top), result.residuals, result.active,
-                                  result.qps)
+        return result.with_velocity(top + s * (result.velocity - top))
 
     def _calc_velocity(self, context, output) -> None:
         output.SetFromVector(self.solve(context).velocity)
