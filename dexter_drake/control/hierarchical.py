@@ -41,8 +41,12 @@ DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
 FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
 # μ: a bounds level minimises ½‖v‖² + ½μ²‖δ‖² (its violation v first, then the least change δ)
 VIOLATION_REGULARIZATION = 1e-3
-NULL_REGULARIZATION = 1e-12  # relative to ‖J_k‖_F: damping 0 still leaves a bounded gain
-PROXIMAL = (1e-5, 1e-3, 1e-7)  # DAQP's proximal-point weights: exact minimisers of a semidefinite H
+# Relative to ‖J_k‖_F: the weight of the directions a task level does not use (a strictly convex
+# QP: the least change δ among the level's minimisers, its rows off by ~NULL_REGULARIZATION² where a
+# bound moves it along them), and the floor of its damping (damping 0 still leaves a bounded gain).
+NULL_REGULARIZATION = 1e-4
+# DAQP's proximal-point weights, tried in turn where a solve fails (0: none, H is definite).
+PROXIMAL = (0.0, 1e-5, 1e-3, 1e-7)
 
 
 @dataclass(frozen=True)
@@ -176,15 +180,14 @@ def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
     r = e - J @ x
     U, s, Vh = np.linalg.svd(A, full_matrices=True)
     rank = int(np.count_nonzero(s > rank_tol * size))
-    floor = max(eps, NULL_REGULARIZATION * size)  # damping 0: still a strictly convex QP
+    floor = max(eps, 1e-12 * size)
     gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
     delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
     solved = 0
     if C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
         # The level's own directions damped as in the closed form; the directions it does not
-        # use (an active bound may move along them) only regularised, so that there the level's
-        # rows still hold to ~NULL_REGULARIZATION² where they can.
-        curvature = np.zeros(Z.shape[1])
+        # use (an active bound may move along them) only regularised (NULL_REGULARIZATION).
+        curvature = np.full(Z.shape[1], (NULL_REGULARIZATION * size) ** 2)
         curvature[:rank] = np.maximum(s[:rank] ** 2, floor * floor)
         H = (Vh.T * curvature) @ Vh
         delta = _qp(H, -(A.T @ r), C @ Z, *_room(C, C_lo, C_hi, x))
@@ -243,7 +246,7 @@ def _qp(H, f, rows, lower, upper, infeasible_ok: bool = False) -> np.ndarray | N
             np.ascontiguousarray(upper), np.ascontiguousarray(lower), np.zeros(len(rows), dtype=np.int32))
     # A proximal weight can stall on a nearly degenerate problem (DAQP then reports it infeasible,
     # though y = 0 is feasible): the next weight is tried.
-    for proximal in (0.0,) if infeasible_ok else PROXIMAL:  # infeasible_ok: H = I
+    for proximal in (0.0,) if infeasible_ok else PROXIMAL:  # infeasible_ok: H = I, definite
         y, _, exitflag, _ = daqp.solve(*args, eps_prox=proximal)
         if exitflag >= 1:
             break
@@ -264,9 +267,13 @@ def _polished(H, f, rows, lower, upper, y) -> np.ndarray:
     active = at_upper | at_lower
     A = rows[active]
     d = len(y)
-    K = np.block([[H, A.T], [A, np.zeros((len(A), len(A)))]])
+    K = np.zeros((d + len(A), d + len(A)))
+    K[:d, :d], K[:d, d:], K[d:, :d] = H, A.T, A
     rhs = np.concatenate([-f, np.where(at_upper, upper, lower)[active]])
-    z = np.linalg.lstsq(K, rhs, rcond=None)[0][:d]
+    try:
+        z = np.linalg.solve(K, rhs)[:d]
+    except np.linalg.LinAlgError:  # dependent active rows
+        z = np.linalg.lstsq(K, rhs, rcond=None)[0][:d]
     polished_values = rows @ z
     if not _feasible(polished_values, lower, upper):
         return y

@@ -140,6 +140,11 @@ def daqp_hierarchical(tick) -> np.ndarray:
     return np.asarray(x)
 
 
+def level_residuals(tick, velocity) -> np.ndarray:
+    """Each level's residual at `velocity` (a task's ‖e − Jq̇‖, a bounds level's violation)."""
+    return hierarchical_solve(*tick).with_velocity(velocity).residuals
+
+
 def clamped(tick) -> np.ndarray:
     """Today's composer on the same tick: the velocity box as v_max, the joint box as limits."""
     levels, damping = tick
@@ -176,15 +181,20 @@ def main() -> None:
         for subset, label in ((ticks, "all ticks"), (active, "ticks with a QP (a bound active)")):
             if not subset:
                 continue
-            ours = [hierarchical_solve(*t).velocity for t in subset]
+            ours = [hierarchical_solve(*t) for t in subset]
             notes = {}
             for name, f in methods.items():
-                deviation = max(float(np.max(np.abs(f(t) - v))) for t, v in zip(subset, ours, strict=True))
-                notes[name] = f"{deviation:.1e} rad/s"
+                # Where the last level leaves directions free, its minimisers are many and q̇ is
+                # not unique: compare what each level gets (each level's residual, per tick).
+                deviation = max(float(np.max(np.abs(level_residuals(t, f(t)) - r.residuals)))
+                                for t, r in zip(subset, ours, strict=True))
+                change = max(float(np.max(np.abs(f(t) - r.velocity)))
+                             for t, r in zip(subset, ours, strict=True))
+                notes[name] = f"{deviation:.1e}  ({change:.1e} rad/s)"
             medians = interleaved_medians(methods, subset, args.calls, args.repeats)
             print(f"\n{title}: {label} ({len(subset)} of {len(ticks)})")
             base = next(iter(methods))
-            print(f"{'method':<58} {'µs/tick':>9} {'× ours':>8}  max|Δq̇| vs ours")
+            print(f"{'method':<58} {'µs/tick':>9} {'× ours':>8}  max|Δ residual| (max|Δq̇|) vs ours")
             for name, us in medians.items():
                 print(f"{name:<58} {us:>9.1f} {us / medians[base]:>8.2f}  {notes[name]}")
     if prox is not None:
