@@ -132,18 +132,18 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3
     levels = _validated(levels)
     n = levels[0][1].shape[1]
     K = len(levels)
-    dampings = np.broadcast_to(np.asarray(damping, dtype=float), (K,))
-    if np.any(dampings < 0) or not np.all(np.isfinite(dampings)):
-        raise ValueError(f"damping must be finite and >= 0, got {damping}")
+    dampings = [float(damping)] * K if np.ndim(damping) == 0 else [float(d) for d in damping]
+    if len(dampings) != K or not all(0.0 <= d < math.inf for d in dampings):
+        raise ValueError(f"damping must be finite and >= 0, one or one per level, got {damping}")
     tasks = [(level[1], level[2]) for level in levels if level[0] == "task"]
-    bounds = [level[1:] for level in levels if level[0] == "bounds"]
     # Where no bound is active at the plain stack's solution, that solution is the hierarchy's:
     # every bounds level is met (violation 0) and every task level at its unconstrained optimum.
     x = np.zeros(n)
     if tasks:
-        task_damping = [float(d) for d, level in zip(dampings, levels, strict=True) if level[0] == "task"]
+        task_damping = [d for d, level in zip(dampings, levels, strict=True) if level[0] == "task"]
         x = prioritized_solve(tasks, None, task_damping, rank_tol).velocity
-    if all(_feasible(A @ x, lo, hi) for A, lo, hi in bounds):
+    if all(_feasible(x if level[4] else level[1] @ x, level[2], level[3])
+           for level in levels if level[0] == "bounds"):
         return _result(x, levels, 0)
     x = np.zeros(n)
     Z = np.eye(n)
@@ -154,7 +154,7 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3
     qps = 0
     for k, level in enumerate(levels):
         if level[0] == "bounds":
-            _, A, lo, hi = level
+            _, A, lo, hi, _ = level
             x, solved = _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi)
             qps += solved
             Ax = A @ x
@@ -293,7 +293,7 @@ def _validated(levels) -> list[tuple]:
             lo, hi = level.lower, level.upper
             if not (lo <= hi).all():  # also NaN
                 raise ValueError(f"level {k}: a lower bound exceeds its upper bound (or is NaN)")
-            entry, cols = ("bounds", level.matrix, lo, hi), level.matrix.shape[1]
+            entry, cols = ("bounds", level.matrix, lo, hi, True), level.matrix.shape[1]
         elif isinstance(level, Bounds):
             A = np.atleast_2d(np.asarray(level.matrix, dtype=float))
             lo = np.asarray(level.lower, dtype=float).reshape(-1)
@@ -310,7 +310,7 @@ def _validated(levels) -> list[tuple]:
             if np.any(~keep & ((lo > 0) | (hi < 0))):
                 raise ValueError(f"level {k}: a zero row with bounds that exclude 0")
             scale = norms[keep]
-            entry = ("bounds", A[keep] / scale[:, None], lo[keep] / scale, hi[keep] / scale)
+            entry = ("bounds", A[keep] / scale[:, None], lo[keep] / scale, hi[keep] / scale, False)
             cols = A.shape[1]
         else:
             J, e = level
