@@ -14,10 +14,11 @@ as a hierarchical QP (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber 
 
 The damping of a task level is `prioritized_solve`'s: with ε = damping·‖J_k‖_F and J_k Z = U S Vᵀ,
 the level's objective is ½ δᵀ H δ − rᵀ J_k Z δ, H = V diag(max(σ_i², ε²)) Vᵀ over the level's
-directions (σ_i above the rank threshold; r = e_k − J_k q̇_{k−1}) and a 10⁻⁶·‖J_k‖_F regularisation
-over the rest, whose unconstrained minimiser is V diag(min(1/σ_i, σ_i/ε²)) Uᵀ r — exactly the
-nullspace composer's damped gain. So where no bound is active the two compositions give the same q̇ (to
-rounding); only an active bound changes it, and then within its QP.
+directions (σ_i above the rank threshold; r = e_k − J_k q̇_{k−1}) and 0 over the rest (DAQP's
+proximal iterations take the least change among the minimisers). Its unconstrained minimiser is
+V diag(min(1/σ_i, σ_i/ε²)) Uᵀ r — exactly the nullspace composer's damped gain. So where no bound
+is active the two compositions give the same q̇ (to rounding); only an active bound changes it,
+and then within its QP.
 
 Each QP is solved by DAQP (Arnström, Bemporad & Axehill 2022, `daqp`), a dual active-set solver
 for small dense QPs: exact to its tolerances (an active set, not a penalty), warm in a few
@@ -41,12 +42,13 @@ DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
 FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
 # μ: a bounds level minimises ½‖v‖² + ½μ²‖δ‖² (its violation v first, then the least change δ)
 VIOLATION_REGULARIZATION = 1e-3
-# Relative to ‖J_k‖_F: the weight of the directions a task level does not use (a strictly convex
-# QP: the least change δ among the level's minimisers, its rows off by ~NULL_REGULARIZATION² where a
-# bound moves it along them), and the floor of its damping (damping 0 still leaves a bounded gain).
-NULL_REGULARIZATION = 1e-4
-# DAQP's proximal-point weights, tried in turn where a solve fails (0: none, H is definite).
-PROXIMAL = (0.0, 1e-5, 1e-3, 1e-7)
+# The weight, relative to ‖J_k‖_F, of the directions a task level does not use: none. Its QP is
+# then semidefinite, and DAQP's proximal-point iterations find the exact minimiser nearest the
+# start, the least change δ. (A weight of 1e-4 — a definite QP — measurably changed the command
+# at the joint limits: the Baxter conflict runs of seeds 8 and 9 then reversed q̇ tick to tick.)
+NULL_REGULARIZATION = 0.0
+# DAQP's proximal-point weights, tried in turn where a solve stalls.
+PROXIMAL = (1e-5, 1e-3, 1e-7)
 
 
 @dataclass(frozen=True)
@@ -180,7 +182,7 @@ def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
     r = e - J @ x
     U, s, Vh = np.linalg.svd(A, full_matrices=True)
     rank = int(np.count_nonzero(s > rank_tol * size))
-    floor = max(eps, 1e-12 * size)
+    floor = max(eps, 1e-12 * size)  # damping 0 still leaves a bounded gain
     gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
     delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
     solved = 0
@@ -270,10 +272,7 @@ def _polished(H, f, rows, lower, upper, y) -> np.ndarray:
     K = np.zeros((d + len(A), d + len(A)))
     K[:d, :d], K[:d, d:], K[d:, :d] = H, A.T, A
     rhs = np.concatenate([-f, np.where(at_upper, upper, lower)[active]])
-    try:
-        z = np.linalg.solve(K, rhs)[:d]
-    except np.linalg.LinAlgError:  # dependent active rows
-        z = np.linalg.lstsq(K, rhs, rcond=None)[0][:d]
+    z = np.linalg.lstsq(K, rhs, rcond=None)[0][:d]  # least squares: active rows may repeat
     polished_values = rows @ z
     if not _feasible(polished_values, lower, upper):
         return y
