@@ -5,9 +5,10 @@ equality row. Here a level is either a task (J_k, e_k) or a set of bounds l_k �
 acts only where it is active, and the levels are solved lexicographically (most superior first),
 as a hierarchical QP (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber 2014):
 
-* a bounds level minimises its violation ‖v‖ (v = A q̇ − clip(A q̇, l, u), each row of A scaled
-  to unit norm) subject to every level above; its rows then bound every level below, relaxed by
-  that optimal violation only (so a feasible level is a hard constraint for all below it);
+* a bounds level is met with the least change of q̇ where the levels above leave room for it,
+  and otherwise minimises its violation ‖v‖ (v = A q̇ − clip(A q̇, l, u), each row of A scaled to
+  unit norm); its rows then bound every level below, relaxed by that optimal violation only (so
+  a feasible level is a hard constraint for all below it);
 * a task level minimises ½‖J_k q̇ − e_k‖² over the room the levels above leave: q̇ = q̇_{k−1} + Z δ,
   Z an orthonormal basis of the nullspace of the tasks above (as in `prioritized_solve`), δ
   subject to every bound above; the rows of J_k Z it uses are then fixed for all below.
@@ -21,8 +22,8 @@ is active the two compositions give the same q̇ (to rounding); only an active b
 and then within its QP.
 
 Each QP is solved by DAQP (Arnström, Bemporad & Axehill 2022, `daqp`), a dual active-set solver
-for small dense QPs: exact to its tolerances (an active set, not a penalty), warm in a few
-microseconds at these sizes, and maintained. A level whose unconstrained solution already
+for small dense QPs: exact to its tolerances (an active set, not a penalty; the solution is
+then re-solved on its active set), and maintained. A level whose unconstrained solution already
 satisfies the bounds above needs no QP at all (the common case away from the limits).
 """
 
@@ -44,8 +45,8 @@ FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
 VIOLATION_REGULARIZATION = 1e-3
 # The weight, relative to ‖J_k‖_F, of the directions a task level does not use: none. Its QP is
 # then semidefinite, and DAQP's proximal-point iterations find the exact minimiser nearest the
-# start, the least change δ. (A weight of 1e-4 — a definite QP — measurably changed the command
-# at the joint limits: the Baxter conflict runs of seeds 8 and 9 then reversed q̇ tick to tick.)
+# start, the least change δ. (A small positive weight instead biases the command at an active
+# joint limit enough to make it reverse tick to tick in the Baxter conflict runs.)
 NULL_REGULARIZATION = 0.0
 # DAQP's proximal-point weights, tried in turn where a solve stalls.
 PROXIMAL = (1e-5, 1e-3, 1e-7)
