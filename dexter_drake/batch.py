@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import socket
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -54,6 +55,7 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
         from dask.distributed import Client
     except ImportError:
         raise SchedulerError("--scheduler needs dask.distributed: pip install 'dexter_drake[dask]'") from None
+    _probe(scheduler, timeout_s)
     try:
         client = Client(scheduler, timeout=timeout_s)
     except (OSError, ValueError, TypeError) as e:  # unreachable, or an address dask cannot parse
@@ -62,6 +64,20 @@ def make_executor(jobs: int = 2, scheduler: str | None = None, timeout_s: float 
         yield client.get_executor()
     finally:
         client.close()
+
+
+def _probe(scheduler: str, timeout_s: float) -> None:
+    """SchedulerError at once where nothing listens at a ``tcp://host:port`` scheduler address (dask's
+    own client retries a refused connection until its timeout); other addresses are left to dask."""
+    if not scheduler.startswith("tcp://"):
+        return
+    host, _, port = scheduler[len("tcp://"):].rstrip("/").rpartition(":")
+    if not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as e:
+        raise SchedulerError(f"cannot reach the dask scheduler at {scheduler}: {e}") from None
 
 
 def _ignore_sigint() -> None:

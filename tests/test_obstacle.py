@@ -219,6 +219,7 @@ LOW = [READY[0] - 0.3, *READY[1:]]  # hands ~0.2 m above the table
 INWARD = [READY[0], READY[1] + 0.5, *READY[2:]]  # hands ~0.55 m apart
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [
     ("table", Scenario(left_arm_q=LOW, right_arm_q=LOW), _left_palm_into_table, 2.0),
     ("right arm", Scenario(left_arm_q=INWARD, right_arm_q=INWARD), _left_palm_into_right_forearm, 2.5),

@@ -15,6 +15,7 @@ measured map (`scripts/measure_workspace.py`).
 
 from __future__ import annotations
 
+import copy
 import functools
 from dataclasses import asdict, dataclass
 
@@ -95,7 +96,13 @@ def workspace_grid(xs, ys, yaws) -> list[tuple[float, float, float]]:
 def out_of_reach_map(yaw: float, xs: tuple[float, float], ys: tuple[float, float], n: int = 36) -> dict:
     """Where no grasp height brings both wrists within reach at `yaw`, on an n × n grid over the
     x and y ranges (m): plain data {"yaw", "x", "y" (n × n, x along the first axis),
-    "out_of_reach" (n × n, 1.0 where out of reach)}."""
+    "out_of_reach" (n × n, 1.0 where out of reach)}. Computed once per process for each
+    argument set (≈ 3 s each); the caller gets its own copy."""
+    return copy.deepcopy(_out_of_reach_map(float(yaw), tuple(map(float, xs)), tuple(map(float, ys)), int(n)))
+
+
+@functools.lru_cache(maxsize=64)
+def _out_of_reach_map(yaw: float, xs: tuple[float, float], ys: tuple[float, float], n: int) -> dict:
     x, y = np.meshgrid(np.linspace(*xs, n), np.linspace(*ys, n), indexing="ij")
     out = [[0.0 if grasp_height_at(float(a), float(b), yaw).reachable else 1.0
             for a, b in zip(row_x, row_y, strict=True)] for row_x, row_y in zip(x, y, strict=True)]
