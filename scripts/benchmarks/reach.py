@@ -204,7 +204,7 @@ def ours(arm: Arm, problem: Problem):
         orient.damping = ReachConfig.pos_damping
         orient.R_WT = problem.rotation
         levels.append(orient)
-    levels += [ManipulabilityController(plant, joints, [arm.frame]),
+    levels += [ManipulabilityController(plant, joints, [arm.frame], gain=ReachConfig.kc_gain),
                RangeOfMotionController(plant, joints)]
     damping = [p.damping for p in levels]
     pos.set_references([RigidTransform(problem.target)])
