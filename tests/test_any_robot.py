@@ -6,6 +6,7 @@ kinematic (`dexter_drake.experiments.reach`: Euler-integrated joint velocities a
 
 from __future__ import annotations
 
+import contextlib
 import json
 
 import numpy as np
@@ -246,6 +247,24 @@ def test_reach_command_json_on_the_ur5_wrist_singularity(capsys, tmp_path):
         assert code == 2 and len(err.splitlines()) == 1, (extra, err)
         assert not out.exists()
     assert main(["reach", "--model", str(tmp_path / "none.urdf"), "--task", "a=0,0,1"]) == 2
+
+
+def test_reach_command_with_the_limits_as_inequality_levels(capsys):
+    """`reach --composer qp` (HierarchicalQPComposer: joint, acceleration and collision-distance
+    limits above the law) converges where the default composer does; its options need it."""
+    path, packages, _ = example_robot("panda")
+    task = ["--task", "panda_hand=0.5,0.2,0.5", "--duration", "4", "--json"]
+    assert main(["reach", "--model", str(path), *task, "--composer", "qp", "--accel-limit", "20",
+                 "--min-distance", "0.005"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["converged"] and data["tasks"][0]["error_m"] < 1e-3 and data["min_limit_margin_rad"] > 0
+    for extra, message in ((["--min-distance", "0.01"], "needs --composer qp"),
+                           (["--composer", "qp", "--accel-limit", "-1"], "--accel-limit must be positive"),
+                           (["--composer", "lp"], "invalid choice")):
+        with contextlib.suppress(SystemExit):  # argparse's choices exit through SystemExit(2)
+            assert main(["reach", "--model", str(path), *task, *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) <= 2, err
 
 
 def test_pose_task_puts_orientation_below_position_and_reports_it(capsys):

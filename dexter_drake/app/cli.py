@@ -192,6 +192,13 @@ def build_parser() -> argparse.ArgumentParser:
     reach.add_argument("--q0", metavar="V1,V2,...", help="initial positions of the commanded joints "
                        "(default: the middle of each joint's range)")
     reach.add_argument("--duration", type=float, default=6.0, help="seconds (default 6)")
+    reach.add_argument("--composer", choices=("nullspace", "qp"), default="nullspace",
+                       help="nullspace: strict priority, joints clamped at their limits (default); "
+                       "qp: the limits as inequality levels above the law (HierarchicalQPComposer)")
+    reach.add_argument("--accel-limit", type=float, metavar="RAD_S2",
+                       help="with --composer qp: a joint acceleration limit, rad/s²")
+    reach.add_argument("--min-distance", type=float, metavar="M",
+                       help="with --composer qp: keep the model's collision pairs at least M apart")
     reach.add_argument("--json", action="store_true", help="print the result as one JSON document")
     reach.add_argument("--out", metavar="DIR", help="write reach.json, playback.html and reach.png")
     return parser

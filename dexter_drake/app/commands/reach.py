@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from pathlib import Path
 
 from dexter_drake.app.commands.common import (
@@ -60,6 +61,13 @@ def run(args) -> None:
     from dexter_drake.robots.loading import load_robot
 
     positive(args, "duration")
+    qp_only = [flag for flag, value in (("--accel-limit", args.accel_limit),
+                                        ("--min-distance", args.min_distance)) if value is not None]
+    if qp_only and args.composer != "qp":
+        raise CommandError(f"{', '.join(qp_only)} needs --composer qp")
+    for flag, value in (("--accel-limit", args.accel_limit), ("--min-distance", args.min_distance)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise CommandError(f"{flag} must be positive, got {value}")
     if args.out:
         check_output_dir(args.out)  # before the run, which can take minutes
     tasks = reach_tasks(args.task)
@@ -83,7 +91,10 @@ def run(args) -> None:
         def build(meshcat=None):
             robot = load_robot(args.model, package_dirs, SceneGraph())
             return build_reach(robot, tasks, law=law, joints=joints, q0=q0,
-                               config=ReachConfig(duration=args.duration), meshcat=meshcat)
+                               config=ReachConfig(duration=args.duration, composer=args.composer,
+                                                  accel_limit=args.accel_limit,
+                                                  min_distance=args.min_distance),
+                               meshcat=meshcat)
 
         reach = build()  # every input checked before anything starts or is written
         meshcat = None
