@@ -274,6 +274,50 @@ def workspace_figure(data: dict, reach_maps: list[dict] = ()):
                               f"grasp and lift, {data['cg_duration_s']:g} s of phi_cg", reach_maps=reach_maps)
 
 
+def grasp_map_figure(data: dict):
+    """The seeded random grasp map (scripts/measure_grasp_map.py): left, each pose top-down as
+    `success_map_figure` draws it (green held, red failed, a tick along the box's +x for its yaw,
+    the stated workspace dashed; a failure labelled with its stage); right, each trial's largest
+    slip in the palms against its yaw, with the 5 mm line that counts as slipped."""
+    points, workspace, summary = data["poses"], data["workspace"], data["summary"]
+    figure, (top, slip) = plt.subplots(1, 2, figsize=(10.0, 4.8), gridspec_kw={"width_ratios": [1.0, 1.2]})
+    (x0, x1), (y0, y1) = workspace["x"], workspace["y"]
+    for p in points:
+        ok = bool(p["held"])
+        colour = "tab:green" if ok else "tab:red"
+        top.plot(p["y"], p["x"], "o" if ok else "x", color=colour, ms=4 if ok else 8, mew=2)
+        top.plot([p["y"], p["y"] + 0.012 * np.sin(p["yaw"])], [p["x"], p["x"] + 0.012 * np.cos(p["yaw"])],
+                 color=colour, lw=1)
+        if not ok:
+            top.annotate(p.get("stage") or "?", (p["y"], p["x"]), xytext=(4, 4), textcoords="offset points",
+                         fontsize=7, color="tab:red")
+    top.plot([y0, y1, y1, y0, y0], [x0, x0, x1, x1, x0], "k--", lw=1)
+    top.set_xlabel("y (m, robot's left +)")
+    top.set_ylabel("x (m, away from the robot)")
+    top.invert_xaxis()
+    top.set_aspect("equal")
+    top.xaxis.set_major_locator(plt.MaxNLocator(5))
+    top.grid(alpha=0.3)
+    top.set_title("box poses (tick: the box's +x)", fontsize=9)
+    finite = [p for p in points if p["max_slip_m"] is not None and np.isfinite(p["max_slip_m"])]
+    for ok, colour, marker in ((True, "tab:green", "o"), (False, "tab:red", "x")):
+        group = [p for p in finite if bool(p["held"]) == ok]
+        slip.plot([p["yaw"] for p in group], [1e3 * p["max_slip_m"] for p in group], marker, color=colour,
+                  ms=4, label="held" if ok else "failed")
+    slip.axhline(1e3 * summary["slip_max_m"], color="tab:red", lw=0.8, ls="--", label="slip limit")
+    slip.set_xlabel("yaw (rad)")
+    slip.set_ylabel("largest slip in the palms under phi_cg (mm)")
+    slip.grid(alpha=0.3)
+    slip.legend(loc="upper right", fontsize=8)
+    low, high = summary["ci95"]
+    figure.suptitle(f"grasp and lift at {summary['trials']} of {data['drawn']} seeded poses "
+                    f"(seed {data['seed']}, {data['cg_duration_s']:g} s of phi_cg): "
+                    f"{summary['held']}/{summary['trials']} held, 95 % CI {100 * low:.1f}-{100 * high:.1f} %",
+                    fontsize=10)
+    figure.tight_layout()
+    return figure
+
+
 def reach_figure(data: dict):
     """`dexter-drake reach`: κ_m of the task frames, c_rom and each task's error against time."""
     t = np.array(data["t"])

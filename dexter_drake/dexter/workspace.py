@@ -83,6 +83,12 @@ def seeded_pose(seed: int, workspace: Workspace = WORKSPACE) -> tuple[float, flo
     return workspace.draw(np.random.default_rng(seed))
 
 
+def random_poses(n: int, seed: int, workspace: Workspace = WORKSPACE) -> list[tuple[float, float, float]]:
+    """`n` poses drawn in turn, uniformly, from `workspace` by one generator seeded with `seed`."""
+    rng = np.random.default_rng(seed)
+    return [workspace.draw(rng) for _ in range(n)]
+
+
 def workspace_grid(xs, ys, yaws) -> list[tuple[float, float, float]]:
     """Every (x, y, yaw) of the three axes, x slowest."""
     return [(float(x), float(y), float(yaw)) for x in xs for y in ys for yaw in yaws]

@@ -7,20 +7,42 @@ lifted, both hands pressing, slip < 5 mm).
 
 from __future__ import annotations
 
+import math
+import time
+
+import numpy as np
+
 from dexter_drake.batch import make_executor, run_batch
 from dexter_drake.dexter.workspace import WORKSPACE
-from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
+from dexter_drake.phases.grasp import SLIP_MAX, run_grasp_trial, scenario_for
 
 
 def _grasp_job(args) -> dict:
     x, y, yaw, cg_duration = args
+    wall, cpu = time.perf_counter(), time.process_time()
+    nan = float("nan")
     try:
         trial = run_grasp_trial(scenario_for(x, y, yaw), cg_duration=cg_duration)
         held, reason, slip, lift = trial.held, trial.reason, trial.max_slip_m, trial.lift_m
+        squeeze, closure = trial.min_squeeze_N, trial.closure_time
     except Exception as e:  # a crashed trial is a failed trial with its reason
-        held, reason, slip, lift = False, f"crashed: {e}", float("nan"), float("nan")
-    return {"x": x, "y": y, "yaw": yaw, "held": held, "reason": reason, "max_slip_m": slip,
-            "lift_m": lift}
+        held, reason, slip, lift, squeeze, closure = False, f"crashed: {e}", nan, nan, nan, nan
+    return {"x": x, "y": y, "yaw": yaw, "held": held, "reason": reason, "stage": failed_stage(reason),
+            "max_slip_m": slip, "lift_m": lift, "min_squeeze_N": squeeze, "closure_time_s": closure,
+            "wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu}
+
+
+def failed_stage(reason: str) -> str:
+    """The stage a trial's `reason` (`grasp.run_grasp_trial`) names: "" (held), "reach" (R1 out of
+    reach, or not completed), "wc" (no wrench closure), "cg" (dropped, not lifted or slipped under
+    φ_cg) or "crashed"."""
+    if not reason:
+        return ""
+    for prefix, stage in (("out of reach", "reach"), ("reach not completed", "reach"),
+                          ("no wrench closure", "wc"), ("crashed", "crashed")):
+        if reason.startswith(prefix):
+            return stage
+    return "cg"
 
 
 def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: float = 2.0,
@@ -38,3 +60,48 @@ def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: floa
             results = run_batch(_grasp_job, work, executor, label="workspace", progress=progress,
                                 on_result=each)
     return {"cg_duration_s": cg_duration, "workspace": WORKSPACE.to_dict(), "poses": results}
+
+
+def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The exact (Clopper–Pearson) two-sided interval for a binomial proportion, k successes of n:
+    the lower end the p at which P(X ≥ k) = (1 − confidence)/2, the upper the p at which
+    P(X ≤ k) = (1 − confidence)/2 (bisection on the binomial tails)."""
+    if n < 1 or not 0 <= k <= n:
+        raise ValueError(f"need 0 <= k <= n and n >= 1, not k={k}, n={n}")
+    alpha = (1.0 - confidence) / 2.0
+
+    def cdf(j: int, p: float) -> float:  # P(X ≤ j) for X ~ Binomial(n, p)
+        return sum(math.comb(n, i) * p ** i * (1.0 - p) ** (n - i) for i in range(j + 1))
+
+    def root(decreasing) -> float:  # where a decreasing function of p in [0, 1] crosses zero
+        lo, hi = 0.0, 1.0
+        for _ in range(60):
+            mid = (lo + hi) / 2.0
+            lo, hi = (mid, hi) if decreasing(mid) > 0 else (lo, mid)
+        return (lo + hi) / 2.0
+
+    lower = 0.0 if k == 0 else root(lambda p: alpha - (1.0 - cdf(k - 1, p)))
+    upper = 1.0 if k == n else root(lambda p: cdf(k, p) - alpha)
+    return lower, upper
+
+
+def grasp_map_summary(results: list[dict], confidence: float = 0.95) -> dict:
+    """Plain data over `measure_workspace`'s pose results: trials, held, the held rate and its
+    Clopper–Pearson interval ("ci95"), the failures counted by stage, the median CPU and wall time
+    a trial, and the largest slip of a held trial (m)."""
+    n, held = len(results), sum(bool(r["held"]) for r in results)
+    stages: dict[str, int] = {}
+    for r in results:
+        if not r["held"]:
+            stage = r.get("stage") or failed_stage(r["reason"])
+            stages[stage] = stages.get(stage, 0) + 1
+    slips = [r["max_slip_m"] for r in results if r["held"]]
+
+    def median(key: str) -> float:
+        values = [r[key] for r in results if r.get(key) is not None]
+        return float(np.median(values)) if values else math.nan
+    return {"trials": n, "held": held, "rate": held / n if n else math.nan,
+            "ci95": list(clopper_pearson(held, n, confidence)) if n else [math.nan, math.nan],
+            "failures_by_stage": stages, "median_cpu_s": median("cpu_s"),
+            "median_wall_s": median("wall_s"), "max_held_slip_m": max(slips) if slips else math.nan,
+            "slip_max_m": SLIP_MAX}

@@ -1,0 +1,75 @@
+"""Measure grasp-only trials at seeded random poses of the stated workspace, and draw the map.
+
+    .venv/bin/python scripts/measure_grasp_map.py --random 200 --seed 2026 --jobs 1 --out docs/grasp_map/
+    .venv/bin/python scripts/measure_grasp_map.py --random 200 --seed 2026 --out docs/grasp_map/ --report
+
+N poses drawn uniformly from `dexter.workspace.WORKSPACE` by one generator seeded with --seed
+(`random_poses`), one grasp trial each (reach R1, phi_wc, 2 s of phi_cg; the true pose), as
+scripts/measure_workspace.py. Each result is appended to OUT/grasp_map.partial.jsonl as it
+finishes; a second run with the same arguments skips the poses already there (resumes). When every
+pose is measured, or with --report, OUT/grasp_map.json and OUT/grasp_map.png are written from what
+the partial file holds (a report of the poses measured so far says how many of N).
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from dexter_drake.dexter.workspace import random_poses
+from dexter_drake.experiments.workspace import measure_workspace
+
+parser = argparse.ArgumentParser()
+parser.add_argument("--random", type=int, default=200, help="how many poses to draw")
+parser.add_argument("--seed", type=int, default=2026)
+parser.add_argument("--jobs", type=int, default=1)
+parser.add_argument("--cg-duration", type=float, default=2.0)
+parser.add_argument("--out", default="docs/grasp_map")
+parser.add_argument("--report", action="store_true", help="only write the report from what is measured")
+args = parser.parse_args()
+if args.random < 1:
+    print(f"error: --random must be at least 1, not {args.random}", file=sys.stderr)
+    sys.exit(2)
+out = Path(args.out)
+out.mkdir(parents=True, exist_ok=True)
+partial = out / "grasp_map.partial.jsonl"
+poses = random_poses(args.random, args.seed)
+
+
+def measured() -> dict[tuple[float, float, float], dict]:
+    if not partial.exists():
+        return {}
+    rows = [json.loads(line) for line in partial.read_text().splitlines() if line.strip()]
+    return {(r["x"], r["y"], r["yaw"]): r for r in rows}
+
+
+def save(result):  # keep what is measured if the run is stopped
+    with open(partial, "a") as f:
+        f.write(json.dumps(result) + "\n")
+
+
+if not args.report:
+    done = measured()
+    todo = [p for p in poses if p not in done]
+    print(f"{len(done)} of {len(poses)} poses already measured; {len(todo)} to go", flush=True)
+    if todo:
+        measure_workspace(todo, cg_duration=args.cg_duration, jobs=args.jobs, on_pose=save)
+
+from dexter_drake.app.plots import grasp_map_figure, save_atomically  # noqa: E402
+from dexter_drake.dexter.workspace import WORKSPACE  # noqa: E402
+from dexter_drake.experiments.workspace import grasp_map_summary  # noqa: E402
+from dexter_drake.plain_data import json_safe  # noqa: E402
+
+done = measured()
+results = [done[p] for p in poses if p in done]  # in the draw's order
+data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duration,
+        "workspace": WORKSPACE.to_dict(), "poses": results, "summary": grasp_map_summary(results)}
+(out / "grasp_map.json").write_text(json.dumps(json_safe(data), indent=1) + "\n")
+save_atomically(grasp_map_figure(data), out / "grasp_map.png")
+s = data["summary"]
+print(f"{s['held']}/{s['trials']} held of {len(poses)} drawn (95 % CI {100 * s['ci95'][0]:.1f}-"
+      f"{100 * s['ci95'][1]:.1f} %); median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} wall s "
+      f"a trial; wrote {out / 'grasp_map.png'}")
+for p in results:
+    if not p["held"]:
+        print(f"  x {p['x']:.3f} y {p['y']:+.3f} yaw {p['yaw']:+.3f}: [{p['stage']}] {p['reason']}")
