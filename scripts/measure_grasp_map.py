@@ -8,7 +8,9 @@ N poses drawn uniformly from `dexter.workspace.WORKSPACE` by one generator seede
 scripts/measure_workspace.py. Each result is appended to OUT/grasp_map.partial.jsonl as it
 finishes; a second run with the same arguments skips the poses already there (resumes). When every
 pose is measured, or with --report, OUT/grasp_map.json and OUT/grasp_map.png are written from what
-the partial file holds (a report of the poses measured so far says how many of N).
+the partial file holds (a report of the poses measured so far says how many of N). With --causes
+each failed pose is run again with its contact forces read (`experiments.grasp_contacts`), into
+OUT/grasp_map_causes.json (kept: a pose already there is not run again).
 """
 
 import argparse
@@ -26,6 +28,8 @@ parser.add_argument("--jobs", type=int, default=1)
 parser.add_argument("--cg-duration", type=float, default=2.0)
 parser.add_argument("--out", default="docs/grasp_map")
 parser.add_argument("--report", action="store_true", help="only write the report from what is measured")
+parser.add_argument("--causes", action="store_true",
+                    help="re-run each failed pose with the contact results read (grasp_contacts)")
 args = parser.parse_args()
 if args.random < 1:
     print(f"error: --random must be at least 1, not {args.random}", file=sys.stderr)
@@ -62,6 +66,21 @@ from dexter_drake.plain_data import json_safe  # noqa: E402
 
 done = measured()
 results = [done[p] for p in poses if p in done]  # in the draw's order
+causes_path = out / "grasp_map_causes.json"
+causes = json.loads(causes_path.read_text()) if causes_path.exists() else {}
+if args.causes:
+    from dexter_drake.experiments.grasp_contacts import contact_trace, failure_cause
+
+    for p in results:
+        key = f"{p['x']!r},{p['y']!r},{p['yaw']!r}"
+        if not p["held"] and key not in causes:
+            trace = contact_trace(p["x"], p["y"], p["yaw"], cg_duration=args.cg_duration)
+            causes[key] = json_safe({"cause": failure_cause(trace), **trace})
+            causes_path.write_text(json.dumps(causes) + "\n")
+for p in results:
+    key = f"{p['x']!r},{p['y']!r},{p['yaw']!r}"
+    if key in causes:
+        p["cause"] = causes[key]["cause"]
 data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duration,
         "workspace": WORKSPACE.to_dict(), "poses": results, "summary": grasp_map_summary(results)}
 (out / "grasp_map.json").write_text(json.dumps(json_safe(data), indent=1) + "\n")
@@ -73,3 +92,5 @@ print(f"{s['held']}/{s['trials']} held of {len(poses)} drawn (95 % CI {100 * s['
 for p in results:
     if not p["held"]:
         print(f"  x {p['x']:.3f} y {p['y']:+.3f} yaw {p['yaw']:+.3f}: [{p['stage']}] {p['reason']}")
+        if "cause" in p:
+            print(f"    measured: {json.dumps(p['cause'])}")

@@ -9,6 +9,7 @@ import pytest
 
 from dexter_drake.app.plots import grasp_map_figure
 from dexter_drake.dexter.workspace import WORKSPACE, random_poses
+from dexter_drake.experiments.grasp_contacts import failure_cause
 from dexter_drake.experiments.workspace import clopper_pearson, failed_stage, grasp_map_summary
 from dexter_drake.phases.grasp import SLIP_MAX, hold_failure, reach_failure
 
@@ -65,3 +66,28 @@ def test_the_figure_draws_held_and_failed_poses():
     figure = grasp_map_figure(data)
     assert "1/2 held" in figure.texts[0].get_text() and "2 of 5" in figure.texts[0].get_text()
     assert [t.get_text() for t in figure.axes[0].texts] == ["reach"]
+
+
+def _sample(t: float, left_y: float, squeeze: float, links: dict) -> dict:
+    return {"t": t, "squeeze_N": {"left": squeeze, "right": 15.0}, "links_N": links, "lift_m": 0.01 * t,
+            "p_PO": {"left": [0.0, left_y, 0.1], "right": [0.0, 0.0, 0.1]}}
+
+
+def test_the_cause_of_a_slip_is_when_and_which_link_let_go():
+    both = {"left/f1_prox_link": 8.0, "left/f2_prox_link": 7.0, "right/f1_prox_link": 15.0}
+    one = {"left/f1_prox_link": 3.0, "right/f1_prox_link": 15.0}
+    samples = [_sample(0.0, 0.0, 0.0, {}), _sample(1.0, 0.0, 15.0, both), _sample(1.5, 0.002, 6.0, one),
+               _sample(2.0, 0.007, 3.0, one), _sample(2.5, 0.02, 2.0, one)]
+    trace = {"trial": {"reach_time": 0.5, "closure_time": 1.0}, "samples": samples}
+    cause = failure_cause(trace)
+    assert cause["stage"] == "cg" and cause["slip_at_s"] == pytest.approx(1.0)
+    assert cause["slip_m"] == pytest.approx(0.007) and cause["squeeze_at_N"]["left"] == 3.0
+    assert cause["least_squeeze_N"] == {"left": 2.0, "right": 15.0}
+    assert cause["lost"] == ["left/f2_prox_link"] and cause["gained"] == []
+
+
+def test_the_cause_of_no_closure_is_the_squeeze_and_the_links_at_the_end():
+    end = {"left/palm": 1.0, "right/f1_prox_link": 0.1}
+    samples = [_sample(0.0, 0.0, 0.0, {}), _sample(4.0, 0.0, 1.0, end)]
+    cause = failure_cause({"trial": {"reach_time": 0.5, "closure_time": math.nan}, "samples": samples})
+    assert cause["stage"] == "wc" and cause["touching"] == ["left/palm"] and cause["squeeze_N"]["left"] == 1.0

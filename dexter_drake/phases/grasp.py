@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
 
 from dexter_drake.control.law import CG, R1, parse_law
 from dexter_drake.control.manipulability import ManipulabilityController
@@ -186,8 +187,10 @@ def advance_until_closed(simulator, wc: WrenchClosure, timeout: float, hold_s: f
 def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration: float = 6.0,
                     box_position_source=true_box_pose, reach_law: str = REACH_LAW,
                     cg_law: str = CG_LAW, kc_gain: float = KC_GAIN,
-                    reach_timeout: float = REACH_TIMEOUT, control_period: float = 0.005) -> GraspTrial:
-    """Reach, grasp and condition the grasp of the scenario's box; return the trial's record."""
+                    reach_timeout: float = REACH_TIMEOUT, control_period: float = 0.005,
+                    monitor=None) -> GraspTrial:
+    """Reach, grasp and condition the grasp of the scenario's box; return the trial's record.
+    `monitor(cs, context)`, where given, is called after every simulator step (it only reads)."""
     scenario = scenario or Scenario()
     wall0 = time.perf_counter()
     cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain, control_period)
@@ -204,6 +207,8 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
     trial.grasp_raise_m = height.raise_m
     pos.GetInputPort("reference").FixValue(pos.GetMyMutableContextFromRoot(context), targets)
     simulator = Simulator(cs.diagram, context)
+    if monitor is not None:
+        simulator.set_monitor(lambda root: monitor(cs, root) or EventStatus.Succeeded())
     rest_z = TABLE_TOP_Z + half[2]
     grasp_wall, grasp_cpu = time.perf_counter(), time.process_time()
 
