@@ -48,7 +48,8 @@ def link_forces(plant, inspector, contacts, box_index, side_of_instance) -> dict
 def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, period: float = 0.02) -> dict:
     """The grasp trial at (x, y, yaw) (`run_grasp_trial`, the true pose) with a sample every
     `period` s: plain data {"trial": held, reason, reach_time, closure_time, max_slip_m, lift_m;
-    "samples": [{t, squeeze_N {side}, links_N {"side/link"}, lift_m, p_PO {side}}]}."""
+    "samples": [{t, squeeze_N {side}, residual_N, residual_Nm, closed (φ_wc's), links_N {"side/link"},
+    lift_m, p_PO {side}}]}, "bounds": φ_wc's residual bounds (N, N·m)}."""
     samples: list[dict] = []
     cache: dict = {}
 
@@ -59,6 +60,8 @@ def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, peri
         plant, station = cs.plant, cs.station
         plant_context = cs.plant_context(context)
         if not cache:
+            wc = cs.primitives["wc"]
+            cache["bounds"] = [wc.residual_bound_N, wc.residual_bound_Nm]
             cache["inspector"] = plant.get_geometry_query_input_port().Eval(plant_context).inspector()
             cache["sides"] = {station.indices.hand(s): s for s in SIDES}
             cache["palms"] = {s: plant.GetFrameByName("palm_surface", station.indices.hand(s)) for s in SIDES}
@@ -68,29 +71,43 @@ def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, peri
         X_WO = plant.EvalBodyPoseInWorld(plant_context, station.box)
         p_PO = {s: (P.CalcPoseInWorld(plant_context).inverse() @ X_WO).translation().tolist()
                 for s, P in cache["palms"].items()}
-        samples.append({"t": t, "squeeze_N": dict(g.squeeze_N),
+        samples.append({"t": t, "squeeze_N": dict(g.squeeze_N), "residual_N": g.residual_N,
+                        "residual_Nm": g.residual_Nm, "closed": bool(g.closed),
                         "links_N": link_forces(plant, cache["inspector"], contacts, station.box.index(),
                                                cache["sides"]),
                         "lift_m": float(X_WO.translation()[2] - cache["rest_z"]), "p_PO": p_PO})
 
     trial = run_grasp_trial(scenario_for(x, y, yaw), cg_duration=cg_duration, monitor=monitor)
     keep = ("held", "reason", "reach_time", "closure_time", "max_slip_m", "lift_m", "min_squeeze_N")
-    return {"pose": [x, y, yaw], "trial": {k: getattr(trial, k) for k in keep}, "samples": samples}
+    return {"pose": [x, y, yaw], "trial": {k: getattr(trial, k) for k in keep}, "samples": samples,
+            "bounds": cache.get("bounds")}
 
 
 def failure_cause(trace: dict, touching_N: float = 0.5) -> dict:
     """What the trace shows of the failure, as plain data: for a trial that reached closure, the
     first time (s after closure) the box had moved `SLIP_MAX` in a palm, the squeeze then and its
     least after closure per hand, and the links pressing more than `touching_N` at closure but not
-    then ("lost"); for one that did not close, the squeeze and the touching links at the end."""
+    then ("lost"); for one that did not close, at the end: the squeeze, the residuals beside φ_wc's
+    bounds, the touching links, and over φ_wc the least residual moment and the longest run of
+    samples φ_wc reported closed (s)."""
     trial, samples = trace["trial"], trace["samples"]
     if not samples:
         return {"stage": "reach", "note": "no samples"}
     closure = trial["closure_time"]
     if closure is None or not math.isfinite(closure):
         last = samples[-1]
-        return {"stage": "wc" if math.isfinite(trial["reach_time"]) else "reach", "t_s": last["t"],
-                "squeeze_N": last["squeeze_N"],
+        reach = trial["reach_time"]
+        under_wc = [s for s in samples if reach is not None and math.isfinite(reach) and s["t"] >= reach]
+        longest = run = 0.0
+        for before, s in zip(under_wc, under_wc[1:], strict=False):
+            run = run + s["t"] - before["t"] if s.get("closed") and before.get("closed") else 0.0
+            longest = max(longest, run)
+        return {"stage": "wc" if under_wc else "reach", "t_s": last["t"], "squeeze_N": last["squeeze_N"],
+                "residual_N": last.get("residual_N"), "residual_Nm": last.get("residual_Nm"),
+                "bounds": trace.get("bounds"),
+                "least_residual_Nm": min((s["residual_Nm"] for s in under_wc if "residual_Nm" in s),
+                                         default=None),
+                "longest_closed_s": longest,
                 "touching": sorted(k for k, f in last["links_N"].items() if f > touching_N)}
     after = [s for s in samples if s["t"] >= closure - 1e-9]
     start = after[0]
