@@ -85,7 +85,40 @@ data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duratio
         "workspace": WORKSPACE.to_dict(), "poses": results, "summary": grasp_map_summary(results)}
 (out / "grasp_map.json").write_text(json.dumps(json_safe(data), indent=1) + "\n")
 save_atomically(grasp_map_figure(data), out / "grasp_map.png")
+
+
+def cause_text(cause: dict | None) -> str:
+    """One table cell: what `grasp_contacts.failure_cause` measured."""
+    if not cause:
+        return "not re-run"
+    if cause["stage"] == "cg":
+        when = "never" if cause["slip_at_s"] is None else f"{cause['slip_at_s']:.2f} s after closure"
+        now, least = cause["squeeze_at_N"], cause["least_squeeze_N"]
+        return (f"slip reached {1e3 * cause['slip_m']:.1f} mm {when} (lift {1e3 * cause['lift_m']:.0f} mm); "
+                f"squeeze then {now['left']:.1f}/{now['right']:.1f} N, least {least['left']:.1f}/"
+                f"{least['right']:.1f} N; lost contact: {', '.join(cause['lost']) or 'none'}")
+    if cause["stage"] == "wc":
+        bound_N, bound_Nm = cause["bounds"] or (float("nan"), float("nan"))
+        squeeze, least = cause["squeeze_N"], cause["least_residual_Nm"]
+        touching = ", ".join(cause["touching"]) or "none"
+        return (f"at the timeout squeeze {squeeze['left']:.1f}/{squeeze['right']:.1f} N, residual "
+                f"{cause['residual_N']:.2f} N (bound {bound_N:g}), {cause['residual_Nm']:.3f} N·m (bound "
+                f"{bound_Nm:g}; least under phi_wc {least:.3f}); closed at most "
+                f"{cause['longest_closed_s']:.2f} s running; touching: {touching}")
+    return json.dumps(cause)
+
+
 s = data["summary"]
+rows = [f"| {p['x']:.3f} | {p['y']:+.3f} | {p['yaw']:+.3f} | {p['stage']} | {p['reason']} | "
+        f"{cause_text(p.get('cause'))} |" for p in results if not p["held"]]
+low, high = s["ci95"]
+(out / "grasp_map.md").write_text(
+    f"{s['held']}/{s['trials']} held ({100 * s['rate']:.1f} %; 95 % Clopper–Pearson interval "
+    f"{100 * low:.1f}–{100 * high:.1f} %) of the {s['trials']} measured of {len(poses)} drawn (seed "
+    f"{args.seed}); failures by stage {s['failures_by_stage']}; largest slip of a held trial "
+    f"{1e3 * s['max_held_slip_m']:.1f} mm; median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} "
+    f"wall s a trial.\n\n| x (m) | y (m) | yaw (rad) | stage | reason | measured cause |\n"
+    "|---|---|---|---|---|---|\n" + "".join(r + "\n" for r in rows))
 print(f"{s['held']}/{s['trials']} held of {len(poses)} drawn (95 % CI {100 * s['ci95'][0]:.1f}-"
       f"{100 * s['ci95'][1]:.1f} %); median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} wall s "
       f"a trial; wrote {out / 'grasp_map.png'}")
