@@ -103,8 +103,10 @@ def cause_text(cause: dict | None) -> str:
         touching = ", ".join(cause["touching"]) or "none"
         return (f"at the timeout squeeze {squeeze['left']:.1f}/{squeeze['right']:.1f} N, residual "
                 f"{cause['residual_N']:.2f} N (bound {bound_N:g}), {cause['residual_Nm']:.3f} N·m (bound "
-                f"{bound_Nm:g}; least under phi_wc {least:.3f}); closed at most "
-                f"{cause['longest_closed_s']:.2f} s running; touching: {touching}")
+                f"{bound_Nm:g}; with both hands pressing: least {least:.3f}, median "
+                f"{cause['median_residual_Nm']:.3f}, above the bound {100 * cause['above_bound']:.0f} % "
+                f"of the time); closed at most {cause['longest_closed_s']:.2f} s running; touching: "
+                f"{touching}")
     return json.dumps(cause)
 
 

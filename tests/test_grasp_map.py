@@ -91,9 +91,10 @@ def test_the_cause_of_no_closure_is_the_squeeze_and_the_links_at_the_end():
     samples = [_sample(t, 0.0, 1.0, end) for t in (0.0, 1.0, 1.1, 1.2, 1.3, 2.0, 4.0)]
     moments, closed_at = (2.0, 0.9, 0.5, 0.4, 0.7, 0.5, 0.8), (0, 0, 1, 1, 0, 1, 0)
     for s, moment, closed in zip(samples, moments, closed_at, strict=True):
-        s.update(residual_N=0.3, residual_Nm=moment, closed=bool(closed))
+        s.update(residual_N=0.3, residual_Nm=moment, closed=bool(closed), in_contact=s["t"] >= 1.0)
     trace = {"trial": {"reach_time": 0.5, "closure_time": math.nan}, "samples": samples, "bounds": [1.5, 0.6]}
     cause = failure_cause(trace)
     assert cause["stage"] == "wc" and cause["touching"] == ["left/palm"] and cause["squeeze_N"]["left"] == 1.0
     assert cause["residual_Nm"] == 0.8 and cause["least_residual_Nm"] == 0.4 and cause["bounds"] == [1.5, 0.6]
+    assert cause["median_residual_Nm"] == 0.6 and cause["above_bound"] == pytest.approx(3 / 6)
     assert cause["longest_closed_s"] == pytest.approx(0.1)  # closed at 1.1 and 1.2, not the 0.3 s held

@@ -48,7 +48,8 @@ def link_forces(plant, inspector, contacts, box_index, side_of_instance) -> dict
 def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, period: float = 0.02) -> dict:
     """The grasp trial at (x, y, yaw) (`run_grasp_trial`, the true pose) with a sample every
     `period` s: plain data {"trial": held, reason, reach_time, closure_time, max_slip_m, lift_m;
-    "samples": [{t, squeeze_N {side}, residual_N, residual_Nm, closed (φ_wc's), links_N {"side/link"},
+    "samples": [{t, squeeze_N {side}, residual_N, residual_Nm, closed and in_contact (both hands;
+    φ_wc's), links_N {"side/link"},
     lift_m, p_PO {side}}]}, "bounds": φ_wc's residual bounds (N, N·m)}."""
     samples: list[dict] = []
     cache: dict = {}
@@ -73,6 +74,7 @@ def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, peri
                 for s, P in cache["palms"].items()}
         samples.append({"t": t, "squeeze_N": dict(g.squeeze_N), "residual_N": g.residual_N,
                         "residual_Nm": g.residual_Nm, "closed": bool(g.closed),
+                        "in_contact": bool(all(g.in_contact.values())),
                         "links_N": link_forces(plant, cache["inspector"], contacts, station.box.index(),
                                                cache["sides"]),
                         "lift_m": float(X_WO.translation()[2] - cache["rest_z"]), "p_PO": p_PO})
@@ -88,8 +90,9 @@ def failure_cause(trace: dict, touching_N: float = 0.5) -> dict:
     first time (s after closure) the box had moved `SLIP_MAX` in a palm, the squeeze then and its
     least after closure per hand, and the links pressing more than `touching_N` at closure but not
     then ("lost"); for one that did not close, at the end: the squeeze, the residuals beside φ_wc's
-    bounds, the touching links, and over φ_wc the least residual moment and the longest run of
-    samples φ_wc reported closed (s)."""
+    bounds, the touching links, and over φ_wc with both hands in contact the least and median
+    residual moment and the fraction of samples above its bound, and the longest run of samples
+    φ_wc reported closed (s)."""
     trial, samples = trace["trial"], trace["samples"]
     if not samples:
         return {"stage": "reach", "note": "no samples"}
@@ -98,6 +101,7 @@ def failure_cause(trace: dict, touching_N: float = 0.5) -> dict:
         last = samples[-1]
         reach = trial["reach_time"]
         under_wc = [s for s in samples if reach is not None and math.isfinite(reach) and s["t"] >= reach]
+        pressing = [s["residual_Nm"] for s in under_wc if s.get("in_contact")]
         longest = run = 0.0
         for before, s in zip(under_wc, under_wc[1:], strict=False):
             run = run + s["t"] - before["t"] if s.get("closed") and before.get("closed") else 0.0
@@ -105,8 +109,10 @@ def failure_cause(trace: dict, touching_N: float = 0.5) -> dict:
         return {"stage": "wc" if under_wc else "reach", "t_s": last["t"], "squeeze_N": last["squeeze_N"],
                 "residual_N": last.get("residual_N"), "residual_Nm": last.get("residual_Nm"),
                 "bounds": trace.get("bounds"),
-                "least_residual_Nm": min((s["residual_Nm"] for s in under_wc if "residual_Nm" in s),
-                                         default=None),
+                "least_residual_Nm": min(pressing, default=None),
+                "median_residual_Nm": float(np.median(pressing)) if pressing else None,
+                "above_bound": (float(np.mean(np.array(pressing) > trace["bounds"][1]))
+                                if pressing and trace.get("bounds") else None),
                 "longest_closed_s": longest,
                 "touching": sorted(k for k, f in last["links_N"].items() if f > touching_N)}
     after = [s for s in samples if s["t"] >= closure - 1e-9]
