@@ -10,7 +10,8 @@ finishes; a second run with the same arguments skips the poses already there (re
 pose is measured, or with --report, OUT/grasp_map.json and OUT/grasp_map.png are written from what
 the partial file holds (a report of the poses measured so far says how many of N). With --causes
 each failed pose is run again with its contact forces read (`experiments.grasp_contacts`), into
-OUT/grasp_map_causes.json (kept: a pose already there is not run again).
+OUT/grasp_map_causes.json (kept: a pose already there is not run again) and drawn in
+OUT/grasp_map_causes.png.
 """
 
 import argparse
@@ -59,7 +60,7 @@ if not args.report:
     if todo:
         measure_workspace(todo, cg_duration=args.cg_duration, jobs=args.jobs, on_pose=save)
 
-from dexter_drake.app.plots import grasp_map_figure, save_atomically  # noqa: E402
+from dexter_drake.app.plots import grasp_contacts_figure, grasp_map_figure, save_atomically  # noqa: E402
 from dexter_drake.dexter.workspace import WORKSPACE  # noqa: E402
 from dexter_drake.experiments.workspace import grasp_map_summary  # noqa: E402
 from dexter_drake.plain_data import json_safe  # noqa: E402
@@ -85,6 +86,9 @@ data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duratio
         "workspace": WORKSPACE.to_dict(), "poses": results, "summary": grasp_map_summary(results)}
 (out / "grasp_map.json").write_text(json.dumps(json_safe(data), indent=1) + "\n")
 save_atomically(grasp_map_figure(data), out / "grasp_map.png")
+traced = [causes[key] for key in (f"{p['x']!r},{p['y']!r},{p['yaw']!r}" for p in results) if key in causes]
+if traced:
+    save_atomically(grasp_contacts_figure(traced), out / "grasp_map_causes.png")
 
 
 def cause_text(cause: dict | None) -> str:

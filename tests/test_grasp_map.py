@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from dexter_drake.app.plots import grasp_map_figure
+from dexter_drake.app.plots import grasp_contacts_figure, grasp_map_figure
 from dexter_drake.dexter.workspace import WORKSPACE, random_poses
 from dexter_drake.experiments.grasp_contacts import failure_cause
 from dexter_drake.experiments.workspace import clopper_pearson, failed_stage, grasp_map_summary
@@ -98,3 +98,13 @@ def test_the_cause_of_no_closure_is_the_squeeze_and_the_links_at_the_end():
     assert cause["residual_Nm"] == 0.8 and cause["least_residual_Nm"] == 0.4 and cause["bounds"] == [1.5, 0.6]
     assert cause["median_residual_Nm"] == 0.6 and cause["above_bound"] == pytest.approx(3 / 6)
     assert cause["longest_closed_s"] == pytest.approx(0.1)  # closed at 1.1 and 1.2, not the 0.3 s held
+
+
+def test_the_contacts_figure_draws_a_row_per_trace():
+    links = {"left/f1_prox_link": 8.0, "right/f1_prox_link": 15.0}
+    samples = [_sample(t, 0.001 * t, 10.0, links) for t in (0.0, 1.0, 2.0)]
+    trace = {"pose": [0.6, 0.0, 0.0], "trial": {"reach_time": 0.5, "closure_time": 1.0, "reason": "slipped"},
+             "samples": samples}
+    figure = grasp_contacts_figure([trace, trace])
+    assert len(figure.axes) == 4 and "slipped" in figure.axes[0].get_title()
+    assert len(figure.axes[0].lines) == 2 + 2 + 1  # two squeezes, two links, the closure line

@@ -318,6 +318,45 @@ def grasp_map_figure(data: dict):
     return figure
 
 
+def grasp_contacts_figure(traces: list[dict]):
+    """Each failed grasp run again with its contacts read (`experiments.grasp_contacts`), one row
+    per trace: left, each hand's squeeze and the contact force from each hand link against time
+    (0 at wrench closure, or at the reach's end for a grasp that did not close); right, the box's
+    displacement in each palm since then and, dotted, the net residual moment."""
+    figure, axes = plt.subplots(len(traces), 2, figsize=(10.0, 3.0 * len(traces)), squeeze=False)
+    for (forces, motion), trace in zip(axes, traces, strict=True):
+        trial, samples = trace["trial"], trace["samples"]
+        closure = trial["closure_time"]
+        t0 = closure if closure is not None and np.isfinite(closure) else trial["reach_time"] or 0.0
+        t = np.array([s["t"] for s in samples]) - t0
+        for side, style in (("left", "-"), ("right", "--")):
+            forces.plot(t, [s["squeeze_N"][side] for s in samples], style, color="black", lw=1.5,
+                        label=f"{side} squeeze")
+        links = sorted({k for s in samples for k in s["links_N"]})
+        for link in links:
+            forces.plot(t, [s["links_N"].get(link, 0.0) for s in samples], lw=0.8,
+                        ls="-" if link.startswith("left") else "--", label=link)
+        forces.axvline(0.0, color="grey", lw=0.8)
+        forces.set_ylabel("force (N)")
+        forces.legend(loc="upper left", fontsize=6, ncol=2)
+        start = next((s for s in samples if s["t"] >= t0 - 1e-9), samples[0])
+        for side, style in (("left", "-"), ("right", "--")):
+            moved = [1e3 * float(np.linalg.norm(np.subtract(s["p_PO"][side], start["p_PO"][side])))
+                     for s in samples]
+            motion.plot(t, moved, style, color="tab:purple", label=f"box in the {side} palm (mm)")
+        motion.plot(t, [10.0 * s.get("residual_Nm", np.nan) for s in samples], ":", color="tab:orange",
+                    label="residual moment (N·m × 10)")
+        motion.axvline(0.0, color="grey", lw=0.8)
+        motion.set_ylim(bottom=0.0)
+        motion.legend(loc="upper left", fontsize=7)
+        x, y, yaw = trace["pose"]
+        forces.set_title(f"x {x:.3f} y {y:+.3f} yaw {yaw:+.3f}: {trial['reason'][:70]}", fontsize=8)
+    for axis in axes[-1]:
+        axis.set_xlabel("t (s) from wrench closure (or the reach's end)")
+    figure.tight_layout()
+    return figure
+
+
 def reach_figure(data: dict):
     """`dexter-drake reach`: κ_m of the task frames, c_rom and each task's error against time."""
     t = np.array(data["t"])
