@@ -11,6 +11,7 @@ nav:
   - Any robot: any_robot.md
   - Results: results.md
   - Sweep and workspace: sweep.md
+  - Grasp map: grasp_map.md
   - Fusion: fusion.md
   - Benchmarks: benchmarks.md
   - Deviations: deviations.md
@@ -27,6 +28,7 @@ nav:
       - Application: api/app.md
 not_in_nav: |
   failure_reasons.md
+  grasp_map/grasp_map.md
 validation:
   omitted_files: warn
   absolute_links: warn

@@ -321,13 +321,15 @@ def grasp_map_figure(data: dict):
 def grasp_contacts_figure(traces: list[dict]):
     """Each failed grasp run again with its contacts read (`experiments.grasp_contacts`), one row
     per trace: left, each hand's squeeze and the contact force from each hand link against time
-    (0 at wrench closure, or at the reach's end for a grasp that did not close); right, the box's
-    displacement in each palm since then and, dotted, the net residual moment."""
+    (0 at wrench closure, or at the reach's end for a grasp that did not close; from 0.5 s before);
+    right, the box's displacement in each palm since then and, dotted, the net residual moment
+    beside φ_wc's bound."""
     figure, axes = plt.subplots(len(traces), 2, figsize=(10.0, 3.0 * len(traces)), squeeze=False)
     for (forces, motion), trace in zip(axes, traces, strict=True):
         trial, samples = trace["trial"], trace["samples"]
         closure = trial["closure_time"]
         t0 = closure if closure is not None and np.isfinite(closure) else trial["reach_time"] or 0.0
+        samples = [s for s in samples if s["t"] >= t0 - 0.5]  # from just before closure (or φ_wc)
         t = np.array([s["t"] for s in samples]) - t0
         for side, style in (("left", "-"), ("right", "--")):
             forces.plot(t, [s["squeeze_N"][side] for s in samples], style, color="black", lw=1.5,
@@ -346,6 +348,9 @@ def grasp_contacts_figure(traces: list[dict]):
             motion.plot(t, moved, style, color="tab:purple", label=f"box in the {side} palm (mm)")
         motion.plot(t, [10.0 * s.get("residual_Nm", np.nan) for s in samples], ":", color="tab:orange",
                     label="residual moment (N·m × 10)")
+        if trace.get("bounds"):
+            motion.axhline(10.0 * trace["bounds"][1], color="tab:orange", lw=0.8, ls="--",
+                           label="phi_wc's moment bound (× 10)")
         motion.axvline(0.0, color="grey", lw=0.8)
         motion.set_ylim(bottom=0.0)
         motion.legend(loc="upper left", fontsize=7)
