@@ -67,6 +67,9 @@ from dexter_drake.plain_data import json_safe  # noqa: E402
 
 done = measured()
 results = [done[p] for p in poses if p in done]  # in the draw's order
+if not results:
+    print(f"error: nothing measured yet for these poses in {partial}", file=sys.stderr)
+    sys.exit(2)
 causes_path = out / "grasp_map_causes.json"
 causes = json.loads(causes_path.read_text()) if causes_path.exists() else {}
 if args.causes:
