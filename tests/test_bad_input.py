@@ -309,6 +309,70 @@ def test_write_all_renames_every_file_into_place(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.txt"] == [p.name for p in paths]
 
 
+# ---- links planted in --out ------------------------------------------------------------------------
+
+WRITES = {  # command line (with --out) → every file it writes into --out
+    "diagram --law R1 --name d": ("d.dot", "d.svg"),
+    "fig2": ("fig2.png",),
+    "fig4": ("fig4.png",),
+    "fig5 --trials 1": ("fig5.png", "fig5.json"),
+    "fig6": ("fig6.png", "fig6.json"),
+    "fig10 --trials 1": ("fig10.png", "fig10.json"),
+    "fusion --trials 1": ("fusion.png", "fusion.json", "fusion_trials"),
+    "sweep --trials 1": ("sweep.json", "sweep_map.png", "failure_reasons.md", "sweep.partial.jsonl",
+                         ".dexter-drake.lock"),
+    "inspect --no-playback": ("report.json", "playback.html", "conditioning.png", ".dexter-drake.lock"),
+    "reach --model m.urdf --task f=1,2,3": ("reach.json", "playback.html", "reach.png"),
+}
+
+
+@pytest.mark.skipif(os.name != "posix", reason="symbolic links and FIFOs")
+@pytest.mark.parametrize("planted", ["link", "dangling link", "FIFO"])
+@pytest.mark.parametrize("command,name", [(c, n) for c, names in WRITES.items() for n in names])
+def test_a_link_planted_in_out_is_never_written_through(command, name, planted, tmp_path):
+    """A symbolic link (to a file of the user's, or to none: a write through it would create one)
+    or a FIFO planted in --out where the command writes: refused in one line, exit 2, before any
+    work; the file linked to untouched, --out as it was."""
+    precious = tmp_path / "precious.txt"
+    precious.write_text("mine")
+    out = tmp_path / "out"
+    out.mkdir()
+    target = tmp_path / "absent.txt" if planted == "dangling link" else precious
+    if planted == "FIFO":
+        os.mkfifo(out / name)
+    else:
+        (out / name).symlink_to(target)
+    (tmp_path / "m.urdf").write_text("<robot name='r'><link name='f'/></robot>")
+    err = io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main([*command.split(), "--out", str(out)])
+    finally:
+        os.chdir(cwd)
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2 and len(lines) == 1, lines
+    assert name in lines[0] and ("symbolic link" in lines[0] or "a FIFO" in lines[0]), lines[0]
+    assert precious.read_text() == "mine" and not (tmp_path / "absent.txt").exists()
+    assert [p.name for p in out.iterdir()] == [name]
+
+
+def test_a_stale_lock_file_is_replaced_not_truncated(tmp_path):
+    """A lock file left by a killed run (a regular file nobody holds) is removed and created anew:
+    a hard link to it elsewhere keeps its contents (the file is never opened for writing)."""
+    from dexter_drake.app.commands.common import LOCK_NAME, out_lock
+
+    lock = tmp_path / LOCK_NAME
+    lock.write_text("999999 sweep\n")
+    kept = tmp_path / "kept"
+    os.link(lock, kept)
+    with out_lock(tmp_path, "inspect") as path:
+        assert path.read_text() == f"{os.getpid()} inspect\n"
+        assert not os.path.samestat(os.stat(path), os.stat(kept))
+    assert kept.read_text() == "999999 sweep\n" and not lock.exists()
+
+
 # ---- fusion checkpoints ------------------------------------------------------------------------
 
 def test_a_fusion_checkpoint_cut_short_or_from_other_code_is_measured_again(tmp_path, monkeypatch, capsys):

@@ -12,7 +12,8 @@ PACKAGE = Path(dexter_drake.__file__).parent
 # Lowest first. A module may import its own layer's modules (but an experiment never imports
 # another experiment) and any layer below its own.
 LAYERS = [
-    {"dexter_drake", "dexter_drake.cache", "dexter_drake.errors", "dexter_drake.plain_data"},
+    {"dexter_drake", "dexter_drake.cache", "dexter_drake.errors", "dexter_drake.files",
+     "dexter_drake.plain_data"},
     {"dexter_drake.control", "dexter_drake.perception", "dexter_drake.estimation"},
     {"dexter_drake.robots"},
     {"dexter_drake.dexter"},

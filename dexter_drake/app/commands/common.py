@@ -101,8 +101,9 @@ class CommandError(DexterDrakeError):
     """Bad command-line input, reported as one line and exit code 2."""
 
 
-def output_dir(path: str) -> Path:
-    """An existing or creatable, writable directory for --out, or CommandError."""
+def output_dir(path: str, names=()) -> Path:
+    """An existing or creatable, writable directory for --out, or CommandError; also where one
+    of the files `names` the command will write into it is a symbolic link (`no_links`)."""
     out = Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -110,7 +111,22 @@ def output_dir(path: str) -> Path:
         raise CommandError(f"cannot create --out directory {out}: {e.strerror}") from None
     if not os.access(out, os.W_OK):
         raise CommandError(f"--out directory {out} is not writable")
+    no_links(out, names)
     return out
+
+
+def no_links(out: Path, names) -> None:
+    """CommandError where one of the files `names` in --out `out` (a name ending in "/" a folder)
+    is a symbolic link or not a regular file (a directory): nothing is written through a link
+    planted in a shared folder. Checked before a run (for its one-line refusal) and again by
+    `write_all`, which only ever renames onto them."""
+    from dexter_drake.files import FileRefusedError, refuse_link
+
+    for name in names:
+        try:
+            refuse_link(out / name.rstrip("/"), "--out file", folder=name.endswith("/"))
+        except FileRefusedError as e:
+            raise CommandError(str(e)) from None
 
 
 LOCK_NAME = ".dexter-drake.lock"
@@ -121,36 +137,65 @@ def out_lock(out: Path, command: str) -> Iterator[Path]:
     """Hold --out `out` for this run: CommandError if another live run holds it.
 
     The lock is `LOCK_NAME` in `out`, holding the writer's pid and command ("PID COMMAND"), locked
-    with flock while the run lasts, and removed when it ends. A lock file left by a run that was
-    killed is taken over: the kernel released its flock with the process. Where flock is not
-    available (some network file systems), a lock file whose pid is running is taken as held."""
+    with flock while the run lasts, and removed when it ends. It is created by this run
+    (``O_EXCL | O_NOFOLLOW``: a file or link planted there is never opened for writing, so never
+    truncated). A lock file left by a run that was killed is removed and created afresh: the
+    kernel released its flock with the process. Where flock is not available (some network file
+    systems), a lock file whose pid is running is taken as held. A symbolic link or a special file
+    in its place is refused."""
+    from dexter_drake.files import create_new
+
     path = out / LOCK_NAME
     while True:
         try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = create_new(path)
+        except FileExistsError:
+            _remove_stale_lock(out, path)
+            continue
         except OSError as e:
             raise CommandError(f"cannot create the lock file {path}: {e.strerror}") from None
         try:
-            if not _flock(fd, path):
-                raise CommandError(f"--out {out} is being written by another run ({_holder(path)}); "
-                                   f"wait for it to finish or give another --out")
-            try:  # the file may have been removed by the holder between our open and our lock
-                same = os.path.samestat(os.fstat(fd), os.stat(path))
+            held = not _flock(fd, path)
+            try:  # a newcomer may have taken our fresh file for a stale one and removed it
+                same = not held and os.path.samestat(os.fstat(fd), os.lstat(path))
             except FileNotFoundError:
                 same = False
-            if same:
-                break
         except BaseException:
             os.close(fd)
             raise
+        if same:
+            break
         os.close(fd)
     try:
-        os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()} {command}\n".encode())
         yield path
     finally:
         with contextlib.suppress(OSError):
             os.unlink(path)
+        os.close(fd)
+
+
+def _remove_stale_lock(out: Path, path: Path) -> None:
+    """Remove the lock file at `path` if no live run holds it (its flock is free), else
+    CommandError naming the holder; CommandError for a link or a special file there."""
+    from dexter_drake.files import FileRefusedError, open_existing
+
+    try:
+        fd = open_existing(path, os.O_RDONLY)
+    except FileNotFoundError:  # removed meanwhile: try to create it again
+        return
+    except FileRefusedError as e:
+        raise CommandError(f"{e}; it is where --out's lock file goes") from None
+    except OSError as e:
+        raise CommandError(f"cannot open the lock file {path}: {e.strerror}") from None
+    try:
+        if not _flock(fd, path):
+            raise CommandError(f"--out {out} is being written by another run ({_holder(path)}); "
+                               f"wait for it to finish or give another --out")
+        with contextlib.suppress(FileNotFoundError):
+            if os.path.samestat(os.fstat(fd), os.lstat(path)):
+                os.unlink(path)
+    finally:
         os.close(fd)
 
 
@@ -169,9 +214,18 @@ def _flock(fd: int, path: Path) -> bool:
     return True
 
 
+def _lock_words(path: Path) -> list[str]:
+    from dexter_drake.files import read_text
+
+    try:
+        return read_text(path, limit=4096, what="lock file").split()
+    except OSError:
+        return []
+
+
 def _lock_pid(path: Path) -> int | None:
     try:
-        return int(path.read_text().split()[0])
+        return int(_lock_words(path)[0])
     except (OSError, ValueError, IndexError):
         return None
 
@@ -190,19 +244,17 @@ def _pid_running(path: Path) -> bool:
 
 
 def _holder(path: Path) -> str:
-    try:
-        words = path.read_text().split()
-    except OSError:
-        words = []
+    words = _lock_words(path)
     if len(words) >= 2 and words[0].isdigit():
         return f"dexter-drake {words[1]}, pid {words[0]}"
     return f"lock file {path}"
 
 
-def check_output_dir(path: str) -> Path:
-    """CommandError unless --out `path` is a writable directory or could be created as one; creates
-    nothing. For a command that writes its --out only after a long run, so that a file or a
-    read-only folder in its place is refused before the run, not after it."""
+def check_output_dir(path: str, names=()) -> Path:
+    """CommandError unless --out `path` is a writable directory or could be created as one, with
+    no link at one of the files `names` (`no_links`); creates nothing. For a command that writes
+    its --out only after a long run, so that a file or a read-only folder in its place is refused
+    before the run, not after it."""
     out = Path(path)
     existing = out
     while not existing.exists() and existing != existing.parent:
@@ -214,6 +266,7 @@ def check_output_dir(path: str) -> Path:
     if not os.access(existing, os.W_OK | os.X_OK):
         what = "is not writable" if existing == out else f"cannot be created: {existing} is not writable"
         raise CommandError(f"--out {out} {what}")
+    no_links(out, names)
     return out
 
 
@@ -278,11 +331,13 @@ def write_json_atomically(data, path: Path) -> Path:
 def write_all(out: Path, writers: dict, created: bool = False) -> list[Path]:
     """Write each file of `writers` (file name → a function writing that file at the path it is
     given) into `out`, all or none: each is written to a temporary file beside its target and the
-    temporaries are renamed into place only once every one is written. On an OSError (a full
+    temporaries are renamed into place only once every one is written (a rename replaces a
+    file, never writes through it; a link at a target is refused first, `no_links`). On an OSError (a full
     disk, a folder made read-only meanwhile) every temporary is removed, and `out` too if this run
     `created` it and it is empty, and CommandError names the cause."""
     import tempfile
 
+    no_links(out, writers)
     staged: dict[Path, Path] = {}
     try:
         for name, write in writers.items():
@@ -311,14 +366,21 @@ def write_figure(make_figure, data: dict, out: Path, name: str) -> list[Path]:
     from dexter_drake.app.plots import save_atomically
 
     figure = make_figure(data)
-    return write_all(out, {f"{name}.png": lambda path: save_atomically(figure, path),
-                           f"{name}.json": lambda path: path.write_text(json.dumps(data, indent=2))})
+    png, data_file = figure_files(name)
+    return write_all(out, {png: lambda path: save_atomically(figure, path),
+                           data_file: lambda path: path.write_text(json.dumps(data, indent=2))})
 
 
-def batch_command(args, experiment):
-    """Check --trials/--jobs/--out, run `experiment(trials, seed, jobs, scheduler, progress)`;
-    (the output folder or None, its result). An unreachable scheduler raises BatchError."""
+def figure_files(name: str) -> tuple[str, str]:
+    """The files `write_figure` writes: <name>.png and <name>.json."""
+    return f"{name}.png", f"{name}.json"
+
+
+def batch_command(args, experiment, names=()):
+    """Check --trials/--jobs/--out (and no link at the files `names` it will hold), run
+    `experiment(trials, seed, jobs, scheduler, progress)`; (the output folder or None, its result).
+    An unreachable scheduler raises BatchError."""
     positive(args, "trials", "jobs")
     seed = seed_of(args)
-    out = output_dir(args.out) if args.out else None
+    out = output_dir(args.out, names) if args.out else None
     return out, experiment(args.trials, seed, args.jobs, args.scheduler, progress=not args.json)

@@ -7,12 +7,13 @@ from dexter_drake.app.commands.common import file_stem, output_dir
 
 
 def run(args) -> None:
-    from dexter_drake.app.diagrams import write_law_diagram
+    from dexter_drake.app.diagrams import law_file_stem, write_law_diagram
     from dexter_drake.control.law import LAWS, parse_law
 
     if args.name is not None:
         file_stem(args.name, "--name")  # nothing is written outside --out
     law = LAWS[args.law] if args.law in LAWS else parse_law(args.law)
-    out = output_dir(args.out)
-    for path in write_law_diagram(law, out, args.name):
+    stem = args.name or law_file_stem(law)
+    out = output_dir(args.out, (f"{stem}.dot", f"{stem}.svg"))
+    for path in write_law_diagram(law, out, stem):
         print(path)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from dexter_drake.app.commands.common import batch_command, write_figure
+from dexter_drake.app.commands.common import batch_command, figure_files, write_figure
 
 
 def run(args) -> None:
@@ -13,7 +13,7 @@ def run(args) -> None:
     from dexter_drake.app.report import print_fig10
     from dexter_drake.experiments.fig10 import STAGES, fig10, paper_claims
 
-    out, report = batch_command(args, fig10)
+    out, report = batch_command(args, fig10, figure_files("fig10"))
     written = write_figure(fig10_figure, report, out, "fig10") if out else []
     if args.json:
         print(json.dumps(report, indent=2))

@@ -9,7 +9,7 @@ from dexter_drake.app.commands.common import CommandError, output_dir
 def run(args) -> None:
     from dexter_drake.experiments.fig2 import fig2
 
-    out = output_dir(args.out)
+    out = output_dir(args.out, ("fig2.png",))
     from dexter_drake.app.plots import fig2_figure, save_atomically
 
     data = fig2()

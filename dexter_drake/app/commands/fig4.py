@@ -12,7 +12,7 @@ def run(args) -> None:
 
     positive(args, "duration", "jobs")
     seed = seed_of(args)
-    out = output_dir(args.out)
+    out = output_dir(args.out, ("fig4.png",))
     data = fig4(seed, trials=2, jobs=args.jobs, cg_duration=args.duration, progress=True)
     try:
         path = save_atomically(fig4_figure(data), out / "fig4.png")

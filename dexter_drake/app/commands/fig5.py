@@ -24,7 +24,7 @@ def run(args) -> None:
 
     positive(args, "trials", "jobs", "duration")
     seed = seed_of(args)
-    out = output_dir(args.out) if args.out else None
+    out = output_dir(args.out, ("fig5.png", "fig5.json")) if args.out else None
     data = fig5(args.trials, seed, args.jobs, args.duration, args.scheduler, progress=True)
     data = without_nan(data)
     if out is not None:

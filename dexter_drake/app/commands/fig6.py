@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from dexter_drake.app.commands.common import output_dir, write_figure
+from dexter_drake.app.commands.common import figure_files, output_dir, write_figure
 
 
 def run(args) -> None:
@@ -13,7 +13,7 @@ def run(args) -> None:
     from dexter_drake.app.report import print_fig6
     from dexter_drake.experiments.fig6 import fig6
 
-    out = output_dir(args.out) if args.out else None
+    out = output_dir(args.out, figure_files("fig6")) if args.out else None
     report = fig6()
     written = write_figure(fig6_figure, report, out, "fig6") if out else []
     if args.json:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from dexter_drake.app.commands.common import (
     batch_command,
+    figure_files,
     interrupted_by,
     interrupted_exit_code,
     write_figure,
@@ -44,7 +45,7 @@ def run(args) -> int | None:
     def experiment(trials, seed, jobs, scheduler, progress):  # trials saved under --out as they finish
         return fusion(trials, seed, jobs, scheduler, progress, checkpoint=checkpoint)
     try:
-        out, (report, images) = batch_command(args, experiment)
+        out, (report, images) = batch_command(args, experiment, (*figure_files("fusion"), "fusion_trials/"))
     except KeyboardInterrupt:
         print(f"dexter-drake fusion: interrupted{interrupted_by()}: {_kept(args, checkpoint)}",
               file=sys.stderr, flush=True)

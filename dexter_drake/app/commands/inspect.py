@@ -76,7 +76,7 @@ def run(args) -> None:
         candidate_pool(pattern, candidates)
     except ValueError as e:
         raise CommandError(str(e)) from None
-    out = output_dir(args.out)
+    out = output_dir(args.out, ARTEFACTS[:3])
 
     def progress(message: str) -> None:
         print(f"[inspect] {message}", file=sys.stderr, flush=True)

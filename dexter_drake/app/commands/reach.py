@@ -21,6 +21,8 @@ from dexter_drake.app.commands.common import (
     write_json_atomically,
 )
 
+REACH_FILES = ("reach.json", "playback.html", "reach.png")  # what --out receives
+
 
 def reach_tasks(specs: list[str]):
     """The --task FRAME=X,Y,Z[,R,P,Y] options as ReachTasks (targets in the world frame, m;
@@ -69,7 +71,7 @@ def run(args) -> None:
         if value is not None and not (math.isfinite(value) and value > 0):
             raise CommandError(f"{flag} must be positive, got {value}")
     if args.out:
-        check_output_dir(args.out)  # before the run, which can take minutes
+        check_output_dir(args.out, REACH_FILES)  # before the run, which can take minutes
     tasks = reach_tasks(args.task)
     law = args.law
     if law is not None and law.strip().lower().endswith((".yaml", ".yml")):
@@ -113,7 +115,7 @@ def run(args) -> None:
         from dexter_drake.app.plots import reach_figure, save_atomically
 
         existed = Path(args.out).is_dir()
-        out = output_dir(args.out)
+        out = output_dir(args.out, REACH_FILES)
         figure = reach_figure(data)
         written = write_all(out, {
             "reach.json": lambda path: write_json_atomically(data, path),

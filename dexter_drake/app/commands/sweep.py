@@ -51,7 +51,13 @@ def write_sweep(data: dict, out: Path) -> list[Path]:
         "failure_reasons.md": lambda path: path.write_text(failure_table(summary))})
 
 
+SWEEP_FILES = ("sweep.json", "sweep_map.png", "failure_reasons.md")  # what `write_sweep` writes
+
+
 PARTIAL_NAME = "sweep.partial.jsonl"
+# The largest partial file `--resume` reads: a row is about a kilobyte, and MAX_TRIALS rows are ten
+# megabytes; a larger file is not a sweep's.
+PARTIAL_LIMIT = 64 << 20
 
 
 def partial_header(seed: int, trials: int, region: str) -> dict:
@@ -66,10 +72,12 @@ def read_partial(path: Path) -> tuple[dict | None, list[dict]]:
 
     A last line cut short (the run was killed while writing it) is dropped; a damaged line before
     the last is a CommandError."""
+    from dexter_drake.files import read_text
+
     try:
-        lines = path.read_text().splitlines(keepends=True)
-    except (OSError, UnicodeDecodeError) as e:
-        raise CommandError(f"cannot read {path}: {getattr(e, 'strerror', None) or e}") from None
+        lines = read_text(path, limit=PARTIAL_LIMIT, what="partial file").splitlines(keepends=True)
+    except OSError as e:
+        raise CommandError(f"cannot read {path}: {e.strerror or e}") from None
     if not lines:
         return None, []
     try:
@@ -135,7 +143,7 @@ def run(args) -> int | None:
         raise CommandError("--resume needs --out DIR, the folder of the interrupted sweep")
     if not args.out:
         return _run(args, None)
-    out = output_dir(args.out)
+    out = output_dir(args.out, (*SWEEP_FILES, PARTIAL_NAME))
     with out_lock(out, "sweep"):
         return _run(args, out)
 
@@ -178,8 +186,7 @@ def _run(args, out: Path | None) -> int | None:
             try:
                 if not finished[0]:  # the first row: a run that fails before any leaves no file
                     write_lines(partial, [header])
-                with open(partial, "a") as f:
-                    f.write(json.dumps(row, allow_nan=False) + "\n")
+                append_line(partial, row)
             except OSError as e:  # a full disk: the rows kept so far stay resumable
                 raise CommandError(f"cannot write to --out {out}: {e.strerror or e}; {finished[0]} "
                                    f"finished trials kept in {partial} (--resume continues)") from None
@@ -212,8 +219,23 @@ def _run(args, out: Path | None) -> int | None:
 
 
 def write_lines(path: Path, items: list) -> None:
-    """`items` as JSON lines in `path`, written atomically (a temporary file, then a rename)."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    with open(temporary, "w") as f:
-        f.writelines(json.dumps(item, allow_nan=False) + "\n" for item in items)
-    os.replace(temporary, path)
+    """`items` as JSON lines in `path`, written atomically (a fresh temporary file, then a rename
+    that replaces a link at `path`, never writing through it); ValueError, and nothing written,
+    for an item JSON cannot hold (NaN)."""
+    from dexter_drake.files import write_atomically
+
+    text = "".join(json.dumps(item, allow_nan=False) + "\n" for item in items)
+    write_atomically(path, text.encode())
+
+
+def append_line(path: Path, item) -> None:
+    """`item` as one more JSON line at the end of the existing regular file `path`, opened without
+    following a link (`files.open_existing`)."""
+    from dexter_drake.files import open_existing
+
+    line = (json.dumps(item, allow_nan=False) + "\n").encode()
+    fd = open_existing(path, os.O_WRONLY | os.O_APPEND)
+    try:
+        os.write(fd, line)
+    finally:
+        os.close(fd)
