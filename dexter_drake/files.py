@@ -24,6 +24,10 @@ from dexter_drake.errors import DexterDrakeError
 # Bounds of what the package reads (each caller names its own): a scenario or law file is a page
 # of YAML, a cache record a few kB; a megabyte is a thousand times either.
 MAX_TEXT_BYTES = 1 << 20
+# The largest image the package decodes: 8192 x 8192 pixels (200 MB as RGB, seconds to search). A
+# larger one (a 30000 x 30000 PNG is 2.7 GB decoded) is refused from its header; OpenCV is given
+# the same limit before it is imported (the package's __init__).
+MAX_IMAGE_PIXELS = 8192 * 8192
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _NONBLOCK = getattr(os, "O_NONBLOCK", 0)
 _CLOEXEC = getattr(os, "O_CLOEXEC", 0)

@@ -224,24 +224,36 @@ def test_reach_out_refused_where_the_folder_is_not_writable(tmp_path, monkeypatc
 
 # ---- images too large, loops, full disks ---------------------------------------------------------
 
-def png_header(width: int, height: int) -> bytes:
-    """A PNG whose header says width × height (RGB) and whose pixels are a few bytes: what `read`
-    must refuse from the header alone, before decoding gigabytes."""
+def png_chunk(kind: bytes, data: bytes, crc: int | None = None) -> bytes:
+    """One PNG chunk, with its CRC (or `crc`, a wrong one)."""
     import struct
     import zlib
 
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return (struct.pack(">I", len(data)) + kind + data
-                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    crc = zlib.crc32(kind + data) & 0xFFFFFFFF if crc is None else crc
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
 
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
-            + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(b"IEND", b""))
+
+def png_file(width: int, height: int, *chunks: bytes, colour: int = 2) -> bytes:
+    """A PNG whose header says width × height (8 bits, colour type `colour`: 2 RGB, 0 grey) with
+    the chunks `chunks` between it and IEND."""
+    import struct
+
+    ihdr = png_chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, colour, 0, 0, 0))
+    return b"\x89PNG\r\n\x1a\n" + ihdr + b"".join(chunks) + png_chunk(b"IEND", b"")
+
+
+def png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says width × height (RGB) and whose pixels are a few bytes: what `read`
+    must refuse from the header alone, before decoding gigabytes."""
+    import zlib
+
+    return png_file(width, height, png_chunk(b"IDAT", zlib.compress(b"\0" * 64)))
 
 
 @FAST
 @given(width=st.integers(1, 2**31 - 1), data=st.data())
 def test_an_image_too_large_to_decode_is_refused_from_its_header(width, data, tmp_path):
-    from dexter_drake.app.commands.read import MAX_IMAGE_PIXELS
+    from dexter_drake.files import MAX_IMAGE_PIXELS
 
     height = data.draw(st.integers(MAX_IMAGE_PIXELS // width + 1, 2**31 - 1))
     image = tmp_path / "huge.png"
@@ -251,6 +263,122 @@ def test_an_image_too_large_to_decode_is_refused_from_its_header(width, data, tm
         code = main(["read", str(image)])
     (line,) = err.getvalue().strip().splitlines()
     assert code == 2 and f"{width} x {height} pixels" in line
+
+
+@FAST
+@given(width=st.integers(8193, 60000), height=st.integers(8193, 60000),
+       bad=st.sampled_from([b"tEXt", b"zTXt", b"iCCP", b"pHYs"]))
+def test_a_damaged_chunk_does_not_hide_an_image_too_large(width, height, bad, tmp_path):
+    """A PNG whose header says more than 8192 x 8192 pixels with an ancillary chunk of wrong CRC
+    (which Pillow's header parser rejects, so that it gives no size): refused from the IHDR chunk
+    in one line, in well under a second of CPU, never decoded."""
+    import time
+
+    image = tmp_path / "huge.png"
+    image.write_bytes(png_file(width, height, png_chunk(bad, b"k\0v", crc=0), png_chunk(b"IDAT", b"\0" * 64)))
+    err = io.StringIO()
+    start = time.process_time()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["read", str(image)])
+    assert time.process_time() - start < 1.0
+    (line,) = err.getvalue().strip().splitlines()
+    assert code == 2 and f"{width} x {height} pixels" in line
+
+
+@pytest.mark.parametrize("header", [b"\x89PNG\r\n\x1a\n" + b"\0" * 30, b"\xff\xd8\xff\xda" + b"\0" * 30,
+                                    b"GIF89a", b"BM" + b"\xff" * 30, b"not an image"])
+def test_an_image_whose_header_gives_no_size_is_refused(header, tmp_path):
+    image = tmp_path / "odd.png"
+    image.write_bytes(header)
+    line = refused(["read", str(image)], "header gives")
+    assert str(image) in line
+
+
+def encoded(suffix: str, seed: int = 0) -> bytes:
+    import cv2
+    import numpy as np
+
+    pixels = np.random.default_rng(seed).integers(0, 255, (48, 64, 3), dtype=np.uint8)
+    return cv2.imencode(suffix, pixels)[1].tobytes()
+
+
+@FAST
+@given(suffix=st.sampled_from([".png", ".jpg"]), fraction=st.floats(0.05, 0.97))
+def test_a_truncated_image_is_refused_in_one_line(suffix, fraction, tmp_path, capfd):
+    """A PNG or JPEG cut at any point past its header (a download stopped, a full disk): one line,
+    exit 2, and nothing from the codecs on the process's stderr (file descriptor 2)."""
+    whole = encoded(suffix)
+    image = tmp_path / f"cut{suffix}"
+    image.write_bytes(whole[:max(40, int(len(whole) * fraction))])
+    capfd.readouterr()
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["read", str(image)])
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2 and len(lines) == 1 and ("cut short" in lines[0] or "header gives" in lines[0]), lines
+    assert capfd.readouterr().err == ""
+
+
+def test_codec_messages_stay_off_stderr(tmp_path, capfd):
+    """A whole JPEG with damaged entropy-coded bytes: libjpeg says "Corrupt JPEG data" on stderr
+    when OpenCV decodes it; `load_image` keeps that off file descriptor 2."""
+    from dexter_drake.app.image_files import load_image
+
+    data = bytearray(encoded(".jpg", seed=3))
+    scan = data.find(b"\xff\xda")
+    data[scan + 40:scan + 44] = b"\xff\x00\xff\xd0"  # a restart marker where none belongs
+    image = tmp_path / "damaged.jpg"
+    image.write_bytes(bytes(data))
+    capfd.readouterr()
+    with contextlib.suppress(CommandError):
+        load_image(image)
+    assert capfd.readouterr().err == ""
+
+
+def test_read_of_many_images_decodes_one_at_a_time(tmp_path, monkeypatch):
+    """Every file is checked first (a bad last one is refused before any is decoded); then each
+    image is decoded only when the one before it has been read."""
+    from dexter_drake.app import image_files
+
+    paths = []
+    for k in range(3):
+        paths.append(tmp_path / f"i{k}.png")
+        paths[-1].write_bytes(encoded(".png", seed=k))
+    decoded = []
+    real = image_files.load_image
+    monkeypatch.setattr(image_files, "load_image", lambda path: decoded.append(path.name) or real(path))
+    images = image_files.checked_images(paths)
+    assert decoded == []
+    assert next(images).shape == (48, 64, 3) and decoded == ["i0.png"]
+    assert [i.shape for i in images] == [(48, 64, 3)] * 2 and decoded == ["i0.png", "i1.png", "i2.png"]
+    (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    decoded.clear()
+    with pytest.raises(CommandError, match="bad.png"):
+        image_files.checked_images([*paths, tmp_path / "bad.png"])
+    assert decoded == []
+
+
+@pytest.mark.skipif(os.name != "posix", reason="a subprocess's environment")
+def test_opencv_gets_the_pixel_limit_before_it_is_imported(tmp_path):
+    """A valid 8200 x 8200 grey PNG (67 M pixels, more than 8192²): cv2 imported after the package
+    refuses to decode it (OPENCV_IO_MAX_IMAGE_PIXELS, set by dexter_drake's __init__); cv2 imported
+    alone, as a negative control, decodes it."""
+    import subprocess
+    import sys
+    import zlib
+
+    side = 8200
+    rows = (b"\0" + b"\0" * side) * side
+    image = tmp_path / "big.png"
+    image.write_bytes(png_file(side, side, png_chunk(b"IDAT", zlib.compress(rows, 1)), colour=0))
+    del rows
+    probe = ("import cv2\ntry:\n    print(cv2.imread(" + repr(str(image)) + ", cv2.IMREAD_GRAYSCALE).shape)\n"
+             "except cv2.error as e:\n    print('CV_IO_MAX_IMAGE_PIXELS' in str(e))\n")
+    env = {k: v for k, v in os.environ.items() if k != "OPENCV_IO_MAX_IMAGE_PIXELS"}
+    env["PYTHONPATH"] = os.pathsep.join(sys.path)
+    for first, refuses in (("import dexter_drake.app.commands.read\n", "True"), ("", f"({side}, {side})")):
+        run = subprocess.run([sys.executable, "-c", first + probe], env=env, capture_output=True, text=True)
+        assert run.stdout.strip() == refuses, (first, run.stdout, run.stderr)
 
 
 LINK = "<link name='{}'/>"

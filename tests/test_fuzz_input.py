@@ -98,7 +98,8 @@ def test_a_bounded_option_takes_only_values_within_its_limit(option, data, value
 @FUZZ
 @given(width=st.integers(1, 2**31 - 1), height=st.integers(1, 2**31 - 1))
 def test_an_image_is_refused_from_its_header_exactly_above_the_pixel_limit(width, height, tmp_path):
-    from dexter_drake.app.commands.read import MAX_IMAGE_PIXELS, image_size, load_image
+    from dexter_drake.app.image_files import image_size, load_image
+    from dexter_drake.files import MAX_IMAGE_PIXELS
 
     path = tmp_path / "i.png"
     path.write_bytes(png_header(width, height))
@@ -111,7 +112,7 @@ def test_an_image_is_refused_from_its_header_exactly_above_the_pixel_limit(width
 @FUZZ
 @given(data=st.binary(max_size=64))
 def test_any_bytes_as_an_image_are_read_or_refused_in_one_line(data, tmp_path):
-    from dexter_drake.app.commands.read import load_image
+    from dexter_drake.app.image_files import load_image
 
     path = tmp_path / "i.png"
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + data if data[:1] == b"\0" else data)

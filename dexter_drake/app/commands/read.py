@@ -12,23 +12,20 @@ where nothing was decoded or the text has no full-ASCII reading; the text output
 "full ASCII: ..." where the two readings differ.
 
 Exit code 0 if a barcode was found in every image, 1 if in any it was not (the output is printed
-all the same), 2 for bad input: a missing or unreadable image file, an image of more than
-`MAX_IMAGE_PIXELS` pixels (8192 × 8192, read from the file's header before any decoding), or empty
---candidates, reported as one line before any image is read.
+all the same), 2 for bad input: a missing or unreadable image file, one whose header gives no size
+or more than 8192 × 8192 pixels, one cut short (`app.image_files`), or empty
+--candidates, reported as one line before any image is decoded.
 """
 
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import replace
 from pathlib import Path
 
 from dexter_drake.app.commands.common import EXIT_NOT_FOUND, CommandError
+from dexter_drake.app.image_files import checked_images
 
-# The largest image `read` decodes: 8192 x 8192 pixels (200 MB as RGB, seconds to search). A
-# larger one (a 30000 x 30000 PNG is 2.7 GB decoded) is refused from its header.
-MAX_IMAGE_PIXELS = 8192 * 8192
 PLAIN_CODE39 = frozenset("0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ-. $/+%")
 
 
@@ -83,46 +80,6 @@ def candidate_patterns(text: str | None):
     return tuple(replace(p, print_known=False) if p.text else p for p in patterns)
 
 
-def image_size(path: Path) -> tuple[int, int] | None:
-    """(width, height) of the image file at `path` from its header, without decoding its pixels
-    (Pillow reads only the header on opening), or None where Pillow does not know the format."""
-    import warnings
-
-    from PIL import Image, UnidentifiedImageError
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-        saved, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # we apply our own limit
-        try:
-            with Image.open(path) as image:
-                return image.size
-        except (UnidentifiedImageError, OSError, ValueError, SyntaxError):
-            return None
-        finally:
-            Image.MAX_IMAGE_PIXELS = saved
-
-
-def load_image(path: Path):
-    """The image file at `path` as an RGB uint8 array (rows, columns, 3), or CommandError: no
-    file, not an image, or more than `MAX_IMAGE_PIXELS` pixels (checked from the header)."""
-    if not path.is_file():
-        raise CommandError(f"no such image file: {path}")
-    size = image_size(path)
-    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
-        raise CommandError(f"{path} is {size[0]} x {size[1]} pixels, more than the {MAX_IMAGE_PIXELS:,} "
-                           f"(8192 x 8192) an image may have; crop or scale it down")
-    # OpenCV applies the same limit to the formats Pillow does not know (it checks the header
-    # too; it reads the variable when it is first imported).
-    os.environ.setdefault("OPENCV_IO_MAX_IMAGE_PIXELS", str(MAX_IMAGE_PIXELS))
-    import cv2
-    import numpy as np
-
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None or image.size == 0:
-        raise CommandError(f"not an image OpenCV can read: {path}")
-    return np.ascontiguousarray(image[..., ::-1])
-
-
 def full_ascii_fields(reading) -> dict:
     """`--full-ascii`'s JSON field of one reading: {"decoded_full_ascii": the decoded symbol
     characters read as full-ASCII Code 39, or None}."""
@@ -154,7 +111,7 @@ def run(args) -> int:
 
     pool = candidate_patterns(args.candidates)
     paths = [Path(p) for p in args.image]
-    images = [load_image(path) for path in paths]  # every file checked before any is read
+    images = checked_images(paths)  # every file checked before any is decoded; one held at a time
     every = getattr(args, "all", False)
     full_ascii = getattr(args, "full_ascii", False)
     if every:  # each image's symbols, the one read_barcode reads first
