@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+import math
+from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from dexter_drake.app.cli import main
 from dexter_drake.dexter.workspace import WORKSPACE, seeded_pose
@@ -326,3 +332,82 @@ def test_inspect_leaves_one_runs_artefacts_in_out(tmp_path):
     assert {p.name: p.read_text() for p in out.iterdir() if p.is_file()} == {
         "report.json": "this run", "left_camera_table.png": "this run",
         "conditioning.png": "this run", "notes.txt": "earlier"}
+
+
+# ---- a damaged partial file: every field of every row checked ------------------------------------
+
+BAD_VALUES = {  # field → values a damaged or hand-edited partial file may hold instead
+    "seed": ["4000", 4000.0, True, -1, None, 10**6],
+    "x": ["0.6", math.nan, math.inf, None, True, [0.6]],
+    "yaw": [-math.inf, "0", False],
+    "held": ["yes", 1, None, 0.0],
+    "read_correct": ["no", 0, [True]],
+    "pattern": [5, None, ["ROBOT"]],
+    "stage_reached": [0, None],
+    "reason": [None, 1, {"why": "x"}],
+    "decoded": [5, ["A"], True],
+    "candidates": ["GRUPEN", [1, 2], {"a": 1}, 3],
+    "localization_error_m": [-0.1, "0.001", math.nan, True],
+    "yaw_error_rad": [math.inf, [0.01]],
+    "max_slip_m": [-1e-9, "big"],
+    "wall_s": [None, -1.0, math.nan, "1.5"],
+    "(missing)": [None],
+    "(unknown)": [None],
+}
+
+
+def _damaged(row: dict, field: str, value) -> dict:
+    row = dict(row)
+    if field == "(missing)":
+        del row["reason"]
+    elif field == "(unknown)":
+        row["colour"] = "red"
+    else:
+        row[field] = value
+    return row
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_damaged_row_anywhere_is_refused_naming_its_line(data, tmp_path_factory, monkeypatch):
+    """A partial file of this sweep whose row `k` has one field replaced by a value of another type,
+    out of range or not finite (NaN and Infinity as Python's json writes them), missing or unknown:
+    `--resume` refuses in one line naming the line and the field, runs no trial, and leaves the
+    file as it was and nothing else in --out."""
+    import dexter_drake.experiments.sweep as sweep
+    from dexter_drake.cache import code_fingerprint
+
+    monkeypatch.setattr(sweep, "_trial_job", lambda plan: pytest.fail("a trial ran"))
+    trials, seed = 5, 4
+    plan = sweep_plan(trials, seed)
+    rows = [{**p, "localization_error_m": 0.001, "yaw_error_rad": 0.01, "held": True, "max_slip_m": 0.002,
+             "stage_reached": "read", "read_correct": True, "decoded": p["pattern"], "reason": "",
+             "wall_s": 1.5} for p in plan[:4]]
+    k = data.draw(st.integers(0, len(rows) - 1))
+    field = data.draw(st.sampled_from(sorted(BAD_VALUES)))
+    value = data.draw(st.sampled_from(BAD_VALUES[field]))
+    rows[k] = _damaged(rows[k], field, value)
+    out = tmp_path_factory.mktemp("out")
+    partial = out / "sweep.partial.jsonl"
+    header = {"sweep": {"seed": seed, "trials": trials, "region": "reachable", "code": code_fingerprint()}}
+    partial.write_text("".join(json.dumps(item) + "\n" for item in [header, *rows]))
+    before = partial.read_bytes()
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["sweep", "--trials", str(trials), "--seed", str(seed), "--jobs", "1", "--out", str(out),
+                     "--resume"])
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2 and len(lines) == 1, lines
+    assert f"line {k + 2} " in lines[0], lines[0]
+    named = {"(missing)": "reason", "(unknown)": "colour"}.get(field, field)
+    assert named in lines[0] or (field == "seed" and "trial" in lines[0]), lines[0]
+    assert partial.read_bytes() == before and [p.name for p in out.iterdir()] == [partial.name]
+
+
+def test_every_row_a_sweep_writes_passes_the_check():
+    from dexter_drake.experiments.sweep import check_row
+
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    for path in (docs / "sweep.json", docs / "sweep_seed1" / "sweep.json"):
+        for row in json.loads(path.read_text())["trials"]:
+            assert check_row(row) is row

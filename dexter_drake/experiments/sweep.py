@@ -70,6 +70,52 @@ def sweep_plan(trials: int, seed: int, region: Workspace = WORKSPACE) -> list[di
     return plan
 
 
+def _number(row: dict, key: str, optional: bool = False, minimum: float | None = None) -> None:
+    value = row[key]
+    if value is None and optional:
+        return
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{key} must be a finite number{' or null' if optional else ''}, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{key} must be at least {minimum:g}, got {value!r}")
+
+
+def _typed(row: dict, key: str, kind: type, optional: bool = False) -> None:
+    value = row[key]
+    taken = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
+    if not (taken or (optional and value is None)):
+        name = {bool: "true or false", str: "a text", int: "an integer"}[kind]
+        raise ValueError(f"{key} must be {name}{' or null' if optional else ''}, got {value!r}")
+
+
+def check_row(row) -> dict:
+    """`row` if it is a sweep row as `trial_verdict` writes it: exactly `SWEEP_KEYS`, each of its
+    type (a bool is not a number, a text not a list), every number finite and the errors, the slip
+    and the wall time not negative; else ValueError naming the first field that is not."""
+    if not isinstance(row, dict):
+        raise ValueError(f"a row must be a JSON object, got {type(row).__name__}")
+    missing = [k for k in SWEEP_KEYS if k not in row]
+    extra = sorted(set(row) - set(SWEEP_KEYS))
+    if missing or extra:
+        raise ValueError(f"missing {', '.join(missing)}" if missing else f"unknown field {', '.join(extra)}")
+    _typed(row, "seed", int)
+    _number(row, "seed", minimum=0)
+    for key in ("x", "y", "yaw"):
+        _number(row, key)
+    for key in ("localization_error_m", "yaw_error_rad", "max_slip_m"):
+        _number(row, key, optional=True, minimum=0)
+    _number(row, "wall_s", minimum=0)
+    for key, kind in (("pattern", str), ("held", bool), ("read_correct", bool), ("stage_reached", str),
+                      ("reason", str)):
+        _typed(row, key, kind)
+    _typed(row, "decoded", str, optional=True)
+    candidates = row["candidates"]
+    if candidates is not None and not (isinstance(candidates, list)
+                                       and all(isinstance(c, str) for c in candidates)):
+        raise ValueError(f"candidates must be a list of texts or null, got {candidates!r}")
+    return row
+
+
 def _finite(value):
     return value if isinstance(value, float) and math.isfinite(value) else None
 

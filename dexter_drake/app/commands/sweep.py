@@ -68,10 +68,13 @@ def partial_header(seed: int, trials: int, region: str) -> dict:
 
 
 def read_partial(path: Path) -> tuple[dict | None, list[dict]]:
-    """The header (None when the first line is not one) and the rows of the partial file `path`.
+    """The header (None when the first line is not one) and the rows of the partial file `path`,
+    row k on line k + 2.
 
-    A last line cut short (the run was killed while writing it) is dropped; a damaged line before
-    the last is a CommandError."""
+    A last line cut short (the run was killed while writing it) is dropped; any other line that
+    is not a sweep row, every field checked (`experiments.sweep.check_row`), is a CommandError
+    naming its line number and field."""
+    from dexter_drake.experiments.sweep import check_row
     from dexter_drake.files import read_text
 
     try:
@@ -89,15 +92,31 @@ def read_partial(path: Path) -> tuple[dict | None, list[dict]]:
     for k, line in enumerate(lines[1:], start=2):
         try:
             row = json.loads(line)
-            if not isinstance(row, dict) or not isinstance(row.get("seed"), int):
-                raise ValueError
         except ValueError:
             if k == len(lines) and not line.endswith("\n"):
                 break  # a write cut short
-            raise CommandError(f"{path} is damaged at line {k}; delete it to start the sweep again"
-                               ) from None
-        rows.append(row)
+            raise CommandError(f"{path} is damaged at line {k} (not JSON); delete it to start the "
+                               f"sweep again") from None
+        try:
+            rows.append(check_row(row))
+        except ValueError as e:
+            raise CommandError(f"{path} is damaged at line {k} ({e}); delete it to start the sweep "
+                               f"again") from None
     return header, rows
+
+
+def resumed_rows(rows: list[dict], seed: int, trials: int, path: Path) -> dict[int, dict]:
+    """The rows of the partial file `path` by trial index, or CommandError naming the line of
+    one whose seed is no trial of this sweep or that repeats a trial."""
+    done: dict[int, dict] = {}
+    for k, row in enumerate(rows, start=2):
+        i = row["seed"] - 1000 * seed
+        if not 0 <= i < trials or i in done:
+            what = "repeats trial" if i in done else "is no trial of this sweep: seed"
+            raise CommandError(f"{path} is damaged at line {k} (it {what} {row['seed']}); delete it to "
+                               f"start the sweep again")
+        done[i] = row
+    return done
 
 
 def _describe(header: dict | None) -> str:
@@ -170,7 +189,7 @@ def _run(args, out: Path | None) -> int | None:
                                    f"delete the file")
             if difference is not None:
                 raise CommandError(f"cannot resume from {partial}: {difference}")
-            done = {row["seed"] - 1000 * seed: row for row in rows}
+            done = resumed_rows(rows, seed, args.trials, partial)
         elif args.resume:
             raise CommandError(f"nothing to resume: no {partial} (a finished sweep leaves sweep.json "
                                f"and no partial file)")
