@@ -32,6 +32,7 @@ from dexter_drake.dexter.scenario import (
     SMALL_OBJECT_SIZE,
     TABLE_TOP_Z,
     Scenario,
+    ScenarioError,
 )
 from dexter_drake.dexter.workspace import REQUIRED
 
@@ -125,6 +126,82 @@ def test_a_non_finite_position_is_refused(field, i, bad):
     position[i] = bad
     refused(["hold", "--scenario", "s.yaml"], field,
             {"s.yaml": f"small_object: true\n{field}: [{', '.join(position)}]\n"})
+
+
+LIST_FIELDS = ("barcode_candidates", "box_position", "small_object_position", "left_arm_q", "right_arm_q",
+               "head_q")
+
+
+@FAST
+@given(field=st.sampled_from(LIST_FIELDS), value=st.sampled_from(["GRUPEN", "0.65", "3", "true", "{a: 1}"]))
+def test_a_text_or_number_where_a_list_belongs_is_refused(field, value):
+    """`barcode_candidates: GRUPEN` would otherwise be six one-letter candidates."""
+    line = refused(["hold", "--scenario", "s.yaml"], field, {"s.yaml": f"{field}: {value}\n"})
+    assert "must be a list" in line
+
+
+@FAST
+@given(joint=st.integers(0, 1), outside=st.floats(1e-6, 1e6), below=st.booleans())
+def test_a_head_posture_outside_its_joint_limits_is_refused(joint, outside, below):
+    from dexter_drake.dexter.scenario import HEAD_ON_TABLE, HEAD_Q_MAX, HEAD_Q_MIN
+
+    head = list(HEAD_ON_TABLE)
+    head[joint] = HEAD_Q_MIN[joint] - outside if below else HEAD_Q_MAX[joint] + outside
+    line = refused(["hold", "--scenario", "s.yaml"], "head_q", {"s.yaml": scenario_text(head_q=head)})
+    assert ("pan", "tilt")[joint] in line
+
+
+def test_the_head_limits_are_the_models():
+    import re
+
+    from dexter_drake.dexter.paths import MODELS_DIR
+    from dexter_drake.dexter.scenario import HEAD_Q_MAX, HEAD_Q_MIN
+
+    text = (MODELS_DIR / "head.sdf").read_text()
+    for k, name in enumerate(("pan", "tilt")):
+        found = re.search(rf'<joint name="{name}".*?<lower>(.*?)</lower><upper>(.*?)</upper>', text, re.S)
+        assert (float(found[1]), float(found[2])) == (HEAD_Q_MIN[k], HEAD_Q_MAX[k])
+
+
+@FAST
+@given(distance=st.floats(0.0, 0.3), direction=st.floats(-math.pi, math.pi),
+       box_yaw=st.floats(-0.4, 0.4), cube_yaw=st.floats(-math.pi, math.pi))
+def test_the_small_object_inside_the_box_is_refused(distance, direction, box_yaw, cube_yaw):
+    """The cube's centre `distance` from the box's: refused where their footprints must overlap
+    (closer than their inscribed half-sizes add up to), taken where they cannot (farther than
+    their circumscribed radii add up to)."""
+    box = [0.65, 0.0, BOX_REST_Z]
+    cube = [0.65 + distance * math.cos(direction), distance * math.sin(direction),
+            TABLE_TOP_Z + SMALL_OBJECT_SIZE[2] / 2]
+    scenario = Scenario(box_position=box, box_yaw=box_yaw, small_object=True, small_object_position=cube,
+                        small_object_yaw=cube_yaw)
+    inscribed = min(BOX_SIZE[:2]) / 2 + SMALL_OBJECT_SIZE[0] / 2
+    circumscribed = math.hypot(*BOX_SIZE[:2]) / 2 + math.hypot(*SMALL_OBJECT_SIZE[:2]) / 2
+    if distance < inscribed:
+        with pytest.raises(ScenarioError, match="inside the box"):
+            scenario.validate()
+    elif distance > circumscribed:
+        try:
+            scenario.validate()
+        except ScenarioError as e:
+            assert "inside the box" not in str(e)
+
+
+@pytest.mark.parametrize("field,value", [("seed", True), ("seed", 1.5), ("box", 1), ("box_yaw", "0.1"),
+                                         ("barcode", 5), ("barcode_candidates", "GRUPEN"),
+                                         ("head_q", [0.0, "x"]), ("box_mass_kg", False)])
+def test_a_scenario_value_of_another_type_is_refused(field, value):
+    with pytest.raises(ScenarioError, match=field):
+        Scenario(**{field: value}).validate()
+
+
+def test_a_shipped_scenario_is_found_by_name():
+    from dexter_drake.dexter.scenario import load_scenario, shipped_scenarios
+
+    for name, path in shipped_scenarios().items():
+        assert load_scenario(name) == load_scenario(f"{name}.yaml") == load_scenario(path)
+    line = refused(["hold", "--scenario", "no_such_one"], "no_such_one")
+    assert "yawed_box" in line
 
 
 @settings(max_examples=60, deadline=None)

@@ -38,6 +38,9 @@ ROM_CENTRE = [float(x) for x in (WAM_Q_MIN + WAM_Q_MAX) / 2]
 READY = [ROM_CENTRE[0], 0.8, *ROM_CENTRE[2:]]
 # Head aimed at the middle of the table (box centre at (0.65, 0, 0.80) m).
 HEAD_ON_TABLE = [0.0, 0.82]
+# The head's joint limits (pan, tilt), rad: models/sdf/head.sdf's.
+HEAD_Q_MIN = (-1.4, -0.6)
+HEAD_Q_MAX = (1.4, 1.3)
 
 TABLE_TOP_Z = 0.70
 TABLE_CENTRE_XY = (0.75, 0.0)
@@ -107,6 +110,29 @@ class PlacementLimits:
 
 
 PLACEMENT_LIMITS = PlacementLimits()
+
+
+def footprint(position: list[float], yaw: float, size: tuple[float, ...]) -> list[tuple[float, float]]:
+    """The corners (x, y) of an object's footprint on the table: its x-y rectangle of `size`
+    centred at `position`, turned by `yaw` about the vertical."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    x, y = float(position[0]), float(position[1])
+    return [(x + c * u - s * v, y + s * u + c * v)
+            for u, v in ((sx * size[0] / 2, sy * size[1] / 2)
+                         for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)))]
+
+
+def footprints_overlap(a: list[tuple[float, float]], b: list[tuple[float, float]]) -> bool:
+    """Whether two convex footprints (corners in order) share area: no edge normal of either
+    separates them (the separating axis theorem); touching edges do not overlap."""
+    for corners in (a, b):
+        for (x0, y0), (x1, y1) in zip(corners, corners[1:] + corners[:1], strict=True):
+            nx, ny = y1 - y0, x0 - x1
+            pa = [nx * x + ny * y for x, y in a]
+            pb = [nx * x + ny * y for x, y in b]
+            if max(pa) <= min(pb) + 1e-12 or max(pb) <= min(pa) + 1e-12:
+                return False
+    return True
 
 
 # The plant's time step range a scenario may set, s (below: slow for nothing; above: the WAMs'
@@ -188,8 +214,12 @@ class Scenario:
                    for f in dataclasses.fields(self))
 
     def validate(self) -> None:  # noqa: C901
-        """Raise ScenarioError naming the first field that is out of range or malformed; the box and
-        the small object (when present) must start within `PLACEMENT_LIMITS`."""
+        """Raise ScenarioError naming the first field that is out of range or malformed (of
+        another type than its declared one included: a text is not a list, a bool not a number);
+        the box and the small object (when present) must start within `PLACEMENT_LIMITS` and
+        clear of each other, the head within its joint limits."""
+        for f in dataclasses.fields(self):
+            _check_type(f.name, getattr(self, f.name), f.type)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             values = value if isinstance(value, list) else [value]
@@ -230,6 +260,11 @@ class Scenario:
         if self.small_object:
             PLACEMENT_LIMITS.check("small_object_position", self.small_object_position,
                                    self.small_object_yaw, SMALL_OBJECT_SIZE, "small object")
+        if self.box and self.small_object and footprints_overlap(
+                footprint(self.box_position, self.box_yaw, BOX_SIZE),
+                footprint(self.small_object_position, self.small_object_yaw, SMALL_OBJECT_SIZE)):
+            raise ScenarioError("scenario field 'small_object_position' puts the small object inside "
+                                "the box (their footprints on the table overlap)")
         try:
             label_pattern(self.barcode, self.barcode_candidates)
         except ValueError as e:
@@ -240,6 +275,39 @@ class Scenario:
                 if not lo <= q <= hi:
                     raise ScenarioError(f"{name} j{i + 1} = {q} rad is outside the joint "
                                         f"limits [{lo}, {hi}]")
+        for joint, q, lo, hi in zip(("pan", "tilt"), self.head_q, HEAD_Q_MIN, HEAD_Q_MAX, strict=True):
+            if not lo <= q <= hi:
+                raise ScenarioError(f"head_q {joint} = {q} rad is outside the head's joint limits "
+                                    f"[{lo}, {hi}]")
+
+
+def _type_name(kind) -> str:
+    return {bool: "true or false", int: "an integer", float: "a number", str: "a text"}.get(
+        kind, getattr(kind, "__name__", str(kind)))
+
+
+def _check_type(name: str, value, kind) -> None:
+    """ScenarioError unless `value` of the field `name` is of its declared type `kind` (bool,
+    int, float (an int too), str, T | None, list[T], a class)."""
+    import types
+    import typing
+
+    args = typing.get_args(kind)
+    if isinstance(kind, types.UnionType):
+        if value is None and type(None) in args:
+            return
+        kind = next(a for a in args if a is not type(None))
+        args = typing.get_args(kind)
+    if typing.get_origin(kind) is list:
+        if not isinstance(value, list):
+            items = {float: "numbers", str: "texts"}.get(args[0], "values")
+            raise ScenarioError(f"scenario field '{name}' must be a list of {items}, got {value!r}")
+        for item in value:
+            _check_type(name, item, args[0])
+        return
+    numeric = kind is float and isinstance(value, int | float)
+    if isinstance(value, bool) and kind is not bool or not (numeric or isinstance(value, kind)):
+        raise ScenarioError(f"scenario field '{name}' must be {_type_name(kind)}, got {value!r}")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -247,18 +315,50 @@ def load_scenario(path: str | Path) -> Scenario:
     return load_scenario_and_fields(path)[0]
 
 
+def scenario_path(name: str | Path) -> Path:
+    """The scenario file `name` names: a path, else the name of a shipped scenario
+    (`shipped_scenarios`: ``yawed_box`` or ``yawed_box.yaml``); ScenarioError for neither."""
+    path = Path(name)
+    if path.exists() or path.parent != Path("."):
+        return path
+    shipped = shipped_scenarios()
+    stem = path.stem if path.suffix == ".yaml" else path.name
+    if stem in shipped:
+        return shipped[stem]
+    raise ScenarioError(f"scenario file not found: {path} (nor a shipped scenario: "
+                        f"{', '.join(shipped)})")
+
+
+# The largest scenario file read: a scenario is a page of YAML.
+MAX_SCENARIO_BYTES = 1 << 20
+
+
 def load_scenario_and_fields(path: str | Path) -> tuple[Scenario, frozenset[str]]:
     """`load_scenario` and the names of the fields the file sets (the others keep their defaults,
-    e.g. so that a seed may draw the box pose the file leaves open)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"scenario file not found: {path}")
+    e.g. so that a seed may draw the box pose the file leaves open). `path` may be a shipped
+    scenario's name (`scenario_path`); the file must be a regular file of at most
+    `MAX_SCENARIO_BYTES`."""
+    from dexter_drake.files import FileRefusedError, read_text
+
+    path = scenario_path(path)
     try:
-        data = yaml_load(filename=str(path))
+        text = read_text(path, limit=MAX_SCENARIO_BYTES, what="scenario")
+    except FileRefusedError as e:
+        raise ScenarioError(str(e)) from None
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except OSError as e:
+        raise ScenarioError(f"cannot read scenario {path}: {e.strerror or e}") from None
+    try:
+        data = yaml_load(data=text)
         if isinstance(data, dict) and "time_step" in data:
             raise ScenarioError(f"malformed scenario {path}: 'time_step' is not a top-level field; "
                                 f"write plant_config: {{time_step: {data['time_step']}}}")
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path))
+        for f in dataclasses.fields(Scenario):  # yaml_load_typed takes a text for a list of its letters
+            if isinstance(data, dict) and f.name in data and "list" in str(f.type) \
+                    and not isinstance(data[f.name], list):
+                raise ScenarioError(f"scenario field '{f.name}' must be a list, got {data[f.name]!r}")
+        scenario = yaml_load_typed(schema=Scenario, data=text)
     except ScenarioError:
         raise
     except Exception as e:  # yaml_load(_typed) raise RuntimeError/TypeError with long texts
