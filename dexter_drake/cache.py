@@ -23,7 +23,8 @@ record is trusted only as far as it can be checked: it holds its own key (the fu
 arguments' ``repr`` and the fingerprint), which must equal the reader's, and its value must pass
 the function's `check` (ρ* within the range its sweep can give, a calibration with every field and
 each in range); a record that fails either (a file copied or planted under another name, another
-version's format, a truncated file) is measured afresh and replaced. Only values are kept: a
+version's format, a truncated file, one larger than `MAX_RECORD_BYTES` or not a regular file) is
+measured afresh and replaced. Only values are kept: a
 measurement that fails raises, and nothing is written. A cache that cannot be read or written is
 silently bypassed (the value is computed as without it); ``DEXTER_DRAKE_NO_CACHE=1`` turns it
 off. Values are JSON floats (``inf`` included), written atomically (a temporary file renamed), so
@@ -48,9 +49,15 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from dexter_drake.files import read_text
+
 PACKAGE_DIR = Path(__file__).resolve().parent
 CHECKOUT_MODELS = PACKAGE_DIR.parent / "models"  # a source checkout's models (a wheel ships them inside)
 DISTRIBUTIONS = ("drake", "numpy", "opencv-python-headless", "zxing-cpp", "python-barcode")
+# The largest record read back: a value (a float, a calibration of a few dozen numbers) and its key
+# are a few kB; anything larger, or not a regular file (a FIFO, a link to /dev/zero), is measured
+# afresh and replaced.
+MAX_RECORD_BYTES = 1 << 20
 
 
 def cache_dir() -> Path:
@@ -202,7 +209,7 @@ def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any, dict], Any
         key = key_record(func, args, kwargs)
         path = cache_dir() / f"{cache_key(func, args, kwargs)}.json"
         try:
-            record = json.loads(path.read_text())
+            record = json.loads(read_text(path, limit=MAX_RECORD_BYTES, what="cache record"))
             if record["key"] == key:
                 return decode(record["value"], arguments)
         except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):

@@ -578,6 +578,82 @@ def test_a_stale_lock_file_is_replaced_not_truncated(tmp_path):
     assert kept.read_text() == "999999 sweep\n" and not lock.exists()
 
 
+# ---- files read with a bound: regular files only ------------------------------------------------
+
+READS = {  # a command line reading the file F → what it calls it
+    "hold --scenario F.yaml": "scenario",
+    "reach --model F.urdf --task a=1,2,3": "model file",
+    "read F.png": "image",
+}
+
+
+@contextlib.contextmanager
+def at_most(seconds: int):
+    """Fail, rather than hang the suite, where the block blocks (a FIFO opened for reading)."""
+    import signal
+
+    def hung(signum, frame):
+        raise AssertionError(f"still running after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def plant(path: Path, kind: str) -> None:
+    if kind == "FIFO":
+        os.mkfifo(path)
+    elif kind == "link to /dev/zero":  # a character device
+        path.symlink_to("/dev/zero")
+    elif kind == "directory":
+        path.mkdir()
+    else:  # larger than any bound
+        with open(path, "wb") as f:
+            f.truncate(300 << 20)  # sparse: no disk used
+
+
+@pytest.mark.skipif(os.name != "posix", reason="FIFOs and /dev/zero")
+@pytest.mark.parametrize("kind", ["FIFO", "link to /dev/zero", "directory", "huge"])
+@pytest.mark.parametrize("command", sorted(READS))
+def test_a_file_given_that_is_no_regular_file_or_too_large_is_refused_at_once(command, kind, tmp_path):
+    """A FIFO (an open would block for ever), a link to /dev/zero (a read would fill the memory), a
+    directory or a 300 MB file where a command reads a scenario, a model or an image: one line,
+    exit 2, within seconds."""
+    argv = command.replace("F", str(tmp_path / "f")).split()
+    plant(Path(next(a for a in argv if a.startswith(str(tmp_path)))), kind)
+    with at_most(20):
+        line = refused(argv,
+                       ("not a regular file", "larger than"))
+    said = {"FIFO": "a FIFO", "link to /dev/zero": "a character device", "directory": "a directory",
+            "huge": "larger than"}[kind]
+    assert READS[command] in line and said in line, line
+
+
+@pytest.mark.skipif(os.name != "posix", reason="FIFOs and /dev/zero")
+@pytest.mark.parametrize("kind", ["FIFO", "link to /dev/zero", "huge"])
+def test_a_cache_record_or_saved_trial_that_is_no_regular_file_is_measured_again(kind, tmp_path, monkeypatch):
+    from dexter_drake import cache
+    from dexter_drake.experiments import fusion
+
+    monkeypatch.setenv("DEXTER_DRAKE_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("DEXTER_DRAKE_NO_CACHE", raising=False)
+
+    def rho(frequency_class):
+        return 2.5
+
+    measured = cache.disk_cached(rho)
+    (tmp_path / "cache").mkdir()
+    plant(tmp_path / "cache" / f"{cache.cache_key(rho, ('low',), {})}.json", kind)
+    plant(tmp_path / "trial_3.json", kind)
+    with at_most(20):
+        assert measured("low") == 2.5
+        assert fusion.read_checkpoint(tmp_path / "trial_3.json", 3) is None
+
+
 # ---- fusion checkpoints ------------------------------------------------------------------------
 
 def test_a_fusion_checkpoint_cut_short_or_from_other_code_is_measured_again(tmp_path, monkeypatch, capsys):

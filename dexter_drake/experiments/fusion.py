@@ -172,9 +172,11 @@ def read_checkpoint(path: Path, seed: int) -> dict | None:
     """The trial of `seed` saved at `path`, or None where there is none to trust: no file, a file
     cut short (a run killed while writing it, a full disk), another format, or a trial measured
     by other code or with other arguments. Such a trial is run again."""
+    from dexter_drake.files import MAX_TEXT_BYTES, read_text
+
     try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
+        record = json.loads(read_text(path, limit=MAX_TEXT_BYTES, what="saved trial"))
+    except (OSError, ValueError):  # a FIFO, a link to /dev/zero or a huge file too
         return None
     if not isinstance(record, dict) or record.get("key") != checkpoint_key(seed):
         return None

@@ -43,6 +43,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from dexter_drake.cache import writable_cache_dir
 from dexter_drake.control.joints import Coupler
 from dexter_drake.errors import DexterDrakeError
+from dexter_drake.files import FileRefusedError, read_bytes
 
 USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")
 SKELETON_RADIUS = 0.02  # m
@@ -164,11 +165,27 @@ def mesh_cache_dir() -> Path:
     return folder
 
 
+# The largest model or mesh file read: the largest robot description or STL mesh of
+# example-robot-data is a few MB; a file larger (or a FIFO, a link to /dev/zero) is refused.
+MAX_MODEL_BYTES = 256 << 20
+
+
+def model_bytes(path: Path, what: str) -> bytes:
+    """The contents of the model or mesh file at `path` (a regular file of at most
+    `MAX_MODEL_BYTES`), or RobotModelError in one line."""
+    try:
+        return read_bytes(path, limit=MAX_MODEL_BYTES, what=what)
+    except FileRefusedError as e:
+        raise RobotModelError(str(e)) from None
+    except OSError as e:
+        raise RobotModelError(f"cannot read {what} {path}: {e.strerror or e}") from None
+
+
 def _verified(obj: Path) -> bool:
     """Whether the converted mesh `obj` is whole and unaltered: its first line names
     `MESH_FORMAT` and the sha256 of the rest of the file, which must match."""
     try:
-        data = obj.read_bytes()
+        data = read_bytes(obj, limit=MAX_MODEL_BYTES, what="converted mesh")
     except OSError:
         return False
     header, _, body = data.partition(b"\n")
@@ -179,7 +196,7 @@ def stl_as_obj(path: Path) -> Path:
     """An .obj with the STL's triangles, in `mesh_cache_dir()`, named by the sha256 of the STL's
     content; used from there only when `_verified` (else converted again), written atomically (a
     temporary file renamed), so parallel processes never read half a file."""
-    data = path.read_bytes()
+    data = model_bytes(path, "mesh")
     folder = mesh_cache_dir()
     obj = folder / f"{hashlib.sha256(data).hexdigest()}.obj"
     if not _verified(obj):
@@ -319,6 +336,8 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     """
     path = Path(path)
     if not path.is_file():
+        if path.exists():
+            model_bytes(path, "model file")  # a FIFO, a device, a directory: refused as such
         raise RobotModelError(f"model file not found: {path}")
     plant = MultibodyPlant(time_step)
     if scene_graph is not None:
@@ -342,7 +361,11 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
                 except RuntimeError:
                     return None
 
-            text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent, resolve)
+            try:
+                text = model_bytes(path, "model file").decode("utf-8")
+            except UnicodeDecodeError as e:
+                raise RobotModelError(f"model file {path} is not UTF-8 text (byte {e.start})") from None
+            text, dropped, bare = strip_unusable_meshes(text, path.parent, resolve)
             mimics = mimic_elements(text)
             models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
         else:
