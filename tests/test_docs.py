@@ -32,7 +32,8 @@ def python_blocks():
 
 @pytest.mark.parametrize("code", list(python_blocks()))
 def test_python_block_runs(code, tmp_path):
-    if "example_robot(" in code and example_robot_data_dir() is None:
+    # example_robot(...) and example_robot_data_dir() both need the wheel of the [robots] extra.
+    if "example_robot" in code and example_robot_data_dir() is None:
         pytest.skip("example-robot-data not installed (the [robots] extra)")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
                             cwd=tmp_path)
