@@ -94,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"dexter-drake {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     hold = sub.add_parser("hold", help="build Dexter, hold a posture, print the model and kappa_m")
-    hold.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: built-in)")
+    hold.add_argument("--scenario", metavar="FILE", help="scenario YAML, or the name of a shipped one "
+                      "(default, one_handed, yawed_box; default: built-in)")
     hold.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     hold.add_argument("--json", action="store_true", help="print the report as JSON")
 
@@ -104,7 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help="any Code 39 text of up to 8 characters, or one of the paper's nine "
                               "patterns (default: the scenario's barcode, else ROBOT)")
     inspect.add_argument("--scenario", metavar="FILE",
-                         help="scenario YAML (as for hold); --seed draws the box pose it leaves open")
+                         help="scenario YAML or a shipped one's name (as for hold); --seed draws the "
+                              "box pose it leaves open")
     inspect.add_argument("--candidates", metavar="A,B,C", type=text_list,
                          help="Code 39 texts to classify among (default: the pattern's paper class)")
     inspect.add_argument("--seed", type=int, default=None,
