@@ -34,6 +34,7 @@ validation:
   absolute_links: warn
   unrecognized_links: warn
   not_found: warn
+  anchors: warn  # a link to a heading that does not exist fails the strict build
 plugins:
   - search
   - mkdocstrings:

@@ -54,3 +54,24 @@ def test_the_api_reference_lists_every_module():
     for layer in generator.LAYERS:
         path = ROOT / "docs" / "api" / f"{layer}.md"
         assert path.read_text() == generator.page(layer), f"{path} is stale: run scripts/generate_api_docs.py"
+
+
+@pytest.mark.parametrize("anchor,fails", [("#no-such-heading", True), ("#a-heading", False)])
+def test_the_strict_build_fails_on_a_link_to_a_missing_heading(anchor, fails, tmp_path):
+    """mkdocs.yml's own `strict` and `validation` settings, on a two-page site whose link names a
+    heading the other page has (built) or has not (a failed build naming the anchor). Built as
+    .ci/run builds the site, without -q: mkdocs 1.6 under -q drops the warnings before strict mode
+    counts them, and the build passes."""
+    yaml = pytest.importorskip("yaml", reason="mkdocs not installed (the [docs] extra)")
+    pytest.importorskip("mkdocs", reason="mkdocs not installed (the [docs] extra)")
+    settings = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "index.md").write_text(f"# Home\n\nSee [the other page](other.md{anchor}).\n")
+    (tmp_path / "docs" / "other.md").write_text("# Other\n\n## A heading\n\ntext\n")
+    site = {"site_name": "t", "docs_dir": "docs", "site_dir": "site", "strict": settings["strict"],
+            "validation": settings["validation"], "nav": ["index.md", "other.md"]}
+    (tmp_path / "mkdocs.yml").write_text(yaml.safe_dump(site))
+    result = subprocess.run([sys.executable, "-m", "mkdocs", "build"], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=120)
+    assert (result.returncode != 0) == fails, result.stderr
+    assert ("no-such-heading" in result.stderr) == fails
