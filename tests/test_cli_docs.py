@@ -57,3 +57,69 @@ def test_help_names_each_option(command):
     with contextlib.redirect_stdout(out):
         assert main([command, "--help"]) == 0
     assert all(o in out.getvalue() for o in options()[command])
+
+
+def test_inspect_lists_every_file_it_wrote(tmp_path, monkeypatch, capsys):
+    import dexter_drake.app.commands.inspect as inspect
+    import dexter_drake.app.report as report
+
+    def fake_run(pattern, candidates, seed, out, **kwargs):
+        for name in ("report.json", "playback.html", "conditioning.png", "left_camera_table.png",
+                     "left_camera_acute.png"):
+            (out / name).write_text("this run")
+        return {}
+    monkeypatch.setattr(inspect, "run_inspect", fake_run)
+    monkeypatch.setattr(report, "print_summary", lambda data: None)
+    out = tmp_path / "out"
+    assert main(["inspect", "--out", str(out)]) == 0
+    wrote = [line.removeprefix("wrote ") for line in capsys.readouterr().out.splitlines()]
+    assert sorted(wrote) == sorted(str(p) for p in out.iterdir())
+
+
+def test_the_recording_server_is_not_announced():
+    import logging
+
+    from dexter_drake.app.playback import start_meshcat
+
+    said = []
+    handler = logging.Handler(logging.DEBUG)
+    handler.emit = lambda record: said.append(record.getMessage())
+    log = logging.getLogger("drake")
+    level = log.level
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    try:
+        start_meshcat()
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(level)
+    assert not [m for m in said if "Meshcat" in m]
+
+
+UNSUPPORTED = "<safety_controller soft_lower_limit='-1' soft_upper_limit='1' k_position='1' k_velocity='1'/>"
+
+
+def test_drakes_parse_warnings_are_one_line(tmp_path, capsys):
+    """A model whose joints carry tags Drake ignores: the parser's warnings (one per joint) are one
+    line on stderr, the run otherwise as without them."""
+    links = "".join(f"<link name='l{k}'><inertial><mass value='1'/><inertia ixx='0.01' iyy='0.01' "
+                    f"izz='0.01' ixy='0' ixz='0' iyz='0'/></inertial></link>" for k in range(4))
+    joints = "".join(f"<joint name='j{k}' type='revolute'><parent link='l{k - 1}'/><child link='l{k}'/>"
+                     f"<origin xyz='0 0 0.3'/><axis xyz='0 1 0'/><limit lower='-2' upper='2' effort='1' "
+                     f"velocity='1'/>{UNSUPPORTED}</joint>" for k in range(1, 4))
+    (tmp_path / "m.urdf").write_text(f"<robot name='r'>{links}{joints}</robot>")
+    code = main(["reach", "--model", str(tmp_path / "m.urdf"), "--task", "l3=0.2,0,0.6",
+                 "--law", "rom <| pos", "--duration", "0.05"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 0 and len(err) == 1, err
+    assert err[0].startswith("[reach] Drake's parser warned 3 times about m.urdf (3 x "), err[0]
+
+
+def test_no_figure_title_holds_this_machines_path():
+    from dexter_drake.app.plots import reach_figure
+
+    data = {"t": [0.0, 0.1], "mom": [0.1, 0.2], "c_rom": [-1.0, -0.9], "tolerance_m": 1e-3,
+            "tasks": [{"frame": "f", "errors_m": [0.1, 0.01]}], "model": "/home/someone/robots/arm.urdf",
+            "law": "rom <| kc <| pos", "converged": False}
+    title = reach_figure(data).axes[0].get_title()
+    assert title.startswith("arm.urdf: ") and "/home" not in title

@@ -15,11 +15,21 @@ from pydrake.geometry import Meshcat, MeshcatParams
 
 
 def start_meshcat() -> Meshcat:
-    """A Meshcat server on a free localhost port (Drake's viewer, not the meshcat-python package)."""
+    """A Meshcat server on a free localhost port (Drake's viewer, not the meshcat-python package),
+    only to record the run into a file: Drake's line announcing its address is not printed (no one
+    is meant to open it, and it closes when the command ends)."""
+    import logging
+
     params = MeshcatParams()
     params.host = "localhost"
     params.port = 0  # any free port; several processes may record at once
-    return Meshcat(params)
+    log = logging.getLogger("drake")
+    level = log.level
+    log.setLevel(max(logging.WARNING, level))
+    try:
+        return Meshcat(params)
+    finally:
+        log.setLevel(level)
 
 
 class Recorder:

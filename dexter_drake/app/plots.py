@@ -376,7 +376,7 @@ def reach_figure(data: dict):
     axes[2].set_ylabel("position error (m)")
     axes[2].set_xlabel("t (s)")
     axes[2].legend(loc="upper right", fontsize=8)
-    axes[0].set_title(f"{data['model']}: {data['law']}"
+    axes[0].set_title(f"{Path(data['model']).name}: {data['law']}"  # the file, not this machine's path
                       f" — {'converged' if data['converged'] else 'not converged'}")
     figure.tight_layout()
     return figure

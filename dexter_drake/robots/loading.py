@@ -20,6 +20,7 @@ the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/benchm
 from __future__ import annotations
 
 import atexit
+import contextlib
 import copy
 import functools
 import hashlib
@@ -115,6 +116,9 @@ class LoadedRobot:
     # The mimic joints of the model (URDF <mimic>, SDFormat <drake:mimic>), which Drake makes
     # coupler constraints but does not list in Python; pass them to `CommandedJoints.of`.
     couplers: tuple[Coupler, ...] = ()
+    # What Drake's parser warned of while reading the model (one message each, its location
+    # dropped): `parse_warning_summary` says it in one line.
+    parse_warnings: list[str] = field(default_factory=list)
 
     def frame_names(self) -> list[str]:
         """The model's link (body) frames, the frames a task names."""
@@ -348,29 +352,10 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
             raise RobotModelError(f"package '{name}': no directory {directory}")
         parser.package_map().Add(name, str(directory))
     suffix = path.suffix.lower().lstrip(".")
-    dropped, bare = 0, set()
+    warned: list[str] = []
     try:
-        if suffix in ("urdf", "sdf", "xml"):
-            package_map = parser.package_map()
-
-            def resolve(uri: str) -> Path | None:
-                try:
-                    if uri.startswith("file://"):
-                        return Path(uri[len("file://"):])
-                    return Path(package_map.ResolveUrl(uri))
-                except RuntimeError:
-                    return None
-
-            try:
-                text = model_bytes(path, "model file").decode("utf-8")
-            except UnicodeDecodeError as e:
-                raise RobotModelError(f"model file {path} is not UTF-8 text (byte {e.start})") from None
-            text, dropped, bare = strip_unusable_meshes(text, path.parent, resolve)
-            mimics = mimic_elements(text)
-            models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
-        else:
-            mimics = []
-            models = parser.AddModels(str(path))
+        with _drake_warnings(warned):
+            models, mimics, dropped, bare = _parse(parser, path, suffix)
     except (RuntimeError, UnicodeDecodeError) as e:
         raise RobotModelError(f"cannot parse {path.name}: {str(e).splitlines()[0]}") from None
     if len(models) != 1:
@@ -384,7 +369,69 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     except RuntimeError as e:
         raise RobotModelError(f"cannot model {path.name}: {str(e).splitlines()[0]}") from None
     couplers = _couplers(plant, model, mimics)
-    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers)
+    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers, warned)
+
+
+def _parse(parser: Parser, path: Path, suffix: str) -> tuple[list, list, int, set]:
+    """The model instances parsed from `path`, its mimic elements, the meshes dropped and the
+    bodies left bare (`strip_unusable_meshes`)."""
+    if suffix not in ("urdf", "sdf", "xml"):
+        return parser.AddModels(str(path)), [], 0, set()
+    package_map = parser.package_map()
+
+    def resolve(uri: str) -> Path | None:
+        try:
+            if uri.startswith("file://"):
+                return Path(uri[len("file://"):])
+            return Path(package_map.ResolveUrl(uri))
+        except RuntimeError:
+            return None
+
+    try:
+        text = model_bytes(path, "model file").decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise RobotModelError(f"model file {path} is not UTF-8 text (byte {e.start})") from None
+    text, dropped, bare = strip_unusable_meshes(text, path.parent, resolve)
+    models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
+    return models, mimic_elements(text), dropped, bare
+
+
+@contextlib.contextmanager
+def _drake_warnings(messages: list[str]):
+    """While the block runs, the warnings Drake logs (the parser's: unused tags, inertias it
+    corrects, transmissions it ignores) go to `messages`, their first line without the file
+    location, instead of stderr."""
+    import logging
+
+    class Collect(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            lines = record.getMessage().strip().splitlines() or [""]
+            messages.append(lines[0].split(" warning: ", 1)[-1])
+
+    log = logging.getLogger("drake")
+    handler = Collect(logging.WARNING)
+    saved = log.level, log.propagate
+    log.addHandler(handler)
+    log.setLevel(logging.WARNING)
+    log.propagate = False
+    try:
+        yield
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(saved[0])
+        log.propagate = saved[1]
+
+
+def parse_warning_summary(warnings: list[str], name: str, kinds: int = 2) -> str:
+    """One line for Drake's parser's `warnings` about the model `name`: how many, and the
+    `kinds` most frequent (each its text to the first full stop or colon) with their counts."""
+    from collections import Counter
+
+    counted = Counter(w.split(". ")[0].split(": ")[0].rstrip(".") for w in warnings)
+    shown = "; ".join(f"{n} x {text}" for text, n in counted.most_common(kinds))
+    more = f"; {len(counted) - kinds} other kinds" if len(counted) > kinds else ""
+    return (f"Drake's parser warned {len(warnings)} times about {name} ({shown}{more}); the model is "
+            f"used as Drake reads it")
 
 
 def mimic_elements(text: str) -> list[tuple[str, str, float, float]]:

@@ -87,7 +87,14 @@ def run(args) -> None:
                              progress=progress, scenario=base, fixed=fixed,
                              workspace=args.seed is not None)
     print_summary(report)
-    print(f"wrote {out / 'report.json'}" + ("" if args.no_playback else f", {out / 'playback.html'}"))
+    for path in written_artefacts(out):
+        print(f"wrote {path}")
+
+
+def written_artefacts(out: Path) -> list[Path]:
+    """The run's files in `out` once `move_into_place` has put them there (it removed an earlier
+    run's others): report.json, playback.html, conditioning.png and each left_camera_<stage>.png."""
+    return [path for pattern in ARTEFACTS for path in sorted(out.glob(pattern)) if path.is_file()]
 
 
 def move_into_place(staging: Path, out: Path) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import sys
 from pathlib import Path
 
 from dexter_drake.app.commands.common import (
@@ -60,7 +61,7 @@ def run(args) -> None:
 
     from dexter_drake.app.report import print_reach
     from dexter_drake.experiments.reach import ReachConfig, build_reach, run_reach
-    from dexter_drake.robots.loading import load_robot
+    from dexter_drake.robots.loading import load_robot, parse_warning_summary
 
     positive(args, "duration")
     qp_only = [flag for flag, value in (("--accel-limit", args.accel_limit),
@@ -88,10 +89,12 @@ def run(args) -> None:
     package_dirs = packages(args.package)
     drake_log = logging.getLogger("drake")
     level = drake_log.level
-    drake_log.setLevel(logging.ERROR)  # the URDF parser's warnings (unused tags, .dae meshes)
+    drake_log.setLevel(logging.ERROR)  # the parser's warnings are summarised in one line (above)
+    loaded = []
     try:
         def build(meshcat=None):
             robot = load_robot(args.model, package_dirs, SceneGraph())
+            loaded.append(robot)
             return build_reach(robot, tasks, law=law, joints=joints, q0=q0,
                                config=ReachConfig(duration=args.duration, composer=args.composer,
                                                   accel_limit=args.accel_limit,
@@ -99,6 +102,9 @@ def run(args) -> None:
                                meshcat=meshcat)
 
         reach = build()  # every input checked before anything starts or is written
+        if loaded[0].parse_warnings:  # dozens of lines on some models (Tiago, Romeo, PR2): one
+            print(f"[reach] {parse_warning_summary(loaded[0].parse_warnings, Path(args.model).name)}",
+                  file=sys.stderr, flush=True)
         meshcat = None
         if args.out:
             from dexter_drake.app.playback import start_meshcat
