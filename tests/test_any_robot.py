@@ -1,7 +1,7 @@
 """The control basis on robot models nobody here wrote: Franka Panda, UR5 and Baxter.
 
 Needs the optional extra ``[robots]`` (example-robot-data); skipped cleanly without it. All runs are
-kinematic (`dexter_drake.experiments.reach`: Euler-integrated joint velocities at T = 10 ms), a few seconds.
+kinematic (`dexter_drake.control.loop.reach`: Euler-integrated joint velocities at T = 10 ms), a few seconds.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from pydrake.systems.analysis import Simulator
 
 from dexter_drake.app.cli import main
 from dexter_drake.control import CommandedJoints, ManipulabilityController
-from dexter_drake.control.conditioning import manipulability, manipulability_gradient_from_jacobian
-from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.experiments.reach import (
+from dexter_drake.control.fields.kinematics import ChainKinematics
+from dexter_drake.control.fields.manipulability import manipulability, manipulability_gradient_from_jacobian
+from dexter_drake.control.loop.reach import (
     ReachConfig,
     ReachTask,
     build_reach,
@@ -291,7 +291,7 @@ def test_pose_task_puts_orientation_below_position_and_reports_it(capsys):
 def test_named_instances_in_the_reach_law():
     """pos[F], orient[F], kc[F] build on task frame F (the composer's levels keep the keys);
     an instance of a frame with no task, or of a primitive that takes none, is one error."""
-    from dexter_drake.experiments.reach import ReachError
+    from dexter_drake.control.loop.reach import ReachError
 
     tasks = [ReachTask("panda_hand_tcp", (0.4, 0.2, 0.5), (np.pi, 0.0, 0.3))]
     law = "rom <| kc[panda_link7] <| orient[panda_hand_tcp] <| pos[panda_hand_tcp]"
@@ -339,7 +339,8 @@ def test_add_law_with_a_period_samples_the_law_for_a_continuous_plant():
     from pydrake.math import RigidTransform
 
     from dexter_drake.control import PointTarget, PositionController, RangeOfMotionController
-    from dexter_drake.control.law import add_law, parse_law
+    from dexter_drake.control.law.language import parse_law
+    from dexter_drake.control.law.wiring import add_law
 
     def run(period):
         plant = load("panda")[0].plant

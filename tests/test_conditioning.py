@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dexter_drake.control import conditioning as cond
+from dexter_drake.control import fields as cond
 from dexter_drake.dexter.dh import WAM_Q_MAX, WAM_Q_MIN, geometric_jacobian
 
 N_SAMPLES = 1000

@@ -7,8 +7,8 @@ import pytest
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.control.law import parse_law
-from dexter_drake.control.position import PointTarget
+from dexter_drake.control.law.language import parse_law
+from dexter_drake.control.primitives.position import PointTarget
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import build_controlled_station
 from dexter_drake.dexter.robot import find_model_instance

@@ -25,7 +25,7 @@ from dexter_drake.control import (
     add_law,
     parse_law,
 )
-from dexter_drake.control.drivers import add_velocity_driver
+from dexter_drake.control.drivers.velocity_driver import add_velocity_driver
 from dexter_drake.robots.loading import example_robot, example_robot_data_dir, load_robot
 
 pytestmark = pytest.mark.skipif(example_robot_data_dir() is None,

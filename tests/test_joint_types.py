@@ -1,7 +1,7 @@
 """Every 1-DOF joint a URDF declares: continuous (unbounded) revolute joints and prismatic joints.
 
 The models are written here (robots the rest of the tests never see); all runs are kinematic
-(`dexter_drake.experiments.reach`, T = 10 ms), a few seconds each.
+(`dexter_drake.control.loop.reach`, T = 10 ms), a few seconds each.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import pytest
 from pydrake.math import RigidTransform
 
 from dexter_drake.control import CommandedJoints, PositionController, RangeOfMotionController
-from dexter_drake.control.conditioning import rom_gradient, rom_potential
-from dexter_drake.control.joint_limits import limit_clamped_solve
-from dexter_drake.control.position import PointTarget
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, mid_range, run_reach
+from dexter_drake.control.composers.joint_limited import limit_clamped_solve
+from dexter_drake.control.fields.range_of_motion import rom_gradient, rom_potential
+from dexter_drake.control.loop.reach import ReachConfig, ReachTask, build_reach, mid_range, run_reach
+from dexter_drake.control.primitives.position import PointTarget
 from dexter_drake.robots.loading import load_robot
 
 INERTIA = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '

@@ -13,12 +13,8 @@ from pydrake.multibody.tree import (
     SpatialInertia,
 )
 
-from dexter_drake.control.conditioning import (
-    manipulability,
-    manipulability_gradient_from_jacobian,
-    revolute_chain_hessian,
-)
-from dexter_drake.control.kinematics import ChainKinematics, relative_jacobian
+from dexter_drake.control.fields.kinematics import ChainKinematics, relative_jacobian, revolute_chain_hessian
+from dexter_drake.control.fields.manipulability import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.dexter import dh
 from dexter_drake.dexter.dh_plant import add_dh_chain
 

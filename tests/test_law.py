@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from dexter_drake.control.law import CG, R1, R2, R3, LawError, parse_law
+from dexter_drake.control.law.language import CG, R1, R2, R3, LawError, parse_law
 
 
 def test_paper_laws():
@@ -58,7 +58,7 @@ def test_the_public_api_and_no_robot_names_in_controllers():
 
 
 def test_named_instances_parse_and_keep_their_keys():
-    from dexter_drake.control.law import split_instance
+    from dexter_drake.control.law.language import split_instance
 
     law = parse_law("rom <| kc <| orient[panda_hand_tcp] <| pos[panda_hand_tcp]")
     assert law.names == ("rom", "kc", "orient[panda_hand_tcp]", "pos[panda_hand_tcp]")
@@ -90,7 +90,7 @@ def test_bad_instances_name_the_token(text, message):
 
 
 def test_the_registry_builds_an_instance_from_its_base_name():
-    from dexter_drake.control.registry import PrimitiveRegistry
+    from dexter_drake.control.law.registry import PrimitiveRegistry
 
     built = []
     registry = PrimitiveRegistry({"pos": lambda robot, instance=None: built.append((robot, instance)),

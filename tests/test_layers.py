@@ -15,6 +15,7 @@ LAYERS = [
     {"dexter_drake", "dexter_drake.cache", "dexter_drake.errors", "dexter_drake.plain_data"},
     {"dexter_drake.control", "dexter_drake.perception", "dexter_drake.estimation"},
     {"dexter_drake.robots"},
+    {"dexter_drake.control.loop"},  # the closed loop on any robot: loads models
     {"dexter_drake.dexter"},
     {"dexter_drake.phases", "dexter_drake.batch"},
     {"dexter_drake.experiments"},

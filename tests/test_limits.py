@@ -1,5 +1,5 @@
-"""Limits as inequality levels under the `HierarchicalQPComposer` (control/limits.py,
-control/qp_composer.py), in closed loop: kinematic runs through `reach` (T = 10 ms).
+"""Limits as inequality levels under the `HierarchicalQPComposer` (control/limits/,
+control/composers/hierarchical_qp.py), in closed loop: kinematic runs through `reach` (T = 10 ms).
 
 The arm here is written in the test (a planar two-link arm with a ball at its tip and a post in
 its way); the Panda runs need the optional extra ``[robots]`` and are skipped without it.
@@ -14,11 +14,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from dexter_drake.control import CommandedJoints
-from dexter_drake.control.hierarchical import Bounds
-from dexter_drake.control.law import LawError
-from dexter_drake.control.limits import AccelerationLimit, JointPositionLimit, VelocityLimit
-from dexter_drake.control.qp_composer import HierarchicalQPComposer, add_qp_law
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
+from dexter_drake.control.composers.hierarchical_qp import HierarchicalQPComposer
+from dexter_drake.control.law.language import LawError
+from dexter_drake.control.law.wiring import add_qp_law
+from dexter_drake.control.limits.acceleration import AccelerationLimit
+from dexter_drake.control.limits.bounds import Bounds
+from dexter_drake.control.limits.joint_position import JointPositionLimit
+from dexter_drake.control.limits.velocity import VelocityLimit
+from dexter_drake.control.loop.reach import ReachConfig, ReachTask, build_reach, run_reach
 from dexter_drake.robots.loading import example_robot, example_robot_data_dir, load_robot
 
 INERTIA = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '

@@ -12,9 +12,9 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
-from dexter_drake.control.collision import CollisionAvoidance, repulsive_potential
-from dexter_drake.control.primitive import Primitive, Task
-from dexter_drake.control.prioritized import prioritized_velocity
+from dexter_drake.control.composers.prioritized import prioritized_velocity
+from dexter_drake.control.primitives.collision import CollisionAvoidance, repulsive_potential
+from dexter_drake.control.primitives.primitive import Primitive, Task
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.robot import commanded_velocity_limits
 from dexter_drake.dexter.scenario import READY, TABLE_TOP_Z, Scenario

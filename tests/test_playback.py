@@ -12,7 +12,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.app.playback import Recorder, start_meshcat
-from dexter_drake.control.law import R2
+from dexter_drake.control.law.language import R2
 from dexter_drake.dexter.control import STANDARD_PRIMITIVES
 from dexter_drake.dexter.controlled_station import build_controlled_station
 

@@ -14,12 +14,11 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from dexter_drake.app.cli import main
-from dexter_drake.control.joints import CommandedJoints
-from dexter_drake.control.law import LawError, parse_law
-from dexter_drake.control.law_file import LawFileError, load_law_file
-from dexter_drake.control.position import PointTarget, PositionController
-from dexter_drake.control.prioritized import prioritized_solve
-from dexter_drake.experiments.reach import (
+from dexter_drake.control.composers.prioritized import prioritized_solve
+from dexter_drake.control.fields.joints import CommandedJoints
+from dexter_drake.control.law.file import LawFileError, load_law_file
+from dexter_drake.control.law.language import LawError, parse_law
+from dexter_drake.control.loop.reach import (
     ReachError,
     ReachTask,
     build_reach,
@@ -27,6 +26,7 @@ from dexter_drake.experiments.reach import (
     law_file_tasks,
     run_reach,
 )
+from dexter_drake.control.primitives.position import PointTarget, PositionController
 from dexter_drake.robots.loading import example_robot, load_robot
 
 pytest.importorskip("cmeel")  # example-robot-data
@@ -240,7 +240,7 @@ def test_kc_on_a_frame_a_mimic_joint_moves(panda):
     of the folded 6 × 8 Jacobian, its gradient equal to central differences of that κ_m over the
     coupled plant (1e-6 relative)."""
     from dexter_drake.control import ManipulabilityController
-    from dexter_drake.control.conditioning import kappa
+    from dexter_drake.control.fields.conditioning import kappa
 
     plant = panda.plant
     finger = plant.GetFrameByName("panda_rightfinger")

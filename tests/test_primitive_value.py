@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 
-from dexter_drake.control.law import CG, R1, R3
+from dexter_drake.control.law.language import CG, R1, R3
 from dexter_drake.dexter.control import STANDARD_PRIMITIVES
 from dexter_drake.dexter.controlled_station import build_controlled_station
 

@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dexter_drake.control import prioritized_solve, prioritized_velocity
-from dexter_drake.control.hierarchical import Bounds, hierarchical_solve
+from dexter_drake.control.composers.hierarchical import hierarchical_solve
+from dexter_drake.control.limits.bounds import Bounds
 
 RANK_TOL = 1e-10  # prioritized_solve's default
 EPS = np.finfo(float).eps
@@ -195,7 +196,7 @@ def test_invalid_limits_are_rejected():
 def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
     """The compiled solve (QR where certified) and the numpy SVD recursion give the same command
     and diagnostics to rounding; where the kernel declines, prioritized_solve is the SVD path."""
-    from dexter_drake.control.prioritized import _compiled_solve, _svd_solve, _validated
+    from dexter_drake.control.composers.prioritized import _compiled_solve, _svd_solve, _validated
 
     jacobians, errors, n = _validated(tasks)
     damping = damping if np.ndim(damping) == 0 else damping[: len(tasks)]
@@ -210,7 +211,7 @@ def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
 
 
 def test_compiled_path_is_taken_when_certified_and_declines_near_a_singularity():
-    from dexter_drake.control.prioritized import _compiled_solve, _validated
+    from dexter_drake.control.composers.prioritized import _compiled_solve, _validated
 
     rng = np.random.default_rng(5)
     tasks = [(rng.normal(size=(1, 16)), np.ones(1)), (rng.normal(size=(12, 16)), rng.normal(size=12)),
@@ -227,7 +228,7 @@ def test_settle_damps_the_subordinates_only_where_the_most_superior_task_is_not_
     """`limit_clamped_solve(settle=True)`: the plain stack's command, bit for bit, where level 0
     is met; where level 0 gets a fraction s of its desired rate, the subordinates' part is
     scaled by s and level 0's rows are unchanged."""
-    from dexter_drake.control.joint_limits import limit_clamped_solve
+    from dexter_drake.control.composers.joint_limited import limit_clamped_solve
 
     rng = np.random.default_rng(3)
     wide = (np.full(4, -10.0), np.full(4, 10.0))

@@ -14,7 +14,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from dexter_drake.control.law import Law
+from dexter_drake.control.law.language import Law
 
 # Graphviz ids Drake derives from system ids: "digraph _378", "s378", "cluster378…", "clusters378…".
 _ID = re.compile(r"(?:(?<=^digraph _)|(?<=\bs)|(?<=\bcluster)|(?<=\bclusters))\d+", re.MULTILINE)
@@ -42,7 +42,7 @@ def law_graphviz(law: Law, max_depth: int = 1) -> str:
 
 def paper_laws() -> dict[str, Law]:
     """The laws whose diagrams diagrams/ holds: R1, R2, R3 (Eqs. 9–11) and φ_cg (Eq. 12)."""
-    from dexter_drake.control.law import LAWS
+    from dexter_drake.control.law.language import LAWS
 
     return {name: LAWS[name] for name in ("R1", "R2", "R3", "cg")}
 

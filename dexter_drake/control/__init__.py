@@ -8,9 +8,21 @@ J) and the frames it needs; nothing here knows a particular robot (Dexter's conf
 `dexter_drake.dexter.control`).
 """
 
-from dexter_drake.control.collision import CollisionAvoidance
-from dexter_drake.control.composer import NullspaceComposer
-from dexter_drake.control.conditioning import (
+from dexter_drake.control.composers import (
+    HierarchicalQPComposer,
+    HierarchicalResult,
+    JointLimitedComposer,
+    NullspaceComposer,
+    PrioritizedResult,
+    hierarchical_solve,
+    limit_clamped_solve,
+    prioritized_solve,
+    prioritized_velocity,
+)
+from dexter_drake.control.drivers import CommandIntegrator, VelocityDriver, add_velocity_driver
+from dexter_drake.control.fields import (
+    ChainKinematics,
+    CommandedJoints,
     kappa,
     localizability_2d,
     localizability_3d,
@@ -20,36 +32,39 @@ from dexter_drake.control.conditioning import (
     rom_gradient,
     rom_potential,
 )
-from dexter_drake.control.drivers import VelocityDriver, add_velocity_driver
-from dexter_drake.control.gaze import GazeController
-from dexter_drake.control.hierarchical import Bounds, HierarchicalResult, hierarchical_solve
-from dexter_drake.control.integrator import CommandIntegrator
-from dexter_drake.control.joint_limits import JointLimitedComposer, limit_clamped_solve
-from dexter_drake.control.joints import CommandedJoints
-from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.control.law import Law, LawError, add_law, connect_primitive, parse_law
+from dexter_drake.control.law import (
+    Law,
+    LawError,
+    PrimitiveRegistry,
+    add_law,
+    add_qp_law,
+    connect_primitive,
+    parse_law,
+)
 from dexter_drake.control.limits import (
     AccelerationLimit,
+    Bounds,
     CartesianPositionLimit,
     CollisionDistanceLimit,
     JointPositionLimit,
     Limit,
     VelocityLimit,
 )
-from dexter_drake.control.localizability import VisualConditioningController
-from dexter_drake.control.manipulability import ManipulabilityController
-from dexter_drake.control.orientation import OrientationController
-from dexter_drake.control.position import PointTarget, PositionController
-from dexter_drake.control.primitive import PotentialField, Primitive, Task
-from dexter_drake.control.prioritized import (
-    PrioritizedResult,
-    prioritized_solve,
-    prioritized_velocity,
+from dexter_drake.control.primitives import (
+    CollisionAvoidance,
+    GazeController,
+    HandPreshapes,
+    ManipulabilityController,
+    OrientationController,
+    PointTarget,
+    PositionController,
+    PotentialField,
+    Primitive,
+    RangeOfMotionController,
+    Task,
+    VisualConditioningController,
+    WrenchClosure,
 )
-from dexter_drake.control.qp_composer import HierarchicalQPComposer, add_qp_law
-from dexter_drake.control.range_of_motion import RangeOfMotionController
-from dexter_drake.control.registry import PrimitiveRegistry
-from dexter_drake.control.wrench_closure import HandPreshapes, WrenchClosure
 
 __all__ = [
     "AccelerationLimit",

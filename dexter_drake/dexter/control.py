@@ -13,17 +13,17 @@ from __future__ import annotations
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, Joint
 
-from dexter_drake.control.collision import CollisionAvoidance
-from dexter_drake.control.gaze import GazeController
-from dexter_drake.control.joints import CommandedJoints
-from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.control.localizability import VisualConditioningController
-from dexter_drake.control.manipulability import ManipulabilityController
-from dexter_drake.control.orientation import OrientationController
-from dexter_drake.control.position import PointTarget, PositionController
-from dexter_drake.control.range_of_motion import RangeOfMotionController
-from dexter_drake.control.registry import PrimitiveRegistry
-from dexter_drake.control.wrench_closure import WrenchClosure
+from dexter_drake.control.fields.joints import CommandedJoints
+from dexter_drake.control.fields.kinematics import ChainKinematics
+from dexter_drake.control.law.registry import PrimitiveRegistry
+from dexter_drake.control.primitives.collision import CollisionAvoidance
+from dexter_drake.control.primitives.gaze import GazeController
+from dexter_drake.control.primitives.localizability import VisualConditioningController
+from dexter_drake.control.primitives.manipulability import ManipulabilityController
+from dexter_drake.control.primitives.orientation import OrientationController
+from dexter_drake.control.primitives.position import PointTarget, PositionController
+from dexter_drake.control.primitives.range_of_motion import RangeOfMotionController
+from dexter_drake.control.primitives.wrench_closure import WrenchClosure
 from dexter_drake.dexter.robot import ARM_JOINTS, BARRETT_HAND, HEAD_JOINTS, DexterIndices
 
 SIDES = ("left", "right")

@@ -31,9 +31,10 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
-from dexter_drake.control.composer import NullspaceComposer
-from dexter_drake.control.law import Law, LawError, add_law, connect_primitive
-from dexter_drake.control.primitive import Primitive, share_kinematics
+from dexter_drake.control.composers.nullspace import NullspaceComposer
+from dexter_drake.control.law.language import Law, LawError
+from dexter_drake.control.law.wiring import add_law, connect_primitive
+from dexter_drake.control.primitives.primitive import Primitive, share_kinematics
 from dexter_drake.dexter.robot import commanded_velocity_limits
 from dexter_drake.dexter.scenario import Scenario
 from dexter_drake.dexter.station import Station, build_station

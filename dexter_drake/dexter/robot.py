@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
-from dexter_drake.control.wrench_closure import HandPreshapes
+from dexter_drake.control.primitives.wrench_closure import HandPreshapes
 
 ARMS = ("left_arm", "right_arm")
 HANDS = ("left_hand", "right_hand")

@@ -37,7 +37,7 @@ import cv2
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from dexter_drake.control.conditioning import image_angle_jacobian
+from dexter_drake.control.fields.localizability import image_angle_jacobian
 from dexter_drake.dexter.cameras import CAMERA_NAMES, CENTER_PX, FOCAL_PX, HEIGHT_PX, WIDTH_PX, intrinsics
 from dexter_drake.dexter.labelled_box import X_BQ, label_corners_Q
 from dexter_drake.dexter.vision import DEXTER_CAMERA, camera_pose, render

@@ -2,8 +2,8 @@
 
 ``table1``, ``fig2``, ``fig4``, ``fig5``, ``fig6``, ``fig10`` (the paper's artefacts), ``hold``
 (a posture held), ``fusion`` (Kalman fusion over seeded inspections), ``sweep`` (the inspection
-over seeded placements), ``workspace`` (the grasp over a grid of box poses), ``reach`` (a law on
-any robot model). None prints, plots or imports another experiment.
+over seeded placements), ``workspace`` (the grasp over a grid of box poses). None prints, plots
+or imports another experiment. A law on any robot model is `dexter_drake.control.loop`.
 """
 
-__all__ = ["fig10", "fig2", "fig4", "fig5", "fig6", "fusion", "hold", "reach", "sweep", "table1", "workspace"]
+__all__ = ["fig10", "fig2", "fig4", "fig5", "fig6", "fusion", "hold", "sweep", "table1", "workspace"]

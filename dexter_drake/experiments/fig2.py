@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dexter_drake.control.conditioning import localizability_2d, localization_covariance_2d
+from dexter_drake.control.fields.localizability import localizability_2d, localization_covariance_2d
 
 BASELINE_M = 0.24  # models/sdf/head.sdf
 ELLIPSE_POINTS = ((0.0, 0.5), (0.0, 1.0), (0.0, 1.5), (-0.5, 0.6), (0.5, 0.6), (-0.8, 1.2),

@@ -15,8 +15,8 @@ import numpy as np
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.control.conditioning import manipulability
-from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.control.fields.kinematics import ChainKinematics
+from dexter_drake.control.fields.manipulability import manipulability
 from dexter_drake.dexter.robot import ARM_JOINTS
 from dexter_drake.dexter.scenario import Scenario
 from dexter_drake.dexter.station import Station, build_station

@@ -35,7 +35,7 @@ import functools
 
 import numpy as np
 
-from dexter_drake.control.conditioning import localizability_2d
+from dexter_drake.control.fields.localizability import localizability_2d
 from dexter_drake.dexter.cameras import FOCAL_PX
 from dexter_drake.dexter.label_camera import LabelCamera
 from dexter_drake.perception.barcodes import Pattern, pattern_by_name

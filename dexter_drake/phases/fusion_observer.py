@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from dexter_drake.control.conditioning import localizability_3d
+from dexter_drake.control.fields.localizability import localizability_3d
 from dexter_drake.dexter.calibration import detector_calibration
 from dexter_drake.dexter.grasp_geometry import box_half_extents
 from dexter_drake.dexter.labelled_box import X_BQ, label_corners_Q

@@ -41,10 +41,10 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from dexter_drake.control.law import CG, R1, parse_law
-from dexter_drake.control.manipulability import ManipulabilityController
-from dexter_drake.control.registry import PrimitiveRegistry
-from dexter_drake.control.wrench_closure import WrenchClosure
+from dexter_drake.control.law.language import CG, R1, parse_law
+from dexter_drake.control.law.registry import PrimitiveRegistry
+from dexter_drake.control.primitives.manipulability import ManipulabilityController
+from dexter_drake.control.primitives.wrench_closure import WrenchClosure
 from dexter_drake.dexter.control import STANDARD_PRIMITIVES, DexterControl
 from dexter_drake.dexter.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.dexter.grasp_geometry import box_half_extents, grasp_targets

@@ -53,8 +53,8 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.cache import announcing_measurements
-from dexter_drake.control.conditioning import localizability_3d
-from dexter_drake.control.law import R1, parse_law
+from dexter_drake.control.fields.localizability import localizability_3d
+from dexter_drake.control.law.language import R1, parse_law
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.dexter.grasp_geometry import grasp_targets

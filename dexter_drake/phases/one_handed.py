@@ -54,9 +54,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
 
-from dexter_drake.control.law import parse_law
-from dexter_drake.control.position import PointTarget
-from dexter_drake.control.registry import PrimitiveRegistry
+from dexter_drake.control.law.language import parse_law
+from dexter_drake.control.law.registry import PrimitiveRegistry
+from dexter_drake.control.primitives.position import PointTarget
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import ControlledStation, build_controlled_station
 from dexter_drake.dexter.scenario import Scenario

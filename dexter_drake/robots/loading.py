@@ -41,7 +41,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from dexter_drake.cache import writable_cache_dir
-from dexter_drake.control.joints import Coupler
+from dexter_drake.control.fields.joints import Coupler
 from dexter_drake.errors import DexterDrakeError
 
 USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")

@@ -33,17 +33,14 @@ from pydrake.math import sqrt as ad_sqrt
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from dexter_drake.control.conditioning import (
+from dexter_drake.control.composers.prioritized import _svd_solve, _validated, prioritized_solve
+from dexter_drake.control.fields import ChainKinematics, kappa_gradient, kappa_weight, revolute_chain_hessian
+from dexter_drake.control.fields.manipulability import (
     _gradient_from_weight,
-    kappa_gradient,
-    kappa_weight,
     manipulability,
     manipulability_gradient,
     manipulability_gradient_from_jacobian,
-    revolute_chain_hessian,
 )
-from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.control.prioritized import _svd_solve, _validated, prioritized_solve
 from dexter_drake.dexter import dh
 from dexter_drake.dexter.control import arm_chain
 from dexter_drake.dexter.dh_plant import add_dh_chain

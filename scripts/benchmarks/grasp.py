@@ -42,7 +42,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-import dexter_drake.control.prioritized as prioritized
+import dexter_drake.control.composers.prioritized as prioritized
 import dexter_drake.phases.grasp as grasp
 from dexter_drake.dexter.station import build_station
 from dexter_drake.phases.grasp import fig5_poses, run_grasp_trial, scenario_for

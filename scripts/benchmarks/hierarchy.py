@@ -25,11 +25,11 @@ import numpy as np
 from conditioning import interleaved_medians
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver
 
-import dexter_drake.control.hierarchical as hierarchical
-import dexter_drake.control.qp_composer as qp_composer
-from dexter_drake.control.hierarchical import Bounds, hierarchical_solve
-from dexter_drake.control.joint_limits import limit_clamped_solve
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
+import dexter_drake.control.composers.hierarchical as hierarchical
+import dexter_drake.control.composers.hierarchical_qp as qp_composer
+from dexter_drake.control.composers import hierarchical_solve, limit_clamped_solve
+from dexter_drake.control.limits import Bounds
+from dexter_drake.control.loop import ReachConfig, ReachTask, build_reach, run_reach
 from dexter_drake.robots.loading import example_robot, load_robot
 
 LAW = "kc <| pos"

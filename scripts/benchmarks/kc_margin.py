@@ -17,7 +17,7 @@ import logging
 import numpy as np
 from pydrake.geometry import SceneGraph
 
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
+from dexter_drake.control.loop import ReachConfig, ReachTask, build_reach, run_reach
 from dexter_drake.robots.loading import example_robot_data_dir, load_robot
 
 # Robot: (path under example-robot-data, end frame).

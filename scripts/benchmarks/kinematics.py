@@ -18,8 +18,7 @@ from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from dexter_drake.control.conditioning import revolute_chain_hessian
-from dexter_drake.control.kinematics import ChainKinematics
+from dexter_drake.control.fields import ChainKinematics, revolute_chain_hessian
 from dexter_drake.dexter import dh
 from dexter_drake.dexter.dh_plant import add_dh_chain
 

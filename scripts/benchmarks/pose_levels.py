@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
+from dexter_drake.control.loop import ReachConfig, ReachTask, build_reach, run_reach
 from dexter_drake.robots.loading import load_robot
 
 sys.path.insert(0, str(Path(__file__).parent))

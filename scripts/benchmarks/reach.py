@@ -69,11 +69,10 @@ from dexter_drake.control import (
     PositionController,
     RangeOfMotionController,
 )
-from dexter_drake.control.conditioning import manipulability
-from dexter_drake.control.joint_limits import limit_clamped_solve
-from dexter_drake.control.kinematics import ChainKinematics
-from dexter_drake.control.position import orientation_error
-from dexter_drake.experiments.reach import ReachConfig, ReachTask, build_reach, run_reach
+from dexter_drake.control.composers import limit_clamped_solve
+from dexter_drake.control.fields import ChainKinematics, manipulability
+from dexter_drake.control.loop import ReachConfig, ReachTask, build_reach, run_reach
+from dexter_drake.control.primitives import orientation_error
 from dexter_drake.robots.loading import example_robot, load_robot
 
 DT = 0.01

@@ -30,7 +30,7 @@ from dexter_drake.control import (
     add_law,
     parse_law,
 )
-from dexter_drake.control.integrator import CommandIntegrator
+from dexter_drake.control.drivers import CommandIntegrator
 from dexter_drake.robots.loading import example_robot, load_robot
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -9,9 +9,8 @@ nullspace of that reach (the paper's Sec. IV, Eq. 9 without its other levels).
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from dexter_drake.control.law import parse_law
-from dexter_drake.control.position import PointTarget
-from dexter_drake.control.registry import PrimitiveRegistry
+from dexter_drake.control.law import PrimitiveRegistry, parse_law
+from dexter_drake.control.primitives import PointTarget
 from dexter_drake.dexter.control import DexterControl
 from dexter_drake.dexter.controlled_station import build_controlled_station
 

@@ -8,7 +8,7 @@ from dexter_drake.app.commands.common import file_stem, output_dir
 
 def run(args) -> None:
     from dexter_drake.app.diagrams import write_law_diagram
-    from dexter_drake.control.law import LAWS, parse_law
+    from dexter_drake.control.law.language import LAWS, parse_law
 
     if args.name is not None:
         file_stem(args.name, "--name")  # nothing is written outside --out

@@ -1,7 +1,7 @@
 """`dexter-drake reach`: run a control law on any robot model (URDF, SDFormat, MJCF), driving task
 frames' origins to targets in the world frame (m), and optionally their rotations to RollPitchYaw
 targets (rad), kinematic closed loop (a task A/B: frame A's pose in frame B); --law takes a law
-string or a YAML law file (`dexter_drake.control.law_file`, whose targets add to --task);
+string or a YAML law file (`dexter_drake.control.law.file`, whose targets add to --task);
 reach.json, playback.html and reach.png in --out."""
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from dexter_drake.app.commands.common import (
 def reach_tasks(specs: list[str]):
     """The --task FRAME=X,Y,Z[,R,P,Y] options as ReachTasks (targets in the world frame, m;
     R,P,Y: the frame's rotation in the world as Drake's RollPitchYaw, rad)."""
-    from dexter_drake.experiments.reach import ReachTask
+    from dexter_drake.control.loop.reach import ReachTask
 
     tasks = []
     for spec in specs:
@@ -57,7 +57,7 @@ def run(args) -> None:
     from pydrake.geometry import SceneGraph
 
     from dexter_drake.app.report import print_reach
-    from dexter_drake.experiments.reach import ReachConfig, build_reach, run_reach
+    from dexter_drake.control.loop.reach import ReachConfig, build_reach, run_reach
     from dexter_drake.robots.loading import load_robot
 
     positive(args, "duration")
@@ -73,8 +73,8 @@ def run(args) -> None:
     tasks = reach_tasks(args.task)
     law = args.law
     if law is not None and law.strip().lower().endswith((".yaml", ".yml")):
-        from dexter_drake.control.law_file import load_law_file
-        from dexter_drake.experiments.reach import law_file_tasks
+        from dexter_drake.control.law.file import load_law_file
+        from dexter_drake.control.loop.reach import law_file_tasks
 
         content = load_law_file(law)  # LawFileError (a DexterDrakeError): one line, exit 2
         law = content.law()

@@ -1,0 +1,38 @@
+"""Composers: the subject-to operator ◁ as strict priority over (Jacobian, error) tasks — the
+nullspace composer, its joint-limited form, the prioritized solve and its compiled kernel, and the
+hierarchical QP composer with inequality levels.
+"""
+
+from dexter_drake.control.composers.hierarchical import (
+    HierarchicalResult,
+    hierarchical_solve,
+)
+from dexter_drake.control.composers.hierarchical_qp import (
+    HierarchicalQPComposer,
+)
+from dexter_drake.control.composers.joint_limited import (
+    ClampedResult,
+    JointLimitedComposer,
+    limit_clamped_solve,
+)
+from dexter_drake.control.composers.nullspace import (
+    NullspaceComposer,
+)
+from dexter_drake.control.composers.prioritized import (
+    PrioritizedResult,
+    prioritized_solve,
+    prioritized_velocity,
+)
+
+__all__ = [
+    "ClampedResult",
+    "HierarchicalQPComposer",
+    "HierarchicalResult",
+    "JointLimitedComposer",
+    "NullspaceComposer",
+    "PrioritizedResult",
+    "hierarchical_solve",
+    "limit_clamped_solve",
+    "prioritized_solve",
+    "prioritized_velocity",
+]
