@@ -253,7 +253,10 @@ def test_reach_command_with_the_limits_as_inequality_levels(capsys):
     """`reach --composer qp` (HierarchicalQPComposer: joint, acceleration and collision-distance
     limits above the law) converges where the default composer does; its options need it."""
     path, packages, _ = example_robot("panda")
-    task = ["--task", "panda_hand=0.5,0.2,0.5", "--duration", "4", "--json"]
+    # With the package its collision meshes load: without them only the fingers' pair is left,
+    # touching at the start, and --min-distance would keep nothing apart (refused).
+    task = ["--task", "panda_hand=0.5,0.2,0.5", "--duration", "4", "--json",
+            "--package", f"example-robot-data={packages['example-robot-data']}"]
     assert main(["reach", "--model", str(path), *task, "--composer", "qp", "--accel-limit", "20",
                  "--min-distance", "0.005"]) == 0
     data = json.loads(capsys.readouterr().out)

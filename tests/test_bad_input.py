@@ -654,6 +654,80 @@ def test_a_cache_record_or_saved_trial_that_is_no_regular_file_is_measured_again
         assert fusion.read_checkpoint(tmp_path / "trial_3.json", 3) is None
 
 
+# ---- law parameters and clearances out of range -------------------------------------------------
+
+INERTIA = ("<inertial><mass value='1'/><inertia ixx='0.01' iyy='0.01' izz='0.01' ixy='0' ixz='0' "
+           "iyz='0'/></inertial>")
+# base (a 10 cm box) → j1 → l1 → j2 → l2 (a 5 cm box whose bottom starts 0.175 m above the base's
+# top): base and l2 are the one collision pair (Drake leaves out the pairs of joined links).
+ARM = ("<robot name='r'><link name='base'><collision><geometry><box size='0.1 0.1 0.1'/></geometry>"
+       f"</collision></link><link name='l1'>{INERTIA}</link><link name='l2'>{INERTIA}<collision>"
+       "<origin xyz='0 0 0.15'/><geometry><box size='0.05 0.05 0.05'/></geometry></collision></link>"
+       "<joint name='j1' type='revolute'><parent link='base'/><child link='l1'/><origin xyz='0 0 0.1'/>"
+       "<axis xyz='0 1 0'/><limit lower='-2' upper='2' effort='1' velocity='1'/></joint>"
+       "<joint name='j2' type='revolute'><parent link='l1'/><child link='l2'/><axis xyz='1 0 0'/>"
+       "<limit lower='-2' upper='2' effort='1' velocity='1'/></joint></robot>")
+REACH = ["reach", "--model", "m.urdf", "--task", "l2=0.1,0,0.2", "--duration", "0.05", "--law", "rom <| pos"]
+
+
+@FAST
+@given(law=st.sampled_from(["rom <| pos(gain={})", "rom <| pos(max_speed={})", "rom <| kc(gain={}) <| pos",
+                            "rom(gain={}) <| pos", "rom <| pos(damping={})",
+                            "rom <| pos(weight=[{}, 1, 1])"]),
+       value=st.floats(1e6 * 1.0001, 1e308))
+def test_a_law_parameter_that_would_overflow_is_refused(law, value):
+    """`pos(gain=1e300)` used to overflow to NaN with the arm never moving and exit 0."""
+    line = refused([*REACH, "--law", law.format(repr(value))], ("must be at most", "must be one number in"),
+                   {"m.urdf": ARM})
+    assert "parameter" in line
+
+
+@FAST
+@given(times=st.floats(2.0, 1e4))
+def test_a_tracking_gain_past_two_over_the_period_is_refused(times):
+    """e ← (1 − k·T)·e per tick: at k·T ≥ 2 the loop diverges (T = 10 ms: k ≥ 200 1/s)."""
+    line = refused([*REACH, "--law", f"rom <| pos(gain={200 * times!r})"], "must be at most",
+                   {"m.urdf": ARM})
+    assert "diverges" in line
+
+
+@FAST
+@given(distance=st.one_of(st.floats(1.0001, 1e308), st.sampled_from([1e308, 1.5])))
+def test_a_min_distance_past_a_metre_is_refused(distance):
+    refused([*REACH, "--composer", "qp", "--min-distance", repr(distance)], "--min-distance",
+            {"m.urdf": ARM})
+
+
+def test_a_clearance_that_ignores_every_pair_is_refused():
+    """The two boxes start 0.175 m apart: a 0.5 m clearance would ignore their pair (as the model's
+    own) and keep nothing apart; refused in one line. 0.01 m keeps the pair and runs."""
+    line = refused([*REACH, "--composer", "qp", "--min-distance", "0.5"], "every collision pair",
+                   {"m.urdf": ARM})
+    assert "smaller clearance" in line
+    with tempfile.TemporaryDirectory() as folder:
+        (Path(folder) / "m.urdf").write_text(ARM)
+        argv = [a.replace("m.urdf", str(Path(folder) / "m.urdf")) for a in REACH]
+        with contextlib.redirect_stdout(io.StringIO()):
+            assert main([*argv, "--composer", "qp", "--min-distance", "0.01"]) == 0
+
+
+@pytest.mark.skipif(os.name != "posix", reason="FIFOs and /dev/zero")
+@pytest.mark.parametrize("kind", ["binary", "FIFO", "link to /dev/zero", "huge"])
+def test_a_law_file_that_is_no_text_file_is_refused_in_one_line(kind, tmp_path):
+    """A binary .yml used to end in AttributeError (UnicodeDecodeError has no strerror)."""
+    law = tmp_path / "law.yml"
+    if kind == "binary":
+        law.write_bytes(bytes(range(256)) * 4)
+    else:
+        plant(law, kind)
+    (tmp_path / "m.urdf").write_text(ARM)
+    with at_most(20):
+        argv = [a.replace("m.urdf", str(tmp_path / "m.urdf")) for a in REACH]
+        line = refused([*argv, "--law", str(law)], "law file")
+    assert {"binary": "not UTF-8", "FIFO": "a FIFO", "link to /dev/zero": "a character device",
+            "huge": "larger than"}[kind] in line
+
+
 # ---- fusion checkpoints ------------------------------------------------------------------------
 
 def test_a_fusion_checkpoint_cut_short_or_from_other_code_is_measured_again(tmp_path, monkeypatch, capsys):

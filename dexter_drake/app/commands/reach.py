@@ -60,7 +60,7 @@ def run(args) -> None:
     from pydrake.geometry import SceneGraph
 
     from dexter_drake.app.report import print_reach
-    from dexter_drake.control.loop.reach import ReachConfig, build_reach, run_reach
+    from dexter_drake.control.loop.reach import MAX_MIN_DISTANCE_M, ReachConfig, build_reach, run_reach
     from dexter_drake.robots.loading import load_robot, parse_warning_summary
 
     positive(args, "duration")
@@ -71,6 +71,9 @@ def run(args) -> None:
     for flag, value in (("--accel-limit", args.accel_limit), ("--min-distance", args.min_distance)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise CommandError(f"{flag} must be positive, got {value}")
+    if args.min_distance is not None and args.min_distance > MAX_MIN_DISTANCE_M:
+        raise CommandError(f"--min-distance must be at most {MAX_MIN_DISTANCE_M:g} m, got "
+                           f"{args.min_distance:g}")
     if args.out:
         check_output_dir(args.out, REACH_FILES)  # before the run, which can take minutes
     tasks = reach_tasks(args.task)

@@ -108,10 +108,14 @@ class LawFileError(LawError):
 
 def load_law_file(path) -> LawFile:
     """Read a law file (module docstring); LawFileError, one line, naming the file."""
+    from dexter_drake.files import MAX_TEXT_BYTES, FileRefusedError, read_text
+
     path = Path(path)
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
+        text = read_text(path, limit=MAX_TEXT_BYTES, what="law file")
+    except FileRefusedError as e:  # a FIFO, a device, a binary file, more than a megabyte
+        raise LawFileError(str(e)) from None
+    except OSError as e:
         raise LawFileError(f"cannot read law file {path}: {e.strerror or e}") from None
     if not text.strip():
         raise LawFileError(f"law file {path.name} is empty")

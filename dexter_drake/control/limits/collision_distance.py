@@ -52,11 +52,19 @@ class CollisionDistanceLimit(_StateLimit):
     def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
         """Ignore from now on every body pair closer than `distance` at `context` (this system's
         context): pairs in contact at the start belong to the model (see `CollisionAvoidance`)."""
+        return self.avoidance.ignore_pairs_within(self._avoidance_context(context), distance)
+
+    def kept_pairs(self, context: Context) -> int | None:
+        """`CollisionAvoidance.kept_pairs` at `context` (this system's): 0 where every pair is
+        ignored, and the limit keeps nothing apart."""
+        return self.avoidance.kept_pairs(self._avoidance_context(context))
+
+    def _avoidance_context(self, context: Context) -> Context:
         avoidance_context = self.avoidance.CreateDefaultContext()
         self.avoidance.GetInputPort("state").FixValue(avoidance_context, self._state_port.Eval(context))
         self.avoidance.GetInputPort("query_object").FixValue(
             avoidance_context, AbstractValue.Make(self._query_port.Eval(context)))
-        return self.avoidance.ignore_pairs_within(avoidance_context, distance)
+        return avoidance_context
 
     def compute_bounds(self, context: Context) -> Bounds:
         query = self._query_port.Eval(context)

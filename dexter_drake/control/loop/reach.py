@@ -369,6 +369,22 @@ REACH_PARAMETERS = {
     "obs": {},
 }
 GENERIC_PARAMETERS = ("weight", "damping")
+# The largest value a law parameter may take. A tracking gain k (φ_pos, φ_orient: e_(k+1) =
+# (1 − k·T)·e_k per control period T) makes the loop overshoot and then diverge at k·T ≥ 2; any
+# other (φ_kc's, φ_rom's gradient gains, the speed and rate caps, the pose length) at most 1e6,
+# beyond which the products overflow (a gain of 1e300 moves nothing and ends in NaN).
+STEP_GAINS = ("kp", "kr")
+MAX_PARAMETER = 1e6
+PARAMETER_LIMITS_WHY = ("larger values overflow the command", "at k·T ≥ 2 the loop diverges")
+# The largest --min-distance: a metre is more than any robot's links are from one another, and a
+# collision pair farther than the clearance (plus 5 cm) is not even monitored.
+MAX_MIN_DISTANCE_M = 1.0
+
+
+def parameter_limit(field_name: str, period: float) -> float:
+    """The largest value of the ReachConfig field `field_name` a law may set (`STEP_GAINS`,
+    `MAX_PARAMETER`): just under 2/period for a tracking gain."""
+    return min(MAX_PARAMETER, 2.0 / period * (1 - 1e-9)) if field_name in STEP_GAINS else MAX_PARAMETER
 
 
 def _configured(name: str, parameters: dict, config: ReachConfig) -> ReachConfig:
@@ -385,6 +401,10 @@ def _configured(name: str, parameters: dict, config: ReachConfig) -> ReachConfig
         if isinstance(value, tuple) or not (math.isfinite(value) and value > 0):
             raise ReachError(f"law controller {name}: parameter '{key}' must be one positive "
                              f"number, got {value}")
+        limit = parameter_limit(known[key], config.period)
+        if value > limit:
+            raise ReachError(f"law controller {name}: parameter '{key}' must be at most {limit:g}, "
+                             f"got {value:g} ({PARAMETER_LIMITS_WHY[known[key] in STEP_GAINS]})")
         changes[known[key]] = float(value)
     return dataclasses.replace(config, **changes) if changes else config
 
@@ -393,14 +413,17 @@ def _parametrized(primitive: Primitive, name: str, parameters: dict) -> Primitiv
     """The primitive with the law's ``weight`` and ``damping`` of level `name` applied."""
     if "damping" in parameters:
         damping = parameters["damping"]
-        if isinstance(damping, tuple) or not (math.isfinite(damping) and damping >= 0):
-            raise ReachError(f"law controller {name}: parameter 'damping' must be one number ≥ 0, "
-                             f"got {damping}")
+        if isinstance(damping, tuple) or not (math.isfinite(damping) and 0 <= damping <= MAX_PARAMETER):
+            raise ReachError(f"law controller {name}: parameter 'damping' must be one number in "
+                             f"[0, {MAX_PARAMETER:g}], got {damping}")
         primitive.damping = float(damping)
     if "weight" in parameters:
         weight = parameters["weight"]
         weight = weight if isinstance(weight, tuple) else (weight,)
         rows = _expected_rows(primitive)
+        if any(w > MAX_PARAMETER for w in weight):
+            raise ReachError(f"law controller {name}: parameter 'weight' must be at most "
+                             f"{MAX_PARAMETER:g}, got {max(weight):g} (larger values overflow the command)")
         if rows is not None and len(weight) != rows:
             raise ReachError(f"law controller {name}: parameter 'weight' has {len(weight)} values "
                              f"for its {rows} task rows")
@@ -569,7 +592,16 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | Law |
         if isinstance(system, (CollisionAvoidance, CollisionDistanceLimit)):
             context = context or diagram.CreateDefaultContext()
             margin = system.clearance if isinstance(system, CollisionAvoidance) else system.d_min
-            system.ignore_pairs_within(system.GetMyContextFromRoot(context), margin)
+            own = system.GetMyContextFromRoot(context)
+            before = system.kept_pairs(own) if isinstance(system, CollisionDistanceLimit) else None
+            system.ignore_pairs_within(own, margin)
+            if before == 0:
+                raise ReachError("min_distance: the model has no collision pair the commanded joints "
+                                 "move (Drake leaves out the pairs of links joined to each other)")
+            if before and system.kept_pairs(own) == 0:
+                raise ReachError(f"min_distance {margin:g} m: every collision pair the commanded joints "
+                                 f"move starts closer than that (taken as the model's own), so none "
+                                 f"would be kept apart; give a smaller clearance")
     return Reach(diagram, robot, parsed, commanded, list(tasks), primitives, composer, integrator,
                  logger, config, meshcat, visualizer, frames, velocity_logger, task_frames)
 
@@ -586,6 +618,9 @@ def _add_qp_composer(builder, robot: LoadedRobot, law: Law, primitives, integrat
     plant, T = robot.plant, config.period
     limits = {"joint_limits": JointPositionLimit(plant, joints, T)}
     if config.min_distance is not None:
+        if not 0 < config.min_distance <= MAX_MIN_DISTANCE_M:
+            raise ReachError(f"min_distance must be in (0, {MAX_MIN_DISTANCE_M:g}] m, got "
+                             f"{config.min_distance}")
         if not has_collision_geometry(plant):
             raise ReachError("min_distance needs collision geometry; the model has none Drake can use")
         limits["collision"] = CollisionDistanceLimit(plant, joints, T, d_min=config.min_distance,

@@ -209,6 +209,18 @@ class CollisionAvoidance(Primitive):
         self._pairs.clear()
         return ignored
 
+    def kept_pairs(self, context: Context, within: float = 10.0) -> int | None:
+        """How many geometry pairs within `within` m at `context`'s configuration are monitored:
+        neither ignored (`ignore_pairs_within`) nor out of the commanded joints' reach. None where
+        Drake cannot compute every such distance (a shape pair it has no signed distance for)."""
+        query = self._query_port.Eval(context)
+        inspector = query.inspector()
+        try:
+            pairs = query.ComputeSignedDistancePairwiseClosestPoints(max_distance=within)
+        except RuntimeError:
+            return None
+        return sum(bool(self._pair(inspector, p.id_A, p.id_B)) for p in pairs)
+
     def _believed_pairs(self, plant_context: Context, query: QueryObject,
                         gradient_within: float | None) -> list[MonitoredPair]:
         """Pairs of each believed held box (see `hold`) with the geometries within d0."""
