@@ -44,7 +44,8 @@ def one_line(error: BaseException) -> str:
 # ---- impossible scenarios: any YAML field, any value ---------------------------------------------
 
 SCENARIO_FIELDS = ("box_position", "box_yaw", "small_object_position", "box_mass_kg", "seed", "barcode",
-                   "table_friction_scale", "plant_config", "left_arm_q", "head_q", "time_step", "box")
+                   "table_friction_scale", "plant_config", "left_arm_q", "head_q", "time_step", "box",
+                   "barcode_candidates", "small_object", "small_object_yaw", "cameras")
 yaml_scalars = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers().map(str),
                          st.sampled_from([".inf", "-.inf", ".nan", "true", "null", "~", "''", "[]", "{}",
                                           "ROBOT", "[1, 2]", "[0.65, 0.0, 0.8]", "{time_step: 0}"]))
@@ -376,3 +377,63 @@ def test_a_stop_signal_at_a_seeded_moment_keeps_the_finished_trials(tmp_path):
             break
         time.sleep(0.1)
     assert not left or all(" Z" in line for line in left.splitlines()), left
+
+
+# ---- partial sweep files, law files and law parameters: anything is taken or refused -------------
+
+@FUZZ
+@given(lines=st.lists(st.one_of(json_values.map(json.dumps), st.text(max_size=30)), max_size=5),
+       cut=st.booleans())
+def test_any_partial_sweep_file_is_read_or_refused_naming_a_line(lines, cut, tmp_path):
+    """A header line then anything: rows that pass every field's check, or one line naming the
+    line number; never another error."""
+    from dexter_drake.app.commands.sweep import read_partial
+    from dexter_drake.experiments.sweep import check_row
+
+    path = tmp_path / "sweep.partial.jsonl"
+    text = "\n".join([json.dumps({"sweep": {"seed": 0}}), *lines]) + ("" if cut else "\n")
+    path.write_text(text)
+    try:
+        header, rows = read_partial(path)
+    except CommandError as e:
+        assert "line " in one_line(e)
+        return
+    assert header is not None and all(check_row(row) is row for row in rows)
+
+
+@FUZZ
+@given(data=st.one_of(st.binary(max_size=120), st.text(max_size=120).map(str.encode)))
+def test_any_bytes_as_a_law_file_are_loaded_or_refused_in_one_line(data, tmp_path):
+    from dexter_drake.control.law.file import LawFileError, load_law_file
+
+    path = tmp_path / "law.yaml"
+    path.write_bytes(data)
+    try:
+        load_law_file(path)
+    except LawFileError as e:
+        one_line(e)
+
+
+@FUZZ
+@given(key=st.sampled_from(["gain", "max_speed", "kr", "length", "max_rate"]),
+       level=st.sampled_from(["pos", "pose", "orient", "kc", "rom"]),
+       value=st.one_of(st.floats(), st.floats(-10, 1e7), st.tuples(st.floats())))
+def test_any_law_parameter_is_taken_in_range_or_refused_in_one_line(key, level, value):
+    """A parameter a level takes is set only finite, positive and within its range (so no product
+    overflows); anything else is one line naming it."""
+    from dexter_drake.control.loop.reach import (
+        REACH_PARAMETERS,
+        ReachConfig,
+        ReachError,
+        _configured,
+        parameter_limit,
+    )
+
+    config = ReachConfig()
+    try:
+        changed = _configured(level, {key: value}, config)
+    except ReachError as e:
+        assert key in one_line(e)
+        return
+    field = REACH_PARAMETERS[level][key]
+    assert 0 < getattr(changed, field) <= parameter_limit(field, config.period)
