@@ -333,7 +333,7 @@ def test_a_stop_signal_at_a_seeded_moment_keeps_the_finished_trials(tmp_path):
     """`fusion --out` with two fast trials and four slow ones, stopped by SIGTERM or SIGHUP to the
     whole process group (workers included) a seeded moment after the fast ones are saved: one line,
     128 + the signal, the two trials kept (read back as this code's), no temporary file, no worker
-    left, the stop within a second or two of the signal on this shared machine."""
+    left, the stop within a second of the signal (docs/benchmarks.md, "Stopping a run")."""
     import signal
     import subprocess
     import sys
@@ -364,7 +364,7 @@ def test_a_stop_signal_at_a_seeded_moment_keeps_the_finished_trials(tmp_path):
     lines = err.strip().splitlines()
     assert process.returncode == 128 + stop, err
     assert len(lines) == 1 and f"by {stop.name}" in lines[0] and "2 of 6 trials finished" in lines[0], err
-    assert elapsed < 2.0, elapsed
+    assert elapsed < 1.0, elapsed
     from dexter_drake.experiments.fusion import read_checkpoint
 
     assert sorted(p.name for p in saved.iterdir()) == ["trial_100.json", "trial_101.json"]

@@ -276,7 +276,8 @@ def _exit_now(code: int) -> None:
         with contextlib.suppress(OSError, ValueError):
             stream.flush()
     atexit._run_exitfuncs()  # the pool's threads joined, temporary folders removed
-    gc.collect()  # the pool's queues finalized: their semaphores released, not reported leaked
+    if "multiprocessing.queues" in sys.modules:  # a process pool ran: its queues finalized, their
+        gc.collect()  # semaphores released, not reported leaked (0.3-0.4 s of a big heap: not else)
     os._exit(code)
 
 
