@@ -113,6 +113,19 @@ def test_drakes_parse_warnings_are_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 0 and len(err) == 1, err
     assert err[0].startswith("[reach] Drake's parser warned 3 times about m.urdf (3 x "), err[0]
+    import logging
+
+    from dexter_drake.robots.loading import load_robot
+
+    said = []
+    handler = logging.Handler(logging.DEBUG)
+    handler.emit = lambda record: said.append(record.getMessage())
+    logging.getLogger("drake").addHandler(handler)
+    try:
+        robot = load_robot(tmp_path / "m.urdf")  # as a library: one logged line too
+    finally:
+        logging.getLogger("drake").removeHandler(handler)
+    assert len(robot.parse_warnings) == 3 and len(said) == 1 and said[0].startswith("Drake's parser warned 3")
 
 
 def test_no_figure_title_holds_this_machines_path():

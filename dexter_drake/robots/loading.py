@@ -337,6 +337,8 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     packages: package name → directory for ``package://`` URIs. scene_graph: register the plant's
     geometry there (for φ_obs and Meshcat); without it the plant is kinematics only. Raises
     RobotModelError (one line) for a missing or unparsable file, or joints that form a loop.
+    Drake's parse warnings are kept in `LoadedRobot.parse_warnings` and logged (the "drake"
+    logger) as one line, `parse_warning_summary`.
     """
     path = Path(path)
     if not path.is_file():
@@ -369,6 +371,10 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     except RuntimeError as e:
         raise RobotModelError(f"cannot model {path.name}: {str(e).splitlines()[0]}") from None
     couplers = _couplers(plant, model, mimics)
+    if warned:  # one line where Drake would have printed one per warning
+        import logging
+
+        logging.getLogger("drake").warning(parse_warning_summary(warned, path.name))
     return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers, warned)
 
 
@@ -400,7 +406,7 @@ def _parse(parser: Parser, path: Path, suffix: str) -> tuple[list, list, int, se
 def _drake_warnings(messages: list[str]):
     """While the block runs, the warnings Drake logs (the parser's: unused tags, inertias it
     corrects, transmissions it ignores) go to `messages`, their first line without the file
-    location, instead of stderr."""
+    location, instead of stderr (`load_robot` then logs them as one line)."""
     import logging
 
     class Collect(logging.Handler):
