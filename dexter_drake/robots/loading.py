@@ -415,17 +415,15 @@ def _drake_warnings(messages: list[str]):
             messages.append(lines[0].split(" warning: ", 1)[-1])
 
     log = logging.getLogger("drake")
-    handler = Collect(logging.WARNING)
-    saved = log.level, log.propagate
-    log.addHandler(handler)
+    saved = log.level, log.propagate, log.handlers
+    log.handlers = [Collect(logging.WARNING)]  # the only one: no other handler sees them one by one
     log.setLevel(logging.WARNING)
     log.propagate = False
     try:
         yield
     finally:
-        log.removeHandler(handler)
         log.setLevel(saved[0])
-        log.propagate = saved[1]
+        log.propagate, log.handlers = saved[1], saved[2]
 
 
 def parse_warning_summary(warnings: list[str], name: str, kinds: int = 2) -> str:
