@@ -120,11 +120,15 @@ def test_drakes_parse_warnings_are_one_line(tmp_path, capsys):
     said = []
     handler = logging.Handler(logging.DEBUG)
     handler.emit = lambda record: said.append(record.getMessage())
-    logging.getLogger("drake").addHandler(handler)
+    log = logging.getLogger("drake")
+    level = log.level
+    log.addHandler(handler)
+    log.setLevel(logging.WARNING)
     try:
         robot = load_robot(tmp_path / "m.urdf")  # as a library: one logged line too
     finally:
-        logging.getLogger("drake").removeHandler(handler)
+        log.removeHandler(handler)
+        log.setLevel(level)
     assert len(robot.parse_warnings) == 3 and len(said) == 1 and said[0].startswith("Drake's parser warned 3")
 
 
