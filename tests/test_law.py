@@ -104,3 +104,72 @@ def test_the_registry_builds_an_instance_from_its_base_name():
         registry.build("rom[x]", "r")
     with pytest.raises(LawError, match=r"controller 'kc\[x\]' cannot be built"):
         registry.build("kc[x]", "r")
+
+
+def test_a_registered_primitive_can_be_named_in_a_law_and_a_law_file(tmp_path):
+    """The vocabulary is open: registering a factory makes its name a controller a law may use."""
+    from dexter_drake.control.law.file import load_law_file
+    from dexter_drake.control.law.language import known_primitives
+    from dexter_drake.control.law.registry import PrimitiveRegistry
+
+    with pytest.raises(LawError, match="unknown controller 'wall_follow'"):
+        parse_law("rom <| wall_follow")
+
+    def wall_follow(robot, instance=None, *, gain=1.0):
+        """φ_wall, keep a frame at a wall's distance."""
+        return (robot, instance, gain)
+
+    registry = PrimitiveRegistry()
+    registry.register("wall_follow", wall_follow)
+    law = parse_law("rom <| wall_follow[tcp](gain=3) <| pos")
+    assert law.parameters_of("wall_follow[tcp]") == {"gain": 3.0}
+    assert known_primitives()["wall_follow"] == "φ_wall, keep a frame at a wall's distance."
+    path = tmp_path / "law.yaml"
+    path.write_text("levels:\n- primitive: wall_follow\n  frame: tcp\n- primitive: rom\n")
+    assert load_law_file(path).law().names == ("rom", "wall_follow[tcp]")
+    for bad in ("Wall", "2d", "a-b", ""):
+        with pytest.raises(LawError, match="bad controller name"):
+            registry.register(bad, wall_follow)
+
+
+class _Built:
+    """Stands in for a primitive: what the registry sets on one."""
+
+    damping = 1e-3
+    weights = None
+    task_rows = 3
+
+    def __init__(self, **parameters):
+        self.parameters = parameters
+
+    def set_weights(self, weights):
+        self.weights = tuple(weights)
+
+
+def test_the_factory_declares_the_law_parameters_and_their_values_are_checked():
+    from dexter_drake.control.law.registry import MAX_PARAMETER, PrimitiveRegistry
+
+    def pos(robot, instance=None, *, gain=None, max_speed=None):
+        return _Built(gain=gain, max_speed=max_speed)
+
+    registry = PrimitiveRegistry({"pos": pos, "rom": lambda robot: _Built()})
+    assert registry.parameters("pos") == ("gain", "max_speed", "weight", "damping")
+    assert registry.parameters("rom[x]") == ("weight", "damping")
+    built = registry.build("pos[tcp]", "r", parameters={"gain": 2.0, "damping": 0.5,
+                                                        "weight": (1.0, 1.0, 2.0)})
+    assert built.parameters == {"gain": 2.0, "max_speed": None}
+    assert (built.damping, built.weights) == (0.5, (1.0, 1.0, 2.0))
+    for parameters, message in (
+            ({"gian": 3.0}, "unknown parameter 'gian' (pos takes: gain, max_speed, weight, damping)"),
+            ({"gain": 1e300}, f"parameter 'gain' must be one positive number ≤ {MAX_PARAMETER:g}"),
+            ({"gain": float("nan")}, "parameter 'gain' must be one positive number"),
+            ({"gain": 0.0}, "parameter 'gain' must be one positive number"),
+            ({"gain": (1.0, 2.0)}, "parameter 'gain' must be one positive number"),
+            ({"damping": -1.0}, "parameter 'damping' must be one number ≥ 0"),
+            ({"weight": (1.0, -1.0, 1.0)}, "parameter 'weight' must be positive numbers"),
+            ({"weight": (1.0, 1.0)}, "parameter 'weight' has 2 values for its 3 task rows")):
+        with pytest.raises(LawError) as raised:
+            registry.build("pos", "r", parameters=parameters)
+        assert message in str(raised.value), (parameters, str(raised.value))
+    with pytest.raises(LawError, match="unknown parameter 'gain' \\(rom takes: weight, damping\\)"):
+        registry.check_parameters("rom", {"gain": 1.0})

@@ -350,3 +350,23 @@ def test_dexter_refuses_parameters_it_would_ignore():
 
     with pytest.raises(LawError, match=r"take no parameters in the law \(kc\(gain\)\)"):
         build_controlled_station({"reach": parse_law("rom <| kc(gain=3) <| pos")}, never)
+
+
+def test_dexter_takes_law_parameters_through_the_registry_reach_uses():
+    """One parameter mechanism: Dexter's registry declares what each factory takes, as reach's
+    does; an unknown parameter is refused before the station is built."""
+    from dexter_drake.dexter.control import STANDARD_PRIMITIVES
+    from dexter_drake.dexter.controlled_station import build_controlled_station
+
+    unknown = "unknown parameter 'gian' (kc takes: gain, weight, damping)"
+    with pytest.raises(LawError, match=re.escape(unknown)):
+        build_controlled_station({"reach": parse_law("rom <| kc(gian=3) <| pos")}, STANDARD_PRIMITIVES)
+    law = parse_law("rom(gain=3) <| kc(gain=20, damping=0.5) <| pos")
+    cs = build_controlled_station({"reach": law}, STANDARD_PRIMITIVES)
+    kc, rom, pos = (cs.primitives[k] for k in ("kc", "rom", "pos"))
+    assert (kc.gain, kc.damping, rom.gain) == (20.0, 0.5, 3.0)
+    import inspect
+
+    from dexter_drake.control.primitives.position import PositionController
+
+    assert pos.kp == inspect.signature(PositionController).parameters["kp"].default  # not given

@@ -118,33 +118,58 @@ class DexterControl:
                              bodies, BARRETT_HAND, hands=hands, **kwargs)
 
 
-def _palms_pos(station) -> PositionController:
-    dexter = DexterControl(station.plant)
-    return dexter.pos(dexter.palm_targets())
+def _given(**values) -> dict:
+    """The law parameters that are given (not None), as constructor keywords."""
+    return {k: v for k, v in values.items() if v is not None}
 
 
-def _left_hand_vc(station) -> VisualConditioningController:
+def _kc(station, *, gain: float | None = None) -> ManipulabilityController:
+    """φ_kc, kinematic conditioning: ascend the mean κ_m of both arms."""
+    return DexterControl(station.plant).kc("both", **_given(gain=gain))
+
+
+def _rom(station, *, gain: float | None = None) -> RangeOfMotionController:
+    """φ_rom, range of motion: descend c_rom of the 14 arm joints."""
+    return DexterControl(station.plant).rom(**_given(gain=gain))
+
+
+def _palms_pos(station, *, gain: float | None = None, max_speed: float | None = None) -> PositionController:
+    """φ_pos, both palms' poses (position gain `gain`, 1/s)."""
     dexter = DexterControl(station.plant)
-    return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0])
+    return dexter.pos(dexter.palm_targets(), **_given(kp=gain, max_speed=max_speed))
+
+
+def _left_hand_vc(station, *, gain: float | None = None) -> VisualConditioningController:
+    """φ_vc, visual conditioning: ascend the MoL of a point held in the left hand."""
+    dexter = DexterControl(station.plant)
+    return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0], **_given(gain=gain))
+
+
+def _obs(station) -> CollisionAvoidance:
+    """φ_obs, self-collision and table avoidance."""
+    return DexterControl(station.plant).obs()
 
 
 def _box_wc(station) -> WrenchClosure:
+    """φ_wc, wrench-closure grasp of the box."""
     return DexterControl(station.plant).wc(station.scene_graph.model_inspector(), station.box)
 
 
 STANDARD_PRIMITIVES = PrimitiveRegistry({
-    "kc": lambda station: DexterControl(station.plant).kc("both"),
-    "rom": lambda station: DexterControl(station.plant).rom(),
+    "kc": _kc,
+    "rom": _rom,
     "pos": _palms_pos,
     "vc": _left_hand_vc,
-    "obs": lambda station: DexterControl(station.plant).obs(),
+    "obs": _obs,
     "wc": _box_wc,
 })
 """φ_name with the standard settings for a station's Dexter — what a law string refers to.
 
 φ_kc on the mean κ_m of both arms, φ_rom on the 14 arm joints, φ_pos on both palms (reference
 poses on its ``reference`` input), φ_vc on a point held in the left hand with every arm and head
-joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box. Call it as
+joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box. A law may
+set ``gain`` of kc, rom, pos (and its ``max_speed``) and vc, and any level's ``weight`` and
+``damping`` (the registry's one parameter mechanism, shared with `reach`). Call it as
 ``STANDARD_PRIMITIVES(name, station)``; experiments that need other settings extend it
 (`PrimitiveRegistry.extended`) or call `DexterControl` directly.
 """

@@ -33,6 +33,7 @@ from pydrake.systems.primitives import (
 
 from dexter_drake.control.composers.nullspace import NullspaceComposer
 from dexter_drake.control.law.language import Law, LawError
+from dexter_drake.control.law.registry import PrimitiveRegistry
 from dexter_drake.control.law.wiring import add_law, connect_primitive
 from dexter_drake.control.primitives.primitive import Primitive, share_kinematics
 from dexter_drake.dexter.robot import commanded_velocity_limits
@@ -110,6 +111,28 @@ def _log_at_control_ticks(builder: DiagramBuilder, port, period: float) -> Vecto
     return LogVectorOutput(hold.get_output_port(), builder, period)
 
 
+def _level_parameters(laws: Mapping[str, Law], make_primitive) -> dict[str, dict]:
+    """Each controller key's law parameters, checked before anything is built: by the registry's
+    factories where `make_primitive` is a `PrimitiveRegistry`; refused where it is a plain
+    callable, which could only ignore them. One key, one set of parameters across the laws."""
+    parameters: dict[str, dict] = {}
+    for law in laws.values():
+        for key in law.names:
+            given = law.parameters_of(key)
+            if parameters.setdefault(key, given) != given:
+                raise LawError(f"controller '{key}' is given different parameters in two laws "
+                               f"({parameters[key]} and {given})")
+    given = [f"{k}({', '.join(p)})" for k, p in sorted(parameters.items()) if p]
+    if not given:
+        return parameters
+    if not isinstance(make_primitive, PrimitiveRegistry):
+        raise LawError(f"law parameters need a PrimitiveRegistry to build with; these controllers "
+                       f"take no parameters in the law ({'; '.join(given)})")
+    for key, p in parameters.items():
+        make_primitive.check_parameters(key, p)
+    return parameters
+
+
 def build_controlled_station(
     laws: Mapping[str, Law],
     make_primitive: PrimitiveFactory,
@@ -122,18 +145,16 @@ def build_controlled_station(
     """Build the station with `laws` (name → Law); `make_primitive(name, station)` builds each
     primitive the laws use. `references` gives constant values for primitives' extra abstract
     inputs, keyed "primitive.port" (e.g. {"pos.reference": [X_WT_left, X_WT_right]})."""
-    for law in laws.values():  # Dexter's primitives take their gains from its configuration
-        given = [f"{k}({', '.join(dict(p))})" for k, p in zip(law.names, law.parameters, strict=True) if p]
-        if given:
-            raise LawError(f"law '{law}': Dexter's controllers take no parameters in the law "
-                           f"({'; '.join(given)})")
+    parameters = _level_parameters(laws, make_primitive)
     builder = DiagramBuilder()
     station = build_station(scenario, meshcat=meshcat)
     station_system = builder.AddNamedSystem("station", station.diagram)
     names = sorted({n for law in laws.values() for n in law.names})
     primitives = {}
     for n in names:
-        primitive = builder.AddSystem(make_primitive(n, station))
+        primitive = builder.AddSystem(
+            make_primitive.build(n, station, parameters=parameters[n])
+            if isinstance(make_primitive, PrimitiveRegistry) else make_primitive(n, station))
         connect_primitive(builder, station_system, primitive)
         primitives[n] = primitive
     share_kinematics(primitives.values())  # one scratch plant context: kinematics once per tick

@@ -50,6 +50,9 @@ PRIMITIVE_NAMES = {
     "pose": "φ_pos with orientation: a frame's position and orientation in one level (6 rows)",
 }
 
+# The names a law may use: the built-in ones, and those declared since (`declare_primitive`).
+_VOCABULARY: dict[str, str] = dict(PRIMITIVE_NAMES)
+
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
 _TOKEN = re.compile(r"[a-z][a-z0-9_]*")
 # name[ARG]: ARG is anything a frame may be called, except brackets, whitespace and the operator.
@@ -140,10 +143,10 @@ class Law:
             raise LawError("a control law needs at least one controller")
         for key in self.names:
             name, _ = split_instance(key)
-            if name not in PRIMITIVE_NAMES:
+            if name not in _VOCABULARY:
                 where = "" if name == key else f" in '{key}'"
                 raise LawError(f"unknown controller '{name}'{where} "
-                               f"(known: {', '.join(PRIMITIVE_NAMES)})")
+                               f"(known: {', '.join(_VOCABULARY)})")
         if len(set(self.names)) != len(self.names):
             repeated = sorted({k for k in self.names if self.names.count(k) > 1})
             raise LawError(f"controller repeated in law '{self}': {', '.join(repeated)}")
@@ -171,6 +174,37 @@ class Law:
             key + ("(" + ", ".join(f"{n}={_format_value(v)}" for n, v in parameters) + ")"
                    if parameters else "")
             for key, parameters in zip(self.names, self.parameters, strict=True))
+
+
+def declare_primitive(name: str, description: str = "") -> None:
+    """Make `name` a controller that laws parsed from now on may use (an open vocabulary).
+
+    `PrimitiveRegistry` declares the name of every factory it is given, so a primitive a user
+    registers can be named in a law string and a law file. Declaring a built-in name again keeps
+    its description (the first non-empty description given stays).
+
+    Args:
+        name: the controller's name as a law writes it: a lowercase letter, then lowercase
+            letters, digits or ``_`` (e.g. ``"reach_wall"``).
+        description: one line saying what the controller does (listed by `known_primitives`).
+
+    Raises:
+        LawError: `name` is not a valid controller name.
+    """
+    if not isinstance(name, str) or not _TOKEN.fullmatch(name):
+        raise LawError(f"bad controller name {name!r}: a lowercase letter, then lowercase letters, "
+                       f"digits or '_'")
+    if not _VOCABULARY.get(name):
+        _VOCABULARY[name] = description
+
+
+def known_primitives() -> dict[str, str]:
+    """The controller names a law may use now, each with its description (built-in first).
+
+    Returns:
+        A new dict name → description.
+    """
+    return dict(_VOCABULARY)
 
 
 def parse_law(text: str) -> Law:

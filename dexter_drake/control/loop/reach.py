@@ -9,7 +9,8 @@ met only with the joints the position leaves free (no weighting of radians again
 A task may also be relative, ``A/B``: frame A's pose in frame B (target and rotation in B's
 frame; `PointTarget.relative_to`). ``pose`` puts a frame's position and orientation in one level,
 the orientation rows scaled to metres by `ReachConfig.pose_length`. A law's levels may carry
-parameters, ``pos[F](gain=2, weight=[1, 1, 0.5])`` (`REACH_PARAMETERS`), and a law may come from a
+parameters, ``pos[F](gain=2, weight=[1, 1, 0.5])`` (each factory of `REACH_PRIMITIVES` declares
+the ones it takes, `PrimitiveRegistry`), and a law may come from a
 YAML law file (`law_file_tasks` takes its targets). Mimic joints move with their leaders.
 
 Instances in the law name the frame a primitive acts on: ``pos[F]`` drives only task frame F,
@@ -290,8 +291,8 @@ def _instance_task(tasks: Sequence[TaskFrame], instance: str, what: str) -> Task
                      + (" with an orientation" if what == "orient" else ""))
 
 
-def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
-               instance: str | None = None, orientation: bool = False) -> Primitive:
+def _position(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
+              instance: str | None, orientation: bool) -> Primitive:
     """φ_pos on every task (or the `instance` one); with `orientation` (``pose``) the oriented
     tasks' orientation rows too, scaled by `config.pose_length`."""
     if instance is not None:
@@ -305,10 +306,35 @@ def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, tasks, config: Reach
     return pos
 
 
+def _with(config: ReachConfig, **changes) -> ReachConfig:
+    """`config` with the changes that are given (not None)."""
+    given = {k: float(v) for k, v in changes.items() if v is not None}
+    return dataclasses.replace(config, **given) if given else config
+
+
+def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
+               instance: str | None = None, *, gain: float | None = None,
+               max_speed: float | None = None) -> Primitive:
+    """φ_pos, operational-space position control of the task frames (gain: ReachConfig.kp)."""
+    return _position(robot, joints, tasks, _with(config, kp=gain, max_speed=max_speed), instance,
+                     orientation=False)
+
+
+def _reach_pose(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
+                instance: str | None = None, *, gain: float | None = None,
+                max_speed: float | None = None, kr: float | None = None,
+                length: float | None = None) -> Primitive:
+    """φ_pos with orientation: a frame's position and orientation in one level (6 rows)."""
+    changes = {"kp": gain, "max_speed": max_speed, "kr": kr, "pose_length": length}
+    return _position(robot, joints, tasks, _with(config, **changes), instance, orientation=True)
+
+
 def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
-                  instance: str | None = None) -> Primitive:
+                  instance: str | None = None, *, gain: float | None = None,
+                  max_rate: float | None = None) -> Primitive:
     """φ_orient on a task frame (of the tasks with an orientation). The target rotation is set by
     `build_reach` (``R_WT``)."""
+    config = _with(config, kr=gain, max_rate=max_rate)
     oriented = [t for t in tasks if t.oriented]
     if instance is not None:
         task = _instance_task(oriented, instance, "orient")
@@ -327,7 +353,7 @@ def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, tasks, config: Re
 
 
 def _reach_kc(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig,
-              instance: str | None = None) -> Primitive:
+              instance: str | None = None, *, gain: float | None = None) -> Primitive:
     if instance is not None:
         frames = [_frame(robot, instance)]
     else:  # the world tasks' frames that independent joints move (all, if none is)
@@ -335,7 +361,8 @@ def _reach_kc(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachC
         free = [f for f in frames if not joints.followers_moving(f)
                 and any(t.base is None and t.frame.index() == f.index() for t in tasks)]
         frames = free or frames
-    return ManipulabilityController(robot.plant, joints, frames, gain=config.kc_gain)
+    return ManipulabilityController(robot.plant, joints, frames,
+                                    gain=config.kc_gain if gain is None else gain)
 
 
 def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig) -> Primitive:
@@ -344,71 +371,24 @@ def _reach_obs(robot: LoadedRobot, joints: CommandedJoints, tasks, config: Reach
     return CollisionAvoidance(robot.plant, joints)
 
 
+def _reach_rom(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachConfig, *,
+               gain: float | None = None) -> Primitive:
+    return RangeOfMotionController(robot.plant, joints, gain=config.rom_gain if gain is None else gain)
+
+
 REACH_PRIMITIVES = PrimitiveRegistry({
     "pos": _reach_pos,
-    "pose": lambda robot, joints, tasks, config, instance=None: _reach_pos(
-        robot, joints, tasks, config, instance, orientation=True),
+    "pose": _reach_pose,
     "orient": _reach_orient,
     "kc": _reach_kc,
-    "rom": lambda robot, joints, tasks, config: RangeOfMotionController(robot.plant, joints,
-                                                                        gain=config.rom_gain),
+    "rom": _reach_rom,
     "obs": _reach_obs,
 })
 """The law names `reach` builds on any robot, from (robot, commanded joints, the tasks'
 `TaskFrame`s, config); ``pos``, ``pose``, ``orient`` and ``kc`` also as instances ``name[FRAME]``
-(``instance=FRAME``; a relative task's FRAME is ``A/B``)."""
-
-# The parameters a law may give each primitive in reach: law name → ReachConfig field. Every
-# primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`) and ``damping``.
-REACH_PARAMETERS = {
-    "pos": {"gain": "kp", "max_speed": "max_speed"},
-    "pose": {"gain": "kp", "max_speed": "max_speed", "kr": "kr", "length": "pose_length"},
-    "orient": {"gain": "kr", "max_rate": "max_rate"},
-    "kc": {"gain": "kc_gain"},
-    "rom": {"gain": "rom_gain"},
-    "obs": {},
-}
-GENERIC_PARAMETERS = ("weight", "damping")
-
-
-def _configured(name: str, parameters: dict, config: ReachConfig) -> ReachConfig:
-    """`config` with the law's parameters of level `name` in place of the defaults."""
-    base, _ = split_instance(name)
-    known = REACH_PARAMETERS.get(base, {})
-    changes = {}
-    for key, value in parameters.items():
-        if key in GENERIC_PARAMETERS:
-            continue
-        if key not in known:
-            raise ReachError(f"law controller {name}: unknown parameter '{key}' "
-                             f"({base} takes: {', '.join([*known, *GENERIC_PARAMETERS])})")
-        if isinstance(value, tuple) or not (math.isfinite(value) and value > 0):
-            raise ReachError(f"law controller {name}: parameter '{key}' must be one positive "
-                             f"number, got {value}")
-        changes[known[key]] = float(value)
-    return dataclasses.replace(config, **changes) if changes else config
-
-
-def _parametrized(primitive: Primitive, name: str, parameters: dict) -> Primitive:
-    """The primitive with the law's ``weight`` and ``damping`` of level `name` applied."""
-    if "damping" in parameters:
-        damping = parameters["damping"]
-        if isinstance(damping, tuple) or not (math.isfinite(damping) and damping >= 0):
-            raise ReachError(f"law controller {name}: parameter 'damping' must be one number ≥ 0, "
-                             f"got {damping}")
-        primitive.damping = float(damping)
-    if "weight" in parameters:
-        weight = parameters["weight"]
-        weight = weight if isinstance(weight, tuple) else (weight,)
-        rows = _expected_rows(primitive)
-        if rows is not None and len(weight) != rows:
-            raise ReachError(f"law controller {name}: parameter 'weight' has {len(weight)} values "
-                             f"for its {rows} task rows")
-        try:
-            primitive.set_weights(weight)
-        except ValueError as e:
-            raise ReachError(f"law controller {name}: parameter 'weight': {e}") from None
-    return primitive
+(``instance=FRAME``; a relative task's FRAME is ``A/B``). Each factory's keyword-only arguments
+are the law parameters it takes (``gain`` is ReachConfig's kp, kr, kc_gain or rom_gain), besides
+``weight`` and ``damping``."""
 
 
 def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, tasks,
@@ -418,15 +398,12 @@ def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, task
         raise ReachError(f"law controller {UNSUPPORTED[base]}")
     if name not in REACH_PRIMITIVES:
         raise ReachError(f"law controller '{name}' is not supported by reach")
-    parameters = parameters or {}
     try:
-        primitive = REACH_PRIMITIVES.build(name, robot, joints, tasks,
-                                           _configured(name, parameters, config))
+        return REACH_PRIMITIVES.build(name, robot, joints, tasks, config, parameters=parameters)
     except ReachError:
         raise
-    except ValueError as e:  # LawError included: an instance of a primitive that takes none
+    except ValueError as e:  # LawError included: a bad parameter, an instance of a primitive that takes none
         raise ReachError(f"law controller {name}: {e}") from None
-    return _parametrized(primitive, name, parameters)
 
 
 def _task_frames(robot: LoadedRobot, tasks: Sequence[ReachTask]) -> list[TaskFrame]:
@@ -440,17 +417,6 @@ def _task_frames(robot: LoadedRobot, tasks: Sequence[ReachTask]) -> list[TaskFra
             raise ReachError(f"relative task '{t.frame}': a frame relative to itself")
         out.append(TaskFrame(t.frame, A, B, t.rpy is not None))
     return out
-
-
-def _expected_rows(primitive: Primitive) -> int | None:
-    """The task rows of a reach primitive, known before it runs (for the weights' check)."""
-    if isinstance(primitive, PositionController):
-        return sum(6 if t.orientation else 3 for t in primitive.targets)
-    if isinstance(primitive, OrientationController):
-        return 3
-    if isinstance(primitive, (ManipulabilityController, RangeOfMotionController)):
-        return 1
-    return None
 
 
 def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | Law | None = None,

@@ -82,6 +82,11 @@ class OrientationController(Primitive):
         turn = np.arctan2(to_target[1], to_target[0]) - np.arctan2(n_W[1], n_W[0])
         return RotationMatrix.MakeZRotation(float(np.angle(np.exp(1j * turn)))) @ self.R_WT
 
+    @property
+    def task_rows(self) -> int:
+        """Three rows: the angular velocity of the frame."""
+        return 3
+
     def compute_task(self, plant_context) -> Task:
         W = self.plant.world_frame() if self.relative_to is None else self.relative_to
         J_w = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(

@@ -87,6 +87,11 @@ class PositionController(Primitive):
             "reference", AbstractValue.Make(default))
         self._reference: list[RigidTransform] = default
 
+    @property
+    def task_rows(self) -> int:
+        """Three rows per target, six for a target with an orientation."""
+        return sum(6 if t.orientation else 3 for t in self.targets)
+
     def set_references(self, references: list[RigidTransform]) -> None:
         """The references X_WT for `compute_task` called directly (outside a diagram, where the
         ``reference`` port is read instead)."""

@@ -158,6 +158,12 @@ class Primitive(LeafSystem):
             raise ValueError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
         return Task(task.jacobian * w[:, None], task.error * w, task.value)
 
+    @property
+    def task_rows(self) -> int | None:
+        """The number of rows of this primitive's task where it is known before it runs (the
+        length `set_weights` needs); None where it depends on the state (φ_obs's pairs in range)."""
+        return None
+
     # Subclasses -------------------------------------------------------------------------------
     def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -265,3 +271,8 @@ class PotentialField(Primitive):
     """
 
     damping = 1.0
+
+    @property
+    def task_rows(self) -> int:
+        """One row: the field's gradient."""
+        return 1
