@@ -173,3 +173,31 @@ def test_the_factory_declares_the_law_parameters_and_their_values_are_checked():
         assert message in str(raised.value), (parameters, str(raised.value))
     with pytest.raises(LawError, match="unknown parameter 'gain' \\(rom takes: weight, damping\\)"):
         registry.check_parameters("rom", {"gain": 1.0})
+
+
+def test_hand_wired_primitives_get_unique_names_and_add_law_takes_a_law_string():
+    """Two PositionControllers built without names go into one diagram (Drake needs unique
+    names), and add_law parses a law string itself."""
+    from pathlib import Path
+
+    from pydrake.systems.framework import DiagramBuilder
+
+    from dexter_drake.control import CommandedJoints, PointTarget, PositionController, add_law
+    from dexter_drake.robots.loading import load_robot
+
+    plant = load_robot(Path(__file__).parent / "data" / "mimic_gripper.urdf").plant
+    joints = CommandedJoints.of(plant, ["shoulder_yaw", "shoulder_pitch", "elbow"])
+    builder = DiagramBuilder()
+    a, b = (builder.AddSystem(PositionController(plant, joints, [PointTarget(plant.GetFrameByName(f))]))
+            for f in ("palm", "link2"))
+    assert a.get_name() != b.get_name() and {a.get_name(), b.get_name()} <= {
+        f"pos_{k}" for k in range(2, 1000)} | {"pos"}
+    composer = add_law(builder, "pos[b] <| pos[a]", {"pos[a]": a, "pos[b]": b})
+    assert composer.level_names == ["pos[a]", "pos[b]"]
+    for primitive in (a, b):
+        builder.ExportInput(primitive.GetInputPort("state"))
+        builder.ExportInput(primitive.GetInputPort("reference"))
+    builder.ExportOutput(composer.GetOutputPort("velocity"))
+    builder.Build()  # no "Non-unique name"
+    with pytest.raises(TypeError):
+        PositionController(plant, joints, [PointTarget(plant.GetFrameByName("palm"))], 4.0)  # keyword-only

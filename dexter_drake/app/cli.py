@@ -128,11 +128,22 @@ def build_parser() -> argparse.ArgumentParser:
                       help='also read each decoded text as extended (full-ASCII) Code 39: JSON '
                       '"decoded_full_ascii" ("+A" is "a"), "decoded" stays the symbol characters')
 
-    diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
+    diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law, on "
+                             "Dexter or (--model) on any robot")
     diagram.add_argument("--law", required=True,
                          help='a law such as "rom <| kc <| pos <| obs", or R1, R2, R3, cg')
     diagram.add_argument("--out", default="diagrams", metavar="DIR", help="output directory")
     diagram.add_argument("--name", help="file stem (default: the law's controller names)")
+    diagram.add_argument("--model", metavar="FILE",
+                         help="draw the law on this robot model (URDF, SDFormat, MJCF) as reach runs "
+                         "it, instead of on Dexter's station")
+    diagram.add_argument("--package", action="append", default=[], metavar="NAME=DIR",
+                         help="with --model: a package:// name and its directory (repeatable)")
+    diagram.add_argument("--task", action="append", default=[], metavar="FRAME=X,Y,Z[,R,P,Y]",
+                         help="with --model: a task frame as in reach (default: the frames the "
+                         "law's pos[FRAME], pose[FRAME], orient[FRAME] name)")
+    diagram.add_argument("--joints", metavar="J1,J2,...",
+                         help="with --model: commanded joints (default: root to the task frames)")
     table = sub.add_parser("table1", help="Table I: pixels per period on rendered images and the MoL")
     table.add_argument("--json", action="store_true", help="print the table as JSON")
     figure = sub.add_parser("fig2", help="Fig. 2: the 2-D localizability field with error ellipses (PNG)")

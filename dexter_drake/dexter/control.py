@@ -79,35 +79,40 @@ class DexterControl:
     def kc(self, arms: str = "both", gain: float = 5.0, name: str = "kc") -> ManipulabilityController:
         """φ_kc on κ_m of one flange, or the mean of both (Sec. VI-B)."""
         return ManipulabilityController(self.plant, self.joints,
-                                        [self.flange(s) for s in self._sides(arms)], gain, name)
+                                        [self.flange(s) for s in self._sides(arms)], gain=gain, name=name)
 
     def rom(self, arms: str = "both", gain: float = 2.0, name: str = "rom") -> RangeOfMotionController:
         """φ_rom over the arm joints (the head is left to φ_vc)."""
         subset = [j for s in self._sides(arms) for j in self.arm_joints(s)]
-        return RangeOfMotionController(self.plant, self.joints, subset, gain, name)
+        return RangeOfMotionController(self.plant, self.joints, subset=subset, gain=gain, name=name)
 
     def pos(self, targets: list[PointTarget], **kwargs) -> PositionController:
+        kwargs.setdefault("name", "pos")
         return PositionController(self.plant, self.joints, targets, **kwargs)
 
     def vc(self, feature_frame: Frame, p_BF, arms: str | None = None,
            **kwargs) -> VisualConditioningController:
         """φ_vc on the feature; `arms` None: every arm and head joint, else those arms' joints."""
         subset = None if arms is None else [j for s in self._sides(arms) for j in self.arm_joints(s)]
+        kwargs.setdefault("name", "vc")
         return VisualConditioningController(self.plant, self.joints, feature_frame, p_BF,
-                                            self.cameras(), subset, **kwargs)
+                                            self.cameras(), subset=subset, **kwargs)
 
     def track(self, feature_frame: Frame, p_BF, cameras=CAMERAS, **kwargs) -> GazeController:
         """φ_track with the head's pan and tilt."""
+        kwargs.setdefault("name", "track")
         return GazeController(self.plant, self.joints, feature_frame, p_BF, self.cameras(cameras),
-                              self.head_joints(), **kwargs)
+                              subset=self.head_joints(), **kwargs)
 
     def orient(self, frame: Frame, **kwargs) -> OrientationController:
+        kwargs.setdefault("name", "orient")
         return OrientationController(self.plant, self.joints, frame, **kwargs)
 
     def obs(self, **kwargs) -> CollisionAvoidance:
         """φ_obs; the box and the small object are not obstacles (the hands grasp them)."""
         kwargs.setdefault("ignored_bodies", [self.plant.GetBodyByName(n) for n in GRASPED_BODIES
                                              if self.plant.HasBodyNamed(n)])
+        kwargs.setdefault("name", "obs")
         return CollisionAvoidance(self.plant, self.joints, **kwargs)
 
     def wc(self, scene_graph_inspector, object_body, hands: str = "both", **kwargs):

@@ -88,10 +88,11 @@ def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primit
             builder.Connect(station_system.GetOutputPort(name), primitive.GetInputPort(name))
 
 
-def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitive],
+def add_law(builder: DiagramBuilder, law: str | Law, primitives: Mapping[str, Primitive],
             v_max=None, name: str | None = None, joint_limits=None,
             settle: bool = False, period: float | None = None) -> NullspaceComposer:
-    """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
+    """Add a NullspaceComposer for `law` (a law string, or a parsed `Law`) fed by the
+    already-added `primitives` (by name).
 
     joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
     (a `JointLimitedComposer`; the caller connects its ``positions`` input). Every primitive
@@ -107,6 +108,8 @@ def add_law(builder: DiagramBuilder, law: Law, primitives: Mapping[str, Primitiv
     period, the composer's own ``velocity`` port without one (a discrete consumer such as
     `CommandIntegrator` already samples the law at its own period).
     """
+    if isinstance(law, str):
+        law = parse_law(law)
     missing = [n for n in law.names if n not in primitives]
     if missing:
         raise LawError(f"law '{law}' needs controller(s) {missing} that were not built")

@@ -26,7 +26,7 @@ class CartesianPositionLimit(_StateLimit):
         - bounds
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, frame, period: float, lower=None, upper=None,
+    def __init__(self, plant: MultibodyPlant, joints, frame, period: float, *, lower=None, upper=None,
                  normals=None, offsets=None, point=None, gain: float = 1.0,
                  name: str | None = None):
         super().__init__(plant, joints, name or f"cartesian_limit[{frame.name()}]")

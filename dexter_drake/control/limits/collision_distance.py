@@ -32,9 +32,11 @@ class CollisionDistanceLimit(_StateLimit):
         - bounds
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, period: float, d_min: float = 0.01,
+    default_name = "collision_limit"
+
+    def __init__(self, plant: MultibodyPlant, joints, period: float, *, d_min: float = 0.01,
                  influence: float = 0.05, gain: float = 1.0,
-                 ignored_bodies: Iterable | None = None, name: str = "collision_limit"):
+                 ignored_bodies: Iterable | None = None, name: str | None = None):
         from dexter_drake.control.primitives.collision import CollisionAvoidance
 
         super().__init__(plant, joints, name)

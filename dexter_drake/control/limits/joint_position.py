@@ -25,8 +25,10 @@ class JointPositionLimit(_StateLimit):
         - bounds
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, period: float, q_min=None, q_max=None,
-                 gain: float = 1.0, margin: float = 1e-9, name: str = "joint_position_limit"):
+    default_name = "joint_position_limit"
+
+    def __init__(self, plant: MultibodyPlant, joints, period: float, *, q_min=None, q_max=None,
+                 gain: float = 1.0, margin: float = 1e-9, name: str | None = None):
         super().__init__(plant, joints, name)
         _check_period_and_gain(period, gain)
         self.period, self.gain, self.margin = period, gain, margin

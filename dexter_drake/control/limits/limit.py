@@ -26,6 +26,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
+from dexter_drake.control._names import default_system_name
 from dexter_drake.control.fields.joints import CommandedJoints
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.primitives.primitive import ScratchContext
@@ -44,9 +45,11 @@ class Limit(LeafSystem):
         - bounds
     """
 
-    def __init__(self, num_joints: int, name: str, state_only: bool = False):
+    default_name = "limit"
+
+    def __init__(self, num_joints: int, name: str | None = None, state_only: bool = False):
         super().__init__()
-        self.set_name(name)
+        self.set_name(default_system_name(self.default_name) if name is None else name)
         self.num_joints = num_joints
         n = num_joints
         # state_only: the bounds depend on the discrete state alone (no feedthrough, no loop).

@@ -19,7 +19,9 @@ class VelocityLimit(Limit):
         - bounds
     """
 
-    def __init__(self, num_joints: int, v_max, name: str = "velocity_limit"):
+    default_name = "velocity_limit"
+
+    def __init__(self, num_joints: int, v_max, *, name: str | None = None):
         super().__init__(num_joints, name)
         v = np.broadcast_to(np.asarray(v_max, float), (num_joints,)).copy()
         if not np.all(v > 0):

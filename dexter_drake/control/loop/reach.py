@@ -470,8 +470,7 @@ def build_reach(robot: LoadedRobot, tasks: Sequence[ReachTask], law: str | Law |
     for name in sorted(set(parsed.names)):
         built = _make_primitive(name, robot, commanded, task_frames, config,
                                 parsed.parameters_of(name))
-        if name != split_instance(name)[0]:
-            built.set_name(name)
+        built.set_name(name)  # the law's key, also where a default name was taken
         primitive = builder.AddSystem(built)
         builder.Connect(integrator.GetOutputPort("state"), primitive.GetInputPort("state"))
         if primitive.HasInputPort("query_object"):

@@ -114,11 +114,13 @@ class CollisionAvoidance(Primitive):
         - value
     """
 
+    default_name = "obs"
+
     def __init__(
         self,
         plant: MultibodyPlant,
         joints,
-        name: str = "obs",
+        *, name: str | None = None,
         d0: float = 0.10,
         clearance: float = 0.03,
         release: float = 0.005,

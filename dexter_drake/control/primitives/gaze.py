@@ -39,8 +39,10 @@ class GazeController(Primitive):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,
-                 gain: float = 3.0, name: str = "track"):
+    default_name = "track"
+
+    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, *, subset=None,
+                 gain: float = 3.0, name: str | None = None):
         super().__init__(plant, joints, name)
         self.gain = gain
         self.cameras = list(cameras)

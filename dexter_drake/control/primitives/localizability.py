@@ -43,8 +43,10 @@ class VisualConditioningController(PotentialField):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,
-                 gain: float = 0.1, name: str = "vc"):
+    default_name = "vc"
+
+    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, *, subset=None,
+                 gain: float = 0.1, name: str | None = None):
         super().__init__(plant, joints, name)
         cameras = list(cameras)
         if len(cameras) < 2 or len({c.body().index() for c in cameras}) != 1:

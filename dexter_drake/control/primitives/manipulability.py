@@ -48,8 +48,10 @@ class ManipulabilityController(PotentialField):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], gain: float = 5.0,
-                 name: str = "kc"):
+    default_name = "kc"
+
+    def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], *, gain: float = 5.0,
+                 name: str | None = None):
         super().__init__(plant, joints, name)
         if not frames:
             raise ValueError("φ_kc needs at least one frame")

@@ -43,8 +43,10 @@ class OrientationController(Primitive):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, frame, gain: float = 2.0,
-                 max_rate: float = float("inf"), name: str = "orient", relative_to=None):
+    default_name = "orient"
+
+    def __init__(self, plant: MultibodyPlant, joints, frame, *, gain: float = 2.0,
+                 max_rate: float = float("inf"), name: str | None = None, relative_to=None):
         super().__init__(plant, joints, name)
         self.frame = frame
         self.relative_to = relative_to  # B (a Frame), or None: the world

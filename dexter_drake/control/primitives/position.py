@@ -65,8 +65,10 @@ class PositionController(Primitive):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, targets: list[PointTarget], kp: float = 4.0,
-                 kr: float = 1.5, max_speed: float = 0.25, name: str = "pos", length: float = 1.0):
+    default_name = "pos"
+
+    def __init__(self, plant: MultibodyPlant, joints, targets: list[PointTarget], *, kp: float = 4.0,
+                 kr: float = 1.5, max_speed: float = 0.25, name: str | None = None, length: float = 1.0):
         super().__init__(plant, joints, name)
         if not (length > 0 and math.isfinite(length)):
             raise ValueError(f"φ_pos: the orientation rows' length must be positive, got {length}")

@@ -26,6 +26,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
+from dexter_drake.control._names import default_system_name
 from dexter_drake.control.fields.joints import CommandedJoints
 
 
@@ -107,10 +108,11 @@ class Primitive(LeafSystem):
 
     damping: float = 1e-3
     weights: np.ndarray | None = None
+    default_name = "primitive"
 
-    def __init__(self, plant: MultibodyPlant, joints, name: str):
+    def __init__(self, plant: MultibodyPlant, joints, name: str | None = None):
         super().__init__()
-        self.set_name(name)
+        self.set_name(default_system_name(self.default_name) if name is None else name)
         self.plant = plant
         self.joints = CommandedJoints.of(plant, joints)
         self.scratch = ScratchContext(plant)

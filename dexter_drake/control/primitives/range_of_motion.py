@@ -35,8 +35,10 @@ class RangeOfMotionController(PotentialField):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, subset=None, gain: float = 2.0,
-                 name: str = "rom"):
+    default_name = "rom"
+
+    def __init__(self, plant: MultibodyPlant, joints, *, subset=None, gain: float = 2.0,
+                 name: str | None = None):
         super().__init__(plant, joints, name)
         self.mask = self.joints.mask(subset)
         self.gain = gain
