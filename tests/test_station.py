@@ -59,3 +59,26 @@ def test_hand_couplings_hold_closing_on_nothing(station):
         for f in (1, 2, 3):
             assert abs(angle[f"f{f}_distal"] - angle[f"f{f}_proximal"] / 3) < 1e-3
             assert abs(angle[f"f{f}_proximal"] - 1.2) < 0.05
+
+
+def test_wrench_closure_takes_its_gains_as_one_dataclass_and_its_hands_by_side(station):
+    """φ_wc's parameters are a `WrenchClosureParameters` (field overrides by keyword), and its
+    hands are the sides of the palms mapping, in order."""
+    import pytest
+
+    from dexter_drake.control import WrenchClosureParameters
+    from dexter_drake.dexter.control import DexterControl
+
+    dexter = DexterControl(station.plant)
+    inspector = station.scene_graph.model_inspector()
+    wc = dexter.wc(inspector, station.box, residual_bound_Nm=0.8)
+    assert wc.all_sides == wc.sides == ("left", "right")
+    assert wc.parameters == WrenchClosureParameters(residual_bound_Nm=0.8)
+    assert wc.residual_bound_Nm == 0.8 and wc.squeeze_target == WrenchClosureParameters().squeeze_target
+    one = dexter.wc(inspector, station.box, hands="right", parameters=WrenchClosureParameters(k_a=2.0))
+    assert one.sides == ("right",) and one.k_a == 2.0 and not one.bimanual
+    with pytest.raises(ValueError, match=r"one of \['left', 'right'\], got 'middle'"):
+        dexter.wc(inspector, station.box, hands="middle")
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="squeeze_target"):
+            WrenchClosureParameters(squeeze_target=bad)

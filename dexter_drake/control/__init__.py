@@ -64,6 +64,7 @@ from dexter_drake.control.primitives import (
     Task,
     VisualConditioningController,
     WrenchClosure,
+    WrenchClosureParameters,
 )
 
 __all__ = [
@@ -99,6 +100,7 @@ __all__ = [
     "VelocityLimit",
     "VisualConditioningController",
     "WrenchClosure",
+    "WrenchClosureParameters",
     "add_law",
     "add_qp_law",
     "add_velocity_driver",

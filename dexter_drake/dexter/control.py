@@ -119,8 +119,9 @@ class DexterControl:
         """φ_wc of the BarrettHands on `object_body`."""
         palms = {s: self.hand_frame(s, "palm_surface") for s in SIDES}
         bodies = {s: self.plant.GetBodyIndices(self.indices.hand(s)) for s in SIDES}
-        return WrenchClosure(self.plant, self.joints, scene_graph_inspector, object_body, palms,
-                             bodies, BARRETT_HAND, hands=hands, **kwargs)
+        kwargs.setdefault("name", "wc")
+        return WrenchClosure(self.plant, self.joints, scene_graph_inspector, object_body, palms=palms,
+                             hand_bodies=bodies, hand=BARRETT_HAND, hands=hands, **kwargs)
 
 
 def _given(**values) -> dict:

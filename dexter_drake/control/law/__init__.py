@@ -24,11 +24,15 @@ from dexter_drake.control.law.language import (
     R3,
     Law,
     LawError,
+    declare_primitive,
+    known_primitives,
     parse_law,
     parse_parameters,
     split_instance,
 )
 from dexter_drake.control.law.registry import (
+    GENERIC_PARAMETERS,
+    MAX_PARAMETER,
     PrimitiveRegistry,
 )
 from dexter_drake.control.law.wiring import (
@@ -39,6 +43,7 @@ from dexter_drake.control.law.wiring import (
 
 __all__ = [
     "CG",
+    "GENERIC_PARAMETERS",
     "LAWS",
     "Law",
     "LawError",
@@ -46,6 +51,7 @@ __all__ = [
     "LawFileError",
     "LawLevel",
     "LawParameters",
+    "MAX_PARAMETER",
     "PRIMITIVE_NAMES",
     "PrimitiveRegistry",
     "R1",
@@ -60,6 +66,8 @@ __all__ = [
     "add_law",
     "add_qp_law",
     "connect_primitive",
+    "declare_primitive",
+    "known_primitives",
     "load_law_file",
     "parse_law",
     "parse_parameters",

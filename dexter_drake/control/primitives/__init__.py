@@ -40,6 +40,7 @@ from dexter_drake.control.primitives.wrench_closure import (
     GraspState,
     HandPreshapes,
     WrenchClosure,
+    WrenchClosureParameters,
 )
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "Task",
     "VisualConditioningController",
     "WrenchClosure",
+    "WrenchClosureParameters",
     "has_collision_geometry",
     "orientation_error",
     "potential_task",

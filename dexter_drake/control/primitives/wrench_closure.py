@@ -30,7 +30,7 @@ The task has 7 rows:
 While φ_wc is superior, subordinates move only in the nullspace of these rows: the relative pose
 of the hands is held (to first order) and they cannot pull the hands apart.
 
-One hand (``hands="left"`` or ``"right"``): the three fingers close around the object (spread 0,
+One hand (``hands`` one side, e.g. ``"left"``): the three fingers close around the object (spread 0,
 F1/F2 opposing F3) under the hand's position PD saturated at its joint effort; the arm is left
 free, so the task is one zero row (it constrains nothing; φ_pos or a conditioning law moves the
 arm).
@@ -44,9 +44,11 @@ distal link's closing direction) applied at the force-weighted contact centroid 
 The tangential (friction) forces that carry the object's weight are not part of the residual.
 ``closed`` is wrench closure reached: every hand in contact, ρ_f ≤ `residual_bound_N`,
 ρ_m ≤ `residual_bound_Nm`, and (bimanual) the mean squeeze within `squeeze_tolerance` of
-F_target. Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (the hands' actuated
-joints' position commands from `HandPreshapes`, left hand then right) and ``grasp`` (5: squeeze of
-the left and right hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
+F_target (the gains and bounds: `WrenchClosureParameters`). The hands are named by side, in the
+order of the ``palms`` mapping (Dexter's: "left", then "right"; L is the first, R the second).
+Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (the hands' actuated joints'
+position commands from `HandPreshapes`, one hand after the other in the sides' order) and
+``grasp`` (5: squeeze of the first and second hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
 
 The numeric parameter ``closing`` (0/1, default 1) switches the one-hand fingers between the open
 preshape and closing; set it with `set_closing`.
@@ -54,13 +56,15 @@ preshape and closing; set it with `set_closing`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, RigidBody
+from pydrake.multibody.tree import Frame, JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import BasicVector, Context, NumericParameterIndex
 
 from dexter_drake.control.primitives.primitive import Primitive, Task
@@ -85,6 +89,40 @@ class HandPreshapes:
     def __post_init__(self):
         if not len(self.open) == len(self.paddle) == len(self.closed) > 0:
             raise ValueError("a hand's open, paddle and closed commands need the same, non-zero length")
+
+
+@dataclass(frozen=True)
+class WrenchClosureParameters:
+    """φ_wc's gains and closure bounds (SI units), as `DifferentialInverseKinematicsParameters`
+    gathers DiffIK's.
+
+    Attributes:
+        squeeze_target: F_target, the squeeze each palm applies (N).
+        k_f: the force loop's gain on the gap between the palms (m/s per N).
+        k_c: the compliance gain on the imbalance of the hands' normal forces (m/s per N).
+        k_a: the gain that aligns the palms and centres them across the squeeze axis (1/s).
+        max_speed: the force and compliance rows' rate at most (m/s).
+        approach_speed: the closing rate before any contact (m/s).
+        residual_bound_N: ρ_f at most for ``closed`` (N).
+        residual_bound_Nm: ρ_m at most for ``closed`` (N·m).
+        squeeze_tolerance: the mean squeeze's relative distance from F_target at most (bimanual).
+    """
+
+    squeeze_target: float = 15.0
+    k_f: float = 0.001
+    k_c: float = 0.0005
+    k_a: float = 1.0
+    max_speed: float = 0.05
+    approach_speed: float = 0.03
+    residual_bound_N: float = 1.5
+    residual_bound_Nm: float = 0.6
+    squeeze_tolerance: float = 0.2
+
+    def __post_init__(self):
+        bad = [f.name for f in dataclasses.fields(self)
+               if not (math.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0)]
+        if bad:
+            raise ValueError(f"φ_wc parameters must be positive and finite: {', '.join(bad)}")
 
 
 def cross(a, b) -> np.ndarray:
@@ -120,10 +158,23 @@ class _HandForces:
 class WrenchClosure(Primitive):
     """φ_wc over both hands (palm opposition) or one hand (three fingers), see the module doc.
 
-    palms: side ("left"/"right") → the hand's palm-surface frame (z: the palm normal);
-    hand_bodies: side → the hand's bodies (their contacts with `object_body` are the grasp);
-    hand: the hand model's preshapes and palm-normal links (both hands are the same model);
-    hands: "both" or one side (a key of both mappings).
+    Args:
+        plant: the plant; joints: the commanded joints (the columns of J).
+        scene_graph_inspector: the scene graph's inspector (contact geometry → body).
+        object_body: the grasped body.
+        palms: side → the hand's palm-surface frame (z: the palm normal), two sides in order
+            (L first, R second; Dexter's "left", "right").
+        hand_bodies: side → the hand's body indices (their contacts with `object_body` are the
+            grasp).
+        hand: the hand model's preshapes and palm-normal links (both hands are the same model).
+        hands: "both" (palm opposition with the two sides) or one side (a key of `palms`).
+        parameters: gains and closure bounds (default `WrenchClosureParameters()`); keyword
+            overrides of its fields (``residual_bound_N=...``) may be given instead or besides.
+        name: the system's name (default: unique, "wc" first).
+
+    Raises:
+        ValueError: `hands` is not "both" or a side; "both" with other than two sides; a side
+            without bodies; a parameter not positive and finite.
 
     .. pydrake_system::
 
@@ -139,24 +190,36 @@ class WrenchClosure(Primitive):
         - grasp
     """
 
+    default_name = "wc"
+
     def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector, object_body: RigidBody,
-                 palms, hand_bodies, hand: HandPreshapes, hands: str = "both",
-                 squeeze_target: float = 15.0, k_f: float = 0.001,
-                 k_c: float = 0.0005, k_a: float = 1.0, max_speed: float = 0.05,
-                 approach_speed: float = 0.03,
-                 residual_bound_N: float = 1.5, residual_bound_Nm: float = 0.6,
-                 squeeze_tolerance: float = 0.2, name: str = "wc"):
+                 *, palms: Mapping[str, Frame], hand_bodies: Mapping[str, Sequence],
+                 hand: HandPreshapes, hands: str = "both",
+                 parameters: WrenchClosureParameters | None = None, name: str | None = None,
+                 **overrides: float):
         super().__init__(plant, joints, name)
-        if hands not in ("both", "left", "right"):
-            raise ValueError(f"hands must be 'both', 'left' or 'right', got {hands!r}")
-        self.sides = ("left", "right") if hands == "both" else (hands,)
+        all_sides = tuple(palms)
+        if hands == "both":
+            if len(all_sides) != 2:
+                raise ValueError(f"hands='both' needs two palms, got {list(all_sides)}")
+            self.sides = all_sides
+        elif hands in all_sides:
+            self.sides = (hands,)
+        else:
+            raise ValueError(f"hands must be 'both' or one of {list(all_sides)}, got {hands!r}")
+        missing = [s for s in all_sides if s not in hand_bodies]
+        if missing:
+            raise ValueError(f"no hand bodies for side(s) {missing}")
+        self.all_sides = all_sides
         self.bimanual = hands == "both"
         self.object_body = object_body
         self.hand = hand
-        self.squeeze_target, self.k_f, self.k_c, self.k_a = squeeze_target, k_f, k_c, k_a
-        self.max_speed, self.approach_speed = max_speed, approach_speed
-        self.residual_bound_N, self.residual_bound_Nm = residual_bound_N, residual_bound_Nm
-        self.squeeze_tolerance = squeeze_tolerance
+        self.parameters = dataclasses.replace(parameters or WrenchClosureParameters(), **overrides)
+        p = self.parameters
+        self.squeeze_target, self.k_f, self.k_c, self.k_a = p.squeeze_target, p.k_f, p.k_c, p.k_a
+        self.max_speed, self.approach_speed = p.max_speed, p.approach_speed
+        self.residual_bound_N, self.residual_bound_Nm = p.residual_bound_N, p.residual_bound_Nm
+        self.squeeze_tolerance = p.squeeze_tolerance
         self._inspector = scene_graph_inspector
         self._hand_of_body = {}
         self.palms = {}
@@ -171,7 +234,7 @@ class WrenchClosure(Primitive):
         # Depends on the parameter only: no feedthrough from contact_results, whose plant output
         # in turn depends on the hand command (the discrete plant's contact solve).
         self.DeclareVectorOutputPort(
-            "hand_command", 2 * len(hand.open), self._calc_hand_command,
+            "hand_command", len(all_sides) * len(hand.open), self._calc_hand_command,
             prerequisites_of_calc={self.numeric_parameter_ticket(NumericParameterIndex(self._closing_index))})
         self.DeclareVectorOutputPort("grasp", 5, self._calc_grasp)
         self._contacts: ContactResults | None = None
@@ -300,7 +363,7 @@ class WrenchClosure(Primitive):
         if not self.bimanual:
             return Task(np.zeros((1, self.num_joints)), np.zeros(1), state.residual_N)
         W = self.plant.world_frame()
-        L, R = self.palms["left"], self.palms["right"]
+        L, R = (self.palms[s] for s in self.sides)
         X_WL = self.plant.CalcRelativeTransform(plant_context, W, L)
         X_WR = self.plant.CalcRelativeTransform(plant_context, W, R)
         z_L, z_R = X_WL.rotation().matrix()[:, 2], X_WR.rotation().matrix()[:, 2]
@@ -339,12 +402,11 @@ class WrenchClosure(Primitive):
         closing = context.get_numeric_parameter(self._closing_index).GetAtIndex(0) > 0.5
         hand = self.hand
         grasping = hand.paddle if self.bimanual else (hand.closed if closing else hand.open)
-        command = {s: hand.open for s in ("left", "right")}
-        for side in self.sides:
-            command[side] = grasping
-        output.SetFromVector(np.array([*command["left"], *command["right"]]))
+        output.SetFromVector(np.concatenate([grasping if side in self.sides else hand.open
+                                             for side in self.all_sides]))
 
     def _calc_grasp(self, context, output) -> None:
         s = self._grasp_at(context)[1]
-        output.SetFromVector([s.squeeze_N.get("left", 0.0), s.squeeze_N.get("right", 0.0),
+        first, second = (self.all_sides + (None,))[:2]
+        output.SetFromVector([s.squeeze_N.get(first, 0.0), s.squeeze_N.get(second, 0.0),
                               s.residual_N, s.residual_Nm, float(s.closed)])
