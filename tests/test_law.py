@@ -201,3 +201,22 @@ def test_hand_wired_primitives_get_unique_names_and_add_law_takes_a_law_string()
     builder.Build()  # no "Non-unique name"
     with pytest.raises(TypeError):
         PositionController(plant, joints, [PointTarget(plant.GetFrameByName("palm"))], 4.0)  # keyword-only
+
+
+def test_the_library_raises_its_own_errors_under_the_package_root():
+    """A bad input to a primitive is a ControlError: a DexterDrakeError and a ValueError."""
+    from pathlib import Path
+
+    from dexter_drake.control import CommandedJoints, ManipulabilityController
+    from dexter_drake.control.errors import ControlError
+    from dexter_drake.errors import DexterDrakeError
+    from dexter_drake.robots.loading import load_robot
+
+    plant = load_robot(Path(__file__).parent / "data" / "mimic_gripper.urdf").plant
+    with pytest.raises(ControlError, match="nope") as raised:
+        CommandedJoints.of(plant, ["shoulder_yaw", "nope"])
+    assert isinstance(raised.value, DexterDrakeError) and isinstance(raised.value, ValueError)
+    joints = CommandedJoints.of(plant, ["shoulder_yaw", "shoulder_pitch", "elbow"])
+    with pytest.raises(ControlError, match="at least one frame"):
+        ManipulabilityController(plant, joints, [])
+    assert issubclass(LawError, ControlError)

@@ -36,6 +36,7 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.joints import CommandedJoints
 
 
@@ -80,14 +81,14 @@ def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, 
         - (plant) applied_generalized_force
     """
     if not period > 0:
-        raise ValueError(f"period must be positive, got {period}")
+        raise ControlError(f"period must be positive, got {period}")
     joints = CommandedJoints.of(plant, joints)
     n, nq, nv = len(joints), plant.num_positions(), plant.num_velocities()
     if nq != nv:
-        raise ValueError(f"the PID on [q; v] needs nq = nv; the plant has {nq} and {nv}")
+        raise ControlError(f"the PID on [q; v] needs nq = nv; the plant has {nq} and {nv}")
     q0 = plant.GetDefaultPositions() if q0 is None else np.asarray(q0, float)
     if q0.shape != (nq,):
-        raise ValueError(f"q0 has {q0.size} values for the plant's {nq} positions")
+        raise ControlError(f"q0 has {q0.size} values for the plant's {nq} positions")
     kd = 2.0 * np.sqrt(kp) if kd is None else kd
 
     entry = builder.AddNamedSystem("velocity_command", PassThrough(n))

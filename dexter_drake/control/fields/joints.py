@@ -28,6 +28,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, Joint
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.kinematics import inboard_joints
 
 SUPPORTED_JOINT_TYPES = ("revolute", "prismatic")
@@ -66,25 +67,25 @@ class CommandedJoints:
         it, and a follower among `joints` is refused (command its leader)."""
         if isinstance(joints, CommandedJoints):
             if joints.plant is not plant:
-                raise ValueError("commanded joints belong to another plant")
+                raise ControlError("commanded joints belong to another plant")
             return joints
         if not plant.is_finalized():
-            raise ValueError("the plant must be finalized before primitives are built on it")
+            raise ControlError("the plant must be finalized before primitives are built on it")
         resolved = tuple(_joint(plant, j) for j in joints)
         if not resolved:
-            raise ValueError("a primitive needs at least one commanded joint")
+            raise ControlError("a primitive needs at least one commanded joint")
         for joint in resolved:
             if joint.type_name() not in SUPPORTED_JOINT_TYPES or joint.num_velocities() != 1:
-                raise ValueError(
+                raise ControlError(
                     f"joint '{joint.name()}' is {joint.type_name()}: commanded joints must be 1-DOF "
                     f"{' or '.join(SUPPORTED_JOINT_TYPES)} joints")
         names = [j.index() for j in resolved]
         if len(set(names)) != len(names):
-            raise ValueError("a joint is listed twice among the commanded joints")
+            raise ControlError("a joint is listed twice among the commanded joints")
         followed = []
         for coupler in couplers:
             if coupler.follower.index() in names:
-                raise ValueError(f"joint '{coupler.follower.name()}' mimics "
+                raise ControlError(f"joint '{coupler.follower.name()}' mimics "
                                  f"'{coupler.leader.name()}': command '{coupler.leader.name()}'")
             if coupler.leader.index() in names and coupler.follower.num_velocities() == 1:
                 followed.append(coupler)
@@ -157,7 +158,7 @@ class CommandedJoints:
         for k, j in enumerate(self.joints):
             if j.index() == joint.index():
                 return k
-        raise ValueError(f"joint '{joint.name()}' is not among the commanded joints {self.names}")
+        raise ControlError(f"joint '{joint.name()}' is not among the commanded joints {self.names}")
 
     def mask(self, subset=None) -> np.ndarray:
         """Boolean mask over the columns: `subset` (Joint objects or names; default every joint)."""
@@ -184,7 +185,7 @@ class CommandedJoints:
                  if any(j.index() == c.index() for c in self.joints)]
 
         if not chain:
-            raise ValueError(f"no commanded joint moves frame '{frame.name()}' "
+            raise ControlError(f"no commanded joint moves frame '{frame.name()}' "
                              f"(commanded: {', '.join(self.names)})")
         return chain, np.array([self.column(j) for j in chain])
 
@@ -194,9 +195,9 @@ def _joint(plant: MultibodyPlant, joint) -> Joint:
         matches = [plant.get_joint(i) for i in plant.GetJointIndices()
                    if plant.get_joint(i).name() == joint]
         if len(matches) != 1:
-            raise ValueError(f"{'no' if not matches else 'more than one'} joint named '{joint}'")
+            raise ControlError(f"{'no' if not matches else 'more than one'} joint named '{joint}'")
         return matches[0]
     if not isinstance(joint, Joint):
-        raise ValueError(f"not a joint: {joint!r}")
+        raise ControlError(f"not a joint: {joint!r}")
     return joint
 

@@ -33,6 +33,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, Joint
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
+
 
 def velocity_indices(joints: Sequence[Joint]) -> np.ndarray:
     """The plant's generalized-velocity indices of ``joints``, in the given order."""
@@ -84,7 +86,7 @@ class ChainKinematics:
         self.joints = tuple(joints)
         for joint in self.joints:
             if joint.type_name() not in ("revolute", "prismatic"):
-                raise ValueError(
+                raise ControlError(
                     f"joint '{joint.name()}' is {joint.type_name()}, not revolute or prismatic: the"
                     " closed-form Hessian needs one coordinate per joint with q̇ = v"
                 )
@@ -92,12 +94,12 @@ class ChainKinematics:
         chain = [joint.index() for joint in self.joints]
         for joint in self.joints:
             if joint.index() not in path:
-                raise ValueError(f"joint '{joint.name()}' does not move frame '{frame_E.name()}'")
+                raise ControlError(f"joint '{joint.name()}' does not move frame '{frame_E.name()}'")
         if sorted(chain, key=path.index) != chain:
-            raise ValueError("joints must be listed root to tip along the chain to frame_E")
+            raise ControlError("joints must be listed root to tip along the chain to frame_E")
         for joint in inboard_joints(plant, self.frame_A):
             if joint.index() in chain:
-                raise ValueError(f"joint '{joint.name()}' moves the measured-in frame_A")
+                raise ControlError(f"joint '{joint.name()}' moves the measured-in frame_A")
         self.velocity_indices = velocity_indices(self.joints)
         # A basic slice (a view) where the chain's velocities are contiguous, as in one arm.
         v = self.velocity_indices

@@ -35,7 +35,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from dexter_drake.errors import DexterDrakeError
+from dexter_drake.control.errors import ControlError
 
 # The primitive names a law may use, and what they are (Sec. V).
 PRIMITIVE_NAMES = {
@@ -65,7 +65,7 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 ParameterValue = float | tuple[float, ...]
 
 
-class LawError(DexterDrakeError, ValueError):
+class LawError(ControlError):
     """A malformed control-law string or an unknown controller name."""
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import Limit, _check_period_and_gain
 
@@ -33,7 +34,7 @@ class AccelerationLimit(Limit):
         _check_period_and_gain(period, 1.0)
         a = np.broadcast_to(np.asarray(a_max, float), (num_joints,)).copy()
         if not np.all(a > 0):
-            raise ValueError(f"a_max must be positive, got {a_max}")
+            raise ControlError(f"a_max must be positive, got {a_max}")
         self.a_max, self.period = a, period
         v0 = np.zeros(num_joints) if initial_velocity is None else np.asarray(initial_velocity, float)
         self._previous = self.DeclareDiscreteState(v0)

@@ -7,6 +7,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimit
 
@@ -38,7 +39,7 @@ class CartesianPositionLimit(_StateLimit):
             lo = np.full(3, -np.inf) if lower is None else np.asarray(lower, float).reshape(3)
             hi = np.full(3, np.inf) if upper is None else np.asarray(upper, float).reshape(3)
             if np.any(lo > hi):
-                raise ValueError(f"box lower {lo} exceeds upper {hi}")
+                raise ControlError(f"box lower {lo} exceeds upper {hi}")
             for i in range(3):
                 if np.isfinite(hi[i]):
                     rows.append(np.eye(3)[i])
@@ -50,14 +51,15 @@ class CartesianPositionLimit(_StateLimit):
             N = np.atleast_2d(np.asarray(normals, float))
             b = np.asarray(offsets, float).reshape(-1)
             if N.shape[1] != 3 or b.shape != (N.shape[0],):
-                raise ValueError("normals must be k × 3 with k offsets")
+                raise ControlError("normals must be k × 3 with k offsets")
             rows.extend(N)
             offs.extend(b)
         if not rows:
-            raise ValueError("a Cartesian limit needs a box (lower/upper) or half-spaces (normals, offsets)")
+            raise ControlError("a Cartesian limit needs a box (lower/upper) or half-spaces "
+                               "(normals, offsets)")
         self.normals, self.offsets = np.array(rows), np.array(offs)
         if not (np.all(np.isfinite(self.normals)) and np.all(np.isfinite(self.offsets))):
-            raise ValueError("half-space normals and offsets must be finite")
+            raise ControlError("half-space normals and offsets must be finite")
 
     def position(self, plant_context: Context) -> np.ndarray:
         """p_WP, the limited point in the world (m)."""

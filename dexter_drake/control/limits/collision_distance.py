@@ -10,6 +10,7 @@ from pydrake.geometry import QueryObject
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimit
 
@@ -42,7 +43,7 @@ class CollisionDistanceLimit(_StateLimit):
         super().__init__(plant, joints, name)
         _check_period_and_gain(period, gain)
         if not 0 <= d_min < influence:
-            raise ValueError(f"need 0 <= d_min ({d_min}) < influence ({influence})")
+            raise ControlError(f"need 0 <= d_min ({d_min}) < influence ({influence})")
         self.period, self.gain, self.d_min, self.influence = period, gain, d_min, influence
         self.avoidance = CollisionAvoidance(plant, self.joints, d0=influence,
                                             clearance=0.5 * influence, ignored_bodies=ignored_bodies)

@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimit
 
@@ -35,9 +36,9 @@ class JointPositionLimit(_StateLimit):
         self.q_min = self.joints.lower_limits() if q_min is None else np.asarray(q_min, float)
         self.q_max = self.joints.upper_limits() if q_max is None else np.asarray(q_max, float)
         if self.q_min.shape != (self.num_joints,) or self.q_max.shape != (self.num_joints,):
-            raise ValueError(f"need {self.num_joints} lower and upper limits")
+            raise ControlError(f"need {self.num_joints} lower and upper limits")
         if np.any(self.q_min > self.q_max):
-            raise ValueError("a lower joint limit exceeds its upper limit")
+            raise ControlError("a lower joint limit exceeds its upper limit")
 
     def compute_bounds(self, context: Context) -> Bounds:
         q = self._state_port.Eval(context)[self.joints.q]

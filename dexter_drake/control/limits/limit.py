@@ -27,6 +27,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
 from dexter_drake.control._names import default_system_name
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.joints import CommandedJoints
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.primitives.primitive import ScratchContext
@@ -93,6 +94,6 @@ class _StateLimit(Limit):
 
 def _check_period_and_gain(period: float, gain: float) -> None:
     if not period > 0:
-        raise ValueError(f"the control period must be positive, got {period}")
+        raise ControlError(f"the control period must be positive, got {period}")
     if not 0 < gain <= 1:
-        raise ValueError(f"gain must be in (0, 1], got {gain}")
+        raise ControlError(f"gain must be in (0, 1], got {gain}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import Limit
 
@@ -25,7 +26,7 @@ class VelocityLimit(Limit):
         super().__init__(num_joints, name)
         v = np.broadcast_to(np.asarray(v_max, float), (num_joints,)).copy()
         if not np.all(v > 0):
-            raise ValueError(f"v_max must be positive, got {v_max}")
+            raise ControlError(f"v_max must be positive, got {v_max}")
         self._bounds = Bounds.box(-v, v)
 
     def compute_bounds(self, context: Context) -> Bounds:

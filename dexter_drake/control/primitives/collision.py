@@ -53,6 +53,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.primitives.primitive import Primitive, Task
 
 BELIEVED_SURFACE_POINTS = 4  # per edge of a believed held box's surface lattice (`hold`)
@@ -130,9 +131,9 @@ class CollisionAvoidance(Primitive):
     ):
         super().__init__(plant, joints, name)
         if not has_collision_geometry(plant):
-            raise ValueError("φ_obs needs collision geometry: the plant has none registered")
+            raise ControlError("φ_obs needs collision geometry: the plant has none registered")
         if not 0 < clearance < d0:
-            raise ValueError(f"need 0 < clearance ({clearance}) < d0 ({d0})")
+            raise ControlError(f"need 0 < clearance ({clearance}) < d0 ({d0})")
         self.d0, self.clearance, self.release, self.gain, self.eta = d0, clearance, release, gain, eta
         self.ignored_bodies = {b.index() for b in ignored_bodies or ()}
         self.ignored_pairs: set[frozenset] = set()  # see ignore_pairs_within

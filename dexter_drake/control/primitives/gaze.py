@@ -19,6 +19,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.primitives.primitive import Primitive, Task
 
 
@@ -47,7 +48,7 @@ class GazeController(Primitive):
         self.gain = gain
         self.cameras = list(cameras)
         if not self.cameras:
-            raise ValueError("φ_track needs at least one camera frame")
+            raise ControlError("φ_track needs at least one camera frame")
         self.head_columns = self.joints.mask(subset)
         self.set_feature(feature_frame, p_BF)
 

@@ -20,6 +20,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.localizability import localizability_3d, localizability_3d_and_gradient
 from dexter_drake.control.primitives.primitive import PotentialField, Task, potential_task
 
@@ -50,7 +51,7 @@ class VisualConditioningController(PotentialField):
         super().__init__(plant, joints, name)
         cameras = list(cameras)
         if len(cameras) < 2 or len({c.body().index() for c in cameras}) != 1:
-            raise ValueError("φ_vc needs two or more camera frames fixed on one body (a stereo head)")
+            raise ControlError("φ_vc needs two or more camera frames fixed on one body (a stereo head)")
         self.H = cameras[0].body().body_frame()
         context = plant.CreateDefaultContext()
         self.camera_poses = []

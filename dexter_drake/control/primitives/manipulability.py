@@ -24,6 +24,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.conditioning import kappa, kappa_weight
 from dexter_drake.control.fields.kinematics import ChainKinematics, inboard_joints, revolute_chain_hessian
 from dexter_drake.control.fields.manipulability import manipulability, manipulability_and_gradient
@@ -54,14 +55,14 @@ class ManipulabilityController(PotentialField):
                  name: str | None = None):
         super().__init__(plant, joints, name)
         if not frames:
-            raise ValueError("φ_kc needs at least one frame")
+            raise ControlError("φ_kc needs at least one frame")
         self.gain = gain
         self.frames = list(frames)
         self._chains, self._columns, self._maps = [], [], []
         for frame in self.frames:
             chain, columns, mapping = self._coupled_chain(frame)
             if len(columns) < 6:
-                raise ValueError(
+                raise ControlError(
                     f"φ_kc: only {len(chain)} commanded joints move frame '{frame.name()}'; κ_m of its "
                     "6 × n spatial Jacobian is identically 0 below n = 6")
             self._chains.append(ChainKinematics(plant, frame, chain))

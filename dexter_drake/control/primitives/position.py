@@ -31,6 +31,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.primitives.primitive import Primitive, Task
 
 
@@ -71,11 +72,11 @@ class PositionController(Primitive):
                  kr: float = 1.5, max_speed: float = 0.25, name: str | None = None, length: float = 1.0):
         super().__init__(plant, joints, name)
         if not (length > 0 and math.isfinite(length)):
-            raise ValueError(f"φ_pos: the orientation rows' length must be positive, got {length}")
+            raise ControlError(f"φ_pos: the orientation rows' length must be positive, got {length}")
         self.length = float(length)
         self.targets = list(targets)
         if not self.targets:
-            raise ValueError("φ_pos needs at least one target")
+            raise ControlError("φ_pos needs at least one target")
         self.frames = [t.frame for t in self.targets]
         self.kp, self.kr, self.max_speed = kp, kr, max_speed
         # Per target, fixed for the primitive's life: p_EP as an array, and whether P is E's
@@ -98,14 +99,14 @@ class PositionController(Primitive):
         """The references X_WT for `compute_task` called directly (outside a diagram, where the
         ``reference`` port is read instead)."""
         if len(references) != len(self.targets):
-            raise ValueError(f"{self.get_name()}: {len(references)} references for "
+            raise ControlError(f"{self.get_name()}: {len(references)} references for "
                              f"{len(self.targets)} targets")
         self._reference = list(references)
 
     def prepare(self, context) -> None:
         self._reference = self._evaluated_reference  # read by `_extra_key` just before
         if len(self._reference) != len(self.targets):
-            raise ValueError(f"{self.get_name()}: reference has {len(self._reference)} poses for "
+            raise ControlError(f"{self.get_name()}: reference has {len(self._reference)} poses for "
                              f"{len(self.targets)} targets")
 
     def _extra_key(self, context) -> bytes:

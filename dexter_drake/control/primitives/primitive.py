@@ -27,6 +27,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from dexter_drake.control._names import default_system_name
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.joints import CommandedJoints
 
 
@@ -147,7 +148,7 @@ class Primitive(LeafSystem):
         else:
             w = np.asarray(weights, dtype=float).ravel()
             if w.size == 0 or not (np.isfinite(w).all() and (w > 0).all()):
-                raise ValueError(f"{self.get_name()}: weights must be positive finite numbers, "
+                raise ControlError(f"{self.get_name()}: weights must be positive finite numbers, "
                                  f"got {list(w)}")
             self.weights = w
         self.forget()
@@ -157,7 +158,7 @@ class Primitive(LeafSystem):
         if w is None:
             return task
         if w.size != task.error.size:
-            raise ValueError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
+            raise ControlError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
         return Task(task.jacobian * w[:, None], task.error * w, task.value)
 
     @property

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.range_of_motion import rom_constants, rom_field
 from dexter_drake.control.primitives.primitive import PotentialField, Task, potential_task
 
@@ -48,7 +49,7 @@ class RangeOfMotionController(PotentialField):
                                         self.q_max, strict=True)
                  if np.isfinite(lo) and np.isfinite(hi) and not hi > lo]
         if empty:
-            raise ValueError(f"φ_rom needs q_max > q_min; joint(s) without: {', '.join(empty)}")
+            raise ControlError(f"φ_rom needs q_max > q_min; joint(s) without: {', '.join(empty)}")
         # The field's constants once, and the positions' indices of the joints in the field.
         self._centre, self._scale = rom_constants(self.q_min, self.q_max)
         self._q_index = self.joints.q[self.mask]
