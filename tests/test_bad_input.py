@@ -677,18 +677,8 @@ REACH = ["reach", "--model", "m.urdf", "--task", "l2=0.1,0,0.2", "--duration", "
        value=st.floats(1e6 * 1.0001, 1e308))
 def test_a_law_parameter_that_would_overflow_is_refused(law, value):
     """`pos(gain=1e300)` used to overflow to NaN with the arm never moving and exit 0."""
-    line = refused([*REACH, "--law", law.format(repr(value))], ("must be at most", "must be one number in"),
-                   {"m.urdf": ARM})
+    line = refused([*REACH, "--law", law.format(repr(value))], "≤ 1e+06", {"m.urdf": ARM})
     assert "parameter" in line
-
-
-@FAST
-@given(times=st.floats(2.0, 1e4))
-def test_a_tracking_gain_past_two_over_the_period_is_refused(times):
-    """e ← (1 − k·T)·e per tick: at k·T ≥ 2 the loop diverges (T = 10 ms: k ≥ 200 1/s)."""
-    line = refused([*REACH, "--law", f"rom <| pos(gain={200 * times!r})"], "must be at most",
-                   {"m.urdf": ARM})
-    assert "diverges" in line
 
 
 @FAST

@@ -415,25 +415,20 @@ def test_any_bytes_as_a_law_file_are_loaded_or_refused_in_one_line(data, tmp_pat
 
 
 @FUZZ
-@given(key=st.sampled_from(["gain", "max_speed", "kr", "length", "max_rate"]),
+@given(key=st.sampled_from(["gain", "max_speed", "kr", "length", "max_rate", "weight", "damping"]),
        level=st.sampled_from(["pos", "pose", "orient", "kc", "rom"]),
        value=st.one_of(st.floats(), st.floats(-10, 1e7), st.tuples(st.floats())))
 def test_any_law_parameter_is_taken_in_range_or_refused_in_one_line(key, level, value):
-    """A parameter a level takes is set only finite, positive and within its range (so no product
-    overflows); anything else is one line naming it."""
-    from dexter_drake.control.loop.reach import (
-        REACH_PARAMETERS,
-        ReachConfig,
-        ReachError,
-        _configured,
-        parameter_limit,
-    )
+    """A parameter a reach level takes is taken only finite, positive (damping: not negative) and
+    at most `MAX_PARAMETER` (so no product overflows); anything else is one line naming it."""
+    from dexter_drake.control.law.language import LawError
+    from dexter_drake.control.law.registry import MAX_PARAMETER
+    from dexter_drake.control.loop.reach import REACH_PRIMITIVES
 
-    config = ReachConfig()
     try:
-        changed = _configured(level, {key: value}, config)
-    except ReachError as e:
+        REACH_PRIMITIVES.check_parameters(level, {key: value})
+    except LawError as e:
         assert key in one_line(e)
         return
-    field = REACH_PARAMETERS[level][key]
-    assert 0 < getattr(changed, field) <= parameter_limit(field, config.period)
+    values = value if isinstance(value, tuple) else (value,)
+    assert all(0 <= v <= MAX_PARAMETER and (v > 0 or key == "damping") for v in values)

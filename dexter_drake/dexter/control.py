@@ -79,72 +79,103 @@ class DexterControl:
     def kc(self, arms: str = "both", gain: float = 5.0, name: str = "kc") -> ManipulabilityController:
         """φ_kc on κ_m of one flange, or the mean of both (Sec. VI-B)."""
         return ManipulabilityController(self.plant, self.joints,
-                                        [self.flange(s) for s in self._sides(arms)], gain, name)
+                                        [self.flange(s) for s in self._sides(arms)], gain=gain, name=name)
 
     def rom(self, arms: str = "both", gain: float = 2.0, name: str = "rom") -> RangeOfMotionController:
         """φ_rom over the arm joints (the head is left to φ_vc)."""
         subset = [j for s in self._sides(arms) for j in self.arm_joints(s)]
-        return RangeOfMotionController(self.plant, self.joints, subset, gain, name)
+        return RangeOfMotionController(self.plant, self.joints, subset=subset, gain=gain, name=name)
 
     def pos(self, targets: list[PointTarget], **kwargs) -> PositionController:
+        kwargs.setdefault("name", "pos")
         return PositionController(self.plant, self.joints, targets, **kwargs)
 
     def vc(self, feature_frame: Frame, p_BF, arms: str | None = None,
            **kwargs) -> VisualConditioningController:
         """φ_vc on the feature; `arms` None: every arm and head joint, else those arms' joints."""
         subset = None if arms is None else [j for s in self._sides(arms) for j in self.arm_joints(s)]
+        kwargs.setdefault("name", "vc")
         return VisualConditioningController(self.plant, self.joints, feature_frame, p_BF,
-                                            self.cameras(), subset, **kwargs)
+                                            self.cameras(), subset=subset, **kwargs)
 
     def track(self, feature_frame: Frame, p_BF, cameras=CAMERAS, **kwargs) -> GazeController:
         """φ_track with the head's pan and tilt."""
+        kwargs.setdefault("name", "track")
         return GazeController(self.plant, self.joints, feature_frame, p_BF, self.cameras(cameras),
-                              self.head_joints(), **kwargs)
+                              subset=self.head_joints(), **kwargs)
 
     def orient(self, frame: Frame, **kwargs) -> OrientationController:
+        kwargs.setdefault("name", "orient")
         return OrientationController(self.plant, self.joints, frame, **kwargs)
 
     def obs(self, **kwargs) -> CollisionAvoidance:
         """φ_obs; the box and the small object are not obstacles (the hands grasp them)."""
         kwargs.setdefault("ignored_bodies", [self.plant.GetBodyByName(n) for n in GRASPED_BODIES
                                              if self.plant.HasBodyNamed(n)])
+        kwargs.setdefault("name", "obs")
         return CollisionAvoidance(self.plant, self.joints, **kwargs)
 
     def wc(self, scene_graph_inspector, object_body, hands: str = "both", **kwargs):
         """φ_wc of the BarrettHands on `object_body`."""
         palms = {s: self.hand_frame(s, "palm_surface") for s in SIDES}
         bodies = {s: self.plant.GetBodyIndices(self.indices.hand(s)) for s in SIDES}
-        return WrenchClosure(self.plant, self.joints, scene_graph_inspector, object_body, palms,
-                             bodies, BARRETT_HAND, hands=hands, **kwargs)
+        kwargs.setdefault("name", "wc")
+        return WrenchClosure(self.plant, self.joints, scene_graph_inspector, object_body, palms=palms,
+                             hand_bodies=bodies, hand=BARRETT_HAND, hands=hands, **kwargs)
 
 
-def _palms_pos(station) -> PositionController:
+def _given(**values) -> dict:
+    """The law parameters that are given (not None), as constructor keywords."""
+    return {k: v for k, v in values.items() if v is not None}
+
+
+def _kc(station, *, gain: float | None = None) -> ManipulabilityController:
+    """φ_kc, kinematic conditioning: ascend the mean κ_m of both arms."""
+    return DexterControl(station.plant).kc("both", **_given(gain=gain))
+
+
+def _rom(station, *, gain: float | None = None) -> RangeOfMotionController:
+    """φ_rom, range of motion: descend c_rom of the 14 arm joints."""
+    return DexterControl(station.plant).rom(**_given(gain=gain))
+
+
+def _palms_pos(station, *, gain: float | None = None, max_speed: float | None = None) -> PositionController:
+    """φ_pos, both palms' poses (position gain `gain`, 1/s)."""
     dexter = DexterControl(station.plant)
-    return dexter.pos(dexter.palm_targets())
+    return dexter.pos(dexter.palm_targets(), **_given(kp=gain, max_speed=max_speed))
 
 
-def _left_hand_vc(station) -> VisualConditioningController:
+def _left_hand_vc(station, *, gain: float | None = None) -> VisualConditioningController:
+    """φ_vc, visual conditioning: ascend the MoL of a point held in the left hand."""
     dexter = DexterControl(station.plant)
-    return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0])
+    return dexter.vc(dexter.hand_frame("left", "grasp_point"), [0.0, 0.0, 0.0], **_given(gain=gain))
+
+
+def _obs(station) -> CollisionAvoidance:
+    """φ_obs, self-collision and table avoidance."""
+    return DexterControl(station.plant).obs()
 
 
 def _box_wc(station) -> WrenchClosure:
+    """φ_wc, wrench-closure grasp of the box."""
     return DexterControl(station.plant).wc(station.scene_graph.model_inspector(), station.box)
 
 
 STANDARD_PRIMITIVES = PrimitiveRegistry({
-    "kc": lambda station: DexterControl(station.plant).kc("both"),
-    "rom": lambda station: DexterControl(station.plant).rom(),
+    "kc": _kc,
+    "rom": _rom,
     "pos": _palms_pos,
     "vc": _left_hand_vc,
-    "obs": lambda station: DexterControl(station.plant).obs(),
+    "obs": _obs,
     "wc": _box_wc,
 })
 """φ_name with the standard settings for a station's Dexter — what a law string refers to.
 
 φ_kc on the mean κ_m of both arms, φ_rom on the 14 arm joints, φ_pos on both palms (reference
 poses on its ``reference`` input), φ_vc on a point held in the left hand with every arm and head
-joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box. Call it as
+joint, φ_obs on the scene graph's signed distances, φ_wc on the contacts with the box. A law may
+set ``gain`` of kc, rom, pos (and its ``max_speed``) and vc, and any level's ``weight`` and
+``damping`` (the registry's one parameter mechanism, shared with `reach`). Call it as
 ``STANDARD_PRIMITIVES(name, station)``; experiments that need other settings extend it
 (`PrimitiveRegistry.extended`) or call `DexterControl` directly.
 """

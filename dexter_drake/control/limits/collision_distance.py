@@ -10,6 +10,7 @@ from pydrake.geometry import QueryObject
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimit
 
@@ -32,15 +33,17 @@ class CollisionDistanceLimit(_StateLimit):
         - bounds
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, period: float, d_min: float = 0.01,
+    default_name = "collision_limit"
+
+    def __init__(self, plant: MultibodyPlant, joints, period: float, *, d_min: float = 0.01,
                  influence: float = 0.05, gain: float = 1.0,
-                 ignored_bodies: Iterable | None = None, name: str = "collision_limit"):
+                 ignored_bodies: Iterable | None = None, name: str | None = None):
         from dexter_drake.control.primitives.collision import CollisionAvoidance
 
         super().__init__(plant, joints, name)
         _check_period_and_gain(period, gain)
         if not 0 <= d_min < influence:
-            raise ValueError(f"need 0 <= d_min ({d_min}) < influence ({influence})")
+            raise ControlError(f"need 0 <= d_min ({d_min}) < influence ({influence})")
         self.period, self.gain, self.d_min, self.influence = period, gain, d_min, influence
         self.avoidance = CollisionAvoidance(plant, self.joints, d0=influence,
                                             clearance=0.5 * influence, ignored_bodies=ignored_bodies)

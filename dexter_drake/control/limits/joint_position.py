@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimit
 
@@ -25,17 +26,19 @@ class JointPositionLimit(_StateLimit):
         - bounds
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, period: float, q_min=None, q_max=None,
-                 gain: float = 1.0, margin: float = 1e-9, name: str = "joint_position_limit"):
+    default_name = "joint_position_limit"
+
+    def __init__(self, plant: MultibodyPlant, joints, period: float, *, q_min=None, q_max=None,
+                 gain: float = 1.0, margin: float = 1e-9, name: str | None = None):
         super().__init__(plant, joints, name)
         _check_period_and_gain(period, gain)
         self.period, self.gain, self.margin = period, gain, margin
         self.q_min = self.joints.lower_limits() if q_min is None else np.asarray(q_min, float)
         self.q_max = self.joints.upper_limits() if q_max is None else np.asarray(q_max, float)
         if self.q_min.shape != (self.num_joints,) or self.q_max.shape != (self.num_joints,):
-            raise ValueError(f"need {self.num_joints} lower and upper limits")
+            raise ControlError(f"need {self.num_joints} lower and upper limits")
         if np.any(self.q_min > self.q_max):
-            raise ValueError("a lower joint limit exceeds its upper limit")
+            raise ControlError("a lower joint limit exceeds its upper limit")
 
     def compute_bounds(self, context: Context) -> Bounds:
         q = self._state_port.Eval(context)[self.joints.q]

@@ -19,6 +19,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.primitives.primitive import Primitive, Task
 
 
@@ -39,13 +40,15 @@ class GazeController(Primitive):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,
-                 gain: float = 3.0, name: str = "track"):
+    default_name = "track"
+
+    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, *, subset=None,
+                 gain: float = 3.0, name: str | None = None):
         super().__init__(plant, joints, name)
         self.gain = gain
         self.cameras = list(cameras)
         if not self.cameras:
-            raise ValueError("φ_track needs at least one camera frame")
+            raise ControlError("φ_track needs at least one camera frame")
         self.head_columns = self.joints.mask(subset)
         self.set_feature(feature_frame, p_BF)
 

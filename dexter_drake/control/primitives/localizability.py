@@ -20,6 +20,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.localizability import localizability_3d, localizability_3d_and_gradient
 from dexter_drake.control.primitives.primitive import PotentialField, Task, potential_task
 
@@ -43,12 +44,14 @@ class VisualConditioningController(PotentialField):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, subset=None,
-                 gain: float = 0.1, name: str = "vc"):
+    default_name = "vc"
+
+    def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, *, subset=None,
+                 gain: float = 0.1, name: str | None = None):
         super().__init__(plant, joints, name)
         cameras = list(cameras)
         if len(cameras) < 2 or len({c.body().index() for c in cameras}) != 1:
-            raise ValueError("φ_vc needs two or more camera frames fixed on one body (a stereo head)")
+            raise ControlError("φ_vc needs two or more camera frames fixed on one body (a stereo head)")
         self.H = cameras[0].body().body_frame()
         context = plant.CreateDefaultContext()
         self.camera_poses = []

@@ -43,8 +43,10 @@ class OrientationController(Primitive):
         - value
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, frame, gain: float = 2.0,
-                 max_rate: float = float("inf"), name: str = "orient", relative_to=None):
+    default_name = "orient"
+
+    def __init__(self, plant: MultibodyPlant, joints, frame, *, gain: float = 2.0,
+                 max_rate: float = float("inf"), name: str | None = None, relative_to=None):
         super().__init__(plant, joints, name)
         self.frame = frame
         self.relative_to = relative_to  # B (a Frame), or None: the world
@@ -81,6 +83,11 @@ class OrientationController(Primitive):
         to_target = target - X_WF @ point_F
         turn = np.arctan2(to_target[1], to_target[0]) - np.arctan2(n_W[1], n_W[0])
         return RotationMatrix.MakeZRotation(float(np.angle(np.exp(1j * turn)))) @ self.R_WT
+
+    @property
+    def task_rows(self) -> int:
+        """Three rows: the angular velocity of the frame."""
+        return 3
 
     def compute_task(self, plant_context) -> Task:
         W = self.plant.world_frame() if self.relative_to is None else self.relative_to

@@ -26,6 +26,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
+from dexter_drake.control._names import default_system_name
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.joints import CommandedJoints
 
 
@@ -107,10 +109,11 @@ class Primitive(LeafSystem):
 
     damping: float = 1e-3
     weights: np.ndarray | None = None
+    default_name = "primitive"
 
-    def __init__(self, plant: MultibodyPlant, joints, name: str):
+    def __init__(self, plant: MultibodyPlant, joints, name: str | None = None):
         super().__init__()
-        self.set_name(name)
+        self.set_name(default_system_name(self.default_name) if name is None else name)
         self.plant = plant
         self.joints = CommandedJoints.of(plant, joints)
         self.scratch = ScratchContext(plant)
@@ -145,7 +148,7 @@ class Primitive(LeafSystem):
         else:
             w = np.asarray(weights, dtype=float).ravel()
             if w.size == 0 or not (np.isfinite(w).all() and (w > 0).all()):
-                raise ValueError(f"{self.get_name()}: weights must be positive finite numbers, "
+                raise ControlError(f"{self.get_name()}: weights must be positive finite numbers, "
                                  f"got {list(w)}")
             self.weights = w
         self.forget()
@@ -155,8 +158,14 @@ class Primitive(LeafSystem):
         if w is None:
             return task
         if w.size != task.error.size:
-            raise ValueError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
+            raise ControlError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
         return Task(task.jacobian * w[:, None], task.error * w, task.value)
+
+    @property
+    def task_rows(self) -> int | None:
+        """The number of rows of this primitive's task where it is known before it runs (the
+        length `set_weights` needs); None where it depends on the state (φ_obs's pairs in range)."""
+        return None
 
     # Subclasses -------------------------------------------------------------------------------
     def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
@@ -265,3 +274,8 @@ class PotentialField(Primitive):
     """
 
     damping = 1.0
+
+    @property
+    def task_rows(self) -> int:
+        """One row: the field's gradient."""
+        return 1
