@@ -853,3 +853,41 @@ def test_a_stopped_command_says_so_in_one_line_and_leaves_nothing(command, stop,
     assert (stop == "SIGTERM") == ("by SIGTERM" in lines[0])
     assert not out.exists() or list(out.rglob("*")) == []
     assert getattr(signal.getsignal(signal.SIGTERM), "__name__", "") != "_interrupt"  # restored
+
+
+@pytest.mark.skipif(os.name != "posix", reason="symbolic links")
+def test_the_library_writers_replace_a_link_never_write_through_it(tmp_path):
+    """Each writer of a file the package keeps (a saved trial, a cache record, a JSON result, a
+    figure, a partial sweep file) at a path that is a planted link: the link is replaced by the
+    file (or, appending, refused), the file it pointed to untouched."""
+    import matplotlib.pyplot as plt
+
+    from dexter_drake import cache
+    from dexter_drake.app.commands.common import write_json_atomically
+    from dexter_drake.app.commands.sweep import append_line, write_lines
+    from dexter_drake.app.plots import save_atomically
+    from dexter_drake.experiments.fusion import write_checkpoint
+    from dexter_drake.files import FileRefusedError, write_atomically
+
+    precious = tmp_path / "precious.txt"
+    precious.write_text("mine")
+    writers = {
+        "trial_3.json": lambda p: write_checkpoint(p, {"seed": 3, "failure": "", "stages": []}),
+        "record.json": lambda p: cache._write_record(p, {"value": 1.0}),
+        "result.json": lambda p: write_json_atomically({"a": 1}, p),
+        "figure.png": lambda p: save_atomically(plt.figure(), p),
+        "partial.jsonl": lambda p: write_lines(p, [{"sweep": {}}]),
+        "bytes.bin": lambda p: write_atomically(p, b"new"),
+    }
+    for name, write in writers.items():
+        link = tmp_path / name
+        link.symlink_to(precious)
+        write(link)
+        assert not link.is_symlink() and link.stat().st_size > 0, name
+        assert precious.read_text() == "mine", name
+    link = tmp_path / "appended.jsonl"
+    link.symlink_to(precious)
+    with pytest.raises(FileRefusedError, match="symbolic link"):
+        append_line(link, {"seed": 1})
+    assert precious.read_text() == "mine"
+    plt.close("all")
