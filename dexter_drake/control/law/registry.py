@@ -125,8 +125,8 @@ class PrimitiveRegistry:
                 raise LawError(f"parameter '{key}' must be {what} ≤ {MAX_PARAMETER:g}, got "
                                f"{list(value) if isinstance(value, tuple) else value}")
 
-    def build(self, name: str, *args, parameters: Mapping[str, ParameterValue] | None = None,
-              **kwargs) -> Primitive:
+    def build(self, name: str, *args: object, parameters: Mapping[str, ParameterValue] | None = None,
+              **kwargs: object) -> Primitive:
         """The primitive `name`, built by its factory from `args`.
 
         Args:

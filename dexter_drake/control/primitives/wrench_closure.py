@@ -63,6 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import SceneGraphInspector
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import BasicVector, Context, NumericParameterIndex
@@ -192,7 +193,8 @@ class WrenchClosure(Primitive):
 
     default_name = "wc"
 
-    def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector, object_body: RigidBody,
+    def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector: SceneGraphInspector,
+                 object_body: RigidBody,
                  *, palms: Mapping[str, Frame], hand_bodies: Mapping[str, Sequence],
                  hand: HandPreshapes, hands: str = "both",
                  parameters: WrenchClosureParameters | None = None, name: str | None = None,
