@@ -75,3 +75,35 @@ def test_the_strict_build_fails_on_a_link_to_a_missing_heading(anchor, fails, tm
                             capture_output=True, text=True, timeout=120)
     assert (result.returncode != 0) == fails, result.stderr
     assert ("no-such-heading" in result.stderr) == fails
+
+
+def _ci_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("readme_commands", ROOT / ".ci" / "readme_commands.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_ci_runs_the_readmes_two_commands_and_then_what_they_skipped(tmp_path):
+    """.ci/run takes the README's commands from its first code block (the install and inspect
+    line, the test line), and from the junit report of that test run the tests skipped for a
+    missing extra, by node id; a test skipped for another reason is not run again."""
+    ci = _ci_script()
+    commands = ci.readme_commands((ROOT / "README.md").read_text())
+    assert len(commands) == 2 and commands[0].startswith("python3 -m venv .venv && .venv/bin/pip install")
+    assert commands[1] == ".venv/bin/python -m pytest -q"
+    report = tmp_path / "report.xml"
+    report.write_text(
+        '<testsuites><testsuite>'
+        '<testcase classname="tests.test_docs" name="test_python_block_runs[docs/tutorial.md#all]">'
+        '<skipped message="example-robot-data not installed (the [robots] extra)"/></testcase>'
+        '<testcase classname="tests.test_limits" name="test_panda"><skipped message="could not import '
+        "'cmeel': No module named 'cmeel'\"/></testcase>"
+        '<testcase classname="tests.test_bad_input" name="test_x">'
+        '<skipped message="root may write anywhere"/></testcase>'
+        '<testcase classname="tests.test_cli" name="test_ok"/></testsuite></testsuites>')
+    assert ci.skipped_for_an_extra(str(report)) == [
+        "tests/test_docs.py::test_python_block_runs[docs/tutorial.md#all]",
+        "tests/test_limits.py::test_panda"]
