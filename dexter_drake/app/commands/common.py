@@ -330,34 +330,35 @@ def write_json_atomically(data, path: Path) -> Path:
 
 def write_all(out: Path, writers: dict, created: bool = False) -> list[Path]:
     """Write each file of `writers` (file name → a function writing that file at the path it is
-    given) into `out`, all or none: each is written to a temporary file beside its target and the
-    temporaries are renamed into place only once every one is written (a rename replaces a
-    file, never writes through it; a link at a target is refused first, `no_links`). On an OSError (a full
-    disk, a folder made read-only meanwhile) every temporary is removed, and `out` too if this run
-    `created` it and it is empty, and CommandError names the cause."""
+    given) into `out`, all or none: each is written into a fresh private staging folder in `out`
+    (``.write-*``, mode 0700: nobody else can put a link where a writer opens its file by name)
+    and renamed into place only once every one is written (a rename replaces a file, never writes
+    through it; a link at a target is refused first, `no_links`). On an OSError (a full disk, a
+    folder made read-only meanwhile) nothing is left, `out` is removed too if this run `created`
+    it and it is empty, and CommandError names the cause."""
+    import shutil
     import tempfile
 
     no_links(out, writers)
-    staged: dict[Path, Path] = {}
+    staging = None
     try:
+        staging = Path(tempfile.mkdtemp(dir=out, prefix=".write-"))
+        staged = {out / name: staging / name for name in writers}
         for name, write in writers.items():
-            handle, temporary = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".part")
-            os.close(handle)
-            staged[out / name] = Path(temporary)
-            write(Path(temporary))
+            write(staging / name)
         for target, temporary in staged.items():
             os.chmod(temporary, 0o644)
             os.replace(temporary, target)
     except BaseException as e:  # an OSError, or Ctrl-C while writing: none is left half-written
-        for temporary in staged.values():
-            with contextlib.suppress(OSError):
-                temporary.unlink()
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
         if created:
             with contextlib.suppress(OSError):
                 out.rmdir()  # only if empty
         if isinstance(e, OSError):
             raise CommandError(f"cannot write to --out {out}: {e.strerror or e}") from None
         raise
+    shutil.rmtree(staging, ignore_errors=True)
     return list(staged)
 
 
