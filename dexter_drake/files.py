@@ -93,11 +93,6 @@ def read_text(path: str | os.PathLike, *, limit: int = MAX_TEXT_BYTES, what: str
                                str(path)) from None
 
 
-def is_link(path: str | os.PathLike) -> bool:
-    """Whether `path` is a symbolic link (dangling or not)."""
-    return os.path.islink(path)
-
-
 def refuse_link(path: str | os.PathLike, what: str = "file", folder: bool = False) -> None:
     """FileRefusedError where `path`, a file (a `folder`) the package is about to write, is a
     symbolic link or exists and is not a regular file (a directory): the package never writes
