@@ -11,10 +11,10 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 from dexter_drake.control.law.language import Law
+from dexter_drake.files import write_atomically
 
 # Graphviz ids Drake derives from system ids: "digraph _378", "s378", "cluster378…", "clusters378…".
 _ID = re.compile(r"(?:(?<=^digraph _)|(?<=\bs)|(?<=\bcluster)|(?<=\bclusters))\d+", re.MULTILINE)
@@ -82,13 +82,13 @@ def write_law_diagram(law: Law, out_dir: Path, stem: str | None = None,
     text = law_graphviz(law) if text is None else text
     written = []
     dot_path = out_dir / f"{stem}.dot"
-    _atomic_write(dot_path, text.encode())
+    write_atomically(dot_path, text.encode())
     written.append(dot_path)
     dot = shutil.which("dot")
     if dot:
         svg = subprocess.run([dot, "-Tsvg"], input=text.encode(), capture_output=True, check=True).stdout
         svg_path = out_dir / f"{stem}.svg"
-        _atomic_write(svg_path, svg)
+        write_atomically(svg_path, svg)
         written.append(svg_path)
     return written
 
@@ -96,11 +96,3 @@ def write_law_diagram(law: Law, out_dir: Path, stem: str | None = None,
 def graphviz_available() -> bool:
     """Whether graphviz's `dot` is on PATH (then `write_law_diagram` also writes the SVG)."""
     return shutil.which("dot") is not None
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", delete=False) as f:
-        f.write(data)
-        tmp = Path(f.name)
-    tmp.chmod(0o644)
-    tmp.replace(path)

@@ -24,9 +24,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -189,16 +187,11 @@ def read_checkpoint(path: Path, seed: int) -> dict | None:
 
 def write_checkpoint(path: Path, trial: dict) -> None:
     """`trial` (its images left out) with its `checkpoint_key` at `path`, atomically."""
+    from dexter_drake.files import write_atomically
+
     record = {"key": checkpoint_key(trial["seed"]),
               "trial": json_safe({k: v for k, v in trial.items() if k != "_images"})}
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as f:
-            json.dump(record, f)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
+    write_atomically(path, json.dumps(record).encode())
 
 
 def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None = None,

@@ -313,19 +313,11 @@ def floats(text: str, what: str) -> list[float]:
 
 
 def write_json_atomically(data, path: Path) -> Path:
-    """Write `data` as JSON (no NaN: `fig5.without_nan`) via a temporary file and a rename."""
-    import tempfile
+    """Write `data` as JSON (no NaN: `fig5.without_nan`) via a temporary file and a rename
+    (`files.write_atomically`)."""
+    from dexter_drake.files import write_atomically
 
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as f:
-            json.dump(data, f, indent=1, allow_nan=False)
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-    return path
+    return write_atomically(path, json.dumps(data, indent=1, allow_nan=False).encode())
 
 
 def write_all(out: Path, writers: dict, created: bool = False) -> list[Path]:
