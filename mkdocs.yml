@@ -45,3 +45,11 @@ plugins:
             show_root_heading: true
             members_order: source
             filters: ["!^_"]
+            merge_init_into_class: true
+            show_if_no_docstring: false
+            show_signature_annotations: true
+            separate_signature: true
+            line_length: 100
+            docstring_section_style: table
+            show_labels: true
+            heading_level: 2

@@ -25,6 +25,12 @@ def kappa(A: np.ndarray) -> float:
     Computed as the product of the singular values, so it is exact for well-conditioned A and
     exactly 0.0 (never NaN) for a numerically rank-deficient A — a singular value below
     max(m, k)·ε·σ_max — and for a tall A (m > k), where A Aᵀ is singular.
+
+    Args:
+        A: The m × k matrix (a 1-D array is read as one row).
+
+    Returns:
+        κ(A) ≥ 0, in the units of A to the power m.
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     m, k = A.shape
@@ -39,9 +45,13 @@ def kappa(A: np.ndarray) -> float:
 def ellipsoid(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Conditioning ellipsoid of y = A x for ‖x‖ ≤ 1 (Fig. 1).
 
-    Returns (semi_axes, directions): semi_axes (m,) are the singular values of A in descending order
-    (zero-padded when A is tall), directions (m × m) holds the unit axis of each in its columns
-    (the left singular vectors, equivalently the eigenvectors of A Aᵀ).
+    Args:
+        A: The m × k matrix mapping x to y.
+
+    Returns:
+        (semi_axes, directions): semi_axes (m,) are the singular values of A in descending order
+        (zero-padded when A is tall), directions (m × m) holds the unit axis of each in its columns
+        (the left singular vectors, equivalently the eigenvectors of A Aᵀ).
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     U, s, _ = np.linalg.svd(A, full_matrices=True)
@@ -51,7 +61,7 @@ def ellipsoid(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
-    """Gradient of κ(A(x)) = sqrt(det(A Aᵀ)) (Eq. 1) given dA[i] = ∂A/∂x_i, shape (n, m, k).
+    """Gradient of κ(A(x)) = sqrt(det(A Aᵀ)) (Eq. 1) given dA[i] = ∂A/∂x_i.
 
     ∂κ/∂x_i = ½κ·trace((A Aᵀ)⁻¹ ∂(A Aᵀ)/∂x_i) = κ·trace((A Aᵀ)⁻¹ A ∂Aᵀ/∂x_i)
             = Σ_ab W_ab (∂A/∂x_i)_ab,   W = κ (A Aᵀ)⁻¹ A   (see :func:`kappa_weight`).
@@ -60,6 +70,13 @@ def kappa_gradient(A: np.ndarray, dA: np.ndarray) -> np.ndarray:
     is the derivative of Π σ_l along the singular vectors the SVD picks (not unique there) — one
     finite element of the generalized gradient, and zero when two or more σ vanish. A tall A
     (m > k) has κ ≡ 0 and a zero gradient.
+
+    Args:
+        A: The m × k matrix at x.
+        dA: Its derivative tensor, shape (n, m, k), dA[i] = ∂A/∂x_i.
+
+    Returns:
+        ∂κ/∂x, shape (n,).
     """
     A = np.asarray(A, dtype=float)
     dA = np.asarray(dA, dtype=float)
@@ -74,7 +91,13 @@ def kappa_weight(A: np.ndarray) -> np.ndarray:
 
     With the SVD A = U diag(σ) Vᵀ, W = U diag(Π_{j≠l} σ_j) Vᵀ, which stays finite at rank-deficient
     A; this form is used whenever the Cholesky form W = κ L⁻ᵀ L⁻¹ A (M = A Aᵀ = L Lᵀ, κ = Π L_ii;
-    one compiled call, :func:`_kappa_weight_kernel`) is not certified accurate.
+    one compiled call, `_kappa_weight_kernel`) is not certified accurate.
+
+    Args:
+        A: The m × k matrix, m ≤ k.
+
+    Returns:
+        W, shape (m, k), so that dκ = Σ_ab W_ab dA_ab.
     """
     A = np.asarray(A, dtype=float)
     # trace(M)·trace(M⁻¹) ≥ cond(M) for SPD M = A Aᵀ: below the bound the Cholesky form (a compiled

@@ -35,7 +35,14 @@ SUPPORTED_JOINT_TYPES = ("revolute", "prismatic")
 
 @dataclass(frozen=True)
 class Coupler:
-    """A mimic joint: q_follower = ratio·q_leader + offset (Drake's coupler constraint)."""
+    """A mimic joint: q_follower = ratio·q_leader + offset (Drake's coupler constraint).
+
+    Attributes:
+        follower: The mimic joint, never a commanded column of its own.
+        leader: The joint it follows.
+        ratio: ρ = ∂q_follower/∂q_leader (dimensionless for two joints of one kind).
+        offset: Δ, in the follower's units (rad or m).
+    """
 
     follower: Joint
     leader: Joint
@@ -47,9 +54,15 @@ class Coupler:
 class CommandedJoints:
     """A primitive's commanded joints: `joints[k]` is column k of its Jacobians.
 
-    q and v are the joints' indices in the plant's positions and velocities (`q[k]`, `v[k]`).
-    Build with `CommandedJoints.of(plant, joints)`, which accepts Joint objects or joint names.
-    `couplers`: the mimic joints whose leader is commanded (module docstring).
+    Build with `CommandedJoints.of(plant, joints)`, which accepts Joint objects or joint names;
+    the dataclass's own constructor takes the resolved fields and checks nothing.
+
+    Attributes:
+        plant: The finalized plant the joints belong to.
+        joints: The commanded joints, in column order.
+        q: The joints' indices in the plant's positions (`q[k]` of `joints[k]`).
+        v: The joints' indices in the plant's velocities (`v[k]` of `joints[k]`).
+        couplers: The mimic joints whose leader is commanded (module docstring).
     """
 
     plant: MultibodyPlant
@@ -60,10 +73,23 @@ class CommandedJoints:
 
     @classmethod
     def of(cls, plant: MultibodyPlant, joints, couplers=()) -> CommandedJoints:
-        """Resolve `joints` (a CommandedJoints, or a sequence of Joint or unique joint names).
+        """Resolve `joints` against `plant`.
 
-        couplers: the model's mimic joints (`Coupler`); those whose leader is commanded follow
-        it, and a follower among `joints` is refused (command its leader)."""
+        Args:
+            plant: The plant, finalized.
+            joints: A CommandedJoints (returned as is), or a sequence of Joint objects or unique joint
+                names: 1-DOF revolute or prismatic joints, each listed once, in column order.
+            couplers: The model's mimic joints (`Coupler`); those whose leader is commanded follow
+                it, and a follower among `joints` is refused (command its leader).
+
+        Returns:
+            The commanded joints.
+
+        Raises:
+            ValueError: A CommandedJoints of another plant; the plant is not finalized; `joints` is
+                empty, names no joint or more than one, lists a joint twice, holds a joint that is not
+                1-DOF revolute or prismatic, or a follower of a coupler.
+        """
         if isinstance(joints, CommandedJoints):
             if joints.plant is not plant:
                 raise ValueError("commanded joints belong to another plant")
@@ -92,8 +118,16 @@ class CommandedJoints:
                    np.array([j.velocity_start() for j in resolved]), tuple(followed))
 
     def fold(self, J_full: np.ndarray) -> np.ndarray:
-        """The commanded columns of a plant-velocity Jacobian (… × nv), in order, each follower's
-        column added to its leader's times the ratio (∂q_f/∂q_l)."""
+        """The commanded columns of a plant-velocity Jacobian, folded onto the independent coordinates.
+
+        Each follower's column is added to its leader's times the ratio (∂q_f/∂q_l).
+
+        Args:
+            J_full: A Jacobian w.r.t. the plant's velocities, shape (…, nv).
+
+        Returns:
+            The commanded columns in order, shape (…, n); a new array (`J_full` is not changed).
+        """
         J = J_full[..., self.v]
         for coupler in self.couplers:
             J[..., self.column(coupler.leader)] += (
@@ -101,8 +135,16 @@ class CommandedJoints:
         return J
 
     def full_positions(self, q_full: np.ndarray, q_commanded: np.ndarray) -> np.ndarray:
-        """q_full (the plant's positions, changed in place and returned) with the commanded joints
-        at q_commanded and each follower at ratio·q_leader + offset."""
+        """The plant's positions with the commanded joints at `q_commanded` and each follower at
+        ratio·q_leader + offset.
+
+        Args:
+            q_full: The plant's positions (n_q,), changed in place.
+            q_commanded: The commanded joints' positions (n,), rad (or m).
+
+        Returns:
+            `q_full` itself.
+        """
         q_full[self.q] = q_commanded
         for coupler in self.couplers:
             q_full[coupler.follower.position_start()] = (
@@ -133,17 +175,31 @@ class CommandedJoints:
 
     @property
     def names(self) -> list[str]:
+        """The commanded joints' names, in column order."""
         return [j.name() for j in self.joints]
 
     def lower_limits(self) -> np.ndarray:
-        """Each commanded joint's lower position limit (a leader's within its followers')."""
+        """Each commanded joint's lower position limit (a leader's within its followers').
+
+        Returns:
+            The limits (n,), rad (or m); −inf where unbounded.
+        """
         return self._position_limits()[0]
 
     def upper_limits(self) -> np.ndarray:
+        """Each commanded joint's upper position limit (a leader's within its followers').
+
+        Returns:
+            The limits (n,), rad (or m); +inf where unbounded.
+        """
         return self._position_limits()[1]
 
     def velocity_limits(self) -> np.ndarray:
-        """Each commanded joint's velocity limit, a leader's within |ρ|·|q̇_l| ≤ q̇_f,max."""
+        """Each commanded joint's velocity limit, a leader's within |ρ|·|q̇_l| ≤ q̇_f,max.
+
+        Returns:
+            The upper velocity limits (n,), rad/s (or m/s).
+        """
         v_max = self.plant.GetVelocityUpperLimits()
         limits = v_max[self.v]
         for coupler in self.couplers:
@@ -153,14 +209,34 @@ class CommandedJoints:
         return limits
 
     def column(self, joint: Joint) -> int:
-        """The column of `joint` (ValueError if it is not commanded)."""
+        """The column of `joint`.
+
+        Args:
+            joint: A plant joint.
+
+        Returns:
+            Its column index k.
+
+        Raises:
+            ValueError: `joint` is not commanded.
+        """
         for k, j in enumerate(self.joints):
             if j.index() == joint.index():
                 return k
         raise ValueError(f"joint '{joint.name()}' is not among the commanded joints {self.names}")
 
     def mask(self, subset=None) -> np.ndarray:
-        """Boolean mask over the columns: `subset` (Joint objects or names; default every joint)."""
+        """Boolean mask over the columns.
+
+        Args:
+            subset: Joint objects or names; default every joint.
+
+        Returns:
+            A bool array (n,), True at the columns of `subset`.
+
+        Raises:
+            ValueError: A joint of `subset` is not commanded, or a name matches no joint or several.
+        """
         mask = np.zeros(len(self), dtype=bool)
         if subset is None:
             mask[:] = True
@@ -170,7 +246,14 @@ class CommandedJoints:
         return mask
 
     def followers_moving(self, frame: Frame) -> list[Joint]:
-        """The mimic joints (followers of commanded leaders) on the path from the root to `frame`."""
+        """The mimic joints (followers of commanded leaders) on the path from the root to `frame`.
+
+        Args:
+            frame: A frame of the plant.
+
+        Returns:
+            The followers, in coupler order.
+        """
         path = {j.index() for j in inboard_joints(self.plant, frame)}
         return [c.follower for c in self.couplers if c.follower.index() in path]
 
@@ -178,7 +261,16 @@ class CommandedJoints:
         """The commanded joints that move `frame`, root to tip, and their columns.
 
         Commanded joints off the path are absent (their Jacobian columns are zero); joints on the
-        path that are not commanded are held. Raises ValueError if none moves the frame.
+        path that are not commanded are held.
+
+        Args:
+            frame: A frame of the plant.
+
+        Returns:
+            (chain, columns): the joints root to tip, and their column indices (an int array).
+
+        Raises:
+            ValueError: No commanded joint moves the frame.
         """
         chain = [j for j in inboard_joints(self.plant, frame)
                  if any(j.index() == c.index() for c in self.joints)]

@@ -35,13 +35,28 @@ from pydrake.systems.framework import Context
 
 
 def velocity_indices(joints: Sequence[Joint]) -> np.ndarray:
-    """The plant's generalized-velocity indices of ``joints``, in the given order."""
+    """The plant's generalized-velocity indices of ``joints``, in the given order.
+
+    Args:
+        joints: Joints of one plant (any number of velocities each).
+
+    Returns:
+        The indices, an int array, each joint's velocities in turn.
+    """
     starts = [range(j.velocity_start(), j.velocity_start() + j.num_velocities()) for j in joints]
     return np.array([v for span in starts for v in span], dtype=int)
 
 
 def inboard_joints(plant: MultibodyPlant, frame: Frame) -> list[Joint]:
-    """The joints on the path from the world to ``frame``'s body, in root-to-tip order."""
+    """The joints on the path from the world to ``frame``'s body, in root-to-tip order.
+
+    Args:
+        plant: The plant.
+        frame: A frame of the plant.
+
+    Returns:
+        The joints, root to tip (empty for a frame of the world body).
+    """
     inboard = {}
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
@@ -58,15 +73,22 @@ def inboard_joints(plant: MultibodyPlant, frame: Frame) -> list[Joint]:
 class ChainKinematics:
     """Pose, Jacobian and Hessian of a point P fixed in frame E w.r.t. a chain of 1-DOF joints.
 
-    ``joints`` are the controlled joints, root to tip, all inboard of E (the chain may be part of
-    a larger plant; other joints are held and their columns dropped). P is at p_EP in E (default
-    E's origin). Quantities are measured and expressed in ``frame_A`` (default W), which must not
-    move with these joints. Every method reads a plant ``context`` whose positions the caller set
-    (keep a private scratch context, never the diagram's); none writes into it.
+    The chain may be part of a larger plant; other joints are held and their columns dropped.
+    Quantities are measured and expressed in ``frame_A`` (default W), which must not move with
+    these joints. Every method reads a plant ``context`` whose positions the caller set (keep a
+    private scratch context, never the diagram's); none writes into it.
 
-    Raises ValueError if a joint is not revolute or prismatic (the Hessian assumes q̇ = v, one
-    coordinate per joint),
-    is not inboard of E, is out of root-to-tip order, or moves frame A.
+    Args:
+        plant: The plant, finalized.
+        frame_E: The frame E that P is fixed in.
+        joints: The controlled joints, root to tip, all inboard of E: revolute or prismatic (the
+            Hessian assumes q̇ = v, one coordinate per joint).
+        p_EP: P's position in E (3,), m; default E's origin. Keyword-only.
+        frame_A: The measured-in and expressed-in frame A; default the world W. Keyword-only.
+
+    Raises:
+        ValueError: A joint is not revolute or prismatic, is not inboard of E, is out of
+            root-to-tip order, or moves frame A.
     """
 
     def __init__(
@@ -74,6 +96,7 @@ class ChainKinematics:
         plant: MultibodyPlant,
         frame_E: Frame,
         joints: Sequence[Joint],
+        *,
         p_EP: np.ndarray | None = None,
         frame_A: Frame | None = None,
     ):
@@ -106,19 +129,41 @@ class ChainKinematics:
 
     @property
     def num_joints(self) -> int:
+        """n, the number of controlled joints (the Jacobians' columns)."""
         return len(self.joints)
 
     def pose(self, context: Context) -> RigidTransform:
-        """X_AE: pose of frame E in frame A."""
+        """X_AE: pose of frame E in frame A.
+
+        Args:
+            context: A plant context whose positions the caller set (not written).
+
+        Returns:
+            X_AE.
+        """
         return self.plant.CalcRelativeTransform(context, self.frame_A, self.frame_E)
 
     def point(self, context: Context) -> np.ndarray:
-        """p_AP: position of P in A (m), shape (3,)."""
+        """p_AP: position of P in A.
+
+        Args:
+            context: A plant context whose positions the caller set (not written).
+
+        Returns:
+            p_AP (3,), m, expressed in A.
+        """
         p = self.plant.CalcPointsPositions(context, self.frame_E, self.p_EP, self.frame_A)
         return p[:, 0]
 
     def jacobian(self, context: Context) -> np.ndarray:
-        """J_AP (6 × n, [ω_AE; v_AP], rad/rad and m/rad): V_AP = J_AP · q̇_chain, expressed in A."""
+        """J_AP: V_AP = J_AP · q̇_chain, expressed in A.
+
+        Args:
+            context: A plant context whose positions the caller set (not written).
+
+        Returns:
+            J_AP, shape (6, n), [ω_AE; v_AP]: rad/rad and m/rad (per m for prismatic joints).
+        """
         J = self.plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, self.frame_E, self.p_EP, self.frame_A, self.frame_A
         )
@@ -127,7 +172,15 @@ class ChainKinematics:
     def translational_jacobian(
         self, context: Context, p_EQ: np.ndarray | None = None
     ) -> np.ndarray:
-        """Jv_AQ (3 × n, m/rad) of the point Q at p_EQ in E (default P), expressed in A."""
+        """Jv_AQ of the point Q at p_EQ in E (default P), expressed in A.
+
+        Args:
+            context: A plant context whose positions the caller set (not written).
+            p_EQ: Q's position in E (3,), m; default p_EP.
+
+        Returns:
+            Jv_AQ, shape (3, n), m/rad.
+        """
         p = self.p_EP if p_EQ is None else np.asarray(p_EQ, dtype=float).reshape(3)
         Jv = self.plant.CalcJacobianTranslationalVelocity(
             context, JacobianWrtVariable.kV, self.frame_E, p, self.frame_A, self.frame_A
@@ -135,10 +188,16 @@ class ChainKinematics:
         return Jv[:, self._columns]
 
     def hessian(self, context: Context, J: np.ndarray | None = None) -> np.ndarray:
-        """∂J_AP/∂q, shape (n, 6, n), H[i] = ∂J/∂q_i (see ``revolute_chain_hessian``).
+        """∂J_AP/∂q, H[i] = ∂J/∂q_i (see ``revolute_chain_hessian``).
 
-        Pass ``J`` (from ``jacobian`` at this context) to skip recomputing it; the translational
-        Hessian of P is ``H[:, 3:, :]``.
+        The translational Hessian of P is ``H[:, 3:, :]``.
+
+        Args:
+            context: A plant context whose positions the caller set (not written).
+            J: J_AP from ``jacobian`` at this context, to skip recomputing it.
+
+        Returns:
+            H, shape (n, 6, n).
         """
         return revolute_chain_hessian(self.jacobian(context) if J is None else J)
 
@@ -161,9 +220,22 @@ def relative_jacobian(
 
     i.e. J_AQ = J_WQ − J_WAq, the point-shifted difference of the two world Jacobians, expressed in
     frame E (default W). Drake computes it in one call when frame_A is the measured-in frame.
-    ``joints`` picks the columns (e.g. both arms' joints, any joint type). Holding the relative
-    pose of the hands is J_AQ · q̇ = 0. Pitfall: v_AQ is the derivative *in A* of p_AQ; expressed
-    in W it is R_WA · d/dt(p_AQ_A), not d/dt(p_WQ − p_WA).
+    Holding the relative pose of the hands is J_AQ · q̇ = 0.
+
+    Pitfall: v_AQ is the derivative *in A* of p_AQ; expressed in W it is R_WA · d/dt(p_AQ_A), not
+    d/dt(p_WQ − p_WA).
+
+    Args:
+        plant: The plant.
+        context: A plant context at the configuration (not written).
+        frame_A: The measured-in frame A (it may move).
+        frame_B: The frame B that Q is fixed in.
+        joints: The joints whose velocity columns are kept (e.g. both arms' joints, any joint type).
+        p_BQ: Q's position in B (3,), m; default B's origin.
+        frame_E: The expressed-in frame E; default the world W.
+
+    Returns:
+        J_AQ, shape (6, k), [ω_AB; v_AQ], k the joints' velocities.
     """
     p = np.zeros(3) if p_BQ is None else np.asarray(p_BQ, dtype=float).reshape(3)
     E = plant.world_frame() if frame_E is None else frame_E
@@ -196,10 +268,16 @@ def revolute_chain_hessian(J: np.ndarray) -> np.ndarray:
         ∂J_j/∂q_i = [ω_i × ω_j ; ω_i × v_j]    for i ≤ j  (joint i moves axis j and point P),
         ∂J_j/∂q_i = [0         ; ω_j × v_i]    for i > j  (joint i moves only P, at rate v_i).
 
-    Returns H of shape (n, 6, n) with H[i] = ∂J/∂q_i, in the units of J per radian (the angular
-    rows in 1/rad, the linear rows in m/rad²; per metre for prismatic joints). Pitfall: valid
-    only if the columns are in root-to-tip order along one chain to P and the measured-in
-    frame A does not move with these joints; ``ChainKinematics`` checks both. Vectorized: ~10 µs for n = 7.
+    Pitfall: valid only if the columns are in root-to-tip order along one chain to P and the
+    measured-in frame A does not move with these joints; ``ChainKinematics`` checks both.
+    Vectorized: ~10 µs for n = 7.
+
+    Args:
+        J: The 6 × n spatial Jacobian [ω; v], columns root to tip.
+
+    Returns:
+        H of shape (n, 6, n) with H[i] = ∂J/∂q_i, in the units of J per radian (the angular rows
+        in 1/rad, the linear rows in m/rad²; per metre for prismatic joints).
     """
     n = J.shape[1]
     S = (_SKEW @ J[:3]).T.reshape(n, 3, 3)  # S[i] = [ω_i]×

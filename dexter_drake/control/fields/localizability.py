@@ -41,22 +41,44 @@ def _bearing_derivatives_2d(p, camera_positions) -> tuple[np.ndarray, np.ndarray
 
 
 def bearing_jacobian_2d(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarray:
-    """G = ∂γ/∂p (K × 2): Cartesian → bearing angles, the inverse of Eq. 3's J_v."""
+    """G = ∂γ/∂p (K × 2): Cartesian → bearing angles, the inverse of Eq. 3's J_v.
+
+    Args:
+        p: The feature's position (x, z) in the pan plane, m.
+        camera_positions: The K cameras' positions (K × 2) in the pan plane, m.
+
+    Returns:
+        G, shape (K, 2), rad/m.
+    """
     return _bearing_derivatives_2d(p, camera_positions)[0]
 
 
 def localizability_2d(p: np.ndarray, camera_positions: np.ndarray) -> float:
     """Measure of localizability in the pan plane, MoL = sqrt(det(Gᵀ G)) (Eq. 3, read as in docs/design.md).
 
-    p = (x, z) is the feature, camera_positions (K × 2) the cameras (K = 2: MoL = |det G|). For
-    two cameras a baseline b apart and a feature straight ahead at depth d,
-    MoL = b d/(d² + b²/4)² ≈ b/d³ (see :func:`mol_2d_ahead`). Units rad²/m² for K = 2.
+    For two cameras a baseline b apart and a feature straight ahead at depth d,
+    MoL = b d/(d² + b²/4)² ≈ b/d³ (see :func:`mol_2d_ahead`).
+
+    Args:
+        p: The feature's position (x, z) in the pan plane, m.
+        camera_positions: The K cameras' positions (K × 2) in the pan plane, m. For K = 2, MoL = |det G|.
+
+    Returns:
+        The MoL, rad²/m² for K = 2.
     """
     return kappa(bearing_jacobian_2d(p, camera_positions).T)
 
 
 def localizability_2d_gradient(p: np.ndarray, camera_positions: np.ndarray) -> np.ndarray:
-    """∂MoL/∂p (2,), exact, from the bearings' analytic second derivatives (ascent for φ_vc)."""
+    """∂MoL/∂p (2,), exact, from the bearings' analytic second derivatives (ascent for φ_vc).
+
+    Args:
+        p: The feature's position (x, z) in the pan plane, m.
+        camera_positions: The K cameras' positions (K × 2) in the pan plane, m.
+
+    Returns:
+        ∂MoL/∂p, shape (2,).
+    """
     G, dG = _bearing_derivatives_2d(p, camera_positions)
     return kappa_gradient(G.T, dG.transpose(0, 2, 1))
 
@@ -68,15 +90,30 @@ def localization_covariance_2d(
 
     ``ellipsoid(angle_std * np.linalg.pinv(bearing_jacobian_2d(p, cams)))`` gives the ellipse's
     semi-axes and directions.
+
+    Args:
+        p: The feature's position (x, z) in the pan plane, m.
+        camera_positions: The K cameras' positions (K × 2) in the pan plane, m.
+        angle_std: σ_γ, the standard deviation of each bearing angle, rad.
+
+    Returns:
+        The covariance, shape (2, 2), m².
     """
     J_v = np.linalg.pinv(bearing_jacobian_2d(p, camera_positions))
     return angle_std**2 * (J_v @ J_v.T)
 
 
 def mol_2d_ahead(depth: float, baseline: float) -> float:
-    """2-D MoL of a feature straight ahead at `depth` (m) from cameras `baseline` (m) apart.
+    """2-D MoL of a feature straight ahead at `depth` from cameras `baseline` apart.
 
     Exactly b d/(d² + b²/4)², ≈ b/d³ for d ≫ b: the value Table I tabulates against depth.
+
+    Args:
+        depth: d, the feature's distance ahead of the cameras' midpoint, m.
+        baseline: b, the distance between the cameras, m.
+
+    Returns:
+        The MoL, rad²/m².
     """
     d, b = float(depth), float(baseline)
     return b * d / (d * d + b * b / 4.0) ** 2
@@ -108,8 +145,14 @@ def _image_angle_derivatives_3d(p_W, camera_poses,
 def image_angles(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
     """(u_1, v_1, u_2, v_2, …): u = atan2(x_C, z_C), v = atan2(y_C, z_C) of p_W in each camera.
 
-    camera_poses is a sequence of (R_WC, p_WC) pairs in Drake's camera convention: +z forward
-    (optical axis), +x right, +y down.
+    Args:
+        p_W: The feature's position in the world frame W (3,), m.
+        camera_poses: A sequence of (R_WC, p_WC) pairs, each camera's rotation (3 × 3) and
+            position (3,, m) in the world frame W, Drake's camera convention: +z forward (optical
+            axis), +x right, +y down.
+
+    Returns:
+        The image angles, shape (2K,), rad.
     """
     p_W = np.asarray(p_W, dtype=float)
     angles = []
@@ -120,7 +163,17 @@ def image_angles(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
 
 
 def image_angle_jacobian(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
-    """G = ∂(u_k, v_k)/∂p_W (2K × 3), the inverse of Eq. 3's oculomotor Jacobian J_v."""
+    """G = ∂(u_k, v_k)/∂p_W (2K × 3), the inverse of Eq. 3's oculomotor Jacobian J_v.
+
+    Args:
+        p_W: The feature's position in the world frame W (3,), m.
+        camera_poses: A sequence of (R_WC, p_WC) pairs, each camera's rotation (3 × 3) and
+            position (3,, m) in the world frame W, Drake's camera convention: +z forward (optical
+            axis), +x right, +y down.
+
+    Returns:
+        G, shape (2K, 3), rad/m.
+    """
     return _image_angle_derivatives_3d(p_W, camera_poses, hessian=False)[0]
 
 
@@ -129,18 +182,48 @@ def localizability_3d(p_W: np.ndarray, camera_poses: Sequence) -> float:
 
     G = ∂(u_L, v_L, u_R, v_R)/∂p_W is 4 × 3 for two cameras; see :func:`image_angles`. Like the 2-D
     measure it falls with the feature's depth (roughly as b/d⁴ for baseline b, depth d).
+
+    Args:
+        p_W: The feature's position in the world frame W (3,), m.
+        camera_poses: A sequence of (R_WC, p_WC) pairs, each camera's rotation (3 × 3) and
+            position (3,, m) in the world frame W, Drake's camera convention: +z forward (optical
+            axis), +x right, +y down.
+
+    Returns:
+        The MoL, rad³/m³ for two cameras.
     """
     return kappa(image_angle_jacobian(p_W, camera_poses).T)
 
 
 def localizability_3d_gradient(p_W: np.ndarray, camera_poses: Sequence) -> np.ndarray:
-    """∂MoL/∂p_W (3,), exact, from the image angles' analytic second derivatives."""
+    """∂MoL/∂p_W (3,), exact, from the image angles' analytic second derivatives.
+
+    Args:
+        p_W: The feature's position in the world frame W (3,), m.
+        camera_poses: A sequence of (R_WC, p_WC) pairs, each camera's rotation (3 × 3) and
+            position (3,, m) in the world frame W, Drake's camera convention: +z forward (optical
+            axis), +x right, +y down.
+
+    Returns:
+        ∂MoL/∂p_W, shape (3,), expressed in W.
+    """
     return localizability_3d_and_gradient(p_W, camera_poses)[1]
 
 
 def localizability_3d_and_gradient(p_W: np.ndarray, camera_poses: Sequence) -> tuple[float, np.ndarray]:
-    """(MoL, ∂MoL/∂p_W) of :func:`localizability_3d` and :func:`localizability_3d_gradient`
-    (Eqs. 3, 5) from one evaluation of G and its derivatives (φ_vc's every tick)."""
+    """(MoL, ∂MoL/∂p_W) of :func:`localizability_3d` and :func:`localizability_3d_gradient` (Eqs. 3, 5).
+
+    From one evaluation of G and its derivatives (φ_vc's every tick).
+
+    Args:
+        p_W: The feature's position in the world frame W (3,), m.
+        camera_poses: A sequence of (R_WC, p_WC) pairs, each camera's rotation (3 × 3) and
+            position (3,, m) in the world frame W, Drake's camera convention: +z forward (optical
+            axis), +x right, +y down.
+
+    Returns:
+        (MoL, gradient): the MoL and ∂MoL/∂p_W, shape (3,), expressed in W.
+    """
     G, dG = _image_angle_derivatives_3d(p_W, camera_poses)
     return kappa(G.T), kappa_gradient(G.T, dG.transpose(0, 2, 1))
 
@@ -148,6 +231,17 @@ def localizability_3d_and_gradient(p_W: np.ndarray, camera_poses: Sequence) -> t
 def localization_covariance_3d(
     p_W: np.ndarray, camera_poses: Sequence, angle_std: float = 1.0
 ) -> np.ndarray:
-    """Cartesian error covariance σ² J_v J_vᵀ of stereo triangulation, J_v = G⁺ (3 × 3)."""
+    """Cartesian error covariance σ² J_v J_vᵀ of stereo triangulation, J_v = G⁺ (3 × 3).
+
+    Args:
+        p_W: The feature's position in the world frame W (3,), m.
+        camera_poses: A sequence of (R_WC, p_WC) pairs, each camera's rotation (3 × 3) and
+            position (3,, m) in the world frame W, Drake's camera convention: +z forward (optical
+            axis), +x right, +y down.
+        angle_std: σ, the standard deviation of each image angle, rad.
+
+    Returns:
+        The covariance in W, shape (3, 3), m².
+    """
     J_v = np.linalg.pinv(image_angle_jacobian(p_W, camera_poses))
     return angle_std**2 * (J_v @ J_v.T)

@@ -20,16 +20,30 @@ from dexter_drake.control.fields.conditioning import (
 
 
 def manipulability(J: np.ndarray) -> float:
-    """Yoshikawa's measure of manipulability κ_m = sqrt(det(J Jᵀ)) of a 6 × n Jacobian (Eq. 2)."""
+    """Yoshikawa's measure of manipulability κ_m = sqrt(det(J Jᵀ)) of a 6 × n Jacobian (Eq. 2).
+
+    Args:
+        J: The 6 × n spatial Jacobian (any m × n matrix is accepted; see :func:`kappa`).
+
+    Returns:
+        κ_m ≥ 0; 0.0 at a singularity or when m > n.
+    """
     return kappa(J)
 
 
 def manipulability_gradient(J: np.ndarray, H: np.ndarray) -> np.ndarray:
     """∂κ_m/∂q (n,), the gradient that φ_kc ascends; p_kc of Eq. 4 is its negative.
 
-    H is the kinematic Hessian, shape (n, 6, n), H[i] = ∂J/∂q_i, i.e. H[i, a, j] = ∂J_aj/∂q_i
-    (see :func:`revolute_chain_hessian`). ∂κ_m/∂q_i = κ_m·trace((J Jᵀ)⁻¹ J H[i]ᵀ), evaluated by
-    :func:`kappa_gradient` (finite at singular J).
+    ∂κ_m/∂q_i = κ_m·trace((J Jᵀ)⁻¹ J H[i]ᵀ), evaluated by :func:`kappa_gradient` (finite at
+    singular J).
+
+    Args:
+        J: The 6 × n spatial Jacobian.
+        H: The kinematic Hessian, shape (n, 6, n), H[i] = ∂J/∂q_i, i.e. H[i, a, j] = ∂J_aj/∂q_i
+            (see :func:`revolute_chain_hessian`).
+
+    Returns:
+        ∂κ_m/∂q, shape (n,), per rad.
     """
     return kappa_gradient(J, H)
 
@@ -46,6 +60,13 @@ def manipulability_gradient_from_jacobian(J: np.ndarray) -> np.ndarray:
 
     by a·(b × c) = b·(c × a): three column-wise cross products, then suffix/prefix sums.
     See :func:`manipulability_and_gradient` for the cost.
+
+    Args:
+        J: The 6 × n spatial Jacobian [ω; v] of a revolute chain, expressed in the world frame,
+            columns root to tip.
+
+    Returns:
+        ∂κ_m/∂q, shape (n,), per rad.
     """
     return manipulability_and_gradient(J)[1]
 
@@ -59,8 +80,17 @@ def manipulability_and_gradient(J: np.ndarray) -> tuple[float, np.ndarray]:
     — about 1 µs where the numpy expression costs ~20 µs of per-call overhead on 6 × 7 arrays.
     Elsewhere (trace(J Jᵀ)·trace((J Jᵀ)⁻¹) ≥ 10⁸, or rank-deficient J) the SVD forms of
     :func:`kappa` and :func:`kappa_weight` are used, so the result stays finite at singularities.
+
     Pitfall: κ_m here comes from the Cholesky factor, so it can differ from :func:`manipulability`
     (a product of singular values) in the last bits.
+
+    Args:
+        J: The 6 × n spatial Jacobian [ω; v] of a revolute chain, expressed in the world frame,
+            columns root to tip.
+
+    Returns:
+        (κ_m, gradient): κ_m ≥ 0 and ∂κ_m/∂q, shape (n,); (0.0, zeros) when J has more rows
+        than columns.
     """
     if not (isinstance(J, np.ndarray) and J.dtype == np.float64 and J.ndim == 2):
         J = np.asarray(J, dtype=float)
