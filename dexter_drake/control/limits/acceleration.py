@@ -12,9 +12,8 @@ from dexter_drake.control.limits.limit import Limit, _check_period_and_gain
 class AccelerationLimit(Limit):
     """|q̇ − q̇_prev| ≤ a_max·T: q̇_prev the previous tick's command (module docstring).
 
-    Input ``velocity``: the composer's command (connect the composer's ``velocity`` output); it is
-    sampled into this system's state every `period`, starting at `q̇_0` (default 0: the robot
-    starts at rest).
+    The composer's command is sampled into this system's discrete state every `period`, starting
+    at `initial_velocity` (default 0: the robot starts at rest).
 
     .. pydrake_system::
 
@@ -23,6 +22,22 @@ class AccelerationLimit(Limit):
         - velocity
         output_ports:
         - bounds
+
+    Ports:
+        - ``velocity`` (input): vector, the composer's command q̇ (n); connect the composer's
+          ``velocity`` output.
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints;
+          it depends on the discrete state only.
+
+    Args:
+        num_joints: n, the number of commanded joints.
+        a_max: The acceleration bound, rad/s² (or m/s²), a scalar or n values, > 0.
+        period: T, the control period over which q̇ is held, s (> 0).
+        initial_velocity: q̇_prev before the first sample (n,), rad/s; default 0.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: `period` is not positive or an `a_max` is not positive.
     """
 
     default_name = "acceleration_limit"
@@ -47,6 +62,12 @@ class AccelerationLimit(Limit):
         return context.get_discrete_state(0).value().tobytes()
 
     def compute_bounds(self, context: Context) -> Bounds:
+        """Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ for this context.
+        """
         previous = context.get_discrete_state(0).value()
         step = self.a_max * self.period
         return Bounds.box(previous - step, previous + step)

@@ -13,8 +13,12 @@ import numpy as np
 class Bounds:
     """An inequality level: lower ≤ matrix · q̇ ≤ upper, row by row (±inf for no bound).
 
-    matrix: m × n (a 1-D matrix is one row); lower, upper: m. `names` optionally labels the rows
-    (e.g. the joint or the body pair), for diagnostics.
+    Attributes:
+        matrix: The rows A, m × n (a 1-D matrix is one row).
+        lower: The lower bounds (m,), ±inf for none; in the units of A·q̇.
+        upper: The upper bounds (m,), ±inf for none.
+        names: Optional labels of the rows (e.g. the joint or the body pair), for diagnostics.
+        unit_rows: Every row of `matrix` has norm 1 (a box): no scaling needed.
     """
 
     matrix: np.ndarray
@@ -25,7 +29,16 @@ class Bounds:
 
     @classmethod
     def box(cls, lower, upper, names: Sequence[str] = ()) -> Bounds:
-        """lower ≤ q̇ ≤ upper, elementwise (n rows of the identity)."""
+        """lower ≤ q̇ ≤ upper, elementwise (n rows of the identity).
+
+        Args:
+            lower: The lower bounds (n,), rad/s (or m/s), −inf for none.
+            upper: The upper bounds (n,), +inf for none.
+            names: Optional labels of the rows (the joints).
+
+        Returns:
+            The bounds, with `unit_rows` set.
+        """
         lower, upper = np.asarray(lower, float), np.asarray(upper, float)
         return cls(_identity(len(lower)), lower, upper, tuple(names), unit_rows=True)
 

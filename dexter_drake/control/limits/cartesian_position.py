@@ -14,8 +14,7 @@ from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimi
 class CartesianPositionLimit(_StateLimit):
     """A frame's origin kept in half-spaces nᵢᵀ p_WF ≤ bᵢ (world frame; module docstring).
 
-    Give `lower`/`upper` (3 values each, m, ±inf for none: an axis-aligned box) or `normals`
-    (k × 3) with `offsets` (k); `point` (p_FP, m) moves the limited point off the frame's origin.
+    Give `lower`/`upper` (an axis-aligned box) or `normals` with `offsets`, or both.
 
     .. pydrake_system::
 
@@ -24,6 +23,29 @@ class CartesianPositionLimit(_StateLimit):
         - state
         output_ports:
         - bounds
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints. One row per half-space.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (names, Joint objects or a `CommandedJoints`), the columns of
+            the bounds.
+        frame: The limited frame F.
+        period: T, the control period over which q̇ is held, s (> 0).
+        lower: The box's lower corner in W (3,), m, −inf for none.
+        upper: The box's upper corner in W (3,), m, +inf for none.
+        normals: Half-space normals nᵢ in W (k × 3).
+        offsets: Half-space offsets bᵢ (k,), m.
+        point: p_FP, the limited point in F (3,), m; default F's origin.
+        gain: The fraction of the remaining slack one step may use, in (0, 1]; 1 reaches the limit.
+        name: The system's name; default ``cartesian_limit[<frame>]``.
+
+    Raises:
+        ValueError: `period` not positive or `gain` outside (0, 1]; the box's lower corner exceeds its
+            upper; `normals` not k × 3 with k `offsets`; neither a box nor half-spaces; a
+            non-finite normal or offset; or a bad joint (`CommandedJoints.of`).
     """
 
     def __init__(self, plant: MultibodyPlant, joints, frame, period: float, *, lower=None, upper=None,
@@ -60,11 +82,24 @@ class CartesianPositionLimit(_StateLimit):
             raise ValueError("half-space normals and offsets must be finite")
 
     def position(self, plant_context: Context) -> np.ndarray:
-        """p_WP, the limited point in the world (m)."""
+        """p_WP, the limited point in the world.
+
+        Args:
+            plant_context: A plant context at the configuration.
+
+        Returns:
+            p_WP (3,), m.
+        """
         return self.plant.CalcPointsPositions(plant_context, self.frame, self.p_FP[:, None],
                                               self.plant.world_frame())[:, 0]
 
     def compute_bounds(self, context: Context) -> Bounds:
+        """Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ for this context.
+        """
         plant_context = self.scratch.set_state(self._state_port.Eval(context))
         world = self.plant.world_frame()
         J = self.plant.CalcJacobianTranslationalVelocity(

@@ -18,9 +18,8 @@ class CollisionDistanceLimit(_StateLimit):
     """d_k + T·ḋ_k ≥ d_min for every monitored pair within `influence` (module docstring).
 
     The pairs, their distances and gradients ∂d_k/∂q are φ_obs's (`CollisionAvoidance`, built here
-    with d0 = `influence`; `avoidance` is that object, e.g. for `ignore_pairs_within`,
-    `ignored_bodies`, held objects). Input ``query_object``: the scene graph's query output, whose
-    poses are the configuration of ``state``.
+    with d0 = `influence`; the attribute `avoidance` is that object, e.g. for `ignore_pairs_within`,
+    `ignored_bodies`, held objects).
 
     .. pydrake_system::
 
@@ -30,6 +29,28 @@ class CollisionDistanceLimit(_StateLimit):
         - query_object
         output_ports:
         - bounds
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``query_object`` (input): abstract, a `QueryObject` (the scene graph's query output),
+          whose poses are the configuration of ``state``.
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints,
+          one row per monitored pair, named ``A|B``.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (names, Joint objects or a `CommandedJoints`), the columns of
+            the bounds.
+        period: T, the control period over which q̇ is held, s (> 0).
+        d_min: The distance every pair keeps, m (0 ≤ d_min < influence).
+        influence: Pairs closer than this are monitored, m.
+        gain: The fraction of the remaining slack one step may use, in (0, 1]; 1 reaches the limit.
+        ignored_bodies: Bodies whose geometry is never monitored.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: `period` not positive, `gain` outside (0, 1], not 0 ≤ d_min < influence, or a
+            bad joint (`CommandedJoints.of`).
     """
 
     default_name = "collision_limit"
@@ -52,8 +73,17 @@ class CollisionDistanceLimit(_StateLimit):
         return None  # the query's geometry (held objects, ignored pairs) is not in the key
 
     def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
-        """Ignore from now on every body pair closer than `distance` at `context` (this system's
-        context): pairs in contact at the start belong to the model (see `CollisionAvoidance`)."""
+        """Ignore from now on every body pair closer than `distance` at `context`.
+
+        Pairs in contact at the start belong to the model (see `CollisionAvoidance`).
+
+        Args:
+            context: This system's context (its ``state`` and ``query_object`` connected).
+            distance: The threshold, m.
+
+        Returns:
+            The (body A, body B) name pairs now ignored.
+        """
         avoidance_context = self.avoidance.CreateDefaultContext()
         self.avoidance.GetInputPort("state").FixValue(avoidance_context, self._state_port.Eval(context))
         self.avoidance.GetInputPort("query_object").FixValue(
@@ -61,6 +91,12 @@ class CollisionDistanceLimit(_StateLimit):
         return self.avoidance.ignore_pairs_within(avoidance_context, distance)
 
     def compute_bounds(self, context: Context) -> Bounds:
+        """Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ for this context.
+        """
         query = self._query_port.Eval(context)
         plant_context = self.scratch.set_state(self._state_port.Eval(context))
         pairs = self.avoidance.monitored_pairs(plant_context, query)

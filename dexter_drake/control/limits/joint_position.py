@@ -13,9 +13,6 @@ from dexter_drake.control.limits.limit import _check_period_and_gain, _StateLimi
 class JointPositionLimit(_StateLimit):
     """q_min ≤ q + T·q̇ ≤ q_max as bounds on q̇ (module docstring); ±inf limits never act.
 
-    q_min, q_max default to the joints' own limits (`CommandedJoints`). margin (rad or m): the
-    step aims that far inside each limit, so that the rounding of q + T·q̇ never crosses it.
-
     .. pydrake_system::
 
         name: JointPositionLimit
@@ -23,6 +20,26 @@ class JointPositionLimit(_StateLimit):
         - state
         output_ports:
         - bounds
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints. A box, one row per joint.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (names, Joint objects or a `CommandedJoints`), the columns of
+            the bounds.
+        period: T, the control period over which q̇ is held, s (> 0).
+        q_min: Lower limits (n,), rad (or m); default the joints' own (`CommandedJoints`).
+        q_max: Upper limits (n,); default the joints' own.
+        gain: The fraction of the remaining slack one step may use, in (0, 1]; 1 reaches the limit.
+        margin: The step aims this far inside each limit, rad (or m), so that the rounding of
+            q + T·q̇ never crosses it.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: `period` not positive, `gain` outside (0, 1], limits not n values each, a lower
+            limit above its upper, or a bad joint (`CommandedJoints.of`).
     """
 
     default_name = "joint_position_limit"
@@ -40,6 +57,12 @@ class JointPositionLimit(_StateLimit):
             raise ValueError("a lower joint limit exceeds its upper limit")
 
     def compute_bounds(self, context: Context) -> Bounds:
+        """Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ for this context.
+        """
         q = self._state_port.Eval(context)[self.joints.q]
         k = self.gain / self.period
         with np.errstate(invalid="ignore"):

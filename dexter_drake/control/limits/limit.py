@@ -36,13 +36,24 @@ class Limit(LeafSystem):
     """Base class: a system with output ``bounds`` (a `Bounds` over the n commanded joints).
 
     Subclasses implement `compute_bounds(context) -> Bounds`; it is computed once per distinct
-    input (`_key`). `num_joints`: n.
+    input (`_key`).
 
     .. pydrake_system::
 
         name: Limit
         output_ports:
         - bounds
+
+    Ports:
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints.
+
+    Args:
+        num_joints: n, the number of commanded joints.
+        name: The system's name; default a unique name from `default_name`.
+        state_only: The bounds depend on the discrete state alone (no direct feedthrough).
+
+    Attributes:
+        num_joints: n.
     """
 
     default_name = "limit"
@@ -60,9 +71,28 @@ class Limit(LeafSystem):
         self._memo: Bounds | None = None
 
     def compute_bounds(self, context: Context) -> Bounds:  # pragma: no cover - abstract
+        """The bounds at `context`, computed afresh; subclasses implement it.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇.
+
+        Raises:
+            NotImplementedError: In the base class.
+        """
         raise NotImplementedError
 
     def bounds(self, context: Context) -> Bounds:
+        """The bounds at `context`, recomputed only when the inputs they depend on change.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ (the object the ``bounds`` port outputs).
+        """
         key = self._key(context)
         if key is None or key != self._memo_key:
             self._memo = self.compute_bounds(context)

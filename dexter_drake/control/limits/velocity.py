@@ -10,13 +10,24 @@ from dexter_drake.control.limits.limit import Limit
 
 
 class VelocityLimit(Limit):
-    """−v_max ≤ q̇ ≤ v_max (v_max a scalar or n values, > 0, inf for none).
+    """−v_max ≤ q̇ ≤ v_max.
 
     .. pydrake_system::
 
         name: VelocityLimit
         output_ports:
         - bounds
+
+    Ports:
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints. A constant box.
+
+    Args:
+        num_joints: n, the number of commanded joints.
+        v_max: The velocity bound, rad/s (or m/s): a scalar or n values, > 0, inf for none.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: A `v_max` is not positive.
     """
 
     default_name = "velocity_limit"
@@ -29,4 +40,10 @@ class VelocityLimit(Limit):
         self._bounds = Bounds.box(-v, v)
 
     def compute_bounds(self, context: Context) -> Bounds:
+        """Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ for this context.
+        """
         return self._bounds
