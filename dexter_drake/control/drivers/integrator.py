@@ -30,15 +30,21 @@ class CommandIntegrator(LeafSystem):
         - positions
         - state
 
-    ``velocity`` (n, rad/s or m/s): the commanded joints' velocity, in `joints`' order.
-    Outputs, functions of the state only: ``commanded_positions`` (n), ``positions`` (the plant's
-    nq, the other joints at their values in `q_full0`) and ``state`` (the plant's [q; v], v = 0).
+    Ports:
+        - ``velocity`` (input): vector, the commanded joints' velocity q̇ (n), rad/s or m/s, in
+          `joints`' order.
+        - ``commanded_positions`` (output): vector, the commanded joints' positions q (n).
+        - ``positions`` (output): vector, the plant's positions (n_q), the other joints at their
+          values in `q_full0`, the mimic joints following their leaders.
+        - ``state`` (output): vector, the plant's [q; v] (n_q + n_v), v = 0.
+
+        The outputs are functions of the discrete state only (updated every `period`).
 
     Args:
-        plant: the robot's plant (finalized); only its sizes are read.
-        joints: the commanded joints.
-        q_full0: the plant's initial positions (nq).
-        period: the control period T (s).
+        plant: The robot's plant (finalized); only its sizes are read.
+        joints: The commanded joints.
+        q_full0: The plant's initial positions (n_q,), rad (or m).
+        period: The control period T, s.
     """
 
     def __init__(self, plant: MultibodyPlant, joints: CommandedJoints, q_full0: np.ndarray,
@@ -63,8 +69,15 @@ class CommandIntegrator(LeafSystem):
             q + self.period * self._velocity.Eval(context))
 
     def full_positions(self, q_commanded: np.ndarray) -> np.ndarray:
-        """The plant's positions: the commanded joints at q_commanded (and the mimic joints
-        following them), the others at their values in q_full0."""
+        """The plant's positions: the commanded joints at q_commanded (and the mimic joints following
+        them), the others at their values in q_full0.
+
+        Args:
+            q_commanded: The commanded joints' positions (n,), rad (or m).
+
+        Returns:
+            A new array of the plant's positions (n_q,).
+        """
         return self.joints.full_positions(self.q_full0.copy(), q_commanded)
 
     def _calc_commanded(self, context, output: BasicVector) -> None:

@@ -41,11 +41,21 @@ from dexter_drake.control.fields.joints import CommandedJoints
 
 @dataclass(frozen=True)
 class VelocityDriver:
-    """The systems `add_velocity_driver` added. Connect the law's joint velocity to
-    ``velocity_input`` (n, rad/s or m/s, the commanded joints' order); the primitives read the
-    plant's own ``state`` output. ``desired_state`` (the plant's nq + nv, [q_d; v_d]), the PID's
-    ``control`` output (nv, the desired acceleration v̇*) and the inverse dynamics'
-    ``generalized_force`` output (nv) are there to log."""
+    """The systems `add_velocity_driver` added.
+
+    Connect the law's joint velocity to ``velocity_input``; the primitives read the plant's own
+    ``state`` output. The others are there to log.
+
+    Attributes:
+        velocity_input: The input to connect the law's q̇ to: vector (n), rad/s or m/s, the
+            commanded joints' order.
+        hold: The zero-order hold of q̇ at the period T.
+        integrator: q_d[k+1] = q_d[k] + T·q̇_c(kT).
+        desired_state: x_d = [q_d; v_d]; its output is a vector of the plant's n_q + n_v.
+        pid: Drake's `PidController`; its ``control`` output (n_v) is the desired acceleration v̇*.
+        inverse_dynamics: Drake's `InverseDynamics`; its ``generalized_force`` output (n_v), N·m or
+            N, goes to the plant's ``applied_generalized_force`` input.
+    """
 
     velocity_input: InputPort
     hold: ZeroOrderHold
@@ -55,21 +65,15 @@ class VelocityDriver:
     inverse_dynamics: InverseDynamics
 
 
-def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, period: float,
+def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, period: float, *,
                         q0=None, kp: float = 100.0, kd: float | None = None,
                         ki: float = 0.0) -> VelocityDriver:
-    """Drive `plant` (already in `builder`, finalized) with a commanded joint velocity (module
-    docstring): hold and integrate it at `period` T (s), track [q_d; q̇] by PID and inverse
-    dynamics on the plant (its own model), whose generalized force goes to the plant's
-    ``applied_generalized_force`` input, the plant's ``state`` output feeding both.
+    """Drive `plant` with a commanded joint velocity (module docstring).
 
-    joints: the law's commanded joints (a CommandedJoints, Joint objects or names; a
-    CommandedJoints with mimic couplers makes each follower's desired state follow its leader's,
-    q_d,f = q0_f + ρ·(q_d,l − q0_l), q̇_d,f = ρ·q̇_l). q0: the
-    plant's positions the desired state starts from (nq; default the plant's default positions,
-    `MultibodyPlant.SetDefaultPositions`); the DOFs not commanded are held there. kp (1/s²),
-    kd (1/s; default 2√kp), ki (1/s³): the PID gains on every DOF. The plant must have
-    nq = nv (no quaternion floating base) for the PID on [q; v].
+    Holds and integrates the command at `period` T, tracks [q_d; q̇] by PID and inverse dynamics
+    on the plant (its own model), whose generalized force goes to the plant's
+    ``applied_generalized_force`` input, the plant's ``state`` output feeding both. The plant must
+    have n_q = n_v (no quaternion floating base) for the PID on [q; v].
 
     .. pydrake_system::
 
@@ -78,6 +82,32 @@ def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, 
         - velocity
         output_ports:
         - (plant) applied_generalized_force
+
+    Ports:
+        - ``velocity`` (the returned `VelocityDriver.velocity_input`): vector, the commanded joints'
+          q̇ (n), rad/s or m/s.
+        - the plant's ``applied_generalized_force`` (connected here): vector, τ (n_v), N·m or N.
+
+    Args:
+        builder: The builder that holds `plant`.
+        plant: The plant, already in `builder`, finalized.
+        joints: The law's commanded joints (a CommandedJoints, Joint objects or names; a
+            CommandedJoints with mimic couplers makes each follower's desired state follow its
+            leader's, q_d,f = q0_f + ρ·(q_d,l − q0_l), q̇_d,f = ρ·q̇_l).
+        period: The control period T, s.
+        q0: The plant's positions the desired state starts from (n_q,); default the plant's default
+            positions (`MultibodyPlant.SetDefaultPositions`); the DOFs not commanded are held there.
+            Keyword-only, as are the gains.
+        kp: The PID's proportional gain on every DOF, 1/s².
+        kd: The derivative gain, 1/s; default 2√kp (critically damped).
+        ki: The integral gain, 1/s³.
+
+    Returns:
+        The systems added, and the input to connect the law's velocity to.
+
+    Raises:
+        ValueError: `period` not positive; the plant has n_q ≠ n_v; `q0` not n_q values; or a bad
+            joint (`CommandedJoints.of`).
     """
     if not period > 0:
         raise ValueError(f"period must be positive, got {period}")
