@@ -125,7 +125,7 @@ class PalmPosition(Primitive):
 
     def __init__(self, plant, p_target, gain=3.0, v_max=0.3):
         dexter = DexterControl(plant)
-        super().__init__(plant, dexter.joints, "pos")
+        super().__init__(plant, dexter.joints, name="pos")
         self.frame = plant.GetFrameByName("palm", dexter.indices.left_hand)
         self.p_target, self.gain, self.v_max = np.asarray(p_target), gain, v_max
 

@@ -44,7 +44,7 @@ class AccelerationLimit(Limit):
 
     def __init__(self, num_joints: int, a_max, period: float, *, initial_velocity=None,
                  name: str | None = None):
-        super().__init__(num_joints, name, state_only=True)
+        super().__init__(num_joints, name=name, state_only=True)
         _check_period_and_gain(period, 1.0)
         a = np.broadcast_to(np.asarray(a_max, float), (num_joints,)).copy()
         if not np.all(a > 0):

@@ -51,7 +51,7 @@ class CartesianPositionLimit(_StateLimit):
     def __init__(self, plant: MultibodyPlant, joints, frame, period: float, *, lower=None, upper=None,
                  normals=None, offsets=None, point=None, gain: float = 1.0,
                  name: str | None = None):
-        super().__init__(plant, joints, name or f"cartesian_limit[{frame.name()}]")
+        super().__init__(plant, joints, name=name or f"cartesian_limit[{frame.name()}]")
         _check_period_and_gain(period, gain)
         self.frame, self.period, self.gain = frame, period, gain
         self.p_FP = np.zeros(3) if point is None else np.asarray(point, float).reshape(3)

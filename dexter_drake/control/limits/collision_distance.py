@@ -60,7 +60,7 @@ class CollisionDistanceLimit(_StateLimit):
                  ignored_bodies: Iterable | None = None, name: str | None = None):
         from dexter_drake.control.primitives.collision import CollisionAvoidance
 
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         _check_period_and_gain(period, gain)
         if not 0 <= d_min < influence:
             raise ValueError(f"need 0 <= d_min ({d_min}) < influence ({influence})")

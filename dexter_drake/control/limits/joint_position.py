@@ -46,7 +46,7 @@ class JointPositionLimit(_StateLimit):
 
     def __init__(self, plant: MultibodyPlant, joints, period: float, *, q_min=None, q_max=None,
                  gain: float = 1.0, margin: float = 1e-9, name: str | None = None):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         _check_period_and_gain(period, gain)
         self.period, self.gain, self.margin = period, gain, margin
         self.q_min = self.joints.lower_limits() if q_min is None else np.asarray(q_min, float)

@@ -58,7 +58,7 @@ class Limit(LeafSystem):
 
     default_name = "limit"
 
-    def __init__(self, num_joints: int, name: str | None = None, state_only: bool = False):
+    def __init__(self, num_joints: int, *, name: str | None = None, state_only: bool = False):
         super().__init__()
         self.set_name(default_system_name(self.default_name) if name is None else name)
         self.num_joints = num_joints
@@ -110,10 +110,10 @@ class Limit(LeafSystem):
 class _StateLimit(Limit):
     """A limit that reads the plant's state [q; v] (input ``state``)."""
 
-    def __init__(self, plant: MultibodyPlant, joints, name: str):
+    def __init__(self, plant: MultibodyPlant, joints, *, name: str | None):
         self.plant = plant
         self.joints = CommandedJoints.of(plant, joints)
-        super().__init__(len(self.joints), name)
+        super().__init__(len(self.joints), name=name)
         self.scratch = ScratchContext(plant)
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
 

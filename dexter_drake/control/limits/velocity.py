@@ -33,7 +33,7 @@ class VelocityLimit(Limit):
     default_name = "velocity_limit"
 
     def __init__(self, num_joints: int, v_max, *, name: str | None = None):
-        super().__init__(num_joints, name)
+        super().__init__(num_joints, name=name)
         v = np.broadcast_to(np.asarray(v_max, float), (num_joints,)).copy()
         if not np.all(v > 0):
             raise ValueError(f"v_max must be positive, got {v_max}")

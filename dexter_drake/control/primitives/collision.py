@@ -61,7 +61,14 @@ D_FLOOR = 1e-3  # m: below it the repulsive potential continues as its tangent l
 
 
 def has_collision_geometry(plant: MultibodyPlant) -> bool:
-    """Whether any body of `plant` has collision geometry registered with a scene graph."""
+    """Whether any body of `plant` has collision geometry registered with a scene graph.
+
+    Args:
+        plant: The plant.
+
+    Returns:
+        True if some body has collision geometry.
+    """
     return plant.geometry_source_is_registered() and any(
         plant.GetCollisionGeometriesForBody(plant.get_body(BodyIndex(i)))
         for i in range(plant.num_bodies()))
@@ -71,7 +78,15 @@ def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = D
     """Latombe's first-order repulsive potential U(d) = ½η(1/d − 1/d0)² and dU/dd, elementwise.
 
     Zero for d ≥ d0; for d < d_floor the tangent line at d_floor (finite through penetration).
-    Units: η in J·m² if U is read as an energy; d, d0 in m.
+
+    Args:
+        d: Signed distances, m (any shape).
+        d0: The field's range, m.
+        eta: η, the potential's scale, J·m² if U is read as an energy.
+        d_floor: Below it U continues as its tangent line, m.
+
+    Returns:
+        (U, dU/dd), arrays of the shape of `d`.
     """
     d = np.asarray(d, dtype=float)
     dc = np.maximum(d, d_floor)
@@ -84,7 +99,15 @@ def repulsive_potential(d: np.ndarray, d0: float, eta: float, d_floor: float = D
 
 @dataclass(frozen=True)
 class MonitoredPair:
-    """One pair within range: names (body/geometry), signed distance d (m), ∂d/∂q (n,)."""
+    """One pair within range, as φ_obs and `CollisionDistanceLimit` read it.
+
+    Attributes:
+        name_A: Geometry A's ``body/geometry`` name.
+        name_B: Geometry B's ``body/geometry`` name.
+        distance: The signed distance d, m.
+        gradient: ∂d/∂q over the commanded joints (n,), m/rad; None beyond
+            `CollisionAvoidance.monitored_pairs`'s ``gradient_within``.
+    """
 
     name_A: str
     name_B: str
@@ -94,13 +117,6 @@ class MonitoredPair:
 
 class CollisionAvoidance(Primitive):
     """φ_obs (Sec. V-B, ref. [19]): per-pair separation rows inside a clearance shell.
-
-    plant: the plant (finalized, registered with a scene graph whose collision filters are applied —
-    filtered pairs are never reported; ValueError if it has no collision geometry); joints: the
-    commanded joints; d0: range of the potential and of the distance query (m);
-    clearance: the shell inside which a pair gets a task row (m, < d0); release: how far beyond the
-    shell a row aims, so a pair leaves it in finite time (m); gain: 1/s; eta: the potential's
-    scale; ignored_bodies: bodies that are not obstacles (default none).
 
     .. pydrake_system::
 
@@ -112,6 +128,31 @@ class CollisionAvoidance(Primitive):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``query_object`` (input): abstract, a `QueryObject` (the station's ``query_object``), whose
+          geometry poses are the configuration of ``state``.
+        - ``jacobian`` (output): abstract, a k × n ndarray, one row ∂d_k/∂q per pair inside the shell (one
+          zero row if none) (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of k, gain·(clearance + release − d_k), m/s.
+        - ``value`` (output): vector of 1, ΣU over the monitored pairs.
+
+    Args:
+        plant: The plant, finalized, registered with a scene graph whose collision filters are
+            applied (filtered pairs are never reported).
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names).
+        name: The system's name; default a unique name from `default_name`.
+        d0: The range of the potential and of the distance query, m.
+        clearance: The shell inside which a pair gets a task row, m (0 < clearance < d0).
+        release: How far beyond the shell a row aims, so a pair leaves it in finite time, m.
+        gain: 1/s.
+        eta: The potential's scale η (`repulsive_potential`).
+        ignored_bodies: Bodies that are not obstacles (default none).
+
+    Raises:
+        ValueError: The plant has no collision geometry, not 0 < clearance < d0, or a bad joint
+            (`CommandedJoints.of`).
     """
 
     default_name = "obs"
@@ -128,7 +169,7 @@ class CollisionAvoidance(Primitive):
         eta: float = 1e-4,
         ignored_bodies: Iterable[RigidBody] | None = None,
     ):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         if not has_collision_geometry(plant):
             raise ValueError("φ_obs needs collision geometry: the plant has none registered")
         if not 0 < clearance < d0:
@@ -160,13 +201,20 @@ class CollisionAvoidance(Primitive):
         `frame` — so φ_obs keeps a held box off the head, the torso and the table by moving the
         arms, as it does for the hands themselves.
 
-        With `X_FB` and `size` the held object is what the robot *believes*: a box of `size` (m)
+        With `X_FB` and `size` the held object is what the robot *believes*: a box of `size`
         fixed in `frame` at X_FB (e.g. the stereo estimate recorded when the grasp closed), not the
         body's true geometry, whose pairs are then all ignored. Its distances to the other
         geometries are those of `BELIEVED_SURFACE_POINTS`³ lattice points on its surface
         (`QueryObject.ComputeSignedDistanceToPoint`), per obstacle geometry the nearest one —
         exact where a corner or an edge of the box is nearest (a plane, the table), an
         overestimate of at most the lattice's sagitta against a curved obstacle facing a face.
+
+        Args:
+            body: The grasped body.
+            frame: F, the frame it moves with (the holding palm).
+            holders: The bodies holding it (the hands).
+            X_FB: The believed box's pose in F; with `size`, the belief replaces the body's geometry.
+            size: The believed box's edge lengths (3,), m.
         """
         holder_indices = {b.index() for b in holders}
         if X_FB is None:
@@ -183,7 +231,12 @@ class CollisionAvoidance(Primitive):
 
     def let_go(self, body: RigidBody) -> None:
         """`body` is no longer held: its pairs are ignored again (if it is an ignored body).
-        (Not `release`: that name is the clearance margin's attribute.)"""
+
+        (Not `release`: that name is the clearance margin's attribute.)
+
+        Args:
+            body: The body `hold` was given.
+        """
         self._held.pop(body.index(), None)
         self._believed.pop(body.index(), None)
         self.forget()
@@ -194,8 +247,14 @@ class CollisionAvoidance(Primitive):
 
         For a model whose collision shapes overlap by design (Baxter's links penetrate their
         neighbours' at every posture): pairs in contact at the start are part of the robot, not
-        obstacles — the "default in collision" pairs of MoveIt's allowed-collision matrix. Returns
-        the ignored pairs' body names.
+        obstacles — the "default in collision" pairs of MoveIt's allowed-collision matrix.
+
+        Args:
+            context: This system's context (``state`` and ``query_object`` connected).
+            distance: The threshold, m.
+
+        Returns:
+            The newly ignored pairs' body names.
         """
         query = self._query_port.Eval(context)
         self.scratch.set_state(self._state_port.Eval(context))
@@ -321,10 +380,18 @@ class CollisionAvoidance(Primitive):
                         gradient_within: float | None = None) -> list[MonitoredPair]:
         """Non-ignored pairs with d < d0, with ∂d/∂q over the commanded joints.
 
-        plant_context must hold the configuration whose geometry poses `query` reports. With
-        `gradient_within`, pairs at d ≥ gradient_within are reported with gradient None (the task
-        needs their distances only, for ΣU); a pair neither of whose bodies moves with the
-        commanded joints is never reported (its gradient is zero).
+        A pair neither of whose bodies moves with the commanded joints is never reported (its gradient
+        is zero).
+
+        Args:
+            plant_context: A plant context at the configuration whose geometry poses `query`
+                reports.
+            query: The scene graph's query object.
+            gradient_within: Pairs at d ≥ gradient_within are reported with gradient None (the task
+                needs their distances only, for ΣU), m; None: every gradient.
+
+        Returns:
+            The pairs, the believed held boxes' last.
         """
         inspector = query.inspector()
         pairs = []
@@ -371,20 +438,45 @@ class CollisionAvoidance(Primitive):
         return found
 
     def distances(self, context: Context) -> list[tuple[str, str, float]]:
-        """Diagnostic: (name_A, name_B, d) of every monitored pair within d0 at `context`."""
+        """Diagnostic: (name_A, name_B, d) of every monitored pair within d0 at `context`.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The pairs' names and distances (m).
+        """
         query = self._query_port.Eval(context)
         plant_context = self.scratch.set_state(self._state_port.Eval(context))
         return [(p.name_A, p.name_B, p.distance) for p in self.monitored_pairs(plant_context, query)]
 
     # The field ---------------------------------------------------------------------------------
     def potential(self, plant_context: Context, query: QueryObject) -> float:
-        """ΣU over the monitored pairs (Latombe's repulsive potential, see the module docstring)."""
+        """ΣU over the monitored pairs (Latombe's repulsive potential, see the module docstring).
+
+        Args:
+            plant_context: A plant context at the configuration whose geometry poses `query`
+                reports.
+            query: The scene graph's query object.
+
+        Returns:
+            ΣU.
+        """
         pairs = self.monitored_pairs(plant_context, query)
         U, _ = repulsive_potential([p.distance for p in pairs], self.d0, self.eta)
         return float(np.sum(U))
 
     def potential_gradient(self, plant_context: Context, query: QueryObject) -> np.ndarray:
-        """∇(ΣU) w.r.t. the commanded joints: Σ_k (dU/dd)(d_k) ∂d_k/∂q."""
+        """∇(ΣU) w.r.t. the commanded joints: Σ_k (dU/dd)(d_k) ∂d_k/∂q.
+
+        Args:
+            plant_context: A plant context at the configuration whose geometry poses `query`
+                reports.
+            query: The scene graph's query object.
+
+        Returns:
+            The gradient (n,).
+        """
         return self._field(self.monitored_pairs(plant_context, query))[1]
 
     def _field(self, pairs: list[MonitoredPair]) -> tuple[float, np.ndarray]:
@@ -411,9 +503,23 @@ class CollisionAvoidance(Primitive):
 
     # The task ----------------------------------------------------------------------------------
     def prepare(self, context: Context) -> None:
+        """Read the ``query_object`` input for `compute_task`.
+
+        Args:
+            context: This system's context.
+        """
         self._query = self._query_port.Eval(context)
 
     def compute_task(self, plant_context: Context) -> Task:
+        """The task at `plant_context`: one row ∂d_k/∂q, e_k = gain·(clearance + release − d_k), per pair
+        inside the shell; one zero row if none.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is ΣU.
+        """
         pairs = self.monitored_pairs(plant_context, self._query, gradient_within=self.clearance)
         self._query = None
         value = self._potential_value([p.distance for p in pairs])

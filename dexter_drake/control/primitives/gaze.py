@@ -25,9 +25,6 @@ from dexter_drake.control.primitives.primitive import Primitive, Task
 class GazeController(Primitive):
     """φ_track on the feature point F fixed in `feature_frame` at p_BF.
 
-    cameras: the camera frames (Drake's convention: +z forward); subset: the commanded joints
-    that may move (default all).
-
     .. pydrake_system::
 
         name: GazeController
@@ -37,13 +34,35 @@ class GazeController(Primitive):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, a 2 × n ndarray, ∂(ū, v̄)/∂q (zero outside `subset`) (n the
+          commanded joints).
+        - ``error`` (output): abstract, an ndarray of 2, −k·(ū, v̄), rad/s.
+        - ``value`` (output): vector of 1, ‖(ū, v̄)‖, rad.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        feature_frame: B, the frame the feature is fixed in.
+        p_BF: The feature's position in B (3,), m.
+        cameras: The camera frames (Drake's convention: +z forward), one or more.
+        subset: The commanded joints that may move (Joint objects or names; default all).
+        gain: k, 1/s.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: No camera, a joint of `subset` not commanded, or a bad joint
+            (`CommandedJoints.of`).
     """
 
     default_name = "track"
 
     def __init__(self, plant: MultibodyPlant, joints, feature_frame, p_BF, cameras, *, subset=None,
                  gain: float = 3.0, name: str | None = None):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         self.gain = gain
         self.cameras = list(cameras)
         if not self.cameras:
@@ -52,12 +71,25 @@ class GazeController(Primitive):
         self.set_feature(feature_frame, p_BF)
 
     def set_feature(self, feature_frame, p_BF) -> None:
+        """Attach the feature to another frame (e.g. when the hand grasps the object).
+
+        Args:
+            feature_frame: B, the frame the feature is fixed in.
+            p_BF: The feature's position in B (3,), m.
+        """
         self.feature_frame = feature_frame
         self.p_BF = np.asarray(p_BF, dtype=float).copy()
         self.forget()
 
     def image_angles(self, plant_context) -> np.ndarray:
-        """(ū, v̄): the feature's mean image angles over both cameras (rad)."""
+        """(ū, v̄): the feature's mean image angles over the cameras.
+
+        Args:
+            plant_context: A plant context at the configuration.
+
+        Returns:
+            (ū, v̄) (2,), rad.
+        """
         angles = np.zeros(2)
         for C in self.cameras:
             x, y, z = self.plant.CalcPointsPositions(plant_context, self.feature_frame,
@@ -66,6 +98,14 @@ class GazeController(Primitive):
         return angles / len(self.cameras)
 
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: J = ∂(ū, v̄)/∂q, e = −k·(ū, v̄).
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is ‖(ū, v̄)‖, rad.
+        """
         J = np.zeros((2, self.num_joints))
         angles = np.zeros(2)
         for C in self.cameras:

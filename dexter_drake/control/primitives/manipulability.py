@@ -33,10 +33,6 @@ from dexter_drake.control.primitives.primitive import PotentialField, Task, pote
 class ManipulabilityController(PotentialField):
     """φ_kc: a 1 × n potential task ascending the mean κ_m of `frames` (Eq. 4).
 
-    frames: the end frames (e.g. one flange, or both of a bimanual robot); each must be moved by
-    at least six commanded joints (κ_m of a 6 × k Jacobian with k < 6 is identically 0). gain α
-    sets e = α‖∇κ‖² (so J⁺e = α∇κ).
-
     .. pydrake_system::
 
         name: ManipulabilityController
@@ -46,13 +42,32 @@ class ManipulabilityController(PotentialField):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, a 1 × n ndarray, ∂κ̄_m/∂qᵀ (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 1, α‖∇κ̄_m‖².
+        - ``value`` (output): vector of 1, the mean κ_m of the frames.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        frames: The end frames (e.g. one flange, or both of a bimanual robot); each must be moved by
+            at least six commanded joints (κ_m of a 6 × k Jacobian with k < 6 is identically 0).
+        gain: α, which sets e = α‖∇κ‖² (so J⁺e = α∇κ), 1/s.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: No frame, a frame moved by fewer than six commanded joints, or a bad joint
+            (`CommandedJoints.of`).
     """
 
     default_name = "kc"
 
     def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], *, gain: float = 5.0,
                  name: str | None = None):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         if not frames:
             raise ValueError("φ_kc needs at least one frame")
         self.gain = gain
@@ -103,7 +118,14 @@ class ManipulabilityController(PotentialField):
         return kappa(J_c), M.T @ chain_gradient
 
     def frame_manipulability(self, plant_context) -> list[float]:
-        """κ_m of each frame, in the order of `frames`."""
+        """κ_m of each frame, in the order of `frames` (alias: ``arm_manipulability``).
+
+        Args:
+            plant_context: A plant context at the configuration.
+
+        Returns:
+            One κ_m per frame.
+        """
         return [manipulability(c.jacobian(plant_context)) if M is None
                 else kappa(c.jacobian(plant_context) @ M)
                 for c, M in zip(self._chains, self._maps, strict=True)]
@@ -111,6 +133,14 @@ class ManipulabilityController(PotentialField):
     arm_manipulability = frame_manipulability
 
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: J = ∂κ̄_m/∂qᵀ, e = α‖∇κ̄_m‖², κ̄_m the frames' mean κ_m.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is κ̄_m.
+        """
         gradient = np.zeros(self.num_joints)
         values = []
         for k, columns in enumerate(self._columns):

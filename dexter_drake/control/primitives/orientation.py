@@ -41,13 +41,29 @@ class OrientationController(Primitive):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, a 3 × n ndarray, J_ω of F (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 3, k·θ·a (rate-limited), rad/s.
+        - ``value`` (output): vector of 1, the angle θ to the reference, rad.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        frame: F, the frame whose orientation is held.
+        gain: k, 1/s.
+        max_rate: The commanded turn's rate at most, rad/s.
+        name: The system's name; default a unique name from `default_name`.
+        relative_to: B, to hold R_BF instead of R_WF; None: the world.
     """
 
     default_name = "orient"
 
     def __init__(self, plant: MultibodyPlant, joints, frame, *, gain: float = 2.0,
                  max_rate: float = float("inf"), name: str | None = None, relative_to=None):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         self.frame = frame
         self.relative_to = relative_to  # B (a Frame), or None: the world
         self.gain = gain
@@ -56,23 +72,39 @@ class OrientationController(Primitive):
         self._facing = None  # (n_F, p_F, frames): `face`
 
     def hold_current(self, plant_context) -> None:
-        """Make the frame's current orientation the reference (and stop facing)."""
+        """Make the frame's current orientation the reference (and stop facing).
+
+        Args:
+            plant_context: A plant context at the configuration.
+        """
         self.R_WT = self.plant.CalcRelativeTransform(plant_context, self.plant.world_frame(),
                                                      self.frame).rotation()
         self._facing = None
         self.forget()
 
     def face(self, normal_F, point_F, toward) -> None:
-        """Turn the held reference about the vertical so that the face (outward unit normal
-        `normal_F` through `point_F`, both in this controller's frame F) looks horizontally at the
-        mean origin of the frames `toward`."""
+        """Turn the held reference about the vertical so that a face of F looks horizontally at the mean
+        origin of the frames `toward`.
+
+        Args:
+            normal_F: The face's outward unit normal, in F.
+            point_F: A point of the face, in F, m.
+            toward: The frames to look at (e.g. both cameras).
+        """
         self._facing = (np.asarray(normal_F, dtype=float), np.asarray(point_F, dtype=float),
                         list(toward))
         self.forget()
 
     def reference(self, plant_context, X_WF) -> RotationMatrix:
-        """R_WT now (X_WF: the frame's pose at plant_context): the held orientation, turned about
-        the vertical when facing."""
+        """R_WT now: the held orientation, turned about the vertical when facing.
+
+        Args:
+            plant_context: A plant context at the configuration.
+            X_WF: The frame's pose at `plant_context`.
+
+        Returns:
+            R_WT (R_BT for a relative reference, never turned).
+        """
         if self._facing is None or self.relative_to is not None:
             return self.R_WT
         normal_F, point_F, toward = self._facing
@@ -90,6 +122,14 @@ class OrientationController(Primitive):
         return 3
 
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: J_ω of F and k·θ·a, its rate at most max_rate.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is the angle θ, rad.
+        """
         W = self.plant.world_frame() if self.relative_to is None else self.relative_to
         J_w = self.commanded_columns(self.plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W))[:3]

@@ -36,7 +36,14 @@ from dexter_drake.control.primitives.primitive import Primitive, Task
 
 @dataclass(frozen=True)
 class PointTarget:
-    """A point P fixed in `frame` (E) at p_EP, to bring to a reference position (and rotation)."""
+    """A point P fixed in `frame` (E) at p_EP, to bring to a reference position (and rotation).
+
+    Attributes:
+        frame: E, e.g. a hand's grasp point frame.
+        p_EP: P's position in E, m.
+        orientation: Also track the reference's rotation (three more task rows).
+        relative_to: B: drive P's pose in B (reference X_BT); None: the world.
+    """
 
     frame: Frame  # E, e.g. a hand's grasp point frame
     p_EP: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -45,7 +52,15 @@ class PointTarget:
 
 
 def orientation_error(R_WT: RotationMatrix, R_WE: RotationMatrix) -> np.ndarray:
-    """θ·a (3, in W) with R_WT = Rot(a, θ)·R_WE: the rotation that takes E onto T."""
+    """θ·a with R_WT = Rot(a, θ)·R_WE: the rotation that takes E onto T.
+
+    Args:
+        R_WT: The reference rotation T in W.
+        R_WE: The frame E's rotation in W.
+
+    Returns:
+        θ·a (3,), rad, expressed in W.
+    """
     aa = (R_WT @ R_WE.inverse()).ToAngleAxis()
     return aa.angle() * aa.axis()
 
@@ -63,13 +78,39 @@ class PositionController(Primitive):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``reference`` (input): abstract, a list of `RigidTransform`, one X_WT (or X_BT) per
+          target.
+        - ``jacobian`` (output): abstract, a (3 or 6 per target) × n ndarray, [L·J_ω; J_v] per target (n the
+          commanded joints).
+        - ``error`` (output): abstract, an ndarray, [L·k_r·θ·a; the clipped k_p·(p_WT − p_WP)] per target,
+          m/s.
+        - ``value`` (output): vector of 1, the largest distance of a point from its reference, m.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        targets: The points to drive, one reference each.
+        kp: k_p, the position gain, 1/s.
+        kr: k_r, the orientation gain, 1/s.
+        max_speed: The linear rate's bound per target, m/s.
+        name: The system's name; default a unique name from `default_name`.
+        length: L, the length that weighs a radian of turn as L metres (m/rad, > 0; module
+            docstring).
+
+    Raises:
+        ValueError: `length` not positive and finite, no target, or a bad joint
+            (`CommandedJoints.of`).
     """
 
     default_name = "pos"
 
     def __init__(self, plant: MultibodyPlant, joints, targets: list[PointTarget], *, kp: float = 4.0,
                  kr: float = 1.5, max_speed: float = 0.25, name: str | None = None, length: float = 1.0):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         if not (length > 0 and math.isfinite(length)):
             raise ValueError(f"φ_pos: the orientation rows' length must be positive, got {length}")
         self.length = float(length)
@@ -95,14 +136,30 @@ class PositionController(Primitive):
         return sum(6 if t.orientation else 3 for t in self.targets)
 
     def set_references(self, references: list[RigidTransform]) -> None:
-        """The references X_WT for `compute_task` called directly (outside a diagram, where the
-        ``reference`` port is read instead)."""
+        """The references X_WT for `compute_task` called directly.
+
+        Outside a diagram; inside one the ``reference`` port is read instead.
+
+        Args:
+            references: One `RigidTransform` per target, X_WT (or X_BT for a relative target).
+
+        Raises:
+            ValueError: Not one reference per target.
+        """
         if len(references) != len(self.targets):
             raise ValueError(f"{self.get_name()}: {len(references)} references for "
                              f"{len(self.targets)} targets")
         self._reference = list(references)
 
     def prepare(self, context) -> None:
+        """Read the ``reference`` input for `compute_task`.
+
+        Args:
+            context: This system's context.
+
+        Raises:
+            ValueError: The reference does not hold one pose per target.
+        """
         self._reference = self._evaluated_reference  # read by `_extra_key` just before
         if len(self._reference) != len(self.targets):
             raise ValueError(f"{self.get_name()}: reference has {len(self._reference)} poses for "
@@ -113,13 +170,27 @@ class PositionController(Primitive):
         return b"".join([X.GetAsMatrix34().tobytes() for X in references])
 
     def point_positions(self, plant_context) -> list[np.ndarray]:
-        """Each point's position in its target's frame (the world's, or B's for a relative one)."""
+        """Each point's position in its target's frame (the world's, or B's for a relative one).
+
+        Args:
+            plant_context: A plant context at the configuration.
+
+        Returns:
+            One p_WP (or p_BP) (3,) per target, m.
+        """
         return [self.plant.CalcPointsPositions(plant_context, frame, p_EP[:, None], B)[:, 0]
                 for frame, p_EP, _, _, B in self._points]
 
     def compute_value(self, plant_context) -> float:
-        """The largest distance of a point from its reference: `compute_task`'s value, without
-        the Jacobians (φ_pos is logged at every tick of the laws that do not use it)."""
+        """The largest distance of a point from its reference: `compute_task`'s value, without the
+        Jacobians (φ_pos is logged at every tick of the laws that do not use it).
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The distance, m.
+        """
         distance = 0.0
         for (frame, p_EP, at_origin, _, W), X_WT in zip(self._points, self._reference, strict=True):
             X_WE = self.plant.CalcRelativeTransform(plant_context, W, frame)
@@ -128,6 +199,14 @@ class PositionController(Primitive):
         return distance
 
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: per target [L·J_ω; J_v] and [L·k_r·θ·a; k_p·dp clipped to max_speed].
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is the largest distance of a point from its reference, m.
+        """
         rows, errors, distance = [], [], 0.0
         # W below is the frame each target is measured and expressed in: the world, or B.
         for (frame, p_EP, at_origin, orientation, W), X_WT in zip(self._points, self._reference,

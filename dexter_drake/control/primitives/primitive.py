@@ -32,7 +32,13 @@ from dexter_drake.control.fields.joints import CommandedJoints
 
 @dataclass(frozen=True)
 class Task:
-    """One level of a prioritized stack: J (m × n) and the desired objective rate e (m)."""
+    """One level of a prioritized stack: J (m × n) and the desired objective rate e (m).
+
+    Attributes:
+        jacobian: J, m × n, the objective's Jacobian w.r.t. the commanded joints.
+        error: e (m,), the desired rate of the objective (its units per second).
+        value: The objective's current value, for logs (κ_m, MoL, c_rom, …); NaN where none.
+    """
 
     jacobian: np.ndarray
     error: np.ndarray
@@ -46,6 +52,13 @@ class ScratchContext:
     of the same values; writing only a new state lets every primitive sharing this context at one
     control tick reuse the kinematics the first one computed. Reads return the same numbers as a
     context of one's own.
+
+    Args:
+        plant: The plant, finalized.
+
+    Attributes:
+        plant: The plant.
+        context: The plant context (read it; write it only through `set_state`).
     """
 
     def __init__(self, plant: MultibodyPlant):
@@ -54,7 +67,14 @@ class ScratchContext:
         self._key: bytes | None = None
 
     def set_state(self, x: np.ndarray) -> Context:
-        """The context at plant state x = [q; v]."""
+        """The context at plant state x = [q; v].
+
+        Args:
+            x: The plant's state [q; v] (n_q + n_v,).
+
+        Returns:
+            The context, its state x.
+        """
         key = x.tobytes()
         if key != self._key:
             self.plant.SetPositionsAndVelocities(self.context, x)
@@ -63,7 +83,12 @@ class ScratchContext:
 
 
 def share_kinematics(primitives) -> None:
-    """Give the primitives built on the same plant one `ScratchContext` (kinematics once per tick)."""
+    """Give the primitives built on the same plant one `ScratchContext` (kinematics once per tick).
+
+    Args:
+        primitives: Primitives (or limits: anything with ``plant`` and ``scratch``); their
+            ``scratch`` is replaced.
+    """
     shared: list[ScratchContext] = []
     for primitive in primitives:
         scratch = next((c for c in shared if c.plant is primitive.plant), None)
@@ -74,7 +99,17 @@ def share_kinematics(primitives) -> None:
 
 
 def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float) -> Task:
-    """The 1 × n task of a potential field c(q): J = ∇cᵀ, e = ±gain·‖∇c‖², so J⁺e = ±gain·∇c."""
+    """The 1 × n task of a potential field c(q): J = ∇cᵀ, e = ±gain·‖∇c‖², so J⁺e = ±gain·∇c.
+
+    Args:
+        gradient: ∇c (n,), per rad (or m).
+        gain: α ≥ 0, 1/s.
+        ascend: True to ascend c, False to descend it.
+        value: c(q), for logs.
+
+    Returns:
+        The task, one row.
+    """
     rate = gain * float(gradient @ gradient)
     return Task(gradient[None, :], np.array([rate if ascend else -rate]), value)
 
@@ -82,11 +117,8 @@ def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float
 class Primitive(LeafSystem):
     """Base class: subclasses implement `compute_task(plant_context) -> Task`.
 
-    `joints` are the commanded joints (a `CommandedJoints`, or Joint objects or names, 1-DOF
-    revolute or prismatic), in the order of the columns of every J.
-
-    `damping` is the singularity-robust damping the composer uses to invert this level
-    (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
+    `damping` (a class attribute) is the singularity-robust damping the composer uses to invert this
+    level (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
     potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
 
     `weights` (None, or one positive number per task row): per-axis weights within the level,
@@ -104,13 +136,34 @@ class Primitive(LeafSystem):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, an m × n ndarray, J (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of m, e, the desired rate of the objective.
+        - ``value`` (output): vector of 1, the objective's current value (for logs).
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, or Joint objects or names, 1-DOF
+            revolute or prismatic), in the order of the columns of every J.
+        name: The system's name; default a unique name from `default_name`.
+
+    Attributes:
+        damping: The composer's damping of this level (class attribute).
+        weights: The per-row weights, or None.
+        joints: The resolved `CommandedJoints`.
+        num_joints: n.
+
+    Raises:
+        ValueError: A bad joint (`CommandedJoints.of`).
     """
 
     damping: float = 1e-3
     weights: np.ndarray | None = None
     default_name = "primitive"
 
-    def __init__(self, plant: MultibodyPlant, joints, name: str | None = None):
+    def __init__(self, plant: MultibodyPlant, joints, *, name: str | None = None):
         super().__init__()
         self.set_name(default_system_name(self.default_name) if name is None else name)
         self.plant = plant
@@ -141,7 +194,15 @@ class Primitive(LeafSystem):
         self._input_in_progress: bytes | None = None
 
     def set_weights(self, weights) -> None:
-        """Per-row weights of this level's task (class docstring); None: unweighted."""
+        """Per-row weights of this level's task (class docstring).
+
+        Args:
+            weights: One positive finite number per task row, or None: unweighted.
+
+        Raises:
+            ValueError: A weight that is not positive and finite, or none given. (A count that does not
+                match the task's rows raises ValueError when the task is computed.)
+        """
         if weights is None:
             self.weights = None
         else:
@@ -168,11 +229,31 @@ class Primitive(LeafSystem):
 
     # Subclasses -------------------------------------------------------------------------------
     def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
+        """The task at the scratch plant context; subclasses implement it.
+
+        Args:
+            plant_context: The primitive's scratch plant context at the state input (`prepare` has
+                read the other inputs).
+
+        Returns:
+            The (unweighted) task.
+
+        Raises:
+            NotImplementedError: In the base class.
+        """
         raise NotImplementedError
 
     def commanded_columns(self, J_full: np.ndarray) -> np.ndarray:
-        """Columns of a plant-velocity Jacobian (… × nv) for the commanded joints, in order (a
-        mimic joint's column folded onto its leader's, `CommandedJoints.fold`)."""
+        """Columns of a plant-velocity Jacobian for the commanded joints, in order.
+
+        A mimic joint's column is folded onto its leader's (`CommandedJoints.fold`).
+
+        Args:
+            J_full: A Jacobian w.r.t. the plant's velocities, shape (…, n_v).
+
+        Returns:
+            Its commanded columns, shape (…, n).
+        """
         if self.joints.couplers:
             return self.joints.fold(J_full)
         return J_full[..., self.joints.v]
@@ -193,7 +274,17 @@ class Primitive(LeafSystem):
         return plant_context
 
     def task(self, context: Context) -> Task:
-        """The task at the context's state; computed once per distinct input (ports share it)."""
+        """The task at the context's state; computed once per distinct input (ports share it).
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The weighted task.
+
+        Raises:
+            ValueError: The weights do not match the task's rows.
+        """
         x, key = self._input_key(context)
         if key != self._memo_key:
             self._memo = self._weighted(self.compute_task(self._prepared(context, x, key)))
@@ -202,9 +293,18 @@ class Primitive(LeafSystem):
         return self._memo
 
     def value(self, context: Context) -> float:
-        """The objective's value at the context's state (the ``value`` port, logged every control
-        tick whether or not a law in force uses this primitive): the task's where it is computed,
-        else `compute_value`'s, which a subclass may give without the task's Jacobians."""
+        """The objective's value at the context's state.
+
+        The ``value`` port, logged every control tick whether or not a law in force uses this
+        primitive: the task's where it is computed, else `compute_value`'s, which a subclass may give
+        without the task's Jacobians.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The value (NaN where the primitive has none).
+        """
         x, key = self._input_key(context)
         if key == self._memo_key:
             return self._memo.value
@@ -226,8 +326,15 @@ class Primitive(LeafSystem):
         self._memo_key = self._value_key = None
 
     def compute_value(self, plant_context: Context) -> float | None:
-        """The task's ``value`` alone, bit for bit as `compute_task` gives it, where a subclass
-        computes it more cheaply; None (the default): compute the task."""
+        """The task's ``value`` alone, bit for bit as `compute_task` gives it, where a subclass computes
+        it more cheaply.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The value, or None (the default): compute the task.
+        """
         return None
 
     @property
@@ -236,7 +343,11 @@ class Primitive(LeafSystem):
         return self.scratch.context
 
     def prepare(self, context: Context) -> None:
-        """Read this primitive's other input ports (references, contacts) before compute_task."""
+        """Read this primitive's other input ports (references, contacts) before compute_task.
+
+        Args:
+            context: This system's context.
+        """
 
     def _extra_key(self, context: Context) -> bytes:
         """Bytes of the other inputs that the task depends on (for the memo)."""
@@ -259,7 +370,7 @@ class Primitive(LeafSystem):
 
 
 class PotentialField(Primitive):
-    """A primitive that follows the gradient of a scalar field c(q) (one task row).
+    """A primitive that follows the gradient of a scalar field c(q) (one task row, damping 1).
 
     .. pydrake_system::
 
@@ -270,6 +381,17 @@ class PotentialField(Primitive):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, a 1 × n ndarray, ∇cᵀ, J (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 1, e, the desired rate of the objective.
+        - ``value`` (output): vector of 1, the objective's current value (for logs).
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (`Primitive`).
+        name: The system's name.
     """
 
     damping = 1.0

@@ -20,9 +20,8 @@ from dexter_drake.control.primitives.primitive import PotentialField, Task, pote
 class RangeOfMotionController(PotentialField):
     """φ_rom: a 1 × n potential task descending c_rom over the commanded joints' limits.
 
-    subset: the commanded joints in the field (Joint objects or names; default all of them; the
-    other columns are zero). A joint with an infinite limit is centred everywhere (column 0, no
-    term in c_rom; module docstring); a finite range must be non-empty (q_max > q_min).
+    A joint with an infinite limit is centred everywhere (column 0, no term in c_rom; module
+    docstring); a finite range must be non-empty (q_max > q_min).
 
     .. pydrake_system::
 
@@ -33,13 +32,32 @@ class RangeOfMotionController(PotentialField):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, a 1 × n ndarray, dc_rom/dqᵀ (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 1, −gain·‖∇c_rom‖².
+        - ``value`` (output): vector of 1, c_rom (dimensionless).
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        subset: The commanded joints in the field (Joint objects or names; default all of them; the
+            other columns are zero).
+        gain: α, 1/s.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ValueError: A finite range that is empty (q_max ≤ q_min), a joint of `subset` not
+            commanded, or a bad joint (`CommandedJoints.of`).
     """
 
     default_name = "rom"
 
     def __init__(self, plant: MultibodyPlant, joints, *, subset=None, gain: float = 2.0,
                  name: str | None = None):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         self.mask = self.joints.mask(subset)
         self.gain = gain
         self.q_min = self.joints.lower_limits()[self.mask]
@@ -54,6 +72,14 @@ class RangeOfMotionController(PotentialField):
         self._q_index = self.joints.q[self.mask]
 
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: J = dc_rom/dqᵀ, e = −gain·‖∇c_rom‖².
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is c_rom.
+        """
         q = self.plant.GetPositions(plant_context)[self._q_index]
         gradient = np.zeros(self.num_joints)
         gradient[self.mask], value = rom_field(q, self._centre, self._scale)

@@ -72,14 +72,22 @@ from dexter_drake.control.primitives.primitive import Primitive, Task
 
 @dataclass(frozen=True)
 class HandPreshapes:
-    """What φ_wc needs to know of a hand model: the position commands of its actuated joints (rad,
-    in the order of the hand's command input) for each phase, and the links that press along the
-    palm's normal.
+    """What φ_wc needs to know of a hand model.
 
-    open: the fingers open; paddle: the bimanual palm-opposition preshape (fingers out of the
-    way of the palm); closed: one hand's fingers commanded past contact (the finger PD saturating
-    at its effort is the squeeze); palm_normal_links: the hand's links whose contact normal is the
-    palm's (the palm and the knuckles), where the other links press along their own +y."""
+    The position commands of its actuated joints (rad, in the order of the hand's command input)
+    for each phase, and the links that press along the palm's normal.
+
+    Attributes:
+        open: The fingers open.
+        paddle: The bimanual palm-opposition preshape (fingers out of the way of the palm).
+        closed: One hand's fingers commanded past contact (the finger PD saturating at its effort is
+            the squeeze).
+        palm_normal_links: The hand's links whose contact normal is the palm's (the palm and the
+            knuckles), where the other links press along their own +y.
+
+    Raises:
+        ValueError: `open`, `paddle` and `closed` are not of one, non-zero length.
+    """
 
     open: tuple[float, ...]
     paddle: tuple[float, ...]
@@ -98,14 +106,17 @@ class WrenchClosureParameters:
 
     Attributes:
         squeeze_target: F_target, the squeeze each palm applies (N).
-        k_f: the force loop's gain on the gap between the palms (m/s per N).
-        k_c: the compliance gain on the imbalance of the hands' normal forces (m/s per N).
-        k_a: the gain that aligns the palms and centres them across the squeeze axis (1/s).
-        max_speed: the force and compliance rows' rate at most (m/s).
-        approach_speed: the closing rate before any contact (m/s).
+        k_f: The force loop's gain on the gap between the palms (m/s per N).
+        k_c: The compliance gain on the imbalance of the hands' normal forces (m/s per N).
+        k_a: The gain that aligns the palms and centres them across the squeeze axis (1/s).
+        max_speed: The force and compliance rows' rate at most (m/s).
+        approach_speed: The closing rate before any contact (m/s).
         residual_bound_N: ρ_f at most for ``closed`` (N).
         residual_bound_Nm: ρ_m at most for ``closed`` (N·m).
-        squeeze_tolerance: the mean squeeze's relative distance from F_target at most (bimanual).
+        squeeze_tolerance: The mean squeeze's relative distance from F_target at most (bimanual).
+
+    Raises:
+        ValueError: A field not positive and finite.
     """
 
     squeeze_target: float = 15.0
@@ -127,18 +138,41 @@ class WrenchClosureParameters:
 
 def cross(a, b) -> np.ndarray:
     """a × b of two 3-vectors: np.cross's arithmetic (bit for bit) without its per-call overhead
-    (17 µs against 1 µs here; φ_wc takes one per contact per tick)."""
+    (17 µs against 1 µs here; φ_wc takes one per contact per tick).
+
+    Args:
+        a: A 3-vector.
+        b: A 3-vector.
+
+    Returns:
+        a × b (3,).
+    """
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def norm(a) -> float:
-    """‖a‖ of a vector: np.linalg.norm's value (the square root of a·a) for a tenth of its cost."""
+    """‖a‖ of a vector: np.linalg.norm's value (the square root of a·a) for a tenth of its cost.
+
+    Args:
+        a: A 1-D ndarray.
+
+    Returns:
+        ‖a‖.
+    """
     return math.sqrt(a.dot(a))  # x.dot(x), as np.linalg.norm computes it
 
 
 @dataclass(frozen=True)
 class GraspState:
-    """What φ_wc measures: per-hand squeeze (N), net wrench residual (N, N·m), closure."""
+    """What φ_wc measures: per-hand squeeze, net wrench residual, closure.
+
+    Attributes:
+        squeeze_N: Side → the hand's squeeze Σ f·n, N (positive when pressing).
+        residual_N: ρ_f, N.
+        residual_Nm: ρ_m, N·m.
+        closed: Wrench closure reached (module docstring).
+        in_contact: Side → whether the hand presses on the object.
+    """
 
     squeeze_N: dict[str, float]
     residual_N: float
@@ -158,24 +192,6 @@ class _HandForces:
 class WrenchClosure(Primitive):
     """φ_wc over both hands (palm opposition) or one hand (three fingers), see the module doc.
 
-    Args:
-        plant: the plant; joints: the commanded joints (the columns of J).
-        scene_graph_inspector: the scene graph's inspector (contact geometry → body).
-        object_body: the grasped body.
-        palms: side → the hand's palm-surface frame (z: the palm normal), two sides in order
-            (L first, R second; Dexter's "left", "right").
-        hand_bodies: side → the hand's body indices (their contacts with `object_body` are the
-            grasp).
-        hand: the hand model's preshapes and palm-normal links (both hands are the same model).
-        hands: "both" (palm opposition with the two sides) or one side (a key of `palms`).
-        parameters: gains and closure bounds (default `WrenchClosureParameters()`); keyword
-            overrides of its fields (``residual_bound_N=...``) may be given instead or besides.
-        name: the system's name (default: unique, "wc" first).
-
-    Raises:
-        ValueError: `hands` is not "both" or a side; "both" with other than two sides; a side
-            without bodies; a parameter not positive and finite.
-
     .. pydrake_system::
 
         name: WrenchClosure
@@ -188,6 +204,40 @@ class WrenchClosure(Primitive):
         - value
         - hand_command
         - grasp
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``contact_results`` (input): abstract, the plant's `ContactResults`.
+        - ``jacobian`` (output): abstract, a 7 × n ndarray bimanually (module docstring), one zero row for
+          one hand (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 7 (or 1).
+        - ``value`` (output): vector of 1, ρ_f, N.
+        - ``hand_command`` (output): vector, the hands' actuated joints' position commands (rad) from
+          `HandPreshapes`, one hand after the other in the sides' order (sides × len(open)); it
+          depends on the ``closing`` parameter only.
+        - ``grasp`` (output): vector of 5: the squeeze of the first and second hand (N), ρ_f (N),
+          ρ_m (N·m), closed ∈ {0, 1}.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        scene_graph_inspector: The scene graph's inspector (contact geometry → body).
+        object_body: The grasped body.
+        palms: Side → the hand's palm-surface frame (z: the palm normal), two sides in order
+            (L first, R second; Dexter's "left", "right").
+        hand_bodies: Side → the hand's body indices (their contacts with `object_body` are the
+            grasp).
+        hand: The hand model's preshapes and palm-normal links (both hands are the same model).
+        hands: "both" (palm opposition with the two sides) or one side (a key of `palms`).
+        parameters: Gains and closure bounds (default `WrenchClosureParameters()`).
+        name: The system's name (default: unique, "wc" first).
+        **overrides: Keyword overrides of `parameters`' fields (``residual_bound_N=...``).
+
+    Raises:
+        ValueError: `hands` is not "both" or a side; "both" with other than two sides; a side
+            without bodies; a parameter not positive and finite; a bad joint.
+        TypeError: An override that is not a field of `WrenchClosureParameters`.
     """
 
     default_name = "wc"
@@ -197,7 +247,7 @@ class WrenchClosure(Primitive):
                  hand: HandPreshapes, hands: str = "both",
                  parameters: WrenchClosureParameters | None = None, name: str | None = None,
                  **overrides: float):
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         all_sides = tuple(palms)
         if hands == "both":
             if len(all_sides) != 2:
@@ -243,11 +293,21 @@ class WrenchClosure(Primitive):
 
     # Parameters and extra inputs ----------------------------------------------------------------
     def set_closing(self, root_context: Context, closing: bool) -> None:
-        """One hand: open preshape (False) or close the fingers (True). No effect bimanually."""
+        """One hand: open preshape (False) or close the fingers (True). No effect bimanually.
+
+        Args:
+            root_context: The diagram's root context (or this system's).
+            closing: Close the fingers.
+        """
         context = self.GetMyMutableContextFromRoot(root_context)
         context.get_mutable_numeric_parameter(self._closing_index).SetAtIndex(0, float(closing))
 
     def prepare(self, context) -> None:
+        """Read the ``contact_results`` input for `compute_task`.
+
+        Args:
+            context: This system's context.
+        """
         self._contacts = self._contacts_port.Eval(context)
 
     # Contact forces -----------------------------------------------------------------------------
@@ -296,6 +356,16 @@ class WrenchClosure(Primitive):
         return self.plant.EvalBodyPoseInWorld(plant_context, body).rotation().matrix()[:, 1].copy()
 
     def hand_forces(self, plant_context, contacts: ContactResults) -> dict[str, _HandForces]:
+        """Per hand, the forces it applies on the object, summed over its contacts.
+
+        Args:
+            plant_context: A plant context at the configuration of `contacts`.
+            contacts: The plant's contact results.
+
+        Returns:
+            Side → the hand's total force f_W and its normal part (N, in W), the moment Σ (c − p_WO) ×
+            f^n (N·m) and the squeeze Σ f·n (N).
+        """
         p_WO = self.plant.EvalBodyPoseInWorld(plant_context, self.object_body).translation()
         acc = {s: [np.zeros(3), np.zeros(3), np.zeros(3), 0.0] for s in self.sides}
         normals = {}  # one per hand body: its several contact patches share it
@@ -313,6 +383,14 @@ class WrenchClosure(Primitive):
         return {s: _HandForces(*a) for s, a in acc.items()}
 
     def grasp_state_from(self, forces: dict[str, _HandForces]) -> GraspState:
+        """The grasp diagnostics from the hands' forces.
+
+        Args:
+            forces: `hand_forces`' result.
+
+        Returns:
+            The squeeze per hand, ρ_f, ρ_m, contact per hand and closure.
+        """
         residual_N = norm(sum(f.f_normal_W for f in forces.values()))
         residual_Nm = norm(sum(f.moment_W for f in forces.values()))
         squeeze = {s: f.squeeze for s, f in forces.items()}
@@ -327,7 +405,14 @@ class WrenchClosure(Primitive):
         return GraspState(squeeze, residual_N, residual_Nm, bool(closed), in_contact)
 
     def grasp_state(self, context: Context) -> GraspState:
-        """The grasp diagnostics at `context` (this system's context or the root one)."""
+        """The grasp diagnostics at `context`.
+
+        Args:
+            context: This system's context or the root one.
+
+        Returns:
+            The grasp state, as the ``grasp`` port reports it.
+        """
         return self._grasp_at(self._own_context(context))[1]
 
     def _grasp_at(self, context: Context) -> tuple[dict, GraspState]:
@@ -348,7 +433,14 @@ class WrenchClosure(Primitive):
         return self._grasp_memo
 
     def compute_value(self, plant_context) -> float:
-        """ρ_f, the task's value, from the contact forces alone (no Jacobians)."""
+        """ρ_f, the task's value, from the contact forces alone (no Jacobians).
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            ρ_f, N.
+        """
         return self._grasp(plant_context)[1].residual_N
 
     def _own_context(self, context: Context) -> Context:
@@ -359,6 +451,15 @@ class WrenchClosure(Primitive):
 
     # The task -----------------------------------------------------------------------------------
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: bimanually the seven rows of the module docstring, one zero row for
+        one hand.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is ρ_f, N.
+        """
         forces, state = self._grasp(plant_context)
         if not self.bimanual:
             return Task(np.zeros((1, self.num_joints)), np.zeros(1), state.residual_N)
