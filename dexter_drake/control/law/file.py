@@ -34,7 +34,17 @@ from dexter_drake.control.law.language import Law, LawError, split_instance
 
 @dataclass
 class LawParameters:
-    """A level's parameters (None: the caller's default)."""
+    """A level's parameters (None: the caller's default).
+
+    Attributes:
+        gain: The primitive's gain (φ_pos k_p, φ_orient k_r, φ_kc α, φ_rom), 1/s.
+        max_speed: φ_pos/pose speed cap, m/s.
+        max_rate: φ_orient turn-rate cap, rad/s.
+        kr: pose: the orientation rows' gain, 1/s.
+        length: pose: the orientation rows' scale to metres, m/rad.
+        damping: The level's singularity-robust damping (relative).
+        weight: Per-row weights within the level (empty: unweighted).
+    """
 
     gain: Optional[float] = None  # noqa: UP045  # the primitive's gain (φ_pos k_p, φ_orient k_r, φ_kc α, φ_rom)
     max_speed: Optional[float] = None  # noqa: UP045  # m/s, φ_pos/pose speed cap
@@ -45,7 +55,11 @@ class LawParameters:
     weight: List[float] = field(default_factory=list)  # noqa: UP006 - per-row weights within the level
 
     def items(self) -> tuple:
-        """The parameters given, as a `Law`'s (name, value) pairs."""
+        """The parameters given, as a `Law`'s (name, value) pairs.
+
+        Returns:
+            ((name, value), …) of the fields that are set, in field order; ``weight`` as a tuple.
+        """
         out = []
         for f in fields(self):
             value = getattr(self, f.name)
@@ -59,8 +73,14 @@ class LawParameters:
 
 @dataclass
 class LawLevel:
-    """One level: the primitive's name, its frame (instance argument, optional), the frame's
-    target (optional) and parameters."""
+    """One level of a law file.
+
+    Attributes:
+        primitive: The primitive's name (a controller of the law vocabulary).
+        frame: Its instance argument (a frame, or ``A/B``), optional.
+        target: The frame's target, optional: X, Y, Z (m, world); pose/orient also R, P, Y (rad).
+        parameters: The level's parameters.
+    """
 
     primitive: str = ""
     frame: str = ""
@@ -69,17 +89,29 @@ class LawLevel:
 
     @property
     def key(self) -> str:
+        """The level's key in a law string: ``primitive[frame]``, or ``primitive`` alone."""
         return f"{self.primitive}[{self.frame}]" if self.frame else self.primitive
 
 
 @dataclass
 class LawFile:
-    """A law file's content: `levels`, most superior first."""
+    """A law file's content.
+
+    Attributes:
+        levels: The levels, most superior first.
+    """
 
     levels: List[LawLevel] = field(default_factory=list)  # noqa: UP006
 
     def law(self) -> Law:
-        """The `Law` (most subordinate first, as a law string reads); LawError for a bad level."""
+        """The `Law` (most subordinate first, as a law string reads).
+
+        Returns:
+            The law, with each level's parameters.
+
+        Raises:
+            LawError: No level, a level without a primitive, or a bad primitive or frame.
+        """
         if not self.levels:
             raise LawError("the law file lists no levels")
         for k, level in enumerate(self.levels):
@@ -92,7 +124,14 @@ class LawFile:
                    tuple(level.parameters.items() for level in ordered))
 
     def targets(self) -> list[tuple[str, str, list[float]]]:
-        """(primitive, frame, target) of each level that gives a target."""
+        """(primitive, frame, target) of each level that gives a target.
+
+        Returns:
+            The targets, most superior level first.
+
+        Raises:
+            LawError: A target on a level without a frame.
+        """
         found = []
         for level in self.levels:
             if level.target:
@@ -107,7 +146,18 @@ class LawFileError(LawError):
 
 
 def load_law_file(path) -> LawFile:
-    """Read a law file (module docstring); LawFileError, one line, naming the file."""
+    """Read a law file (module docstring).
+
+    Args:
+        path: The YAML file's path.
+
+    Returns:
+        The file's content, checked to be a law.
+
+    Raises:
+        LawFileError: One line, naming the file: it cannot be read, is empty, is not YAML of the
+            schema (an unknown key, a value of the wrong type) or is not a law.
+    """
     path = Path(path)
     try:
         text = path.read_text()

@@ -70,8 +70,16 @@ class LawError(DexterDrakeError, ValueError):
 
 
 def split_instance(key: str) -> tuple[str, str | None]:
-    """A law's controller key as (primitive name, instance argument or None):
-    "pos[panda_hand_tcp]" → ("pos", "panda_hand_tcp"), "pos" → ("pos", None)."""
+    """A law's controller key as (primitive name, instance argument or None).
+
+    "pos[panda_hand_tcp]" → ("pos", "panda_hand_tcp"), "pos" → ("pos", None).
+
+    Args:
+        key: A controller key as a law writes it.
+
+    Returns:
+        (name, argument); the key itself and None where it is not an instance.
+    """
     match = _INSTANCE.fullmatch(key)
     if match:
         return match["name"], match["arg"]
@@ -91,8 +99,19 @@ def _parameter_value(text: str, where: str) -> ParameterValue:
 
 
 def parse_parameters(text: str, key: str) -> tuple[tuple[str, ParameterValue], ...]:
-    """"gain=2, weight=[1, 1, 0.5]" → (("gain", 2.0), ("weight", (1.0, 1.0, 0.5))); errors name
-    the bad parameter and the level `key`."""
+    """"gain=2, weight=[1, 1, 0.5]" → (("gain", 2.0), ("weight", (1.0, 1.0, 0.5))).
+
+    Args:
+        text: The text between a level's parentheses.
+        key: The level's key, for the errors.
+
+    Returns:
+        The (name, value) pairs in the order written; empty for an empty text.
+
+    Raises:
+        LawError: Naming the bad parameter and the level `key`: unbalanced brackets, a part that is
+            not name=value, a name given twice, or a value that is not a number or a list of numbers.
+    """
     parts, depth, start = [], 0, 0
     for i, c in enumerate(text):
         depth += (c == "[") - (c == "]")
@@ -127,9 +146,18 @@ def _format_value(value: ParameterValue) -> str:
 
 @dataclass(frozen=True)
 class Law:
-    """A control law: controller keys as written ("pos", "pos[panda_hand_tcp]"), most
-    subordinate first; `parameters`: each level's (name, value) pairs, as written (empty where
-    it has none; may be left out altogether)."""
+    """A control law: controller keys as written ("pos", "pos[panda_hand_tcp]"), most subordinate
+    first.
+
+    Attributes:
+        names: The controller keys, most subordinate first.
+        parameters: Each level's (name, value) pairs, as written (empty where it has none; may be
+            left out altogether).
+
+    Raises:
+        LawError: No controller, a parameter set per level missing, an unknown controller, or a key
+            repeated.
+    """
 
     names: tuple[str, ...]
     parameters: tuple[tuple[tuple[str, ParameterValue], ...], ...] = ()
@@ -157,7 +185,17 @@ class Law:
         return tuple(split_instance(k)[0] for k in self.names)
 
     def parameters_of(self, key: str) -> dict[str, ParameterValue]:
-        """The parameters of the level `key` ("pos[F]"), as a dict (empty if none)."""
+        """The parameters of the level `key` ("pos[F]").
+
+        Args:
+            key: One of `names`.
+
+        Returns:
+            A dict name → value (empty if none).
+
+        Raises:
+            ValueError: `key` is not a level of this law.
+        """
         return dict(self.parameters[self.names.index(key)])
 
     def __lshift__(self, superior: Law) -> Law:
@@ -208,8 +246,20 @@ def known_primitives() -> dict[str, str]:
 
 
 def parse_law(text: str) -> Law:
-    """Parse ``"rom <| kc <| pos <| obs"`` (or with ◁, with instances ``"pos[FRAME]"``, with
-    parameters ``"pos[FRAME](gain=2)"``) into a Law; errors name the bad token."""
+    """Parse ``"rom <| kc <| pos <| obs"`` into a Law.
+
+    Also with ◁, with instances ``"pos[FRAME]"``, with parameters ``"pos[FRAME](gain=2)"``.
+
+    Args:
+        text: The law string, most subordinate first.
+
+    Returns:
+        The law.
+
+    Raises:
+        LawError: Naming the bad token: an empty law, a missing controller around ``<|``, a bad
+            token, bad parameters or an unknown or repeated controller.
+    """
     if not isinstance(text, str) or not text.strip():
         raise LawError("empty control law")
     tokens = _OPERATOR.split(text.strip())

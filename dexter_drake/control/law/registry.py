@@ -77,11 +77,25 @@ class PrimitiveRegistry:
         self._factories[name] = factory
 
     def extended(self, **factories: PrimitiveFactory) -> PrimitiveRegistry:
-        """A new registry: these factories added to (or replacing) this one's; this one unchanged."""
+        """A new registry: these factories added to (or replacing) this one's; this one unchanged.
+
+        Args:
+            **factories: name → factory.
+
+        Returns:
+            The new registry.
+
+        Raises:
+            LawError: A name that is not a valid controller name.
+        """
         return PrimitiveRegistry({**self._factories, **factories})
 
     def names(self) -> tuple[str, ...]:
-        """The names this registry builds, in registration order."""
+        """The names this registry builds, in registration order.
+
+        Returns:
+            The names.
+        """
         return tuple(self._factories)
 
     def __contains__(self, name: str) -> bool:
@@ -92,8 +106,14 @@ class PrimitiveRegistry:
         """The law parameters `name` takes: its factory's keyword-only arguments, then
         `GENERIC_PARAMETERS`.
 
+        Args:
+            name: A controller name or an instance key "name[ARG]".
+
+        Returns:
+            The parameters' names.
+
         Raises:
-            LawError: no factory for `name`.
+            LawError: No factory for `name`.
         """
         return (*_declared(self._factory(name)), *GENERIC_PARAMETERS)
 
@@ -104,8 +124,12 @@ class PrimitiveRegistry:
         factory's default is a tuple); ``damping`` one number in [0, `MAX_PARAMETER`];
         ``weight`` one number or a list, each in (0, `MAX_PARAMETER`].
 
+        Args:
+            name: A controller name or an instance key "name[ARG]".
+            parameters: The law's parameters of this level.
+
         Raises:
-            LawError: naming the parameter and what it must be.
+            LawError: No factory for `name`, or naming the parameter and what it must be.
         """
         factory = self._factory(name)
         base = split_instance(name)[0]

@@ -17,18 +17,34 @@ from dexter_drake.control.primitives.primitive import Primitive
 
 
 def add_qp_law(builder: DiagramBuilder, law: str | Law, primitives: Mapping[str, Primitive],
-               limits: Mapping[str, Limit] | None = None, v_max=None, name: str | None = None,
+               limits: Mapping[str, Limit] | None = None, *, v_max=None, name: str | None = None,
                period: float | None = None, settle: bool = False) -> HierarchicalQPComposer:
     """Add a `HierarchicalQPComposer` for `law` over the already-added `primitives` and `limits`.
 
-    law: the law (most subordinate first, as `parse_law` reads it); a name in it that is a key of
-    `limits` is that limit's level, in its place; limits it does not name go above every level
-    (the first given most superior), with a `VelocityLimit` of `v_max` above them all. The limits
-    must be added to `builder` (this function adds the `VelocityLimit`) and their ``state`` /
-    ``query_object`` inputs connected by the caller; an `AccelerationLimit`'s ``velocity`` input
-    is connected here, to the composer's command. period: as in `add_law` (a zero-order hold
-    after the composer; ``composer.velocity_output`` is what takes the joint velocity).
-    settle: `HierarchicalQPComposer`'s.
+    The limits must be added to `builder` (this function adds the `VelocityLimit`) and their
+    ``state`` / ``query_object`` inputs connected by the caller; an `AccelerationLimit`'s
+    ``velocity`` input is connected here, to the composer's command.
+
+    Args:
+        builder: The diagram builder that holds the primitives and limits.
+        law: The law (most subordinate first, as `parse_law` reads it); a name in it that is a key
+            of `limits` is that limit's level, in its place; limits it does not name go above every
+            level (the first given most superior), with a `VelocityLimit` of `v_max` above them all.
+        primitives: Key in the law → the primitive, already added.
+        limits: Key → the limit, already added.
+        v_max: The joints' velocity bound, rad/s (or m/s), a scalar or n values; None: none.
+            Keyword-only, as are the rest.
+        name: The composer's name; default ``qp_composer[<law>]``.
+        period: As in `add_law`: a zero-order hold of this period (s) after the composer;
+            ``composer.velocity_output`` is what takes the joint velocity.
+        settle: `HierarchicalQPComposer`'s.
+
+    Returns:
+        The composer, added and connected; ``velocity_output`` (and ``hold`` with a period) set.
+
+    Raises:
+        LawError: The law names no controller or one not built, the primitives or a limit command
+            other joints, a non-positive period, or a malformed law.
     """
     limits = dict(limits or {})
     tokens = _OPERATOR.split(str(law).strip())
@@ -81,32 +97,54 @@ def add_qp_law(builder: DiagramBuilder, law: str | Law, primitives: Mapping[str,
 
 
 def connect_primitive(builder: DiagramBuilder, station_system, primitive: Primitive) -> None:
-    """Wire a primitive's standard inputs (``state``, and ``query_object`` / ``contact_results``
-    where it has them) to the station's exported outputs of the same names."""
+    """Wire a primitive's standard inputs to the station's exported outputs of the same names.
+
+    Args:
+        builder: The diagram builder holding both.
+        station_system: The station (any system exporting ``state`` and, where the primitive
+            needs them, ``query_object`` and ``contact_results``).
+        primitive: The primitive, already added.
+    """
     for name in ("state", "query_object", "contact_results"):
         if primitive.HasInputPort(name):
             builder.Connect(station_system.GetOutputPort(name), primitive.GetInputPort(name))
 
 
-def add_law(builder: DiagramBuilder, law: str | Law, primitives: Mapping[str, Primitive],
+def add_law(builder: DiagramBuilder, law: str | Law, primitives: Mapping[str, Primitive], *,
             v_max=None, name: str | None = None, joint_limits=None,
             settle: bool = False, period: float | None = None) -> NullspaceComposer:
-    """Add a NullspaceComposer for `law` (a law string, or a parsed `Law`) fed by the
-    already-added `primitives` (by name).
+    """Add a NullspaceComposer for `law` fed by the already-added `primitives` (by name).
 
-    joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
-    (a `JointLimitedComposer`; the caller connects its ``positions`` input). Every primitive
-    must command the same joints in the same order. settle (with joint_limits only): damp the
-    subordinate levels by the fraction of its desired rate the most superior level gets
-    (`JointLimitedComposer`; an error-dependent damping, see its module docstring).
+    Every primitive must command the same joints in the same order. Each level's damping is its
+    primitive's `Primitive.damping`.
 
-    period: the control period T (s) at which the law is sampled. With it, a `ZeroOrderHold` of
-    period T follows the composer: the held joint velocity q̇(t) = q̇(kT) for kT ≤ t < (k+1)T,
-    and the primitives and the composer are evaluated once per period (at the hold's update)
-    instead of at every stage of a continuous plant's integrator. Connect
-    ``composer.velocity_output`` to what takes the joint velocity: the hold's output with a
+    With a period, a `ZeroOrderHold` of period T follows the composer: the held joint velocity
+    q̇(t) = q̇(kT) for kT ≤ t < (k+1)T, and the primitives and the composer are evaluated once per
+    period (at the hold's update) instead of at every stage of a continuous plant's integrator.
+    Connect ``composer.velocity_output`` to what takes the joint velocity: the hold's output with a
     period, the composer's own ``velocity`` port without one (a discrete consumer such as
     `CommandIntegrator` already samples the law at its own period).
+
+    Args:
+        builder: The diagram builder holding the primitives.
+        law: A law string, or a parsed `Law`.
+        primitives: Key in the law → the primitive, already added.
+        v_max: The joints' velocity bound, rad/s (or m/s), a scalar or n values; None: none.
+            Keyword-only, as are the rest.
+        name: The composer's name; default ``composer[<law>]``.
+        joint_limits: (q_min, q_max, period) of the commanded joints, to stop them at their limits
+            (a `JointLimitedComposer`; the caller connects its ``positions`` input).
+        settle: With joint_limits only: damp the subordinate levels by the fraction of its desired
+            rate the most superior level gets (`JointLimitedComposer`; an error-dependent damping,
+            see its module docstring).
+        period: The control period T (s) at which the law is sampled.
+
+    Returns:
+        The composer, added and connected; ``velocity_output`` (and ``hold`` with a period) set.
+
+    Raises:
+        LawError: A malformed law, a controller not built, primitives commanding other joints,
+            `settle` without `joint_limits`, or a non-positive period.
     """
     if isinstance(law, str):
         law = parse_law(law)
