@@ -7,8 +7,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = {
-    "control": ("The control basis", "The library for any `MultibodyPlant`: conditioning fields, "
-                "kinematics, primitives, the composer and the law language."),
+    "control": ("The control basis", "The library for any `MultibodyPlant`, one folder per concept: "
+                "conditioning fields and kinematics, primitives, limits, composers, the law "
+                "language, drivers and the closed loop on any robot."),
     "perception": ("Perception", "Pixels in, findings out."),
     "estimation": ("Estimation", "The Kalman filter and its consistency checks."),
     "robots": ("Robot models", "Loading any URDF or SDFormat model."),
@@ -25,7 +26,15 @@ def page(layer: str) -> str:
     modules = sorted(".".join(p.relative_to(package).with_suffix("").parts)
                      for p in package.rglob("*.py") if not p.stem.startswith("_"))
     text = f"# {title}\n\n{blurb}\n\n::: dexter_drake.{layer}\n    options:\n      members: false\n\n"
-    return text + "".join(f"::: dexter_drake.{layer}.{m}\n\n" for m in modules)
+    folder = None
+    for m in modules:
+        inner = m.rpartition(".")[0]
+        if inner and inner != folder:  # a sub-package: its docstring heads its modules
+            text += f"::: dexter_drake.{layer}.{inner}\n    options:\n      members: false\n\n"
+        folder = inner
+        level = "\n    options:\n      heading_level: 3" if inner else ""
+        text += f"::: dexter_drake.{layer}.{m}{level}\n\n"
+    return text
 
 
 if __name__ == "__main__":
