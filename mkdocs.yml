@@ -41,6 +41,10 @@ plugins:
         python:
           options:
             docstring_style: google
+            docstring_options:
+              # Annotations are in the signatures where they exist; an untyped argument is fine.
+              warn_missing_types: false
+              ignore_init_summary: true
             show_source: false
             show_root_heading: true
             members_order: source

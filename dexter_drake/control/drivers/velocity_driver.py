@@ -107,7 +107,7 @@ def add_velocity_driver(builder: DiagramBuilder, plant: MultibodyPlant, joints, 
         The systems added, and the input to connect the law's velocity to.
 
     Raises:
-        ValueError: `period` not positive; the plant has n_q ≠ n_v; `q0` not n_q values; or a bad
+        ControlError: `period` not positive; the plant has n_q ≠ n_v; `q0` not n_q values; or a bad
             joint (`CommandedJoints.of`).
     """
     if not period > 0:

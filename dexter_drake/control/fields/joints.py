@@ -87,7 +87,7 @@ class CommandedJoints:
             The commanded joints.
 
         Raises:
-            ValueError: A CommandedJoints of another plant; the plant is not finalized; `joints` is
+            ControlError: A CommandedJoints of another plant; the plant is not finalized; `joints` is
                 empty, names no joint or more than one, lists a joint twice, holds a joint that is not
                 1-DOF revolute or prismatic, or a follower of a coupler.
         """
@@ -219,7 +219,7 @@ class CommandedJoints:
             Its column index k.
 
         Raises:
-            ValueError: `joint` is not commanded.
+            ControlError: `joint` is not commanded.
         """
         for k, j in enumerate(self.joints):
             if j.index() == joint.index():
@@ -236,7 +236,7 @@ class CommandedJoints:
             A bool array (n,), True at the columns of `subset`.
 
         Raises:
-            ValueError: A joint of `subset` is not commanded, or a name matches no joint or several.
+            ControlError: A joint of `subset` is not commanded, or a name matches no joint or several.
         """
         mask = np.zeros(len(self), dtype=bool)
         if subset is None:
@@ -271,7 +271,7 @@ class CommandedJoints:
             (chain, columns): the joints root to tip, and their column indices (an int array).
 
         Raises:
-            ValueError: No commanded joint moves the frame.
+            ControlError: No commanded joint moves the frame.
         """
         chain = [j for j in inboard_joints(self.plant, frame)
                  if any(j.index() == c.index() for c in self.joints)]

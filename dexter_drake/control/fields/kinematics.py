@@ -89,7 +89,7 @@ class ChainKinematics:
         frame_A: The measured-in and expressed-in frame A; default the world W. Keyword-only.
 
     Raises:
-        ValueError: A joint is not revolute or prismatic, is not inboard of E, is out of
+        ControlError: A joint is not revolute or prismatic, is not inboard of E, is out of
             root-to-tip order, or moves frame A.
     """
 

@@ -38,7 +38,7 @@ class AccelerationLimit(Limit):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: `period` is not positive or an `a_max` is not positive.
+        ControlError: `period` is not positive or an `a_max` is not positive.
     """
 
     default_name = "acceleration_limit"

@@ -44,7 +44,7 @@ class CartesianPositionLimit(_StateLimit):
         name: The system's name; default ``cartesian_limit[<frame>]``.
 
     Raises:
-        ValueError: `period` not positive or `gain` outside (0, 1]; the box's lower corner exceeds its
+        ControlError: `period` not positive or `gain` outside (0, 1]; the box's lower corner exceeds its
             upper; `normals` not k × 3 with k `offsets`; neither a box nor half-spaces; a
             non-finite normal or offset; or a bad joint (`CommandedJoints.of`).
     """

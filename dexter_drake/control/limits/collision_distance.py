@@ -50,7 +50,7 @@ class CollisionDistanceLimit(_StateLimit):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: `period` not positive, `gain` outside (0, 1], not 0 ≤ d_min < influence, or a
+        ControlError: `period` not positive, `gain` outside (0, 1], not 0 ≤ d_min < influence, or a
             bad joint (`CommandedJoints.of`).
     """
 

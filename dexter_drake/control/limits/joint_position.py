@@ -39,7 +39,7 @@ class JointPositionLimit(_StateLimit):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: `period` not positive, `gain` outside (0, 1], limits not n values each, a lower
+        ControlError: `period` not positive, `gain` outside (0, 1], limits not n values each, a lower
             limit above its upper, or a bad joint (`CommandedJoints.of`).
     """
 

@@ -28,7 +28,7 @@ class VelocityLimit(Limit):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: A `v_max` is not positive.
+        ControlError: A `v_max` is not positive.
     """
 
     default_name = "velocity_limit"

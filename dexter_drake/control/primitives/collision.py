@@ -152,7 +152,7 @@ class CollisionAvoidance(Primitive):
         ignored_bodies: Bodies that are not obstacles (default none).
 
     Raises:
-        ValueError: The plant has no collision geometry, not 0 < clearance < d0, or a bad joint
+        ControlError: The plant has no collision geometry, not 0 < clearance < d0, or a bad joint
             (`CommandedJoints.of`).
     """
 

@@ -55,7 +55,7 @@ class GazeController(Primitive):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: No camera, a joint of `subset` not commanded, or a bad joint
+        ControlError: No camera, a joint of `subset` not commanded, or a bad joint
             (`CommandedJoints.of`).
     """
 

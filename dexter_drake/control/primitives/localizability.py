@@ -60,7 +60,7 @@ class VisualConditioningController(PotentialField):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: Fewer than two cameras or cameras on different bodies, a joint of `subset` not
+        ControlError: Fewer than two cameras or cameras on different bodies, a joint of `subset` not
             commanded, or a bad joint (`CommandedJoints.of`).
     """
 

@@ -60,7 +60,7 @@ class ManipulabilityController(PotentialField):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: No frame, a frame moved by fewer than six commanded joints, or a bad joint
+        ControlError: No frame, a frame moved by fewer than six commanded joints, or a bad joint
             (`CommandedJoints.of`).
     """
 

@@ -103,7 +103,7 @@ class PositionController(Primitive):
             docstring).
 
     Raises:
-        ValueError: `length` not positive and finite, no target, or a bad joint
+        ControlError: `length` not positive and finite, no target, or a bad joint
             (`CommandedJoints.of`).
     """
 
@@ -145,7 +145,7 @@ class PositionController(Primitive):
             references: One `RigidTransform` per target, X_WT (or X_BT for a relative target).
 
         Raises:
-            ValueError: Not one reference per target.
+            ControlError: Not one reference per target.
         """
         if len(references) != len(self.targets):
             raise ControlError(f"{self.get_name()}: {len(references)} references for "
@@ -159,7 +159,7 @@ class PositionController(Primitive):
             context: This system's context.
 
         Raises:
-            ValueError: The reference does not hold one pose per target.
+            ControlError: The reference does not hold one pose per target.
         """
         self._reference = self._evaluated_reference  # read by `_extra_key` just before
         if len(self._reference) != len(self.targets):

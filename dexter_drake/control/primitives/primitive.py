@@ -157,7 +157,7 @@ class Primitive(LeafSystem):
         num_joints: n.
 
     Raises:
-        ValueError: A bad joint (`CommandedJoints.of`).
+        ControlError: A bad joint (`CommandedJoints.of`).
     """
 
     damping: float = 1e-3
@@ -201,8 +201,8 @@ class Primitive(LeafSystem):
             weights: One positive finite number per task row, or None: unweighted.
 
         Raises:
-            ValueError: A weight that is not positive and finite, or none given. (A count that does not
-                match the task's rows raises ValueError when the task is computed.)
+            ControlError: A weight that is not positive and finite, or none given. (A count that
+                does not match the task's rows raises ControlError when the task is computed.)
         """
         if weights is None:
             self.weights = None
@@ -284,7 +284,7 @@ class Primitive(LeafSystem):
             The weighted task.
 
         Raises:
-            ValueError: The weights do not match the task's rows.
+            ControlError: The weights do not match the task's rows.
         """
         x, key = self._input_key(context)
         if key != self._memo_key:

@@ -50,7 +50,7 @@ class RangeOfMotionController(PotentialField):
         name: The system's name; default a unique name from `default_name`.
 
     Raises:
-        ValueError: A finite range that is empty (q_max ≤ q_min), a joint of `subset` not
+        ControlError: A finite range that is empty (q_max ≤ q_min), a joint of `subset` not
             commanded, or a bad joint (`CommandedJoints.of`).
     """
 

@@ -236,7 +236,8 @@ class WrenchClosure(Primitive):
 
     Raises:
         ValueError: `hands` is not "both" or a side; "both" with other than two sides; a side
-            without bodies; a parameter not positive and finite; a bad joint.
+            without bodies; a parameter not positive and finite.
+        ControlError: A bad joint (`CommandedJoints.of`).
         TypeError: An override that is not a field of `WrenchClosureParameters`.
     """
 
