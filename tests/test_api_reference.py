@@ -1,6 +1,7 @@
 """The API reference stays complete: every public class, method and function of the control library
 (dexter_drake/control, but composers/ and loop/) has a Google-style docstring that names each of
-its arguments under ``Args:`` and, where it returns a value, has ``Returns:``; every system's
+its arguments under ``Args:`` and, where it returns a value, has ``Returns:``; every dataclass
+names its fields under ``Attributes:``; every system's
 ``.. pydrake_system::`` ports are typed under ``Ports:``. Read from the source (ast), not imported."""
 
 from __future__ import annotations
@@ -95,9 +96,25 @@ def definitions():
                         yield name, kind, member, ast.get_docstring(member) or ""
 
 
+def is_dataclass(node: ast.ClassDef) -> bool:
+    return any((isinstance(d, ast.Name) and d.id == "dataclass")
+               or (isinstance(d, ast.Call) and getattr(d.func, "id", None) == "dataclass")
+               for d in node.decorator_list)
+
+
+def documented_attributes(docstring: str) -> set[str]:
+    return {match[1] for line in sections(docstring).get("Attributes", [])
+            if (match := re.match(r"^    (\w+)( \(.*?\))?:", line))}
+
+
 def problems(where, kind, node, docstring) -> list[str]:
     if not docstring:
         return [f"{where}: no docstring"]
+    if kind == "class" and is_dataclass(node):  # a config's fields are its constructor's arguments
+        fields = [f.target.id for f in node.body
+                  if isinstance(f, ast.AnnAssign) and isinstance(f.target, ast.Name)]
+        missing = [f for f in fields if f not in documented_attributes(docstring)]
+        return [f"{where}: Attributes: does not name {', '.join(missing)}"] if missing else []
     if kind in ("class", "property"):
         return []
     found = []
@@ -126,6 +143,9 @@ def test_the_checker_catches_what_it_must():
     assert problems("f", "function", whole, ast.get_docstring(whole)) == []
     nested_only = ast.parse("def f():\n    '''S.'''\n    def g():\n        return 1\n").body[0]
     assert problems("f", "function", nested_only, ast.get_docstring(nested_only)) == []
+    config = ast.parse("@dataclass(frozen=True)\nclass C:\n    '''S.\n\n    Attributes:\n"
+                       "        a: An a.\n    '''\n\n    a: float = 1.0\n    b: int = 2\n").body[0]
+    assert problems("C", "class", config, ast.get_docstring(config)) == ["C: Attributes: does not name b"]
 
 
 def test_the_library_has_modules_to_check():
