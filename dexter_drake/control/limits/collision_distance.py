@@ -19,9 +19,8 @@ class CollisionDistanceLimit(_StateLimit):
     """d_k + T·ḋ_k ≥ d_min for every monitored pair within `influence` (module docstring).
 
     The pairs, their distances and gradients ∂d_k/∂q are φ_obs's (`CollisionAvoidance`, built here
-    with d0 = `influence`; `avoidance` is that object, e.g. for `ignore_pairs_within`,
-    `ignored_bodies`, held objects). Input ``query_object``: the scene graph's query output, whose
-    poses are the configuration of ``state``.
+    with d0 = `influence`; the attribute `avoidance` is that object, e.g. for `ignore_pairs_within`,
+    `ignored_bodies`, held objects).
 
     .. pydrake_system::
 
@@ -31,6 +30,28 @@ class CollisionDistanceLimit(_StateLimit):
         - query_object
         output_ports:
         - bounds
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``query_object`` (input): abstract, a `QueryObject` (the scene graph's query output),
+          whose poses are the configuration of ``state``.
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints,
+          one row per monitored pair, named ``A|B``.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (names, Joint objects or a `CommandedJoints`), the columns of
+            the bounds.
+        period: T, the control period over which q̇ is held, s (> 0).
+        d_min: The distance every pair keeps, m (0 ≤ d_min < influence).
+        influence: Pairs closer than this are monitored, m.
+        gain: The fraction of the remaining slack one step may use, in (0, 1]; 1 reaches the limit.
+        ignored_bodies: Bodies whose geometry is never monitored.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ControlError: `period` not positive, `gain` outside (0, 1], not 0 ≤ d_min < influence, or a
+            bad joint (`CommandedJoints.of`).
     """
 
     default_name = "collision_limit"
@@ -40,7 +61,7 @@ class CollisionDistanceLimit(_StateLimit):
                  ignored_bodies: Iterable | None = None, name: str | None = None):
         from dexter_drake.control.primitives.collision import CollisionAvoidance
 
-        super().__init__(plant, joints, name)
+        super().__init__(plant, joints, name=name)
         _check_period_and_gain(period, gain)
         if not 0 <= d_min < influence:
             raise ControlError(f"need 0 <= d_min ({d_min}) < influence ({influence})")
@@ -53,13 +74,29 @@ class CollisionDistanceLimit(_StateLimit):
         return None  # the query's geometry (held objects, ignored pairs) is not in the key
 
     def ignore_pairs_within(self, context: Context, distance: float) -> list[tuple[str, str]]:
-        """Ignore from now on every body pair closer than `distance` at `context` (this system's
-        context): pairs in contact at the start belong to the model (see `CollisionAvoidance`)."""
+        """Ignore from now on every body pair closer than `distance` at `context`.
+
+        Pairs in contact at the start belong to the model (see `CollisionAvoidance`).
+
+        Args:
+            context: This system's context (its ``state`` and ``query_object`` connected).
+            distance: The threshold, m.
+
+        Returns:
+            The (body A, body B) name pairs now ignored.
+        """
         return self.avoidance.ignore_pairs_within(self._avoidance_context(context), distance)
 
     def kept_pairs(self, context: Context) -> int | None:
-        """`CollisionAvoidance.kept_pairs` at `context` (this system's): 0 where every pair is
-        ignored, and the limit keeps nothing apart."""
+        """How many collision pairs this limit keeps apart (`CollisionAvoidance.kept_pairs`).
+
+        Args:
+            context: This system's context (its ``state`` and ``query_object`` connected).
+
+        Returns:
+            The number of monitored pairs; 0 where every pair is ignored and the limit keeps
+            nothing apart; None where Drake cannot compute every distance.
+        """
         return self.avoidance.kept_pairs(self._avoidance_context(context))
 
     def _avoidance_context(self, context: Context) -> Context:
@@ -70,6 +107,12 @@ class CollisionDistanceLimit(_StateLimit):
         return avoidance_context
 
     def compute_bounds(self, context: Context) -> Bounds:
+        """Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ for this context.
+        """
         query = self._query_port.Eval(context)
         plant_context = self.scratch.set_state(self._state_port.Eval(context))
         pairs = self.avoidance.monitored_pairs(plant_context, query)

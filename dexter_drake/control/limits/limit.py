@@ -37,18 +37,29 @@ class Limit(LeafSystem):
     """Base class: a system with output ``bounds`` (a `Bounds` over the n commanded joints).
 
     Subclasses implement `compute_bounds(context) -> Bounds`; it is computed once per distinct
-    input (`_key`). `num_joints`: n.
+    input (`_key`).
 
     .. pydrake_system::
 
         name: Limit
         output_ports:
         - bounds
+
+    Ports:
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints.
+
+    Args:
+        num_joints: n, the number of commanded joints.
+        name: The system's name; default a unique name from `default_name`.
+        state_only: The bounds depend on the discrete state alone (no direct feedthrough).
+
+    Attributes:
+        num_joints: n.
     """
 
     default_name = "limit"
 
-    def __init__(self, num_joints: int, name: str | None = None, state_only: bool = False):
+    def __init__(self, num_joints: int, *, name: str | None = None, state_only: bool = False):
         super().__init__()
         self.set_name(default_system_name(self.default_name) if name is None else name)
         self.num_joints = num_joints
@@ -61,9 +72,28 @@ class Limit(LeafSystem):
         self._memo: Bounds | None = None
 
     def compute_bounds(self, context: Context) -> Bounds:  # pragma: no cover - abstract
+        """The bounds at `context`, computed afresh; subclasses implement it.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇.
+
+        Raises:
+            NotImplementedError: In the base class.
+        """
         raise NotImplementedError
 
     def bounds(self, context: Context) -> Bounds:
+        """The bounds at `context`, recomputed only when the inputs they depend on change.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ (the object the ``bounds`` port outputs).
+        """
         key = self._key(context)
         if key is None or key != self._memo_key:
             self._memo = self.compute_bounds(context)
@@ -81,10 +111,10 @@ class Limit(LeafSystem):
 class _StateLimit(Limit):
     """A limit that reads the plant's state [q; v] (input ``state``)."""
 
-    def __init__(self, plant: MultibodyPlant, joints, name: str):
+    def __init__(self, plant: MultibodyPlant, joints, *, name: str | None):
         self.plant = plant
         self.joints = CommandedJoints.of(plant, joints)
-        super().__init__(len(self.joints), name)
+        super().__init__(len(self.joints), name=name)
         self.scratch = ScratchContext(plant)
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
 
