@@ -53,9 +53,21 @@ def _kind(mode: int) -> str:
 
 
 def read_bytes(path: str | os.PathLike, *, limit: int, what: str = "file") -> bytes:
-    """The contents of the regular file at `path` (a link to one is followed), at most `limit`
-    bytes. OSError where it cannot be opened (FileNotFoundError for no file); FileRefusedError,
-    naming `what`, for a FIFO, a device, a directory or a file larger than `limit`."""
+    """The contents of a regular file (a link to one is followed), read with a bound.
+
+    Args:
+        path: The file.
+        limit: The most bytes it may hold.
+        what: What the file is, for the message ("scenario", "image").
+
+    Returns:
+        Its bytes.
+
+    Raises:
+        FileRefusedError: A FIFO, a device, a directory or a file larger than `limit` (opened
+            without blocking, so a FIFO is refused at once), naming `what`.
+        OSError: It cannot be opened (FileNotFoundError for no file).
+    """
     fd = os.open(path, os.O_RDONLY | _NONBLOCK | _CLOEXEC)  # a FIFO opens at once, to be refused
     try:
         info = os.fstat(fd)
@@ -83,8 +95,21 @@ def _too_large(path, what: str, limit: int) -> FileRefusedError:
 
 
 def read_text(path: str | os.PathLike, *, limit: int = MAX_TEXT_BYTES, what: str = "file") -> str:
-    """`read_bytes` decoded as UTF-8; FileRefusedError (naming `what`) for bytes that are not
-    UTF-8 text (a binary file given as a YAML one)."""
+    """`read_bytes` decoded as UTF-8.
+
+    Args:
+        path: The file.
+        limit: The most bytes it may hold.
+        what: What the file is, for the message.
+
+    Returns:
+        Its text.
+
+    Raises:
+        FileRefusedError: As `read_bytes`, and for bytes that are not UTF-8 text (a binary file
+            given as a YAML one).
+        OSError: It cannot be opened.
+    """
     data = read_bytes(path, limit=limit, what=what)
     try:
         return data.decode("utf-8")
@@ -94,9 +119,17 @@ def read_text(path: str | os.PathLike, *, limit: int = MAX_TEXT_BYTES, what: str
 
 
 def refuse_link(path: str | os.PathLike, what: str = "file", folder: bool = False) -> None:
-    """FileRefusedError where `path`, a file (a `folder`) the package is about to write, is a
-    symbolic link or exists and is not a regular file (a directory): the package never writes
-    through a link."""
+    """Refuse to write a file (or a `folder`) where a link or another kind of file stands.
+
+    Args:
+        path: The file the package is about to write; absent is fine.
+        what: What it is, for the message.
+        folder: Whether `path` is a folder (then a directory there is fine, a file is not).
+
+    Raises:
+        FileRefusedError: `path` is a symbolic link (dangling or not), or exists and is not a
+            regular file (a directory).
+    """
     try:
         info = os.lstat(path)
     except FileNotFoundError:
@@ -111,14 +144,36 @@ def refuse_link(path: str | os.PathLike, what: str = "file", folder: bool = Fals
 
 
 def create_new(path: str | os.PathLike, mode: int = 0o644) -> int:
-    """A file descriptor, open for writing, of a file created at `path` by this call: FileExistsError
-    where anything is there already, a symbolic link included (``O_EXCL | O_NOFOLLOW``)."""
+    """Create a file that nothing stood at (``O_CREAT | O_EXCL | O_NOFOLLOW``).
+
+    Args:
+        path: The file to create.
+        mode: Its permissions.
+
+    Returns:
+        A file descriptor open for writing.
+
+    Raises:
+        FileExistsError: Anything is at `path` already, a symbolic link included.
+        OSError: It cannot be created.
+    """
     return os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | _CLOEXEC, mode)
 
 
 def open_existing(path: str | os.PathLike, flags: int) -> int:
-    """`os.open(path, flags)` of a file that must exist and be a regular file, never through a
-    link: FileRefusedError for a link or a special file."""
+    """Open an existing regular file, never through a link (``O_NOFOLLOW``, without blocking).
+
+    Args:
+        path: The file.
+        flags: `os.open`'s flags (``os.O_RDONLY``, ``os.O_WRONLY | os.O_APPEND``).
+
+    Returns:
+        A file descriptor.
+
+    Raises:
+        FileRefusedError: `path` is a symbolic link or not a regular file.
+        OSError: It cannot be opened (FileNotFoundError for no file).
+    """
     try:
         fd = os.open(path, flags | _NOFOLLOW | _NONBLOCK | _CLOEXEC)
     except OSError as e:
@@ -134,9 +189,22 @@ def open_existing(path: str | os.PathLike, flags: int) -> int:
 
 
 def write_atomically(path: str | os.PathLike, data: bytes, mode: int = 0o644) -> Path:
-    """`data` in a new temporary file beside `path`, renamed onto `path`: readers see the old file
-    or the whole new one, and a link at `path` is replaced, never written through. Nothing is left
-    where it fails."""
+    """Write `data` to a new temporary file beside `path` and rename it onto `path`.
+
+    Readers see the old file or the whole new one; a link at `path` is replaced, never written
+    through; nothing is left where it fails.
+
+    Args:
+        path: The file to write.
+        data: Its contents.
+        mode: Its permissions.
+
+    Returns:
+        `path`.
+
+    Raises:
+        OSError: The folder cannot be written (a full disk, a read-only folder).
+    """
     path = Path(path)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
