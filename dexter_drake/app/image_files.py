@@ -108,8 +108,18 @@ def cut_short(data: bytes) -> bool:
 
 
 def check_image_file(path: Path) -> bytes:
-    """The contents of the image file at `path` once it passes every check of the module
-    docstring but decoding; else CommandError."""
+    """Read an image file and check it as the module docstring says, without decoding it.
+
+    Args:
+        path: The image file.
+
+    Returns:
+        Its bytes.
+
+    Raises:
+        CommandError: One line: no file, not a regular file, too large, a header that gives no
+            size or more than `MAX_IMAGE_PIXELS` pixels, or a PNG or JPEG cut short.
+    """
     from dexter_drake.files import read_bytes
 
     try:
@@ -152,9 +162,19 @@ def _stderr_kept(messages: list[str]) -> Iterator[None]:
 
 
 def load_image(path: Path):
-    """The image file at `path` as an RGB uint8 array (rows, columns, 3), or CommandError: every
-    check of the module docstring, then OpenCV's decoding (what it applies: EXIF orientation,
-    16-bit to 8-bit) with the codecs' messages kept off stderr."""
+    """Decode an image file once it passes `check_image_file`, the codecs' messages kept off stderr.
+
+    Args:
+        path: The image file.
+
+    Returns:
+        Its pixels as an RGB uint8 array (rows, columns, 3), as OpenCV decodes them (EXIF
+        orientation applied, 16 bits reduced to 8).
+
+    Raises:
+        CommandError: One line: a check failed, or OpenCV cannot decode it (quoting the codec's
+            first message).
+    """
     import cv2
     import numpy as np
 
@@ -173,9 +193,18 @@ def load_image(path: Path):
 
 
 def checked_images(paths: Iterable[Path]) -> Iterator:
-    """Each image of `paths` as `load_image` gives it, one at a time (only one is held in memory),
-    once every file has passed the checks before decoding (`check_image_file`): a bad file among
-    many is refused before any image is read."""
+    """The images of `paths`, decoded one at a time, once every file has passed its checks.
+
+    Args:
+        paths: The image files.
+
+    Returns:
+        An iterator of `load_image`'s arrays, each decoded when it is reached (only one is held
+        in memory).
+
+    Raises:
+        CommandError: A file fails `check_image_file` (before any image is decoded).
+    """
     paths = list(paths)
     for path in paths:
         check_image_file(path)

@@ -89,9 +89,18 @@ def _typed(row: dict, key: str, kind: type, optional: bool = False) -> None:
 
 
 def check_row(row) -> dict:
-    """`row` if it is a sweep row as `trial_verdict` writes it: exactly `SWEEP_KEYS`, each of its
-    type (a bool is not a number, a text not a list), every number finite and the errors, the slip
-    and the wall time not negative; else ValueError naming the first field that is not."""
+    """Check a sweep row read back (a partial file's) as `trial_verdict` writes one.
+
+    Args:
+        row: The row: exactly `SWEEP_KEYS`, each of its type (a bool is not a number, a text not
+            a list), every number finite, the errors, the slip and the wall time not negative.
+
+    Returns:
+        `row` itself.
+
+    Raises:
+        ValueError: Naming the first field that is missing, unknown or not as above.
+    """
     if not isinstance(row, dict):
         raise ValueError(f"a row must be a JSON object, got {type(row).__name__}")
     missing = [k for k in SWEEP_KEYS if k not in row]
