@@ -688,12 +688,17 @@ def test_a_min_distance_past_a_metre_is_refused(distance):
             {"m.urdf": ARM})
 
 
-def test_a_clearance_that_ignores_every_pair_is_refused():
-    """The two boxes start 0.175 m apart: a 0.5 m clearance would ignore their pair (as the model's
-    own) and keep nothing apart; refused in one line. 0.01 m keeps the pair and runs."""
-    line = refused([*REACH, "--composer", "qp", "--min-distance", "0.5"], "every collision pair",
+@settings(max_examples=8, deadline=None)
+@given(clearance=st.floats(0.18, 1.0))
+def test_a_clearance_that_ignores_every_pair_is_refused(clearance):
+    """The two boxes start 0.175 m apart: a clearance beyond that would ignore their pair (as the
+    model's own) and keep nothing apart; refused in one line. 0.01 m keeps the pair and runs."""
+    line = refused([*REACH, "--composer", "qp", "--min-distance", repr(clearance)], "every collision pair",
                    {"m.urdf": ARM})
     assert "smaller clearance" in line
+
+
+def test_a_clearance_that_keeps_a_pair_runs():
     with tempfile.TemporaryDirectory() as folder:
         (Path(folder) / "m.urdf").write_text(ARM)
         argv = [a.replace("m.urdf", str(Path(folder) / "m.urdf")) for a in REACH]
