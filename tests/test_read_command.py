@@ -1,5 +1,6 @@
 """`dexter-drake read` on one image and on several: the text blocks, the JSON object or list, the
-exit codes (0 all found, 1 any not found, 2 bad input before any image is read)."""
+exit codes (0 something read in every image, 1 in any nothing read, 2 bad input before any image
+is read)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ import pytest
 
 from dexter_drake.app.cli import main
 
-IMAGE = Path(__file__).parent / "data" / "robot_seed1_manipulable_left.png"  # a label is found
+IMAGE = Path(__file__).parent / "data" / "real_code39" / "zxing-code39-1-3.png"  # "MOROVIA", decoded
+SIMULATED = Path(__file__).parent / "data" / "robot_seed1_manipulable_left.png"  # "ROBOT", too fine to decode
 
 
 @pytest.fixture
@@ -75,7 +77,7 @@ def test_candidates_are_any_code39_texts_of_any_length_full_ascii_or_starting_wi
     assert main(["read", str(REAL), "--candidates", "Aa-1234,12ab,Extended !?*#", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["classified_as"] == "Aa-1234" and data["readable"]
-    assert main(["read", str(REAL), "--candidates", "-12345678,ABCDEFGHIJKLMNOP,TEST-SHEET", "--json"]) == 0
+    assert main(["read", str(REAL), "--candidates", "-12345678,ABCDEFGHIJKLMNOP,TEST-SHEET", "--json"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert set(data["mse"]) == {"-12345678", "ABCDEFGHIJKLMNOP", "TEST-SHEET"}
     assert data["classified_as"] == "unreadable"  # none of them is the symbol's text
@@ -143,3 +145,26 @@ def test_full_ascii_adds_no_line_where_the_readings_agree_and_null_where_nothing
     assert found["decoded_full_ascii"] == found["decoded"] == "MOROVIA"
     assert all(s["decoded_full_ascii"] == s["decoded"] for s in found["symbols"])
     assert none["decoded_full_ascii"] is None and none["symbols"] == []
+
+
+def test_bars_too_fine_to_decode_are_unresolved_without_candidates_and_classified_with_them(capsys):
+    """The simulated camera's "ROBOT" at the manipulable stage: no decoder reads it and its narrow
+    bars and spaces are blurred together, so alone it is "unresolved" (exit 1, no barcode claimed);
+    among candidates the interval classifier reads it (exit 0)."""
+    assert main(["read", str(SIMULATED), "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["found"] is False and data["reason"] == "unresolved" and data["decoded"] is None
+    assert main(["read", str(SIMULATED)]) == 1
+    assert capsys.readouterr().out == f"{SIMULATED}: bars too fine to resolve, no Code 39 symbol read\n"
+    assert main(["read", str(SIMULATED), "--candidates", "ROBOT,DEXTER,AMHERST", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["found"] and data["classified_as"] == "ROBOT" and data["decoded"] is None
+
+
+def test_a_decoded_text_that_is_no_candidate_is_no_match_and_exit_1(capsys):
+    assert main(["read", str(IMAGE), "--candidates", "MOROVIB", "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["decoded"] == "MOROVIA" and data["classified_as"] == "unreadable"
+    assert data["reason"] == "no_match" and not data["readable"]
+    assert main(["read", str(IMAGE), "--candidates", "ABC,MOROVIA", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["classified_as"] == "MOROVIA"

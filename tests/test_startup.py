@@ -12,7 +12,7 @@ from pathlib import Path
 import dexter_drake
 
 TREE = Path(dexter_drake.__file__).resolve().parents[1]
-IMAGE = Path(__file__).parent / "data" / "robot_seed1_manipulable_left.png"
+IMAGE = Path(__file__).parent / "data" / "real_code39" / "zxing-code39-1-3.png"
 HEAVY = ("pydrake", "numba", "matplotlib")
 
 # Runs main(argv) and prints, on the last line of stderr, which of HEAVY were imported.

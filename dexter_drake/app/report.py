@@ -216,7 +216,8 @@ def print_reading(path, reading) -> None:
     """`read`: one block for the image at `path`, headed by the path: the barcode's corners (px,
     image coordinates, TL, TR, BR, BL), pixels per period, the class, the decoded text."""
     if not reading.found:
-        print(f"{path}: no barcode found")
+        print(f"{path}: bars too fine to resolve, no Code 39 symbol read" if reading.reason == "unresolved"
+              else f"{path}: no barcode found")
         return
     corners = ", ".join(f"({u:.2f}, {v:.2f})" for u, v in reading.corners_px)
     print(f"{path}: barcode of {reading.bars}+ bars, corners TL, TR, BR, BL {corners}")

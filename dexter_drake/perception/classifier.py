@@ -83,6 +83,7 @@ WARP_STRETCH = 0.1
 # largest by which a distractor beat the true text.
 FITTED_MAX_MSE = 0.30
 FITTED_MIN_MARGIN = 0.15
+FITTED_MAX_EXCESS = 1.0
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,8 @@ class Classification:
     perceived: tuple[tuple[bool, float], ...] = ()  # normalised (is_bar, width) string
     wide_narrow: float = float("nan")  # the print's estimated ratio (unknown prints only)
     bar_bias: float = float("nan")  # its estimated bar growth, narrow modules
+    # The winner's warped MSE above the best of any Code 39 text of its length (unknown prints).
+    excess: float = float("nan")
 
 
 
@@ -223,14 +226,72 @@ def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio:
     perceived bar measure it covers."""
     edges, modules = print_edges(pattern, ratio, bias)
     n = len(pattern.intervals)
+    first = np.arange(0, n, 10)  # a character is 9 elements and its gap
+    knots = np.append(edges[first], 1.0)
+    index = np.minimum(first[:, None] + np.arange(11)[None, :], n)  # the last one has no gap
+    frac = (edges[index] - knots[:-1, None]) / np.diff(knots)[:, None]  # K × 11 element edges in 0 … 1
+    return _best_stretch(_piece_costs(perceived, knots, frac, modules))
+
+
+def free_text_mse(perceived: Sequence[tuple[bool, float]], characters: int, ratio: float,
+                  bias: float) -> float:
+    """The least `warped_mse` of any Code 39 text of `characters` characters (start and stop
+    excluded) printed at `ratio` and `bias` (module doc, 5d): each character's piece is scored
+    against all 43 characters under the same stretches, and the best stretch of the best text is
+    one dynamic programme. Every character is 3 wide and 6 narrow elements and a narrow gap, so all
+    texts of one length share their knots."""
+    table = code39_characters(ratio, bias)  # (character, 11 edges of its piece in 0 … 1, width)
+    widths = [table["*"][1]] + [table["0"][1]] * characters + [table["*"][1]]
+    last = table["*"][0].copy()
+    last_width = last[9]  # the stop character has no gap
+    knots = np.concatenate([[0.0], np.cumsum(widths[:-1]), [np.sum(widths[:-1]) + last_width * widths[-1]]])
+    modules = float(knots[-1])
+    knots /= modules
+    stop = np.minimum(last / last_width, 1.0)
+    inner = np.array([edges for c, (edges, _) in table.items() if c != "*"])  # 43 × 11
+    frac = np.concatenate([np.repeat(table["*"][0][None], 1, 0), np.zeros((characters, 11)), stop[None]])
+    costs = _piece_costs(perceived, knots, frac, modules)
+    if characters:
+        free = _piece_costs(perceived, knots[1:-1], np.repeat(inner[:, None], characters, 1), modules)
+        costs[1:-1] = free.min(axis=0)
+    return _best_stretch(costs)
+
+
+def code39_characters(ratio: float, bias: float) -> dict[str, tuple[np.ndarray, float]]:
+    """Every Code 39 character (`*` included) printed at `ratio` and `bias`: the 11 edges of its
+    9 elements and gap as fractions 0 … 1 of its piece, and the piece's width in narrow modules
+    (python-barcode's module strings; wide elements are 3 modules there)."""
+    from barcode.charsets import code39
+
+    table = {}
+    for character, modules in [*((c, m) for c, (_, m) in code39.MAP.items()), ("*", code39.EDGE)]:
+        runs = [len(r) for r in _runs(modules + "0")]  # the gap, one narrow space
+        is_bar = np.arange(10) % 2 == 0
+        widths = np.where(np.array(runs) > 2, ratio, 1.0) + np.where(is_bar, bias, -bias)
+        edges = np.concatenate([[0.0], np.cumsum(widths)])
+        table[character] = (edges / edges[-1], float(edges[-1]))
+    return table
+
+
+def _runs(modules: str) -> list[str]:
+    out: list[str] = []
+    for symbol in modules:
+        if out and out[-1][0] == symbol:
+            out[-1] += symbol
+        else:
+            out.append(symbol)
+    return out
+
+
+def _piece_costs(perceived: Sequence[tuple[bool, float]], knots: np.ndarray, frac: np.ndarray,
+                 modules: float) -> np.ndarray:
+    """The disagreement of each template piece (its 11 element edges `frac`, ... × K × 11, between
+    `knots`) with `perceived` for every start shift and stretch of `warped_mse`'s search:
+    ... × K × shifts × stretches, inf where the stretch exceeds `WARP_STRETCH`."""
     seen = np.concatenate([[0.0], np.cumsum([w for _, w in perceived])])
     seen /= seen[-1]
     bar_measure = np.concatenate([[0.0], np.cumsum([w * b for b, w in perceived])]) / seen[-1]
-    first = np.arange(0, n, 10)  # a character is 9 elements and its gap
-    knots = np.append(edges[first], 1.0)
     piece = np.diff(knots)
-    index = np.minimum(first[:, None] + np.arange(11)[None, :], n)  # the last one has no gap
-    frac = (edges[index] - knots[:-1, None]) / piece[:, None]  # K × 11 element edges in 0 … 1
     half = int(round(WARP_SHIFT_MODULES / WARP_STEP_MODULES))
     size = 2 * half + 1
     shifts = np.arange(-half, half + 1) * WARP_STEP_MODULES / modules
@@ -240,15 +301,24 @@ def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio:
     ends = np.clip(ends, 0, size - 1)
     a = knots[:-1, None, None] + shifts[None, :, None]  # K × size × 1
     length = knots[1:, None, None] + shifts[ends][None] - a  # K × size × band
-    x = a[..., None] + frac[:, None, None, :] * length[..., None]
+    x = a[..., None] + frac[..., :, None, None, :] * length[..., None]
     covered = np.diff(np.interp(x, seen, bar_measure), axis=-1)
     is_bar = np.arange(10) % 2 == 0
     cost = np.sum(np.where(is_bar, np.diff(x, axis=-1) - covered, covered), axis=-1)
     stretched = np.abs(length / piece[:, None, None] - 1.0) > WARP_STRETCH
-    cost[stretched | ~valid[None]] = np.inf
+    cost[..., stretched | ~valid[None]] = np.inf
+    return cost
+
+
+def _best_stretch(cost: np.ndarray) -> float:
+    """The least total of `_piece_costs` over the knot shifts, the first and last knots unshifted
+    (a dynamic programme over the pieces)."""
+    size = cost.shape[1]
+    band = (cost.shape[2] - 1) // 2
+    half = (size - 1) // 2
     best = np.full(size, np.inf)
     best[half] = 0.0
-    for k in range(len(piece)):
+    for k in range(cost.shape[0]):
         total = best[:, None] + cost[k]
         following = np.full(size, np.inf)
         for d in range(-band, band + 1):  # end shift = start shift + d
@@ -357,7 +427,11 @@ def _match_unknown_print(perceived: tuple[tuple[bool, float], ...], candidates: 
     ranked = sorted(mse, key=mse.get)
     runner_up = mse[ranked[1]] if len(ranked) > 1 else float("inf")
     margin = runner_up - mse[ranked[0]]
-    accepted = mse[ranked[0]] <= FITTED_MAX_MSE and margin >= FITTED_MIN_MARGIN * runner_up
+    winner = next(p for p in candidates if p.name == ranked[0])
+    free = free_text_mse(perceived, len(winner.text) if winner.text else 0, ratio, bias)
+    excess = mse[ranked[0]] - free
+    accepted = (mse[ranked[0]] <= FITTED_MAX_MSE and excess <= FITTED_MAX_EXCESS
+                and margin >= FITTED_MIN_MARGIN * runner_up)
     return Classification(ranked[0] if accepted else UNREADABLE, accepted,
                           "" if accepted else "no_match", px_per_period, mse, margin, perceived,
-                          ratio, bias)
+                          ratio, bias, excess)

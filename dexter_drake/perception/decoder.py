@@ -104,6 +104,12 @@ def decode_code39(
     return symbols[0][0] if symbols else None
 
 
+def decode_code39_quads(image: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """(text, zxing-cpp's quadrilateral TL, TR, BR, BL px) of every Code 39 symbol in `image`: for
+    a linear symbol the quadrilateral spans the scanlines that read it, not the bars' height."""
+    return [(text, corners) for text, corners in _results(image)]
+
+
 def decode_code39_symbols(
     image: np.ndarray, region: tuple[float, float, float, float] | None = None
 ) -> list[tuple[str, np.ndarray]]:
@@ -112,6 +118,12 @@ def decode_code39_symbols(
     `image` is RGB(A) or grayscale; `region` = (u_min, v_min, u_max, v_max) in px crops it first
     (the centres stay in the whole image's pixels).
     """
+    return [(text, corners.mean(axis=0)) for text, corners in _results(image, region)]
+
+
+def _results(image: np.ndarray, region: tuple[float, float, float, float] | None = None
+             ) -> list[tuple[str, np.ndarray]]:
+    """(text, quadrilateral in `image`'s px) of each Code 39 symbol zxing-cpp reads."""
     gray = luma(image)
     u_offset = v_offset = 0
     if region is not None:
@@ -129,5 +141,5 @@ def decode_code39_symbols(
             text = symbol_characters(result.text) if _is_full_ascii(result) else result.text
             p = result.position
             corners = [(q.x, q.y) for q in (p.top_left, p.top_right, p.bottom_right, p.bottom_left)]
-            symbols.append((text, np.mean(corners, axis=0) + [u_offset, v_offset]))
+            symbols.append((text, np.array(corners, float) + [u_offset, v_offset]))
     return symbols

@@ -66,10 +66,18 @@ from dexter_drake.perception.classifier import (
     NYQUIST_PX_PER_PERIOD,
     RATIO_RANGE,
     UNREADABLE,
+    local_midpoint_threshold,
     match_intervals,
+    perceived_intervals,
     print_edges,
 )
-from dexter_drake.perception.decoder import decode_code39, decode_code39_symbols
+from dexter_drake.perception.decoder import (
+    decode_code39,
+    decode_code39_quads,
+    decode_code39_symbols,
+    full_ascii_text,
+)
+from dexter_drake.perception.structure import CODE39, UNRESOLVED, code39_structure
 from dexter_drake.perception.subpixel import fit_line as _fit_line
 from dexter_drake.perception.subpixel import intersect as _intersect
 from dexter_drake.perception.subpixel import rising_crossing as _crossing
@@ -91,6 +99,9 @@ MAX_GROUPS = 6  # plausible symbols kept per image, the most bars first
 UPSAMPLE = 2  # the decoder's finer rectification, × the image's own resolution
 MAX_UPSAMPLED_PX = 4_000_000  # and its largest size
 BORDER_PX = 12  # the light frame of the second search, for bars that run into the image's border
+CONTRAST_FRACTION = 0.125  # of the image's range: the least swing of a bar (relative_contrast)
+MIN_CONTRAST_FLOOR_DN = 6.0
+ZXING_GROW = 0.6  # zxing-cpp's symbol region grown by this fraction of its length (_around)
 
 
 @dataclass
@@ -114,6 +125,8 @@ class Reading:
     margin: float = float("nan")
     wide_narrow: float = float("nan")  # the print's ratio the classifier estimated (unknown prints)
     bar_bias: float = float("nan")  # and its bar growth, narrow modules
+    excess: float = float("nan")  # the winner's warped MSE above the best text of its length
+    structure: str = ""  # "code39", "unresolved" or "other" (code39_structure); "" not judged
 
     def to_dict(self) -> dict:
         """The JSON fields of `dexter-drake read` plus the diagnostics."""
@@ -134,6 +147,8 @@ class Reading:
             "mse": dict(self.mse),
             "wide_narrow": self.wide_narrow,
             "bar_bias": self.bar_bias,
+            "excess": self.excess,
+            "structure": self.structure,
         }
 
 
@@ -252,7 +267,7 @@ def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
 
 # 2. Corners ------------------------------------------------------------------------------------
 def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, reach: float,
-                 step: float = 0.25) -> np.ndarray:
+                 step: float = 0.25, min_contrast: float = MIN_CONTRAST_DN) -> np.ndarray:
     """Sub-pixel dark → light edge points along `direction` from each of `starts` (inside a bar):
     the crossing of the midpoint of the darkest sample behind and the lightest ahead."""
     t = np.arange(0.0, reach + step, step)
@@ -263,7 +278,7 @@ def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, re
         darkest = int(np.argmin(profile[: max(2, len(t) // 3)]))
         light = float(profile[darkest:].max())
         level = 0.5 * (float(profile[darkest]) + light)
-        if light - profile[darkest] < MIN_CONTRAST_DN:
+        if light - profile[darkest] < min_contrast:
             continue
         s = _crossing(profile[darkest:], level)
         if s is not None:
@@ -271,7 +286,8 @@ def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, re
     return np.array(found).reshape(-1, 2)
 
 
-def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | None:
+def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN
+                      ) -> np.ndarray | None:
     """Sub-pixel corners TL, TR, BR, BL of a bar group (module docstring, step 2), or None.
 
     The top and bottom lines are fitted to the bars' end points. The group may miss bars (thin
@@ -288,7 +304,8 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
     for bar in bars:
         for sign in (-1.0, 1.0):
             start = bar.centre + sign * 0.3 * bar.length * bar.axis
-            points = _edge_points(gray, start[None, :], sign * bar.axis, 0.2 * bar.length + 6.0)
+            points = _edge_points(gray, start[None, :], sign * bar.axis, 0.2 * bar.length + 6.0,
+                                  min_contrast=min_contrast)
             ends[sign].extend(points)
     top, bottom = (_fit_line(np.array(ends[s]).reshape(-1, 2)) for s in (-1.0, 1.0))
     if top is None or bottom is None:
@@ -307,7 +324,7 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
         first = (1 - f) * rails[0][0] + f * rails[0][1]
         last = (1 - f) * rails[1][0] + f * rails[1][1]
         for point, other, points in ((first, last, left_points), (last, first, right_points)):
-            edge = _outer_edge(gray, point, other, gap_limit, widest_bar)
+            edge = _outer_edge(gray, point, other, gap_limit, widest_bar, min_contrast)
             if edge is not None:
                 points.append(edge)
     left, right = _fit_line(np.array(left_points)), _fit_line(np.array(right_points))
@@ -328,7 +345,8 @@ FAINT_BAR_MAX_PX = 4.0
 
 
 def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray,
-                gap_limit: float, widest_bar: float) -> np.ndarray | None:
+                gap_limit: float, widest_bar: float, min_contrast: float = MIN_CONTRAST_DN
+                ) -> np.ndarray | None:
     """The symbol's outer edge beyond `bar_point` (on an outermost bar of the group) on the
     scanline through `other_point` (on the opposite outermost bar).
 
@@ -352,7 +370,7 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
     window = int(np.ceil((gap_limit + widest_bar + 2.0) / STEP_PX)) | 1
     white = cv2.dilate(raw.astype(np.float32)[None, :], np.ones((1, window), np.uint8),
                        borderType=cv2.BORDER_REPLICATE)[0]
-    if float(np.max(white - raw)) < MIN_CONTRAST_DN:
+    if float(np.max(white - raw)) < min_contrast:
         return None
     profile = raw / np.maximum(white, 1.0)
     inside = t <= 0
@@ -421,7 +439,8 @@ def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
 
 
 def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
-                  every: bool = False) -> Iterator[tuple[np.ndarray, int, float]]:
+                  every: bool = False, min_contrast: float = MIN_CONTRAST_DN
+                  ) -> Iterator[tuple[np.ndarray, int, float]]:
     """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
     first, each found only when asked for.
 
@@ -440,24 +459,24 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
         return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
     given = []
-    for corners, n, w in _symbols_in(crop, region is not None):
+    for corners, n, w in _symbols_in(crop, region is not None, 0, min_contrast):
         given.append(corners.astype(np.float32).reshape(-1, 1, 2))
         yield corners + [u0, v0], n, w
     if not given or every:
         white = float(np.percentile(crop, 95))
         framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
-        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX):
+        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX, min_contrast):
             corners = corners - BORDER_PX
             centre = tuple(float(x) for x in corners.mean(axis=0))
             if not any(cv2.pointPolygonTest(c, centre, False) >= 0 for c in given):
                 yield corners + [u0, v0], n, w
 
 
-def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
-                ) -> Iterator[tuple[np.ndarray, int, float]]:
+def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0,
+                min_contrast: float = MIN_CONTRAST_DN) -> Iterator[tuple[np.ndarray, int, float]]:
     groups = []
     for window in WINDOWS_PX:
-        groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window)))
+        groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window, min_contrast)))
                       if len(g) >= MIN_BARS)
     groups.sort(key=len, reverse=True)  # stable: the smaller window first among equals
     given: list[np.ndarray] = []
@@ -465,9 +484,9 @@ def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
         centre = np.mean([b.centre for b in group], axis=0)
         if any(cv2.pointPolygonTest(c, (float(centre[0]), float(centre[1])), False) >= 0 for c in given):
             continue
-        if not _ends_in_light(crop, group):
+        if not _ends_in_light(crop, group, min_contrast):
             continue
-        corners = bar_quadrilateral(crop, group)
+        corners = bar_quadrilateral(crop, group, min_contrast)
         if corners is None or not _plausible(corners, group):
             continue
         if in_region and not _inside(corners - border, (crop.shape[0] - 2 * border,
@@ -487,13 +506,13 @@ def _clear_of_border(corners: np.ndarray, shape: tuple[int, int], margin_px: flo
     return bool(np.all(corners >= margin_px) and np.all(corners <= np.array(shape[::-1]) - 1.0 - margin_px))
 
 
-def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
+def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN) -> bool:
     """Most bars of a barcode end in light (the label's white above and below the bars)."""
     light = 0
     for bar in group:
         ends = np.array([bar.centre + s * (0.5 * bar.length + 3.0) * bar.axis for s in (-1, 1)])
         middle = float(_sample(gray, bar.centre[None, :])[0])
-        light += bool(np.all(_sample(gray, ends) > middle + MIN_CONTRAST_DN))
+        light += bool(np.all(_sample(gray, ends) > middle + min_contrast))
     return light >= 0.5 * len(group)
 
 
@@ -552,6 +571,8 @@ def read_barcodes(image: np.ndarray, candidates: Sequence[Pattern] | None = None
 def _read(image: np.ndarray, candidates: Sequence[Pattern] | None,
           prior: tuple[float, float, float, float] | None, every: bool) -> list[Reading]:
     gray = np.ascontiguousarray(luma(image))
+    if not candidates or not all(p.print_known for p in candidates):
+        return _read_open(image, gray, candidates, prior, every)
     symbols, searched, first = iter(()), "", None
     if prior is not None:
         u0, v0, u1, v1 = prior
@@ -579,6 +600,136 @@ def _read(image: np.ndarray, candidates: Sequence[Pattern] | None,
     best = (clear + decoded_ones + [0])[0]
     order = [best] + ([k for k in range(len(tried)) if k != best] if every else [])
     return [_reading(*tried[k], searched, margin, candidates, gray.shape) for k in order]
+
+
+def relative_contrast(gray: np.ndarray) -> float:
+    """The least swing (DN) that separates a bar from a space in `gray`: `CONTRAST_FRACTION` of
+    its range (1st to 99th percentile), between `MIN_CONTRAST_FLOOR_DN` and `MIN_CONTRAST_DN` — a
+    print of 20 grey levels is found, a full-range one is searched as before."""
+    step = max(1, int(np.sqrt(gray.size / 20_000)))  # the percentiles of a subsample
+    low, high = np.percentile(gray[::step, ::step], (1, 99))
+    return float(np.clip(CONTRAST_FRACTION * (high - low), MIN_CONTRAST_FLOOR_DN, MIN_CONTRAST_DN))
+
+
+def _around(quads: Sequence[np.ndarray], shape: tuple[int, int]) -> tuple[float, float, float, float]:
+    """The region holding zxing-cpp's quadrilaterals grown by `ZXING_GROW` of their length (its
+    quadrilateral of a linear symbol spans scanlines, not the bars' height)."""
+    points = np.concatenate(quads)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    grow = ZXING_GROW * float(max(np.linalg.norm(q[1] - q[0]) for q in quads)) + 20.0
+    return (max(lo[0] - grow, 0.0), max(lo[1] - grow, 0.0),
+            min(hi[0] + grow, shape[1] - 1.0), min(hi[1] + grow, shape[0] - 1.0))
+
+
+def _read_open(image: np.ndarray, gray: np.ndarray, candidates: Sequence[Pattern] | None,
+               prior: tuple[float, float, float, float] | None, every: bool) -> list[Reading]:
+    """`read_barcodes` where no candidate is a known print (module docstring, "found"): zxing-cpp
+    on the whole image first; our finder where the prior, else zxing-cpp's symbols, lie, then in
+    the whole image; a group is a symbol only where it decodes, has Code 39's structure
+    (`structure.code39_structure`) or is classified; zxing-cpp's symbols that no group holds are
+    read from its own quadrilateral."""
+    min_contrast = relative_contrast(gray)
+    zxing = decode_code39_quads(gray)
+    whole = {"symbols": [(text, quad.mean(axis=0)) for text, quad in zxing]}
+    searches = []  # (region, where, the zxing-cpp symbol centre the group must hold)
+    if prior is not None:
+        u0, v0, u1, v1 = prior
+        du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
+        searches.append(((u0 - du, v0 - dv, u1 + du, v1 + dv), "prior", None))
+    else:
+        searches += [(_around([quad], gray.shape), "image", quad.mean(axis=0)) for _, quad in zxing]
+    readings: list[Reading] = []
+    unresolved: list[Reading] = []
+    for region, searched, centre in searches + [(None, "image", None)]:
+        if region is None and not every and any(
+                r.decoded is not None and _clear_of_border(r.corners_px, gray.shape) for r in readings):
+            break  # zxing-cpp's symbols were all found where it read them
+        for corners, n_bars, widest_px in itertools.islice(
+                iter_barcodes(gray, region, every, min_contrast), MAX_GROUPS):
+            if centre is not None and not _holds(corners, centre):
+                continue  # not the symbol zxing-cpp read here
+            if any(_holds(r.corners_px, corners.mean(axis=0)) for r in readings):
+                continue  # a symbol read already
+            reading = _read_group(image, gray, corners, n_bars, widest_px, whole, candidates,
+                                  min_contrast)
+            reading.searched = searched
+            if reading.decoded is None and reading.structure != CODE39 and not reading.readable:
+                unresolved += [reading] if reading.structure == UNRESOLVED else []
+                continue  # not shown to be a Code 39 symbol
+            readings.append(reading)
+            if centre is not None or (not every and reading.decoded is not None
+                                      and _clear_of_border(corners, gray.shape)):
+                break
+    for text, quad in zxing:
+        if not any(_holds(r.corners_px, quad.mean(axis=0)) for r in readings if r.decoded is not None):
+            readings.append(_zxing_reading(text, quad, candidates))
+    if not readings:
+        none = Reading(False, classified_as=UNREADABLE if candidates else None)
+        if unresolved:  # bars, but too fine to tell whether they are Code 39
+            none.corners_px, none.bars, none.reason = unresolved[0].corners_px, unresolved[0].bars, UNRESOLVED
+            none.structure = UNRESOLVED
+        return [none]
+    # The first decoded clear of the image's border, else the first decoded, else the most bars.
+    readings.sort(key=lambda r: (r.decoded is None, not _clear_of_border(r.corners_px, gray.shape), -r.bars))
+    return readings if every else readings[:1]
+
+
+def _read_group(image: np.ndarray, gray: np.ndarray, corners: np.ndarray, n_bars: int, widest_px: float,
+                whole: dict, candidates: Sequence[Pattern] | None, min_contrast: float) -> Reading:
+    """One found group read: rectified, decoded, its structure judged, classified (if candidates)."""
+    margin = 4
+    rectified, printed_px, bar_px = rectify(gray, corners, margin)
+    decoded = _decode(image, corners, rectified, widest_px, whole)
+    reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, reason="", decoded=decoded)
+    profile, spacing = _profile(rectified, printed_px, bar_px, margin)
+    window = max(3, int(round(widest_px / spacing)))
+    perceived = perceived_intervals(profile, local_midpoint_threshold(profile, window, min_contrast))
+    reading.structure = code39_structure(perceived, printed_px)[0]
+    if candidates:
+        _classify(reading, profile, spacing, candidates, _profile_in_view(corners, gray.shape), min_contrast)
+        _decoded_decides(reading, candidates)
+    else:
+        _measure_without_candidates(reading)
+        reading.readable = decoded is not None
+        reading.reason = "" if reading.readable else "not_decoded"
+    return reading
+
+
+def _holds(corners: np.ndarray, point: np.ndarray) -> bool:
+    """`point` lies in the quadrilateral `corners` (or on its edge)."""
+    outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
+    return cv2.pointPolygonTest(outline, (float(point[0]), float(point[1])), False) >= 0
+
+
+def _zxing_reading(text: str, quad: np.ndarray, candidates: Sequence[Pattern] | None) -> Reading:
+    """The reading of a symbol only zxing-cpp found: its quadrilateral as the corners."""
+    width = 0.5 * float(np.linalg.norm(quad[1] - quad[0]) + np.linalg.norm(quad[2] - quad[3]))
+    reading = Reading(True, np.asarray(quad, float), width, bars=0, searched="zxing", reason="",
+                      decoded=text, readable=True, structure=CODE39)
+    if candidates:
+        reading.classified_as = UNREADABLE
+        _decoded_decides(reading, candidates)
+    else:
+        _measure_without_candidates(reading)
+    return reading
+
+
+def _decoded_decides(reading: Reading, candidates: Sequence[Pattern]) -> None:
+    """A decoded text settles the class: the candidate it is (by its symbol characters or their
+    full-ASCII reading), else none ("no_match") — whatever the interval match said."""
+    if reading.decoded is None:
+        return
+    readings = {reading.decoded, full_ascii_text(reading.decoded)}
+    named = [p for p in candidates if p.name in readings or p.text in readings]
+    if named:
+        reading.classified_as, reading.readable, reading.reason = named[0].name, True, ""
+        if not np.isfinite(reading.px_per_period) or reading.px_per_period_source != "candidate":
+            reading.px_per_period = reading.printed_width_px / _periods(named[0], reading.wide_narrow
+                                                                        if np.isfinite(reading.wide_narrow)
+                                                                        else RATIO_RANGE[1])
+            reading.px_per_period_source = "candidate"
+    else:
+        reading.classified_as, reading.readable, reading.reason = UNREADABLE, False, "no_match"
 
 
 def _reading(corners: np.ndarray, n_bars: int, rectified: np.ndarray, printed_px: float, bar_px: float,
@@ -623,7 +774,7 @@ def _periods(pattern: Pattern, ratio: float | None = None) -> float:
 
 
 def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates: Sequence[Pattern],
-              inside: bool) -> None:
+              inside: bool, min_contrast: float = MIN_CONTRAST_DN) -> None:
     # ρ_c per candidate; a print of unknown ratio is gated at the 2:1 that resolves it best, and its
     # winner measured at the ratio the classifier estimates.
     rho = {p.name: reading.printed_width_px / _periods(p, RATIO_RANGE[0]) for p in candidates}
@@ -637,12 +788,13 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
         reading.px_per_period, reading.px_per_period_source = _mean_rho(rho)
         return
     window_px = float(np.mean(list(rho.values())))
-    results = [match_intervals(p, spacing, candidates, window_px, MIN_CONTRAST_DN)
+    results = [match_intervals(p, spacing, candidates, window_px, min_contrast)
                for p in (profile, profile[::-1])]
     best = min((0, 1), key=lambda k: min(results[k].mse.values(), default=np.inf))
     result = results[best]
     reading.mse, reading.margin, reading.reversed = result.mse, result.margin, bool(best)
     reading.wide_narrow, reading.bar_bias = result.wide_narrow, result.bar_bias
+    reading.excess = result.excess
     if np.isfinite(result.wide_narrow):
         rho = {p.name: reading.printed_width_px / _periods(p, result.wide_narrow) for p in candidates}
     if result.readable and rho[result.classified_as] < NYQUIST_PX_PER_PERIOD:

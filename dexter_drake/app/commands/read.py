@@ -11,8 +11,10 @@ where `$`, `%`, `/` and `+` with the character after them stand for one ASCII ch
 where nothing was decoded or the text has no full-ASCII reading; the text output adds a line
 "full ASCII: ..." where the two readings differ.
 
-Exit code 0 if a barcode was found in every image, 1 if in any it was not (the output is printed
-all the same), 2 for bad input: a missing or unreadable image file, an image of more than
+Exit code 0 if something was read in every image (without --candidates a text decoded, with them
+the symbol classified as one), 1 if in any nothing was (no Code 39 symbol, one too fine to
+resolve, one not decoded, or with candidates "no_match"; the output is printed all the same), 2
+for bad input: a missing or unreadable image file, an image of more than
 `MAX_IMAGE_PIXELS` pixels (8192 × 8192, read from the file's header before any decoding), or empty
 --candidates, reported as one line before any image is read.
 """
@@ -154,27 +156,33 @@ def run(args) -> int:
 
     pool = candidate_patterns(args.candidates)
     paths = [Path(p) for p in args.image]
-    images = [load_image(path) for path in paths]  # every file checked before any is read
+    for path in paths:  # every file checked before any is read, one image in memory at a time
+        load_image(path)
     every = getattr(args, "all", False)
     full_ascii = getattr(args, "full_ascii", False)
-    if every:  # each image's symbols, the one read_barcode reads first
-        symbols = [read_barcodes(image, pool) for image in images]
-        none = Reading(False, classified_as=UNREADABLE if pool else None)
-        readings = [s[0] if s else none for s in symbols]
-    else:
-        readings = [read_barcode(image, pool) for image in images]
-    if args.json:
-        data = [_reading_dict(r, full_ascii) for r in readings]
-        if every:
-            data = [{**d, "symbols": [_reading_dict(r, full_ascii) for r in s]}
-                    for d, s in zip(data, symbols, strict=True)]
-        if len(paths) == 1:
-            print(json.dumps(data[0], indent=2))
+    none = Reading(False, classified_as=UNREADABLE if pool else None)
+    data, read_all = [], True
+    for path in paths:
+        image = load_image(path)
+        symbols = read_barcodes(image, pool) if every else [read_barcode(image, pool)]
+        del image
+        reading = symbols[0] if symbols else none
+        read_all &= was_read(reading)
+        if args.json:
+            entry = _reading_dict(reading, full_ascii)
+            if every:
+                entry["symbols"] = [_reading_dict(r, full_ascii) for r in symbols]
+            data.append(entry if len(paths) == 1 else {"path": str(path), **entry})
         else:
-            print(json.dumps([{"path": str(p), **d} for p, d in zip(paths, data, strict=True)], indent=2))
-    else:
-        for k, (path, reading) in enumerate(zip(paths, readings, strict=True)):
             _print_block(path, reading, full_ascii)
-            for n, other in enumerate(symbols[k][1:] if every else (), start=2):
+            for n, other in enumerate(symbols[1:] if every else (), start=2):
                 _print_block(f"{path} (symbol {n})", other, full_ascii)
-    return 0 if all(r.found for r in readings) else EXIT_NOT_FOUND
+    if args.json:
+        print(json.dumps(data[0] if len(paths) == 1 else data, indent=2))
+    return 0 if read_all else EXIT_NOT_FOUND
+
+
+def was_read(reading) -> bool:
+    """Something was read: without candidates a text decoded, with them the symbol classified as
+    one (a decoded text that is none of them is "no_match", as grep finds no line)."""
+    return bool(reading.found and reading.readable)
