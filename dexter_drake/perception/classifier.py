@@ -51,11 +51,19 @@ then becomes:
     `WARP_STEP_MODULES`, each character stretched by at most `WARP_STRETCH`; the first bar's start
     and the last bar's end stay put. A character keeps its own structure — only its place and
     scale move — so a wrong text gains little from the freedom.
-5d. **Accept** only when the winner's warped MSE is at most `FITTED_MAX_MSE` and the runner-up's
-    exceeds it by at least `FITTED_MIN_MARGIN` of the runner-up's (``no_match`` otherwise). Both
-    limits are read off the measured distributions of the true text's and the best distractor's
+5d. **Accept** only when the winner's warped MSE is at most `FITTED_MAX_MSE`, the runner-up's
+    exceeds it by at least `FITTED_MIN_MARGIN` of the runner-up's, and it is within
+    `FITTED_MAX_EXCESS` of the least warped MSE of *any* Code 39 text of its length
+    (`free_text_mse`: the same dynamic programme with each character's piece free among the 43
+    characters), ``no_match`` otherwise. The last is the open-set test: a candidate that is not
+    the printed text is beaten by the printed text whether or not that is among the candidates,
+    and it applies to a single candidate as well (a generalised likelihood-ratio test). The first
+    two limits are read off the measured distributions of the true text's and the best distractor's
     scores on the real and rendered sets (docs/benchmarks.md, "Classification of real prints";
-    scripts/benchmarks/below_decodability.py), placed so that no distractor that won was accepted.
+    scripts/benchmarks/below_decodability.py); the excess limit off those of the true text's and
+    a random text's excess (docs/reader_sets.md, scripts/benchmarks/reader_sets.py). A distractor
+    that differs from the printed text in one character only has a small excess (about 0.01 on
+    zxing's "MOROVIA" read as "MOROVIB"): the test is made against random texts, not near misses.
 """
 
 from __future__ import annotations
@@ -83,7 +91,7 @@ WARP_STRETCH = 0.1
 # largest by which a distractor beat the true text.
 FITTED_MAX_MSE = 0.30
 FITTED_MIN_MARGIN = 0.15
-FITTED_MAX_EXCESS = 1.0
+FITTED_MAX_EXCESS = 0.05  # docs/reader_sets.md: true texts ≤ 0.01 (95 %), random ≥ 0.098
 
 
 @dataclass(frozen=True)

@@ -679,7 +679,7 @@ def _read_group(image: np.ndarray, gray: np.ndarray, corners: np.ndarray, n_bars
     """One found group read: rectified, decoded, its structure judged, classified (if candidates)."""
     margin = 4
     rectified, printed_px, bar_px = rectify(gray, corners, margin)
-    decoded = _decode(image, corners, rectified, widest_px, whole)
+    decoded = _decode_checked(image, corners, rectified, widest_px, whole)
     reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, reason="", decoded=decoded)
     profile, spacing = _profile(rectified, printed_px, bar_px, margin)
     window = max(3, int(round(widest_px / spacing)))
@@ -847,15 +847,8 @@ def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, wides
     if text is None:
         text = _decode_padded(rectified, widest_px)
     if text is None:
-        gray = np.ascontiguousarray(luma(image))
-        c = np.asarray(corners, np.float32)
-        width = UPSAMPLE * 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
-        height = UPSAMPLE * 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
-        if width * height <= MAX_UPSAMPLED_PX:
-            target = np.array([[0, 0], [width, 0], [width, height], [0, height]], np.float32)
-            H = cv2.getPerspectiveTransform(c, target)
-            fine = cv2.warpPerspective(gray, H, (int(np.ceil(width)) + 1, int(np.ceil(height)) + 1),
-                                       flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+        fine = _upsampled(image, corners)
+        if fine is not None:
             text = _decode_padded(fine, UPSAMPLE * widest_px)
     if text is None:
         outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
@@ -867,8 +860,53 @@ def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, wides
     return text
 
 
+def _decode_checked(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float,
+                    whole: dict) -> str | None:
+    """`_decode`'s attempts where a text must be confirmed: zxing-cpp's reading of the image's own
+    pixels (the whole image's symbol inside the quadrilateral, or the found region) stands alone;
+    a text read only from resampled pixels (the rectified symbol, flattened, at `UPSAMPLE`×) must
+    be read by two of them — one alone, from a blurred symbol, has spelled a wrong text."""
+    for symbol, centre in whole["symbols"]:
+        if _holds(corners, centre):
+            return symbol
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    grow = DECODE_MARGIN * (hi - lo) + 10.0
+    text = decode_code39(image, (*(lo - grow), *(hi + grow)))
+    if text is not None:
+        return text
+    texts = _decodes_padded(rectified, widest_px)
+    fine = _upsampled(image, corners)
+    if fine is not None:
+        texts += _decodes_padded(fine, UPSAMPLE * widest_px)
+    read = [t for t in texts if t is not None]
+    confirmed = [t for t in read if read.count(t) >= 2]
+    return confirmed[0] if confirmed else None
+
+
+def _upsampled(image: np.ndarray, corners: np.ndarray) -> np.ndarray | None:
+    """The symbol rectified at `UPSAMPLE`× with cubic interpolation, or None beyond `MAX_UPSAMPLED_PX`."""
+    gray = np.ascontiguousarray(luma(image))
+    c = np.asarray(corners, np.float32)
+    width = UPSAMPLE * 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
+    height = UPSAMPLE * 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
+    if width * height > MAX_UPSAMPLED_PX:
+        return None
+    target = np.array([[0, 0], [width, 0], [width, height], [0, height]], np.float32)
+    H = cv2.getPerspectiveTransform(c, target)
+    return cv2.warpPerspective(gray, H, (int(np.ceil(width)) + 1, int(np.ceil(height)) + 1),
+                               flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+
+
 def _decode_padded(rectified: np.ndarray, widest_px: float) -> str | None:
     """zxing-cpp on a rectified symbol given a quiet zone, then on that with its shading flattened."""
+    return next((t for t in _decodes_padded(rectified, widest_px, lazy=True) if t is not None), None)
+
+
+def _decodes_padded(rectified: np.ndarray, widest_px: float, lazy: bool = False):
+    """zxing-cpp's texts (None where it reads none) of a rectified symbol given a quiet zone, and
+    of that with its shading flattened: a list, or with `lazy` a generator that decodes each only
+    when asked for."""
     quiet = max(10, int(0.1 * rectified.shape[1]))
     padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
-    return decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
+    texts = (decode_code39(padded if k == 0 else flatten_shading(padded, widest_px)) for k in range(2))
+    return texts if lazy else list(texts)
