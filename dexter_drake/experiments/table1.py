@@ -57,11 +57,13 @@ SUBPIXEL_SHIFTS = 4
 
 
 
-def printed_width_px(image: np.ndarray) -> float:
+def printed_width_px(image: np.ndarray, pattern: Pattern) -> float:
     """Pixels from the first bar's leading edge to the last bar's trailing edge, as the
     pixels-only reader (`perception.reader`) finds them (the mean of its quadrilateral's top and
-    bottom edges); ValueError when it finds no barcode."""
-    reading = read_barcode(image)
+    bottom edges); ValueError when it finds no barcode. The reader is told the print (`pattern`,
+    the robot's own label): bars too fine to decode are still the label's, where a reader told
+    nothing reports them unresolved."""
+    reading = read_barcode(image, (pattern,))
     if not reading.found:
         raise ValueError(f"the reader found no barcode ({reading.reason})")
     return reading.printed_width_px
@@ -72,7 +74,7 @@ def measure_px_per_period(
 ) -> float:
     """Rendered printed width / number of periods, averaged over sub-pixel shifts of the label."""
     m_per_px = depth_m / FOCAL_PX
-    widths = [printed_width_px(view.render(depth_m, (k / shifts) * m_per_px)) for k in range(shifts)]
+    widths = [printed_width_px(view.render(depth_m, (k / shifts) * m_per_px), pattern) for k in range(shifts)]
     periods = pattern.printed_width_mm / pattern.period_mm
     return float(np.mean(widths) / periods)
 
