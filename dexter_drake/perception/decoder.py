@@ -124,7 +124,9 @@ def decode_code39_symbols(
 def _results(image: np.ndarray, region: tuple[float, float, float, float] | None = None
              ) -> list[tuple[str, np.ndarray]]:
     """(text, quadrilateral in `image`'s px) of each Code 39 symbol zxing-cpp reads."""
-    gray = luma(image)
+    image = np.asarray(image)
+    plain = image.ndim == 2 and image.dtype == np.uint8  # already what zxing-cpp reads
+    gray = image if plain else luma(image)
     u_offset = v_offset = 0
     if region is not None:
         u0, v0, u1, v1 = region
@@ -133,7 +135,7 @@ def _results(image: np.ndarray, region: tuple[float, float, float, float] | None
         gray = gray[v_offset : min(int(np.ceil(v1)) + 1, height), u_offset : min(int(np.ceil(u1)) + 1, width)]
         if gray.size == 0:
             return []
-    gray = np.ascontiguousarray(np.clip(np.rint(gray), 0, 255).astype(np.uint8))
+    gray = np.ascontiguousarray(gray if plain else np.clip(np.rint(gray), 0, 255).astype(np.uint8))
     symbols = []
     for result in zxingcpp.read_barcodes(gray, formats=zxingcpp.BarcodeFormat.Code39,
                                           text_mode=zxingcpp.TextMode.Plain):

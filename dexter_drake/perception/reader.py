@@ -101,7 +101,9 @@ MAX_UPSAMPLED_PX = 4_000_000  # and its largest size
 BORDER_PX = 12  # the light frame of the second search, for bars that run into the image's border
 CONTRAST_FRACTION = 0.125  # of the image's range: the least swing of a bar (relative_contrast)
 MIN_CONTRAST_FLOOR_DN = 6.0
-ZXING_GROW = 0.6  # zxing-cpp's symbol region grown by this fraction of its length (_around)
+ZXING_GROW = 0.4  # zxing-cpp's symbol region grown across by this fraction of its length (_around)
+QUIET_MODULES = 12  # and along by this many narrow modules
+WINDOW_MODULES = 8  # the mask window there, in narrow modules
 
 
 @dataclass
@@ -266,23 +268,25 @@ def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
 
 
 # 2. Corners ------------------------------------------------------------------------------------
-def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, reach: float,
+def _edge_points(gray: np.ndarray, starts: np.ndarray, directions: np.ndarray, reaches: np.ndarray,
                  step: float = 0.25, min_contrast: float = MIN_CONTRAST_DN) -> np.ndarray:
-    """Sub-pixel dark → light edge points along `direction` from each of `starts` (inside a bar):
-    the crossing of the midpoint of the darkest sample behind and the lightest ahead."""
-    t = np.arange(0.0, reach + step, step)
-    points = starts[:, None, :] + t[None, :, None] * direction
-    profiles = _sample(gray, points)
+    """Sub-pixel dark → light edge points from each of `starts` (inside a bar) along its row of
+    `directions` up to its `reaches` (px): the crossing of the midpoint of the darkest sample
+    behind and the lightest ahead. All profiles are sampled at once."""
+    lengths = [len(np.arange(0.0, r + step, step)) for r in reaches]
+    t = np.arange(max(lengths)) * step
+    profiles = _sample(gray, starts[:, None, :] + t[None, :, None] * directions[:, None, :])
     found = []
-    for k, profile in enumerate(profiles):
-        darkest = int(np.argmin(profile[: max(2, len(t) // 3)]))
+    for k, n in enumerate(lengths):
+        profile = profiles[k, :n]
+        darkest = int(np.argmin(profile[: max(2, n // 3)]))
         light = float(profile[darkest:].max())
         level = 0.5 * (float(profile[darkest]) + light)
         if light - profile[darkest] < min_contrast:
             continue
         s = _crossing(profile[darkest:], level)
         if s is not None:
-            found.append(starts[k] + (darkest + s) * step * direction)
+            found.append(starts[k] + (darkest + s) * step * directions[k])
     return np.array(found).reshape(-1, 2)
 
 
@@ -300,14 +304,12 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: flo
     axis /= np.linalg.norm(axis)
     across = np.array([axis[1], -axis[0]])  # left to right in the image for v-positive bars
     bars = sorted(group, key=lambda b: float(b.centre @ across))
-    ends = {-1.0: [], 1.0: []}
-    for bar in bars:
-        for sign in (-1.0, 1.0):
-            start = bar.centre + sign * 0.3 * bar.length * bar.axis
-            points = _edge_points(gray, start[None, :], sign * bar.axis, 0.2 * bar.length + 6.0,
-                                  min_contrast=min_contrast)
-            ends[sign].extend(points)
-    top, bottom = (_fit_line(np.array(ends[s]).reshape(-1, 2)) for s in (-1.0, 1.0))
+    centres = np.array([b.centre for b in bars])
+    axes = np.array([b.axis for b in bars])
+    lengths = np.array([b.length for b in bars])
+    top, bottom = (_fit_line(_edge_points(gray, centres + sign * 0.3 * lengths[:, None] * axes, sign * axes,
+                                          0.2 * lengths + 6.0, min_contrast=min_contrast))
+                   for sign in (-1.0, 1.0))
     if top is None or bottom is None:
         return None
     offsets = [float((b.centre - a.centre) @ across) - 0.5 * (a.width + b.width)
@@ -439,8 +441,8 @@ def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
 
 
 def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
-                  every: bool = False, min_contrast: float = MIN_CONTRAST_DN
-                  ) -> Iterator[tuple[np.ndarray, int, float]]:
+                  every: bool = False, min_contrast: float = MIN_CONTRAST_DN,
+                  windows: Sequence[int] = WINDOWS_PX) -> Iterator[tuple[np.ndarray, int, float]]:
     """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
     first, each found only when asked for.
 
@@ -459,23 +461,23 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
         return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
     given = []
-    for corners, n, w in _symbols_in(crop, region is not None, 0, min_contrast):
+    for corners, n, w in _symbols_in(crop, region is not None, 0, min_contrast, windows):
         given.append(corners.astype(np.float32).reshape(-1, 1, 2))
         yield corners + [u0, v0], n, w
     if not given or every:
         white = float(np.percentile(crop, 95))
         framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
-        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX, min_contrast):
+        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX, min_contrast, windows):
             corners = corners - BORDER_PX
             centre = tuple(float(x) for x in corners.mean(axis=0))
             if not any(cv2.pointPolygonTest(c, centre, False) >= 0 for c in given):
                 yield corners + [u0, v0], n, w
 
 
-def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0,
-                min_contrast: float = MIN_CONTRAST_DN) -> Iterator[tuple[np.ndarray, int, float]]:
+def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0, min_contrast: float = MIN_CONTRAST_DN,
+                windows: Sequence[int] = WINDOWS_PX) -> Iterator[tuple[np.ndarray, int, float]]:
     groups = []
-    for window in WINDOWS_PX:
+    for window in windows:
         groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window, min_contrast)))
                       if len(g) >= MIN_BARS)
     groups.sort(key=len, reverse=True)  # stable: the smaller window first among equals
@@ -611,14 +613,28 @@ def relative_contrast(gray: np.ndarray) -> float:
     return float(np.clip(CONTRAST_FRACTION * (high - low), MIN_CONTRAST_FLOOR_DN, MIN_CONTRAST_DN))
 
 
-def _around(quads: Sequence[np.ndarray], shape: tuple[int, int]) -> tuple[float, float, float, float]:
-    """The region holding zxing-cpp's quadrilaterals grown by `ZXING_GROW` of their length (its
-    quadrilateral of a linear symbol spans scanlines, not the bars' height)."""
-    points = np.concatenate(quads)
+def _around(text: str, quad: np.ndarray, shape: tuple[int, int]
+            ) -> tuple[tuple[float, float, float, float], tuple[int, ...]]:
+    """Where to look for the bars of the symbol zxing-cpp read as `text` on the scanlines of
+    `quad`, and at which mask window: the region reaching `QUIET_MODULES` narrow modules beyond
+    both ends and `ZXING_GROW` of its length above and below the scanlines (the bars' height is
+    not in `quad`), and a window of `WINDOW_MODULES` modules (wide elements are 2-3)."""
+    tl, tr, br, bl = np.asarray(quad, float)
+    length = max(float(np.linalg.norm(tr - tl)), 1.0)
+    try:
+        module = length / len(code39_modules(text))
+    except ValueError:
+        module = length / 100.0
+    along = (tr - tl) / length
+    across = np.array([-along[1], along[0]])
+    reach_along = QUIET_MODULES * module + 10.0
+    reach_across = ZXING_GROW * length + 10.0
+    points = np.array([c + a * reach_along * along + b * reach_across * across
+                       for c in (tl, tr, br, bl) for a in (-1, 1) for b in (-1, 1)])
     lo, hi = points.min(axis=0), points.max(axis=0)
-    grow = ZXING_GROW * float(max(np.linalg.norm(q[1] - q[0]) for q in quads)) + 20.0
-    return (max(lo[0] - grow, 0.0), max(lo[1] - grow, 0.0),
-            min(hi[0] + grow, shape[1] - 1.0), min(hi[1] + grow, shape[0] - 1.0))
+    window = int(np.clip(WINDOW_MODULES * module, WINDOWS_PX[0], WINDOWS_PX[-1])) | 1
+    return ((max(lo[0], 0.0), max(lo[1], 0.0), min(hi[0], shape[1] - 1.0), min(hi[1], shape[0] - 1.0)),
+            (window,))
 
 
 def _read_open(image: np.ndarray, gray: np.ndarray, candidates: Sequence[Pattern] | None,
@@ -629,23 +645,23 @@ def _read_open(image: np.ndarray, gray: np.ndarray, candidates: Sequence[Pattern
     (`structure.code39_structure`) or is classified; zxing-cpp's symbols that no group holds are
     read from its own quadrilateral."""
     min_contrast = relative_contrast(gray)
-    zxing = decode_code39_quads(gray)
+    zxing = decode_code39_quads(image if np.ndim(image) == 2 else gray)
     whole = {"symbols": [(text, quad.mean(axis=0)) for text, quad in zxing]}
     searches = []  # (region, where, the zxing-cpp symbol centre the group must hold)
     if prior is not None:
         u0, v0, u1, v1 = prior
         du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
-        searches.append(((u0 - du, v0 - dv, u1 + du, v1 + dv), "prior", None))
+        searches.append(((u0 - du, v0 - dv, u1 + du, v1 + dv), WINDOWS_PX, "prior", None))
     else:
-        searches += [(_around([quad], gray.shape), "image", quad.mean(axis=0)) for _, quad in zxing]
+        searches += [(*_around(text, quad, gray.shape), "image", quad.mean(axis=0)) for text, quad in zxing]
     readings: list[Reading] = []
     unresolved: list[Reading] = []
-    for region, searched, centre in searches + [(None, "image", None)]:
+    for region, windows, searched, centre in searches + [(None, WINDOWS_PX, "image", None)]:
         if region is None and not every and any(
                 r.decoded is not None and _clear_of_border(r.corners_px, gray.shape) for r in readings):
             break  # zxing-cpp's symbols were all found where it read them
         for corners, n_bars, widest_px in itertools.islice(
-                iter_barcodes(gray, region, every, min_contrast), MAX_GROUPS):
+                iter_barcodes(gray, region, every, min_contrast, windows), MAX_GROUPS):
             if centre is not None and not _holds(corners, centre):
                 continue  # not the symbol zxing-cpp read here
             if any(_holds(r.corners_px, corners.mean(axis=0)) for r in readings):
