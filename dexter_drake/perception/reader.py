@@ -290,8 +290,8 @@ def _edge_points(gray: np.ndarray, starts: np.ndarray, directions: np.ndarray, r
     return np.array(found).reshape(-1, 2)
 
 
-def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN
-                      ) -> np.ndarray | None:
+def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN,
+                      scanlines: int | None = None) -> np.ndarray | None:
     """Sub-pixel corners TL, TR, BR, BL of a bar group (module docstring, step 2), or None.
 
     The top and bottom lines are fitted to the bars' end points. The group may miss bars (thin
@@ -322,7 +322,7 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: flo
     except np.linalg.LinAlgError:
         return None
     left_points, right_points = [], []
-    for f in np.linspace(0.15, 0.85, SCANLINES):
+    for f in np.linspace(0.15, 0.85, scanlines or SCANLINES):
         first = (1 - f) * rails[0][0] + f * rails[0][1]
         last = (1 - f) * rails[1][0] + f * rails[1][1]
         for point, other, points in ((first, last, left_points), (last, first, right_points)):
@@ -340,6 +340,7 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: flo
 
 
 SCANLINES = 15
+OPEN_SCANLINES = 7  # where no candidate is a known print: fewer, for speed (docs/reader_sets.md)
 STEP_PX = 0.25
 # A bar narrower than the blur (σ ≈ 0.93 px, camera_model.py) keeps little of its contrast; at the
 # sensitive threshold its dark run is at most about this wide.
@@ -442,7 +443,8 @@ def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
 
 def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
                   every: bool = False, min_contrast: float = MIN_CONTRAST_DN,
-                  windows: Sequence[int] = WINDOWS_PX) -> Iterator[tuple[np.ndarray, int, float]]:
+                  windows: Sequence[int] = WINDOWS_PX, scanlines: int | None = None
+                  ) -> Iterator[tuple[np.ndarray, int, float]]:
     """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
     first, each found only when asked for.
 
@@ -461,13 +463,14 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
         return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
     given = []
-    for corners, n, w in _symbols_in(crop, region is not None, 0, min_contrast, windows):
+    for corners, n, w in _symbols_in(crop, region is not None, 0, min_contrast, windows, scanlines):
         given.append(corners.astype(np.float32).reshape(-1, 1, 2))
         yield corners + [u0, v0], n, w
     if not given or every:
         white = float(np.percentile(crop, 95))
         framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
-        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX, min_contrast, windows):
+        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX, min_contrast, windows,
+                                         scanlines):
             corners = corners - BORDER_PX
             centre = tuple(float(x) for x in corners.mean(axis=0))
             if not any(cv2.pointPolygonTest(c, centre, False) >= 0 for c in given):
@@ -475,7 +478,8 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
 
 
 def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0, min_contrast: float = MIN_CONTRAST_DN,
-                windows: Sequence[int] = WINDOWS_PX) -> Iterator[tuple[np.ndarray, int, float]]:
+                windows: Sequence[int] = WINDOWS_PX, scanlines: int | None = None
+                ) -> Iterator[tuple[np.ndarray, int, float]]:
     groups = []
     for window in windows:
         groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window, min_contrast)))
@@ -488,7 +492,7 @@ def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0, min_contrast
             continue
         if not _ends_in_light(crop, group, min_contrast):
             continue
-        corners = bar_quadrilateral(crop, group, min_contrast)
+        corners = bar_quadrilateral(crop, group, min_contrast, scanlines)
         if corners is None or not _plausible(corners, group):
             continue
         if in_region and not _inside(corners - border, (crop.shape[0] - 2 * border,
@@ -661,7 +665,7 @@ def _read_open(image: np.ndarray, gray: np.ndarray, candidates: Sequence[Pattern
                 r.decoded is not None and _clear_of_border(r.corners_px, gray.shape) for r in readings):
             break  # zxing-cpp's symbols were all found where it read them
         for corners, n_bars, widest_px in itertools.islice(
-                iter_barcodes(gray, region, every, min_contrast, windows), MAX_GROUPS):
+                iter_barcodes(gray, region, every, min_contrast, windows, OPEN_SCANLINES), MAX_GROUPS):
             if centre is not None and not _holds(corners, centre):
                 continue  # not the symbol zxing-cpp read here
             if any(_holds(r.corners_px, corners.mean(axis=0)) for r in readings):
