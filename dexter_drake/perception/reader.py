@@ -178,7 +178,9 @@ def bar_candidates(mask: np.ndarray) -> list[_Bar]:
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     bars = []
     for contour, (_, _, _, parent) in zip(contours, hierarchy[0] if len(contours) else (), strict=True):
-        if len(contour) < 4 or parent >= 0:  # a hole's boundary, not a component's
+        # A hole's boundary is not a component's; and a boundary walk of 8-connected steps (each at
+        # most √2 px) out along a component and back needs ≥ √2·L points to span L px.
+        if parent >= 0 or len(contour) < max(4.0, np.sqrt(2.0) * MIN_BAR_LENGTH_PX):
             continue
         (cu, cv_), (w, h), angle = cv2.minAreaRect(contour)
         length, width = max(w, h), max(min(w, h), 1.0)

@@ -17,7 +17,8 @@ Measured (docs/reader_sets.json), then rendered (docs/reader_sets.md):
 3. **Without Code 39.** `tests/reader_sets.without_code39`: how many are reported found, ours and
    zxing-cpp.
 4. **Speed.** CPU seconds (`time.process_time`) per 640 × 480 image of the degraded sets and the
-   real set's 640 × 480 images, ours and zxing-cpp, medians; and the ratio.
+   real set's 640 × 480 images, ours and zxing-cpp, medians; and the ratio. One image read from
+   the shell: wall and CPU seconds of a fresh interpreter.
 """
 
 from __future__ import annotations
@@ -160,6 +161,25 @@ def measure_real_speed(passes: int = 3) -> dict:
     return {"images": len(images), "cpu_s": times}
 
 
+def measure_shell(runs: int = 5) -> dict:
+    """`dexter-drake read IMAGE` from the shell (a fresh interpreter each run): wall seconds and the
+    child's CPU seconds (user + system), per run."""
+    import resource
+    import subprocess
+
+    image = DATA / "zxing-code39-3-01.png"  # 640 × 480
+    wall, cpu = [], []
+    for _ in range(runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "dexter_drake.app.cli", "read", str(image)], cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, check=True)
+        wall.append(time.perf_counter() - start)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return {"image": image.name, "wall_s": wall, "cpu_s": cpu}
+
+
 def accepted(trial: dict, excess_limit: float) -> str | None:
     """What the classifier alone (`classifier._match_unknown_print`'s rule) accepts at an excess
     limit: the winner or None."""
@@ -215,6 +235,11 @@ def render(data: dict) -> str:
         ours, zx = (1e3 * float(np.median(block["cpu_s"][k])) for k in ("ours", "zxing-cpp"))
         count = len(block["cpu_s"]["ours"])
         lines.append(f"| {name} | {count} | {ours:.1f} | {zx:.1f} | {ours / zx:.1f} |")
+    shell = data.get("shell")
+    if shell:
+        lines += ["", f"One image from the shell (`dexter-drake read {shell['image']}`, a fresh interpreter, "
+                  f"{len(shell['wall_s'])} runs): median {float(np.median(shell['wall_s'])):.2f} s wall, "
+                  f"{float(np.median(shell['cpu_s'])):.2f} s CPU."]
     return "\n".join(lines) + "\n"
 
 
@@ -263,7 +288,8 @@ def main() -> None:
                                 text=True).stdout.strip()
         data = {"commit": commit, "load": " ".join(f"{x:.2f}" for x in os.getloadavg()),
                 "open_set": measure_open_set(), "degradations": measure_degradations(),
-                "without_code39": measure_without_code39(), "real_speed": measure_real_speed()}
+                "without_code39": measure_without_code39(), "real_speed": measure_real_speed(),
+                "shell": measure_shell()}
         OUT_JSON.write_text(json.dumps(data, indent=1) + "\n")
     if not OUT_JSON.is_file():
         print(f"error: {OUT_JSON.relative_to(ROOT)} not measured yet; run without --report", file=sys.stderr)
