@@ -293,7 +293,7 @@ def _edge_points(gray: np.ndarray, starts: np.ndarray, directions: np.ndarray, r
 
 
 def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN,
-                      scanlines: int | None = None) -> np.ndarray | None:
+                      scanlines: int | None = None, occluded: bool = False) -> np.ndarray | None:
     """Sub-pixel corners TL, TR, BR, BL of a bar group (module docstring, step 2), or None.
 
     The top and bottom lines are fitted to the bars' end points. The group may miss bars (thin
@@ -312,6 +312,9 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: flo
     top, bottom = (_fit_line(_edge_points(gray, centres + sign * 0.3 * lengths[:, None] * axes, sign * axes,
                                           0.2 * lengths + 6.0, min_contrast=min_contrast))
                    for sign in (-1.0, 1.0))
+    if occluded:  # bars that end in an occluder: their own ends there, where no edge to light is
+        top = top or _fit_line(centres - 0.5 * lengths[:, None] * axes)
+        bottom = bottom or _fit_line(centres + 0.5 * lengths[:, None] * axes)
     if top is None or bottom is None:
         return None
     offsets = [float((b.centre - a.centre) @ across) - 0.5 * (a.width + b.width)
@@ -342,6 +345,7 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: flo
 
 
 SCANLINES = 15
+OCCLUDER_PX = 15  # the square an occluder holds and a symbol's bars and spaces do not (occluded_symbols)
 OPEN_SCANLINES = 7  # where no candidate is a known print: fewer, for speed (docs/reader_sets.md)
 STEP_PX = 0.25
 # A bar narrower than the blur (σ ≈ 0.93 px, camera_model.py) keeps little of its contrast; at the
@@ -504,6 +508,34 @@ def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0, min_contrast
         yield corners, len(group), max(b.width for b in group)
 
 
+def occluded_symbols(gray: np.ndarray, min_contrast: float = MIN_CONTRAST_DN
+                     ) -> Iterator[tuple[np.ndarray, int, float]]:
+    """Symbols whose bars an occluder touches (a thumb across them): as `iter_barcodes`' triples.
+
+    Where a dark occluder touches the bars, the dark mask joins them into one blob that is no bar.
+    The occluder is the dark (below the midpoint over the larger window, `WINDOWS_PX`[-1]) that
+    holds an `OCCLUDER_PX` square — bars and the spaces between them hold none — and is cut out of
+    the dark mask (grown by 2 px); the bars' pieces outside it are grouped as bars are, and a bar
+    may end in light or in the occluder. Where no edge to light bounds the group on a side, the
+    bars' own ends are that side (the quadrilateral is of the bars' visible part)."""
+    dark = dark_mask(gray, WINDOWS_PX[-1], min_contrast)
+    occluder = cv2.morphologyEx(dark, cv2.MORPH_OPEN, np.ones((OCCLUDER_PX, OCCLUDER_PX), np.uint8))
+    if not occluder.any():
+        return
+    blocked = cv2.dilate(occluder, np.ones((5, 5), np.uint8))
+    pieces = dark_mask(gray, WINDOWS_PX[0], min_contrast) & ~blocked
+    given: list[np.ndarray] = []
+    for group in (g for g in group_bars(bar_candidates(pieces)) if len(g) >= MIN_BARS):
+        centre = np.mean([b.centre for b in group], axis=0)
+        if any(_holds(c, centre) for c in given) or not _ends_in_light(gray, group, min_contrast, blocked):
+            continue
+        corners = bar_quadrilateral(gray, group, min_contrast, OPEN_SCANLINES, occluded=True)
+        if corners is None or not _plausible(corners, group):
+            continue
+        given.append(corners)
+        yield corners, len(group), max(b.width for b in group)
+
+
 def _inside(corners: np.ndarray, shape: tuple[int, int]) -> bool:
     """Every corner within the image of `shape` (rows, columns)."""
     return bool(np.all(corners >= -1.0) and np.all(corners <= np.array(shape[::-1]) + 1.0))
@@ -514,13 +546,18 @@ def _clear_of_border(corners: np.ndarray, shape: tuple[int, int], margin_px: flo
     return bool(np.all(corners >= margin_px) and np.all(corners <= np.array(shape[::-1]) - 1.0 - margin_px))
 
 
-def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN) -> bool:
-    """Most bars of a barcode end in light (the label's white above and below the bars)."""
+def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN,
+                   blocked: np.ndarray | None = None) -> bool:
+    """Most bars of a barcode end in light (the label's white above and below the bars), or in the
+    `blocked` mask's occluder where one is given."""
     light = 0
     for bar in group:
         ends = np.array([bar.centre + s * (0.5 * bar.length + 3.0) * bar.axis for s in (-1, 1)])
         middle = float(_sample(gray, bar.centre[None, :])[0])
-        light += bool(np.all(_sample(gray, ends) > middle + min_contrast))
+        bright = _sample(gray, ends) > middle + min_contrast
+        if blocked is not None:
+            bright |= _sample(blocked, ends) > 127
+        light += bool(np.all(bright))
     return light >= 0.5 * len(group)
 
 
@@ -681,6 +718,13 @@ def _read_open(image: np.ndarray, gray: np.ndarray, candidates: Sequence[Pattern
             readings.append(reading)
             if centre is not None or (not every and reading.decoded is not None
                                       and _clear_of_border(corners, gray.shape)):
+                break
+    if not any(r.decoded is not None for r in readings):  # an occluder may have joined the bars
+        for corners, n_bars, widest_px in itertools.islice(occluded_symbols(gray, min_contrast), MAX_GROUPS):
+            reading = _read_group(image, gray, corners, n_bars, widest_px, whole, candidates, min_contrast)
+            reading.searched = "occluded"
+            if reading.decoded is not None or reading.readable:
+                readings.append(reading)
                 break
     for text, quad in zxing:
         if not any(_holds(r.corners_px, quad.mean(axis=0)) for r in readings if r.decoded is not None):
