@@ -49,6 +49,28 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    that with its shading flattened (divided by the local white), then on the symbol rectified at
    twice the resolution with cubic interpolation, then on the whole image (a symbol whose centre
    lies inside the quadrilateral).
+
+**Without a known print** (no candidates, or candidates whose print is unknown: a picture's, as
+`dexter-drake read` gives them) the reader answers as a zxing-cpp or zbar user expects — never
+confidently wrong, "nothing" when there is nothing (`_read_open`):
+
+- zxing-cpp reads the whole image first; the finder then searches each symbol it read in that
+  symbol's own region (`_around`: its scanlines grown along and across, one mask window sized by
+  the text's modules), and the whole image only when no symbol was read clear of the border. A
+  symbol that zxing-cpp read and the finder did not find is reported from zxing-cpp's own
+  quadrilateral (`searched` "zxing"). The contrast threshold is `relative_contrast`, a fraction of
+  the image's range.
+- A group is a symbol only if it decodes, has Code 39's structure (`structure.code39_structure`)
+  or is classified among the candidates; bars too fine to judge are "unresolved", not a barcode.
+- A text read only from resampled pixels (the rectified symbol, flattened, upsampled) must be read
+  by two of those attempts (`_decode_checked`).
+- Where nothing decodes, an occluder that joins the bars into one blob is cut out of the mask and
+  the bars' pieces are found beside it (`occluded_symbols`).
+- With candidates a decoded text settles the class (the candidate it is, else "no_match"), and
+  the classifier's open-set test (`classifier` step 5d) decides the rest.
+
+Candidates that are all known prints (the robot's own labels: the inspection, Fig. 10, Table I)
+take the steps above unchanged.
 """
 
 from __future__ import annotations
