@@ -1,5 +1,5 @@
 """The reader's targets on its test sets (tests/reader_sets.py, tests/data/real_code39; measured
-by scripts/benchmarks/reader_sets.py into docs/reader_sets.md):
+by scripts/benchmarks/reader_targets.py into docs/reader_sets.md):
 
 - in every degradation class ours decodes at least as many prints as zxing-cpp on the same
   pixels, and never a wrong text;

@@ -61,9 +61,11 @@ then becomes:
     two limits are read off the measured distributions of the true text's and the best distractor's
     scores on the real and rendered sets (docs/benchmarks.md, "Classification of real prints";
     scripts/benchmarks/below_decodability.py); the excess limit off those of the true text's and
-    a random text's excess (docs/reader_sets.md, scripts/benchmarks/reader_sets.py). A distractor
+    a random text's excess (docs/reader_sets.md, scripts/benchmarks/reader_targets.py). A distractor
     that differs from the printed text in one character only has a small excess (about 0.01 on
-    zxing's "MOROVIA" read as "MOROVIB"): the test is made against random texts, not near misses.
+    zxing's "MOROVIA" read as "MOROVIB"), so each character is tested as well: along the winner's
+    best stretch, its worst character's piece cost above the best character's there, in units of
+    that character's own MSE, must be at most `FITTED_MAX_CHARACTER_EXCESS`.
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ WARP_STRETCH = 0.1
 FITTED_MAX_MSE = 0.30
 FITTED_MIN_MARGIN = 0.15
 FITTED_MAX_EXCESS = 0.05  # docs/reader_sets.md: true texts ≤ 0.01 (95 %), random ≥ 0.098
+FITTED_MAX_CHARACTER_EXCESS = 0.05  # docs/reader_sets.md: one near miss in 216 accepted, no random text
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,7 @@ class Classification:
     bar_bias: float = float("nan")  # its estimated bar growth, narrow modules
     # The winner's warped MSE above the best of any Code 39 text of its length (unknown prints).
     excess: float = float("nan")
+    character_excess: float = float("nan")  # and its worst character's (`free_text_mse`)
 
 
 
@@ -232,37 +236,48 @@ def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio:
     Exact: the perceived string's bar measure up to x is piecewise linear between its edges, so a
     stretched template element's disagreement is its length less (a bar) or plus (a space) the
     perceived bar measure it covers."""
+    knots, frac, modules = _pattern_pieces(pattern, ratio, bias)
+    return _best_stretch(_piece_costs(perceived, knots, frac, modules))
+
+
+def free_text_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio: float,
+                  bias: float) -> tuple[float, float]:
+    """(the least `warped_mse` of any Code 39 text as long as `pattern`'s, the worst character of
+    `pattern`) printed at `ratio` and `bias` (module doc, 5d).
+
+    Every character is 3 wide and 6 narrow elements and a narrow gap, so all texts of one length
+    share their knots: each data character's piece is scored against all 43 characters under the
+    same stretches, and the best stretch of the best text is one dynamic programme. The worst
+    character: along `pattern`'s own best stretch, each of its data characters' piece cost above
+    the best character's at the same place and stretch, divided by the piece's share of the width
+    (in units of that character's own MSE, so one wrong character of a long text counts as much as
+    a wrong text); 0 where every character is the best there."""
+    knots, frac, modules = _pattern_pieces(pattern, ratio, bias)
+    cost = _piece_costs(perceived, knots, frac, modules)
+    inner = len(knots) - 3  # data characters
+    if inner <= 0:
+        return _best_stretch(cost), 0.0
+    table = code39_characters(ratio, bias)
+    characters = np.array([e for c, (e, _) in table.items() if c != "*"])
+    free = _piece_costs(perceived, knots[1:-1], np.repeat(characters[:, None], inner, 1), modules).min(axis=0)
+    best = cost.copy()
+    best[1:-1] = free
+    piece = np.diff(knots)
+    path = _best_path(cost)
+    worst = max(float((cost[k, s, j] - free[k - 1, s, j]) / piece[k])
+                for k, (s, j) in enumerate(path) if 0 < k < len(piece) - 1)
+    return _best_stretch(best), worst
+
+
+def _pattern_pieces(pattern: Pattern, ratio: float, bias: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """`pattern` printed at `ratio` and `bias` as pieces, one character and its gap each: the knots
+    (0 … 1), each piece's 11 element edges as fractions of it, and the width in narrow modules."""
     edges, modules = print_edges(pattern, ratio, bias)
     n = len(pattern.intervals)
     first = np.arange(0, n, 10)  # a character is 9 elements and its gap
     knots = np.append(edges[first], 1.0)
     index = np.minimum(first[:, None] + np.arange(11)[None, :], n)  # the last one has no gap
-    frac = (edges[index] - knots[:-1, None]) / np.diff(knots)[:, None]  # K × 11 element edges in 0 … 1
-    return _best_stretch(_piece_costs(perceived, knots, frac, modules))
-
-
-def free_text_mse(perceived: Sequence[tuple[bool, float]], characters: int, ratio: float,
-                  bias: float) -> float:
-    """The least `warped_mse` of any Code 39 text of `characters` characters (start and stop
-    excluded) printed at `ratio` and `bias` (module doc, 5d): each character's piece is scored
-    against all 43 characters under the same stretches, and the best stretch of the best text is
-    one dynamic programme. Every character is 3 wide and 6 narrow elements and a narrow gap, so all
-    texts of one length share their knots."""
-    table = code39_characters(ratio, bias)  # (character, 11 edges of its piece in 0 … 1, width)
-    widths = [table["*"][1]] + [table["0"][1]] * characters + [table["*"][1]]
-    last = table["*"][0].copy()
-    last_width = last[9]  # the stop character has no gap
-    knots = np.concatenate([[0.0], np.cumsum(widths[:-1]), [np.sum(widths[:-1]) + last_width * widths[-1]]])
-    modules = float(knots[-1])
-    knots /= modules
-    stop = np.minimum(last / last_width, 1.0)
-    inner = np.array([edges for c, (edges, _) in table.items() if c != "*"])  # 43 × 11
-    frac = np.concatenate([np.repeat(table["*"][0][None], 1, 0), np.zeros((characters, 11)), stop[None]])
-    costs = _piece_costs(perceived, knots, frac, modules)
-    if characters:
-        free = _piece_costs(perceived, knots[1:-1], np.repeat(inner[:, None], characters, 1), modules)
-        costs[1:-1] = free.min(axis=0)
-    return _best_stretch(costs)
+    return knots, (edges[index] - knots[:-1, None]) / np.diff(knots)[:, None], modules
 
 
 def code39_characters(ratio: float, bias: float) -> dict[str, tuple[np.ndarray, float]]:
@@ -335,6 +350,33 @@ def _best_stretch(cost: np.ndarray) -> float:
                        out=following[lo + d: hi + d])
         best = following
     return float(best[half])
+
+
+def _best_path(cost: np.ndarray) -> list[tuple[int, int]]:
+    """`_best_stretch`'s minimising (start shift, stretch) index of each piece."""
+    size, width = cost.shape[1], cost.shape[2]
+    band, half = (width - 1) // 2, (size - 1) // 2
+    best = np.full(size, np.inf)
+    best[half] = 0.0
+    back = []
+    for k in range(cost.shape[0]):
+        total = best[:, None] + cost[k]
+        following = np.full(size, np.inf)
+        choice = np.zeros((size, 2), int)
+        for d in range(-band, band + 1):
+            lo, hi = max(0, -d), min(size, size - d)
+            better = total[lo:hi, d + band] < following[lo + d: hi + d]
+            ends = np.arange(lo + d, hi + d)[better]
+            following[ends] = total[lo:hi, d + band][better]
+            choice[ends] = np.column_stack([ends - d, np.full(len(ends), d + band)])
+        back.append(choice)
+        best = following
+    path, end = [], half
+    for choice in reversed(back):
+        start, stretch = choice[end]
+        path.append((int(start), int(stretch)))
+        end = int(start)
+    return path[::-1]
 
 
 def _occupancy(intervals: Sequence[tuple[bool, float]], u: np.ndarray) -> np.ndarray:
@@ -436,10 +478,10 @@ def _match_unknown_print(perceived: tuple[tuple[bool, float], ...], candidates: 
     runner_up = mse[ranked[1]] if len(ranked) > 1 else float("inf")
     margin = runner_up - mse[ranked[0]]
     winner = next(p for p in candidates if p.name == ranked[0])
-    free = free_text_mse(perceived, len(winner.text) if winner.text else 0, ratio, bias)
+    free, worst = free_text_mse(perceived, winner, ratio, bias)
     excess = mse[ranked[0]] - free
     accepted = (mse[ranked[0]] <= FITTED_MAX_MSE and excess <= FITTED_MAX_EXCESS
-                and margin >= FITTED_MIN_MARGIN * runner_up)
+                and worst <= FITTED_MAX_CHARACTER_EXCESS and margin >= FITTED_MIN_MARGIN * runner_up)
     return Classification(ranked[0] if accepted else UNREADABLE, accepted,
                           "" if accepted else "no_match", px_per_period, mse, margin, perceived,
-                          ratio, bias, excess)
+                          ratio, bias, excess, worst)

@@ -150,6 +150,7 @@ class Reading:
     wide_narrow: float = float("nan")  # the print's ratio the classifier estimated (unknown prints)
     bar_bias: float = float("nan")  # and its bar growth, narrow modules
     excess: float = float("nan")  # the winner's warped MSE above the best text of its length
+    character_excess: float = float("nan")  # and its worst character's, in that character's MSE
     structure: str = ""  # "code39", "unresolved" or "other" (code39_structure); "" not judged
 
     def to_dict(self) -> dict:
@@ -172,6 +173,7 @@ class Reading:
             "wide_narrow": self.wide_narrow,
             "bar_bias": self.bar_bias,
             "excess": self.excess,
+            "character_excess": self.character_excess,
             "structure": self.structure,
         }
 
@@ -882,7 +884,7 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
     result = results[best]
     reading.mse, reading.margin, reading.reversed = result.mse, result.margin, bool(best)
     reading.wide_narrow, reading.bar_bias = result.wide_narrow, result.bar_bias
-    reading.excess = result.excess
+    reading.excess, reading.character_excess = result.excess, result.character_excess
     if np.isfinite(result.wide_narrow):
         rho = {p.name: reading.printed_width_px / _periods(p, result.wide_narrow) for p in candidates}
     if result.readable and rho[result.classified_as] < NYQUIST_PX_PER_PERIOD:
