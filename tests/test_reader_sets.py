@@ -105,3 +105,21 @@ def test_the_classifier_alone_rejects_a_random_single_candidate_and_keeps_the_tr
                 into.append(reading.excess)
     assert len(true_excess) >= 28 and len(random_excess) >= 28
     assert np.percentile(true_excess, 90) <= FITTED_MAX_EXCESS < min(random_excess)
+
+
+def test_a_candidate_one_character_off_the_print_fails_the_character_test():
+    """The classifier alone (its scores, the decoder's text left out): the text printed with one
+    character changed has a small excess over the best text, but its changed character fails."""
+    from dexter_drake.app.commands.read import picture_pattern
+    from dexter_drake.perception.classifier import FITTED_MAX_CHARACTER_EXCESS
+
+    rng = np.random.default_rng(11)
+    worst = []
+    for gray, text in _real():
+        k = int(rng.integers(len(text)))
+        near = text[:k] + rng.choice([c for c in ALPHABET if c != text[k]]) + text[k + 1:]
+        reading = read_barcode(gray, (picture_pattern(near),))
+        assert reading.classified_as == "unreadable" and reading.reason == "no_match"
+        if np.isfinite(reading.character_excess):
+            worst.append(reading.character_excess)
+    assert len(worst) >= 28 and min(worst) > FITTED_MAX_CHARACTER_EXCESS
