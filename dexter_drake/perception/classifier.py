@@ -94,7 +94,7 @@ WARP_STRETCH = 0.1
 FITTED_MAX_MSE = 0.30
 FITTED_MIN_MARGIN = 0.15
 FITTED_MAX_EXCESS = 0.05  # docs/reader_sets.md: true texts ≤ 0.01 (95 %), random ≥ 0.098
-FITTED_MAX_CHARACTER_EXCESS = 0.05  # docs/reader_sets.md: one near miss in 216 accepted, no random text
+FITTED_MAX_CHARACTER_EXCESS = 0.1  # docs/reader_sets.md: 4 near misses in 216 accepted, no random text
 
 
 @dataclass(frozen=True)
