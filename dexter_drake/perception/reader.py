@@ -49,6 +49,28 @@ the scene — no station, plant or pose — and returns a `Reading` (plain data)
    that with its shading flattened (divided by the local white), then on the symbol rectified at
    twice the resolution with cubic interpolation, then on the whole image (a symbol whose centre
    lies inside the quadrilateral).
+
+**Without a known print** (no candidates, or candidates whose print is unknown: a picture's, as
+`dexter-drake read` gives them) the reader answers as a zxing-cpp or zbar user expects — never
+confidently wrong, "nothing" when there is nothing (`_read_open`):
+
+- zxing-cpp reads the whole image first; the finder then searches each symbol it read in that
+  symbol's own region (`_around`: its scanlines grown along and across, one mask window sized by
+  the text's modules), and the whole image only when no symbol was read clear of the border. A
+  symbol that zxing-cpp read and the finder did not find is reported from zxing-cpp's own
+  quadrilateral (`searched` "zxing"). The contrast threshold is `relative_contrast`, a fraction of
+  the image's range.
+- A group is a symbol only if it decodes, has Code 39's structure (`structure.code39_structure`)
+  or is classified among the candidates; bars too fine to judge are "unresolved", not a barcode.
+- A text read only from resampled pixels (the rectified symbol, flattened, upsampled) must be read
+  by two of those attempts (`_decode_checked`).
+- Where nothing decodes, an occluder that joins the bars into one blob is cut out of the mask and
+  the bars' pieces are found beside it (`occluded_symbols`).
+- With candidates a decoded text settles the class (the candidate it is, else "no_match"), and
+  the classifier's open-set test (`classifier` step 5d) decides the rest.
+
+Candidates that are all known prints (the robot's own labels: the inspection, Fig. 10, Table I)
+take the steps above unchanged.
 """
 
 from __future__ import annotations
@@ -66,10 +88,18 @@ from dexter_drake.perception.classifier import (
     NYQUIST_PX_PER_PERIOD,
     RATIO_RANGE,
     UNREADABLE,
+    local_midpoint_threshold,
     match_intervals,
+    perceived_intervals,
     print_edges,
 )
-from dexter_drake.perception.decoder import decode_code39, decode_code39_symbols
+from dexter_drake.perception.decoder import (
+    decode_code39,
+    decode_code39_quads,
+    decode_code39_symbols,
+    full_ascii_text,
+)
+from dexter_drake.perception.structure import CODE39, UNRESOLVED, code39_structure
 from dexter_drake.perception.subpixel import fit_line as _fit_line
 from dexter_drake.perception.subpixel import intersect as _intersect
 from dexter_drake.perception.subpixel import rising_crossing as _crossing
@@ -91,6 +121,11 @@ MAX_GROUPS = 6  # plausible symbols kept per image, the most bars first
 UPSAMPLE = 2  # the decoder's finer rectification, × the image's own resolution
 MAX_UPSAMPLED_PX = 4_000_000  # and its largest size
 BORDER_PX = 12  # the light frame of the second search, for bars that run into the image's border
+CONTRAST_FRACTION = 0.125  # of the image's range: the least swing of a bar (relative_contrast)
+MIN_CONTRAST_FLOOR_DN = 6.0
+ZXING_GROW = 0.4  # zxing-cpp's symbol region grown across by this fraction of its length (_around)
+QUIET_MODULES = 12  # and along by this many narrow modules
+WINDOW_MODULES = 8  # the mask window there, in narrow modules
 
 
 @dataclass
@@ -114,6 +149,9 @@ class Reading:
     margin: float = float("nan")
     wide_narrow: float = float("nan")  # the print's ratio the classifier estimated (unknown prints)
     bar_bias: float = float("nan")  # and its bar growth, narrow modules
+    excess: float = float("nan")  # the winner's warped MSE above the best text of its length
+    character_excess: float = float("nan")  # and its worst character's, in that character's MSE
+    structure: str = ""  # "code39", "unresolved" or "other" (code39_structure); "" not judged
 
     def to_dict(self) -> dict:
         """The JSON fields of `dexter-drake read` plus the diagnostics."""
@@ -134,6 +172,9 @@ class Reading:
             "mse": dict(self.mse),
             "wide_narrow": self.wide_narrow,
             "bar_bias": self.bar_bias,
+            "excess": self.excess,
+            "character_excess": self.character_excess,
+            "structure": self.structure,
         }
 
 
@@ -161,7 +202,9 @@ def bar_candidates(mask: np.ndarray) -> list[_Bar]:
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     bars = []
     for contour, (_, _, _, parent) in zip(contours, hierarchy[0] if len(contours) else (), strict=True):
-        if len(contour) < 4 or parent >= 0:  # a hole's boundary, not a component's
+        # A hole's boundary is not a component's; and a boundary walk of 8-connected steps (each at
+        # most √2 px) out along a component and back needs ≥ √2·L points to span L px.
+        if parent >= 0 or len(contour) < max(4.0, np.sqrt(2.0) * MIN_BAR_LENGTH_PX):
             continue
         (cu, cv_), (w, h), angle = cv2.minAreaRect(contour)
         length, width = max(w, h), max(min(w, h), 1.0)
@@ -251,27 +294,30 @@ def group_bars(bars: Sequence[_Bar]) -> list[list[_Bar]]:
 
 
 # 2. Corners ------------------------------------------------------------------------------------
-def _edge_points(gray: np.ndarray, starts: np.ndarray, direction: np.ndarray, reach: float,
-                 step: float = 0.25) -> np.ndarray:
-    """Sub-pixel dark → light edge points along `direction` from each of `starts` (inside a bar):
-    the crossing of the midpoint of the darkest sample behind and the lightest ahead."""
-    t = np.arange(0.0, reach + step, step)
-    points = starts[:, None, :] + t[None, :, None] * direction
-    profiles = _sample(gray, points)
+def _edge_points(gray: np.ndarray, starts: np.ndarray, directions: np.ndarray, reaches: np.ndarray,
+                 step: float = 0.25, min_contrast: float = MIN_CONTRAST_DN) -> np.ndarray:
+    """Sub-pixel dark → light edge points from each of `starts` (inside a bar) along its row of
+    `directions` up to its `reaches` (px): the crossing of the midpoint of the darkest sample
+    behind and the lightest ahead. All profiles are sampled at once."""
+    lengths = [len(np.arange(0.0, r + step, step)) for r in reaches]
+    t = np.arange(max(lengths)) * step
+    profiles = _sample(gray, starts[:, None, :] + t[None, :, None] * directions[:, None, :])
     found = []
-    for k, profile in enumerate(profiles):
-        darkest = int(np.argmin(profile[: max(2, len(t) // 3)]))
+    for k, n in enumerate(lengths):
+        profile = profiles[k, :n]
+        darkest = int(np.argmin(profile[: max(2, n // 3)]))
         light = float(profile[darkest:].max())
         level = 0.5 * (float(profile[darkest]) + light)
-        if light - profile[darkest] < MIN_CONTRAST_DN:
+        if light - profile[darkest] < min_contrast:
             continue
         s = _crossing(profile[darkest:], level)
         if s is not None:
-            found.append(starts[k] + (darkest + s) * step * direction)
+            found.append(starts[k] + (darkest + s) * step * directions[k])
     return np.array(found).reshape(-1, 2)
 
 
-def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | None:
+def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN,
+                      scanlines: int | None = None, occluded: bool = False) -> np.ndarray | None:
     """Sub-pixel corners TL, TR, BR, BL of a bar group (module docstring, step 2), or None.
 
     The top and bottom lines are fitted to the bars' end points. The group may miss bars (thin
@@ -284,13 +330,15 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
     axis /= np.linalg.norm(axis)
     across = np.array([axis[1], -axis[0]])  # left to right in the image for v-positive bars
     bars = sorted(group, key=lambda b: float(b.centre @ across))
-    ends = {-1.0: [], 1.0: []}
-    for bar in bars:
-        for sign in (-1.0, 1.0):
-            start = bar.centre + sign * 0.3 * bar.length * bar.axis
-            points = _edge_points(gray, start[None, :], sign * bar.axis, 0.2 * bar.length + 6.0)
-            ends[sign].extend(points)
-    top, bottom = (_fit_line(np.array(ends[s]).reshape(-1, 2)) for s in (-1.0, 1.0))
+    centres = np.array([b.centre for b in bars])
+    axes = np.array([b.axis for b in bars])
+    lengths = np.array([b.length for b in bars])
+    top, bottom = (_fit_line(_edge_points(gray, centres + sign * 0.3 * lengths[:, None] * axes, sign * axes,
+                                          0.2 * lengths + 6.0, min_contrast=min_contrast))
+                   for sign in (-1.0, 1.0))
+    if occluded:  # bars that end in an occluder: their own ends there, where no edge to light is
+        top = top or _fit_line(centres - 0.5 * lengths[:, None] * axes)
+        bottom = bottom or _fit_line(centres + 0.5 * lengths[:, None] * axes)
     if top is None or bottom is None:
         return None
     offsets = [float((b.centre - a.centre) @ across) - 0.5 * (a.width + b.width)
@@ -303,11 +351,11 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
     except np.linalg.LinAlgError:
         return None
     left_points, right_points = [], []
-    for f in np.linspace(0.15, 0.85, SCANLINES):
+    for f in np.linspace(0.15, 0.85, scanlines or SCANLINES):
         first = (1 - f) * rails[0][0] + f * rails[0][1]
         last = (1 - f) * rails[1][0] + f * rails[1][1]
         for point, other, points in ((first, last, left_points), (last, first, right_points)):
-            edge = _outer_edge(gray, point, other, gap_limit, widest_bar)
+            edge = _outer_edge(gray, point, other, gap_limit, widest_bar, min_contrast)
             if edge is not None:
                 points.append(edge)
     left, right = _fit_line(np.array(left_points)), _fit_line(np.array(right_points))
@@ -321,6 +369,8 @@ def bar_quadrilateral(gray: np.ndarray, group: Sequence[_Bar]) -> np.ndarray | N
 
 
 SCANLINES = 15
+OCCLUDER_PX = 15  # the square an occluder holds and a symbol's bars and spaces do not (occluded_symbols)
+OPEN_SCANLINES = 7  # where no candidate is a known print: fewer, for speed (docs/reader_sets.md)
 STEP_PX = 0.25
 # A bar narrower than the blur (σ ≈ 0.93 px, camera_model.py) keeps little of its contrast; at the
 # sensitive threshold its dark run is at most about this wide.
@@ -328,7 +378,8 @@ FAINT_BAR_MAX_PX = 4.0
 
 
 def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray,
-                gap_limit: float, widest_bar: float) -> np.ndarray | None:
+                gap_limit: float, widest_bar: float, min_contrast: float = MIN_CONTRAST_DN
+                ) -> np.ndarray | None:
     """The symbol's outer edge beyond `bar_point` (on an outermost bar of the group) on the
     scanline through `other_point` (on the opposite outermost bar).
 
@@ -352,7 +403,7 @@ def _outer_edge(gray: np.ndarray, bar_point: np.ndarray, other_point: np.ndarray
     window = int(np.ceil((gap_limit + widest_bar + 2.0) / STEP_PX)) | 1
     white = cv2.dilate(raw.astype(np.float32)[None, :], np.ones((1, window), np.uint8),
                        borderType=cv2.BORDER_REPLICATE)[0]
-    if float(np.max(white - raw)) < MIN_CONTRAST_DN:
+    if float(np.max(white - raw)) < min_contrast:
         return None
     profile = raw / np.maximum(white, 1.0)
     inside = t <= 0
@@ -421,7 +472,9 @@ def find_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
 
 
 def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | None = None,
-                  every: bool = False) -> Iterator[tuple[np.ndarray, int, float]]:
+                  every: bool = False, min_contrast: float = MIN_CONTRAST_DN,
+                  windows: Sequence[int] = WINDOWS_PX, scanlines: int | None = None
+                  ) -> Iterator[tuple[np.ndarray, int, float]]:
     """The plausible barcodes in `gray` as `find_barcode`'s triples, the one with the most bars
     first, each found only when asked for.
 
@@ -440,24 +493,26 @@ def iter_barcodes(gray: np.ndarray, region: tuple[float, float, float, float] | 
         return
     crop = np.ascontiguousarray(gray[v0:v1, u0:u1])
     given = []
-    for corners, n, w in _symbols_in(crop, region is not None):
+    for corners, n, w in _symbols_in(crop, region is not None, 0, min_contrast, windows, scanlines):
         given.append(corners.astype(np.float32).reshape(-1, 1, 2))
         yield corners + [u0, v0], n, w
     if not given or every:
         white = float(np.percentile(crop, 95))
         framed = cv2.copyMakeBorder(crop, *(BORDER_PX,) * 4, cv2.BORDER_CONSTANT, value=white)
-        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX):
+        for corners, n, w in _symbols_in(framed, region is not None, BORDER_PX, min_contrast, windows,
+                                         scanlines):
             corners = corners - BORDER_PX
             centre = tuple(float(x) for x in corners.mean(axis=0))
             if not any(cv2.pointPolygonTest(c, centre, False) >= 0 for c in given):
                 yield corners + [u0, v0], n, w
 
 
-def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
+def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0, min_contrast: float = MIN_CONTRAST_DN,
+                windows: Sequence[int] = WINDOWS_PX, scanlines: int | None = None
                 ) -> Iterator[tuple[np.ndarray, int, float]]:
     groups = []
-    for window in WINDOWS_PX:
-        groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window)))
+    for window in windows:
+        groups.extend(g for g in group_bars(bar_candidates(dark_mask(crop, window, min_contrast)))
                       if len(g) >= MIN_BARS)
     groups.sort(key=len, reverse=True)  # stable: the smaller window first among equals
     given: list[np.ndarray] = []
@@ -465,15 +520,43 @@ def _symbols_in(crop: np.ndarray, in_region: bool, border: int = 0
         centre = np.mean([b.centre for b in group], axis=0)
         if any(cv2.pointPolygonTest(c, (float(centre[0]), float(centre[1])), False) >= 0 for c in given):
             continue
-        if not _ends_in_light(crop, group):
+        if not _ends_in_light(crop, group, min_contrast):
             continue
-        corners = bar_quadrilateral(crop, group)
+        corners = bar_quadrilateral(crop, group, min_contrast, scanlines)
         if corners is None or not _plausible(corners, group):
             continue
         if in_region and not _inside(corners - border, (crop.shape[0] - 2 * border,
                                                         crop.shape[1] - 2 * border)):
             continue  # an edge walked out of the region searched: not the symbol found in it
         given.append(corners.astype(np.float32).reshape(-1, 1, 2))
+        yield corners, len(group), max(b.width for b in group)
+
+
+def occluded_symbols(gray: np.ndarray, min_contrast: float = MIN_CONTRAST_DN
+                     ) -> Iterator[tuple[np.ndarray, int, float]]:
+    """Symbols whose bars an occluder touches (a thumb across them): as `iter_barcodes`' triples.
+
+    Where a dark occluder touches the bars, the dark mask joins them into one blob that is no bar.
+    The occluder is the dark (below the midpoint over the larger window, `WINDOWS_PX`[-1]) that
+    holds an `OCCLUDER_PX` square — bars and the spaces between them hold none — and is cut out of
+    the dark mask (grown by 2 px); the bars' pieces outside it are grouped as bars are, and a bar
+    may end in light or in the occluder. Where no edge to light bounds the group on a side, the
+    bars' own ends are that side (the quadrilateral is of the bars' visible part)."""
+    dark = dark_mask(gray, WINDOWS_PX[-1], min_contrast)
+    occluder = cv2.morphologyEx(dark, cv2.MORPH_OPEN, np.ones((OCCLUDER_PX, OCCLUDER_PX), np.uint8))
+    if not occluder.any():
+        return
+    blocked = cv2.dilate(occluder, np.ones((5, 5), np.uint8))
+    pieces = dark_mask(gray, WINDOWS_PX[0], min_contrast) & ~blocked
+    given: list[np.ndarray] = []
+    for group in (g for g in group_bars(bar_candidates(pieces)) if len(g) >= MIN_BARS):
+        centre = np.mean([b.centre for b in group], axis=0)
+        if any(_holds(c, centre) for c in given) or not _ends_in_light(gray, group, min_contrast, blocked):
+            continue
+        corners = bar_quadrilateral(gray, group, min_contrast, OPEN_SCANLINES, occluded=True)
+        if corners is None or not _plausible(corners, group):
+            continue
+        given.append(corners)
         yield corners, len(group), max(b.width for b in group)
 
 
@@ -487,13 +570,18 @@ def _clear_of_border(corners: np.ndarray, shape: tuple[int, int], margin_px: flo
     return bool(np.all(corners >= margin_px) and np.all(corners <= np.array(shape[::-1]) - 1.0 - margin_px))
 
 
-def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar]) -> bool:
-    """Most bars of a barcode end in light (the label's white above and below the bars)."""
+def _ends_in_light(gray: np.ndarray, group: Sequence[_Bar], min_contrast: float = MIN_CONTRAST_DN,
+                   blocked: np.ndarray | None = None) -> bool:
+    """Most bars of a barcode end in light (the label's white above and below the bars), or in the
+    `blocked` mask's occluder where one is given."""
     light = 0
     for bar in group:
         ends = np.array([bar.centre + s * (0.5 * bar.length + 3.0) * bar.axis for s in (-1, 1)])
         middle = float(_sample(gray, bar.centre[None, :])[0])
-        light += bool(np.all(_sample(gray, ends) > middle + MIN_CONTRAST_DN))
+        bright = _sample(gray, ends) > middle + min_contrast
+        if blocked is not None:
+            bright |= _sample(blocked, ends) > 127
+        light += bool(np.all(bright))
     return light >= 0.5 * len(group)
 
 
@@ -552,6 +640,8 @@ def read_barcodes(image: np.ndarray, candidates: Sequence[Pattern] | None = None
 def _read(image: np.ndarray, candidates: Sequence[Pattern] | None,
           prior: tuple[float, float, float, float] | None, every: bool) -> list[Reading]:
     gray = np.ascontiguousarray(luma(image))
+    if not candidates or not all(p.print_known for p in candidates):
+        return _read_open(image, gray, candidates, prior, every)
     symbols, searched, first = iter(()), "", None
     if prior is not None:
         u0, v0, u1, v1 = prior
@@ -579,6 +669,157 @@ def _read(image: np.ndarray, candidates: Sequence[Pattern] | None,
     best = (clear + decoded_ones + [0])[0]
     order = [best] + ([k for k in range(len(tried)) if k != best] if every else [])
     return [_reading(*tried[k], searched, margin, candidates, gray.shape) for k in order]
+
+
+def relative_contrast(gray: np.ndarray) -> float:
+    """The least swing (DN) that separates a bar from a space in `gray`: `CONTRAST_FRACTION` of
+    its range (1st to 99th percentile), between `MIN_CONTRAST_FLOOR_DN` and `MIN_CONTRAST_DN` — a
+    print of 20 grey levels is found, a full-range one is searched as before."""
+    step = max(1, int(np.sqrt(gray.size / 20_000)))  # the percentiles of a subsample
+    low, high = np.percentile(gray[::step, ::step], (1, 99))
+    return float(np.clip(CONTRAST_FRACTION * (high - low), MIN_CONTRAST_FLOOR_DN, MIN_CONTRAST_DN))
+
+
+def _around(text: str, quad: np.ndarray, shape: tuple[int, int]
+            ) -> tuple[tuple[float, float, float, float], tuple[int, ...]]:
+    """Where to look for the bars of the symbol zxing-cpp read as `text` on the scanlines of
+    `quad`, and at which mask window: the region reaching `QUIET_MODULES` narrow modules beyond
+    both ends and `ZXING_GROW` of its length above and below the scanlines (the bars' height is
+    not in `quad`), and a window of `WINDOW_MODULES` modules (wide elements are 2-3)."""
+    tl, tr, br, bl = np.asarray(quad, float)
+    length = max(float(np.linalg.norm(tr - tl)), 1.0)
+    try:
+        module = length / len(code39_modules(text))
+    except ValueError:
+        module = length / 100.0
+    along = (tr - tl) / length
+    across = np.array([-along[1], along[0]])
+    reach_along = QUIET_MODULES * module + 10.0
+    reach_across = ZXING_GROW * length + 10.0
+    points = np.array([c + a * reach_along * along + b * reach_across * across
+                       for c in (tl, tr, br, bl) for a in (-1, 1) for b in (-1, 1)])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    window = int(np.clip(WINDOW_MODULES * module, WINDOWS_PX[0], WINDOWS_PX[-1])) | 1
+    return ((max(lo[0], 0.0), max(lo[1], 0.0), min(hi[0], shape[1] - 1.0), min(hi[1], shape[0] - 1.0)),
+            (window,))
+
+
+def _read_open(image: np.ndarray, gray: np.ndarray, candidates: Sequence[Pattern] | None,
+               prior: tuple[float, float, float, float] | None, every: bool) -> list[Reading]:
+    """`read_barcodes` where no candidate is a known print (module docstring, "found"): zxing-cpp
+    on the whole image first; our finder where the prior, else zxing-cpp's symbols, lie, then in
+    the whole image; a group is a symbol only where it decodes, has Code 39's structure
+    (`structure.code39_structure`) or is classified; zxing-cpp's symbols that no group holds are
+    read from its own quadrilateral."""
+    min_contrast = relative_contrast(gray)
+    zxing = decode_code39_quads(image if np.ndim(image) == 2 else gray)
+    whole = {"symbols": [(text, quad.mean(axis=0)) for text, quad in zxing]}
+    searches = []  # (region, where, the zxing-cpp symbol centre the group must hold)
+    if prior is not None:
+        u0, v0, u1, v1 = prior
+        du, dv = PRIOR_MARGIN * (u1 - u0) + 10, PRIOR_MARGIN * (v1 - v0) + 10
+        searches.append(((u0 - du, v0 - dv, u1 + du, v1 + dv), WINDOWS_PX, "prior", None))
+    else:
+        searches += [(*_around(text, quad, gray.shape), "image", quad.mean(axis=0)) for text, quad in zxing]
+    readings: list[Reading] = []
+    unresolved: list[Reading] = []
+    for region, windows, searched, centre in searches + [(None, WINDOWS_PX, "image", None)]:
+        if region is None and not every and any(
+                r.decoded is not None and _clear_of_border(r.corners_px, gray.shape) for r in readings):
+            break  # zxing-cpp's symbols were all found where it read them
+        for corners, n_bars, widest_px in itertools.islice(
+                iter_barcodes(gray, region, every, min_contrast, windows, OPEN_SCANLINES), MAX_GROUPS):
+            if centre is not None and not _holds(corners, centre):
+                continue  # not the symbol zxing-cpp read here
+            if any(_holds(r.corners_px, corners.mean(axis=0)) for r in readings):
+                continue  # a symbol read already
+            reading = _read_group(image, gray, corners, n_bars, widest_px, whole, candidates,
+                                  min_contrast)
+            reading.searched = searched
+            if reading.decoded is None and reading.structure != CODE39 and not reading.readable:
+                unresolved += [reading] if reading.structure == UNRESOLVED else []
+                continue  # not shown to be a Code 39 symbol
+            readings.append(reading)
+            if centre is not None or (not every and reading.decoded is not None
+                                      and _clear_of_border(corners, gray.shape)):
+                break
+    if not any(r.decoded is not None for r in readings):  # an occluder may have joined the bars
+        for corners, n_bars, widest_px in itertools.islice(occluded_symbols(gray, min_contrast), MAX_GROUPS):
+            reading = _read_group(image, gray, corners, n_bars, widest_px, whole, candidates, min_contrast)
+            reading.searched = "occluded"
+            if reading.decoded is not None or reading.readable:
+                readings.append(reading)
+                break
+    for text, quad in zxing:
+        if not any(_holds(r.corners_px, quad.mean(axis=0)) for r in readings if r.decoded is not None):
+            readings.append(_zxing_reading(text, quad, candidates))
+    if not readings:
+        none = Reading(False, classified_as=UNREADABLE if candidates else None)
+        if unresolved:  # bars, but too fine to tell whether they are Code 39
+            none.corners_px, none.bars, none.reason = unresolved[0].corners_px, unresolved[0].bars, UNRESOLVED
+            none.structure = UNRESOLVED
+        return [none]
+    # The first decoded clear of the image's border, else the first decoded, else the most bars.
+    readings.sort(key=lambda r: (r.decoded is None, not _clear_of_border(r.corners_px, gray.shape), -r.bars))
+    return readings if every else readings[:1]
+
+
+def _read_group(image: np.ndarray, gray: np.ndarray, corners: np.ndarray, n_bars: int, widest_px: float,
+                whole: dict, candidates: Sequence[Pattern] | None, min_contrast: float) -> Reading:
+    """One found group read: rectified, decoded, its structure judged, classified (if candidates)."""
+    margin = 4
+    rectified, printed_px, bar_px = rectify(gray, corners, margin)
+    decoded = _decode_checked(image, corners, rectified, widest_px, whole)
+    reading = Reading(True, corners, printed_px, bar_px, bars=n_bars, reason="", decoded=decoded)
+    profile, spacing = _profile(rectified, printed_px, bar_px, margin)
+    window = max(3, int(round(widest_px / spacing)))
+    perceived = perceived_intervals(profile, local_midpoint_threshold(profile, window, min_contrast))
+    reading.structure = code39_structure(perceived, printed_px)[0]
+    if candidates:
+        _classify(reading, profile, spacing, candidates, _profile_in_view(corners, gray.shape), min_contrast)
+        _decoded_decides(reading, candidates)
+    else:
+        _measure_without_candidates(reading)
+        reading.readable = decoded is not None
+        reading.reason = "" if reading.readable else "not_decoded"
+    return reading
+
+
+def _holds(corners: np.ndarray, point: np.ndarray) -> bool:
+    """`point` lies in the quadrilateral `corners` (or on its edge)."""
+    outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
+    return cv2.pointPolygonTest(outline, (float(point[0]), float(point[1])), False) >= 0
+
+
+def _zxing_reading(text: str, quad: np.ndarray, candidates: Sequence[Pattern] | None) -> Reading:
+    """The reading of a symbol only zxing-cpp found: its quadrilateral as the corners."""
+    width = 0.5 * float(np.linalg.norm(quad[1] - quad[0]) + np.linalg.norm(quad[2] - quad[3]))
+    reading = Reading(True, np.asarray(quad, float), width, bars=0, searched="zxing", reason="",
+                      decoded=text, readable=True, structure=CODE39)
+    if candidates:
+        reading.classified_as = UNREADABLE
+        _decoded_decides(reading, candidates)
+    else:
+        _measure_without_candidates(reading)
+    return reading
+
+
+def _decoded_decides(reading: Reading, candidates: Sequence[Pattern]) -> None:
+    """A decoded text settles the class: the candidate it is (by its symbol characters or their
+    full-ASCII reading), else none ("no_match") — whatever the interval match said."""
+    if reading.decoded is None:
+        return
+    readings = {reading.decoded, full_ascii_text(reading.decoded)}
+    named = [p for p in candidates if p.name in readings or p.text in readings]
+    if named:
+        reading.classified_as, reading.readable, reading.reason = named[0].name, True, ""
+        if not np.isfinite(reading.px_per_period) or reading.px_per_period_source != "candidate":
+            reading.px_per_period = reading.printed_width_px / _periods(named[0], reading.wide_narrow
+                                                                        if np.isfinite(reading.wide_narrow)
+                                                                        else RATIO_RANGE[1])
+            reading.px_per_period_source = "candidate"
+    else:
+        reading.classified_as, reading.readable, reading.reason = UNREADABLE, False, "no_match"
 
 
 def _reading(corners: np.ndarray, n_bars: int, rectified: np.ndarray, printed_px: float, bar_px: float,
@@ -623,7 +864,7 @@ def _periods(pattern: Pattern, ratio: float | None = None) -> float:
 
 
 def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates: Sequence[Pattern],
-              inside: bool) -> None:
+              inside: bool, min_contrast: float = MIN_CONTRAST_DN) -> None:
     # ρ_c per candidate; a print of unknown ratio is gated at the 2:1 that resolves it best, and its
     # winner measured at the ratio the classifier estimates.
     rho = {p.name: reading.printed_width_px / _periods(p, RATIO_RANGE[0]) for p in candidates}
@@ -637,12 +878,13 @@ def _classify(reading: Reading, profile: np.ndarray, spacing: float, candidates:
         reading.px_per_period, reading.px_per_period_source = _mean_rho(rho)
         return
     window_px = float(np.mean(list(rho.values())))
-    results = [match_intervals(p, spacing, candidates, window_px, MIN_CONTRAST_DN)
+    results = [match_intervals(p, spacing, candidates, window_px, min_contrast)
                for p in (profile, profile[::-1])]
     best = min((0, 1), key=lambda k: min(results[k].mse.values(), default=np.inf))
     result = results[best]
     reading.mse, reading.margin, reading.reversed = result.mse, result.margin, bool(best)
     reading.wide_narrow, reading.bar_bias = result.wide_narrow, result.bar_bias
+    reading.excess, reading.character_excess = result.excess, result.character_excess
     if np.isfinite(result.wide_narrow):
         rho = {p.name: reading.printed_width_px / _periods(p, result.wide_narrow) for p in candidates}
     if result.readable and rho[result.classified_as] < NYQUIST_PX_PER_PERIOD:
@@ -695,15 +937,8 @@ def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, wides
     if text is None:
         text = _decode_padded(rectified, widest_px)
     if text is None:
-        gray = np.ascontiguousarray(luma(image))
-        c = np.asarray(corners, np.float32)
-        width = UPSAMPLE * 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
-        height = UPSAMPLE * 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
-        if width * height <= MAX_UPSAMPLED_PX:
-            target = np.array([[0, 0], [width, 0], [width, height], [0, height]], np.float32)
-            H = cv2.getPerspectiveTransform(c, target)
-            fine = cv2.warpPerspective(gray, H, (int(np.ceil(width)) + 1, int(np.ceil(height)) + 1),
-                                       flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+        fine = _upsampled(image, corners)
+        if fine is not None:
             text = _decode_padded(fine, UPSAMPLE * widest_px)
     if text is None:
         outline = np.asarray(corners, np.float32).reshape(-1, 1, 2)
@@ -715,8 +950,53 @@ def _decode(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, wides
     return text
 
 
+def _decode_checked(image: np.ndarray, corners: np.ndarray, rectified: np.ndarray, widest_px: float,
+                    whole: dict) -> str | None:
+    """`_decode`'s attempts where a text must be confirmed: zxing-cpp's reading of the image's own
+    pixels (the whole image's symbol inside the quadrilateral, or the found region) stands alone;
+    a text read only from resampled pixels (the rectified symbol, flattened, at `UPSAMPLE`×) must
+    be read by two of them — one alone, from a blurred symbol, has spelled a wrong text."""
+    for symbol, centre in whole["symbols"]:
+        if _holds(corners, centre):
+            return symbol
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    grow = DECODE_MARGIN * (hi - lo) + 10.0
+    text = decode_code39(image, (*(lo - grow), *(hi + grow)))
+    if text is not None:
+        return text
+    texts = _decodes_padded(rectified, widest_px)
+    fine = _upsampled(image, corners)
+    if fine is not None:
+        texts += _decodes_padded(fine, UPSAMPLE * widest_px)
+    read = [t for t in texts if t is not None]
+    confirmed = [t for t in read if read.count(t) >= 2]
+    return confirmed[0] if confirmed else None
+
+
+def _upsampled(image: np.ndarray, corners: np.ndarray) -> np.ndarray | None:
+    """The symbol rectified at `UPSAMPLE`× with cubic interpolation, or None beyond `MAX_UPSAMPLED_PX`."""
+    gray = np.ascontiguousarray(luma(image))
+    c = np.asarray(corners, np.float32)
+    width = UPSAMPLE * 0.5 * float(np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
+    height = UPSAMPLE * 0.5 * float(np.linalg.norm(c[3] - c[0]) + np.linalg.norm(c[2] - c[1]))
+    if width * height > MAX_UPSAMPLED_PX:
+        return None
+    target = np.array([[0, 0], [width, 0], [width, height], [0, height]], np.float32)
+    H = cv2.getPerspectiveTransform(c, target)
+    return cv2.warpPerspective(gray, H, (int(np.ceil(width)) + 1, int(np.ceil(height)) + 1),
+                               flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+
+
 def _decode_padded(rectified: np.ndarray, widest_px: float) -> str | None:
     """zxing-cpp on a rectified symbol given a quiet zone, then on that with its shading flattened."""
+    return next((t for t in _decodes_padded(rectified, widest_px, lazy=True) if t is not None), None)
+
+
+def _decodes_padded(rectified: np.ndarray, widest_px: float, lazy: bool = False):
+    """zxing-cpp's texts (None where it reads none) of a rectified symbol given a quiet zone, and
+    of that with its shading flattened: a list, or with `lazy` a generator that decodes each only
+    when asked for."""
     quiet = max(10, int(0.1 * rectified.shape[1]))
     padded = cv2.copyMakeBorder(rectified, quiet, quiet, quiet, quiet, cv2.BORDER_REPLICATE)
-    return decode_code39(padded) or decode_code39(flatten_shading(padded, widest_px))
+    texts = (decode_code39(padded if k == 0 else flatten_shading(padded, widest_px)) for k in range(2))
+    return texts if lazy else list(texts)
