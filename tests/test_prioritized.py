@@ -192,16 +192,19 @@ def test_invalid_limits_are_rejected():
 
 
 @settings(deadline=None, max_examples=200)
-@given(task_stacks(), st.sampled_from([None, 0.5]), st.sampled_from([1e-3, [1e-3, 1.0, 1.0, 1.0, 1.0]]))
-def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
-    """The compiled solve (QR where certified) and the numpy SVD recursion give the same command
-    and diagnostics to rounding; where the kernel declines, prioritized_solve is the SVD path."""
+@given(task_stacks(), st.sampled_from([None, 0.5]), st.sampled_from([1e-3, [1e-3, 1.0, 1.0, 1.0, 1.0]]),
+       st.sampled_from([0.0, 1.0, [1.0, 0.0, 16.0, 0.0, 1.0]]))
+def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping, lm_damping):
+    """The compiled solve (QR where certified, Jacobi SVD elsewhere) and the numpy SVD recursion
+    give the same command and diagnostics to rounding, with and without the error-scaled damping;
+    where the kernel declines, prioritized_solve is the SVD path."""
     from dexter_drake.control.composers.prioritized import _compiled_solve, _svd_solve, _validated
 
     jacobians, errors, n = _validated(tasks)
     damping = damping if np.ndim(damping) == 0 else damping[: len(tasks)]
-    reference = _svd_solve(jacobians, errors, n, limit, damping, RANK_TOL)
-    fast = _compiled_solve(jacobians, errors, limit, damping, RANK_TOL, n)
+    lm_damping = lm_damping if np.ndim(lm_damping) == 0 else lm_damping[: len(tasks)]
+    reference = _svd_solve(jacobians, errors, n, limit, damping, RANK_TOL, lm_damping)
+    fast = _compiled_solve(jacobians, errors, limit, damping, RANK_TOL, n, lm_damping)
     if fast is None:
         return
     scale = max(1.0, float(np.abs(reference.velocity).max()))
@@ -210,18 +213,64 @@ def test_compiled_path_agrees_with_the_svd_path(tasks, limit, damping):
     assert fast.saturation == pytest.approx(reference.saturation, rel=1e-9, abs=1e-12)
 
 
-def test_compiled_path_is_taken_when_certified_and_declines_near_a_singularity():
-    from dexter_drake.control.composers.prioritized import _compiled_solve, _validated
+def test_compiled_path_covers_near_singular_and_rank_deficient_levels():
+    """A level below the damping threshold, one with more rows than free directions and one with
+    an error-scaled damping are solved by the kernel (its Jacobi SVD), as the SVD path solves them."""
+    from dexter_drake.control.composers.prioritized import _compiled_solve, _svd_solve, _validated
 
     rng = np.random.default_rng(5)
     tasks = [(rng.normal(size=(1, 16)), np.ones(1)), (rng.normal(size=(12, 16)), rng.normal(size=12)),
-             (rng.normal(size=(1, 16)), np.ones(1)), (rng.normal(size=(1, 16)), np.ones(1))]
+             (rng.normal(size=(6, 16)), np.ones(6)), (rng.normal(size=(1, 16)), np.ones(1))]
     jacobians, errors, n = _validated(tasks)
-    assert _compiled_solve(jacobians, errors, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, n) is not None
     J = tasks[1][0].copy()
     J[-1] = J[0] + 1e-9 * rng.normal(size=16)  # σ_min ≈ 1e-9 ‖J‖: below the damping threshold
     jacobians[1] = J
-    assert _compiled_solve(jacobians, errors, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, n) is None
+    for lm in (0.0, [0.0, 1.0, 0.0, 0.0]):
+        fast = _compiled_solve(jacobians, errors, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, n, lm)
+        reference = _svd_solve(jacobians, errors, n, 1.0, [1e-3, 1e-3, 1.0, 1.0], RANK_TOL, lm)
+        assert fast is not None
+        np.testing.assert_allclose(fast.velocity, reference.velocity, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(fast.ranks, reference.ranks)
+        assert reference.ranks[1] < 12 and reference.ranks[3] == 0  # rank-deficient; no room left
+
+
+def test_error_scaled_damping_is_levenberg_marquardt_and_fades_at_the_target():
+    """One level with λ: q̇ = Jᵀ(JJᵀ + λ‖e‖²I)⁻¹e (mink's and pink's lm_damping); as e → 0 the
+    command tends to the undamped one (relative to ‖e‖), and scaling (J, e) changes nothing."""
+    rng = np.random.default_rng(2)
+    J, e = rng.normal(size=(3, 7)), rng.normal(size=3)
+    for lm in (0.1, 1.0, 16.0):
+        expected = J.T @ np.linalg.solve(J @ J.T + lm * (e @ e) * np.eye(3), e)
+        got = prioritized_solve([(J, e)], damping=0.0, lm_damping=lm).velocity
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(prioritized_solve([(5 * J, 5 * e)], damping=0.0, lm_damping=lm).velocity,
+                                   got, rtol=1e-12)
+    tiny = 1e-6 * e
+    damped = prioritized_solve([(J, tiny)], damping=0.0, lm_damping=1.0).velocity
+    exact = np.linalg.pinv(J) @ tiny
+    assert np.linalg.norm(damped - exact) < 1e-9 * np.linalg.norm(exact)
+    far = prioritized_solve([(J, e)], damping=0.0, lm_damping=1.0).velocity
+    assert np.linalg.norm(far) < np.linalg.norm(np.linalg.pinv(J) @ e)  # damped far from the target
+
+
+def test_each_level_is_damped_as_its_jacobian_says_unless_given():
+    """Jacobians that carry their damping (`LevelJacobian`, as a Primitive publishes them) set
+    each level's damping; an explicit damping overrides them; plain arrays are tasks (1e-3)."""
+    from dexter_drake.control.primitives.primitive import LevelJacobian
+
+    rng = np.random.default_rng(4)
+    J0, e0 = rng.normal(size=(3, 5)), rng.normal(size=3)
+    g = rng.normal(size=(1, 5))
+    plain = [(J0, e0), (g, np.ones(1))]
+    carried = [(LevelJacobian(J0, 1e-3, 2.0), e0), (LevelJacobian(g, 1.0), np.ones(1))]
+    explicit = prioritized_solve(plain, damping=[1e-3, 1.0], lm_damping=[2.0, 0.0]).velocity
+    np.testing.assert_array_equal(prioritized_solve(carried).velocity, explicit)
+    np.testing.assert_array_equal(prioritized_solve(plain).velocity,
+                                  prioritized_solve(plain, damping=1e-3, lm_damping=0.0).velocity)
+    np.testing.assert_array_equal(prioritized_solve(carried, damping=1e-3, lm_damping=0.0).velocity,
+                                  prioritized_solve(plain).velocity)
+    bounds_free = hierarchical_solve(carried).velocity
+    np.testing.assert_allclose(bounds_free, explicit, rtol=0, atol=1e-12)
 
 
 def test_settle_damps_the_subordinates_only_where_the_most_superior_task_is_not_met():
@@ -317,10 +366,12 @@ def test_hierarchy_keeps_every_bound_and_gives_each_level_what_the_levels_above_
 @settings(deadline=None, max_examples=150)
 @given(task_stacks(exponents=(-3, 3)))
 def test_hierarchy_without_bounds_is_the_nullspace_composition(tasks):
-    """No bounds level: the same q̇ as `prioritized_solve` (no saturation), to rounding."""
-    expected = prioritized_solve(tasks).velocity
-    got = hierarchical_solve(tasks).velocity
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
+    """No bounds level: the same q̇ as `prioritized_solve` (no saturation), to rounding, with and
+    without the error-scaled damping."""
+    for lm in (0.0, 1.0):
+        expected = prioritized_solve(tasks, lm_damping=lm).velocity
+        got = hierarchical_solve(tasks, lm_damping=lm).velocity
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * max(1.0, np.abs(expected).max()))
 
 
 def test_an_active_bound_ranks_above_a_task_and_a_subordinate_bound_yields():

@@ -36,7 +36,7 @@ from collections.abc import Sequence
 import daqp
 import numpy as np
 
-from dexter_drake.control.composers.prioritized import prioritized_solve
+from dexter_drake.control.composers.prioritized import level_dampings, prioritized_solve
 from dexter_drake.control.limits.bounds import Bounds
 
 DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
@@ -90,29 +90,33 @@ class HierarchicalResult:
         return HierarchicalResult(velocity, self.qps, self._levels)
 
 
-def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3,
-                       rank_tol: float = 1e-10) -> HierarchicalResult:
+def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] | None = None,
+                       rank_tol: float = 1e-10,
+                       lm_damping: float | Sequence[float] | None = None) -> HierarchicalResult:
     """The joint velocity q̇ (n,) of `levels` in strict priority (module docstring).
 
     levels: MOST SUPERIOR FIRST, each a task (J_k, e_k) — J_k m_k × n (1-D: one row), e_k (m_k) —
     or a `Bounds`. damping: each task level's (one value for all, or one per level; a bounds
-    level's entry is ignored). rank_tol: singular values of J_k Z below rank_tol·‖J_k‖_F leave
+    level's entry is ignored; None: each task's own, `level_dampings`). lm_damping: each task
+    level's error-scaled damping λ_k (`prioritized_solve`; None: each task's own): the level's
+    curvature is max(σ_i², ε²) + λ_k‖e_k‖² along its directions. rank_tol: singular values of J_k Z below rank_tol·‖J_k‖_F leave
     their directions free for the levels below (as in `prioritized_solve`).
     Raises ValueError naming the level for mismatched shapes, NaN, or a bound with lower > upper.
     """
+    own_damping, own_lm = level_dampings([lv if isinstance(lv, Bounds) else lv[0] for lv in levels])
     levels = _validated(levels)
     n = levels[0][1].shape[1]
     K = len(levels)
-    dampings = [float(damping)] * K if np.ndim(damping) == 0 else [float(d) for d in damping]
-    if len(dampings) != K or not all(0.0 <= d < math.inf for d in dampings):
-        raise ValueError(f"damping must be finite and >= 0, one or one per level, got {damping}")
+    dampings = _per_level(own_damping if damping is None else damping, K, "damping")
+    lms = _per_level(own_lm if lm_damping is None else lm_damping, K, "lm_damping")
     tasks = [(level[1], level[2]) for level in levels if level[0] == "task"]
     # Where no bound is active at the plain stack's solution, that solution is the hierarchy's:
     # every bounds level is met (violation 0) and every task level at its unconstrained optimum.
     x = np.zeros(n)
     if tasks:
         task_damping = [d for d, level in zip(dampings, levels, strict=True) if level[0] == "task"]
-        x = prioritized_solve(tasks, None, task_damping, rank_tol).velocity
+        task_lm = [d for d, level in zip(lms, levels, strict=True) if level[0] == "task"]
+        x = prioritized_solve(tasks, None, task_damping, rank_tol, task_lm).velocity
     if all(_feasible(x if level[4] else level[1] @ x, level[2], level[3])
            for level in levels if level[0] == "bounds"):
         return _result(x, levels, 0)
@@ -136,7 +140,9 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3
         _, J, e = level
         size = math.sqrt(float(np.vdot(J, J)))
         if size > 0 and Z.shape[1] > 0:
-            x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi)
+            mu = lms[k] * float(e @ e)
+            x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi,
+                                       mu)
             qps += solved
     return _result(x, levels, qps)
 
@@ -145,21 +151,31 @@ def _result(x, levels, qps) -> HierarchicalResult:
     return HierarchicalResult(x, qps, levels)
 
 
-def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
-    """One task level: (q̇, the new nullspace basis, QPs solved)."""
+def _per_level(value, K: int, what: str) -> list[float]:
+    values = [float(value)] * K if np.ndim(value) == 0 else [float(d) for d in value]
+    if len(values) != K or not all(0.0 <= d < math.inf for d in values):
+        raise ValueError(f"{what} must be finite and >= 0, one or one per level, got {value}")
+    return values
+
+
+def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi, mu=0.0):
+    """One task level: (q̇, the new nullspace basis, QPs solved); mu: its λ‖e‖²."""
     A = J @ Z
     r = e - J @ x
     U, s, Vh = np.linalg.svd(A, full_matrices=True)
     rank = int(np.count_nonzero(s > rank_tol * size))
     floor = max(eps, 1e-12 * size)  # damping 0 still leaves a bounded gain
-    gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
+    if mu == 0.0:
+        gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
+    else:
+        gain = (s / (np.maximum(s * s, floor * floor) + mu))[:rank]
     delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
     solved = 0
     if C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
         # The level's own directions damped as in the closed form; the directions it does not
         # use (an active bound may move along them) only regularised (NULL_REGULARIZATION).
         curvature = np.full(Z.shape[1], (NULL_REGULARIZATION * size) ** 2)
-        curvature[:rank] = np.maximum(s[:rank] ** 2, floor * floor)
+        curvature[:rank] = np.maximum(s[:rank] ** 2, floor * floor) + mu
         H = (Vh.T * curvature) @ Vh
         delta = _qp(H, -(A.T @ r), C @ Z, *_room(C, C_lo, C_hi, x))
         solved = 1

@@ -34,7 +34,9 @@ class HierarchicalQPComposer(LeafSystem):
 
     kinds: per level "task" (inputs ``jacobian_k``, ``error_k``, as a `Primitive` publishes them)
     or "bounds" (input ``bounds_k``, as a `Limit` publishes it). damping: each task level's
-    singularity-robust damping (one for all, or one per level; ignored for bounds levels).
+    singularity-robust damping (one for all, or one per level; ignored for bounds levels); None:
+    each level's own, as its `Primitive` publishes it (`NullspaceComposer`). lm_damping: each task
+    level's error-scaled damping (`hierarchical_solve`); None: each level's own.
     Outputs ``velocity`` (n) and ``diagnostics`` (a `HierarchicalResult`).
 
     settle: damp the levels below the most superior task level by the fraction s of its desired
@@ -56,8 +58,10 @@ class HierarchicalQPComposer(LeafSystem):
         - diagnostics
     """
 
-    def __init__(self, num_joints: int, kinds: Sequence[str], damping: float | Sequence[float] = 1e-3,
-                 level_names: Sequence[str] | None = None, settle: bool = False):
+    def __init__(self, num_joints: int, kinds: Sequence[str],
+                 damping: float | Sequence[float] | None = None,
+                 level_names: Sequence[str] | None = None, settle: bool = False,
+                 lm_damping: float | Sequence[float] | None = None):
         super().__init__()
         self.settle = settle
         if not kinds:
@@ -67,6 +71,7 @@ class HierarchicalQPComposer(LeafSystem):
             raise ValueError(f"level kinds are 'task' or 'bounds', got {unknown}")
         self.set_name("hierarchical_qp_composer")
         self.num_joints, self.kinds, self.damping = num_joints, list(kinds), damping
+        self.lm_damping = lm_damping
         self.level_names = list(level_names or [str(k) for k in range(len(kinds))])
         n = num_joints
         self._ports = []
@@ -116,13 +121,14 @@ class HierarchicalQPComposer(LeafSystem):
         return self._memo
 
     def _solved(self, levels) -> HierarchicalResult:
-        result = hierarchical_solve(levels, self.damping)
+        result = hierarchical_solve(levels, self.damping, lm_damping=self.lm_damping)
         first = self.kinds.index("task") if "task" in self.kinds else len(levels)
         if not self.settle or first >= len(levels) - 1:
             return result
         J0, e0 = levels[first]
-        damping = self.damping if np.ndim(self.damping) == 0 else list(self.damping)[: first + 1]
-        top = hierarchical_solve(levels[: first + 1], damping).velocity
+        head = lambda value: value if np.ndim(value) == 0 else list(value)[: first + 1]  # noqa: E731
+        top = hierarchical_solve(levels[: first + 1], head(self.damping),
+                                 lm_damping=head(self.lm_damping)).velocity
         ee = float(e0 @ e0)
         s = 1.0 if ee == 0.0 else min(1.0, max(0.0, float(e0 @ (J0 @ top)) / ee))
         if s >= 1.0 - 1e-12:  # the task is met (to rounding): the plain hierarchy's command

@@ -33,7 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from dexter_drake.control.composers.nullspace import NullspaceComposer
-from dexter_drake.control.composers.prioritized import PrioritizedResult, prioritized_solve
+from dexter_drake.control.composers.prioritized import (
+    PrioritizedResult,
+    level_dampings,
+    prioritized_solve,
+)
 
 
 @dataclass(frozen=True)
@@ -48,13 +52,13 @@ class ClampedResult:
         return self.result.velocity
 
 
-def _settled(masked, result: PrioritizedResult, v_max, damping) -> PrioritizedResult:
+def _settled(masked, result: PrioritizedResult, v_max, damping, lm_damping) -> PrioritizedResult:
     """The command with the subordinate levels scaled by s (module docstring)."""
     if len(masked) < 2:
         return result
     J0, e0 = np.atleast_2d(masked[0][0]), np.atleast_1d(masked[0][1])
-    first_damping = damping[0] if np.ndim(damping) else damping
-    top = prioritized_solve(masked[:1], v_max, first_damping).velocity
+    first = lambda value: value[0] if np.ndim(value) else value  # noqa: E731
+    top = prioritized_solve(masked[:1], v_max, first(damping), lm_damping=first(lm_damping)).velocity
     ee = float(e0 @ e0)
     s = 1.0 if ee == 0.0 else min(1.0, max(0.0, float(e0 @ (J0 @ top)) / ee))
     if s >= 1.0 - 1e-12:  # level 0 met (to rounding): the plain stack's command, bit for bit
@@ -64,21 +68,27 @@ def _settled(masked, result: PrioritizedResult, v_max, damping) -> PrioritizedRe
 
 
 def limit_clamped_solve(tasks, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, period: float,
-                        v_max=None, damping=1e-3, settle: bool = False) -> ClampedResult:
+                        v_max=None, damping=None, settle: bool = False,
+                        lm_damping=None) -> ClampedResult:
     """`prioritized_solve` over the joints whose next position stays in [q_min, q_max].
 
     q: the commanded joints' positions (rad or m); q_min, q_max: their limits, ±inf for none (such
     a joint is never clamped); period T (s): the step q → q + T·q̇ the command is held for.
     settle: damp the subordinate levels by the most superior level's achieved fraction
-    (module docstring); the result's residuals are then the plain stack's.
+    (module docstring); the result's residuals are then the plain stack's. damping, lm_damping:
+    `prioritized_solve`'s (None: each level's own).
     """
+    if damping is None or lm_damping is None:
+        own_damping, own_lm = level_dampings([J for J, _ in tasks])
+        damping = own_damping if damping is None else damping
+        lm_damping = own_lm if lm_damping is None else lm_damping
     n = len(q)
     free = np.ones(n, dtype=bool)
     while True:
         masked = tasks if free.all() else [(np.atleast_2d(J) * free, e) for J, e in tasks]
-        result = prioritized_solve(masked, v_max, damping)
+        result = prioritized_solve(masked, v_max, damping, lm_damping=lm_damping)
         if settle:
-            result = _settled(masked, result, v_max, damping)
+            result = _settled(masked, result, v_max, damping, lm_damping)
         q_next = q + period * result.velocity
         leaving = free & ((q_next < q_min) | (q_next > q_max))
         if not leaving.any():
@@ -111,8 +121,9 @@ class JointLimitedComposer(NullspaceComposer):
     """
 
     def __init__(self, num_joints: int, num_levels: int, q_min, q_max, period: float,
-                 v_max=None, damping=1e-3, level_names=None, settle: bool = False):
-        super().__init__(num_joints, num_levels, v_max, damping, level_names)
+                 v_max=None, damping=None, level_names=None, settle: bool = False,
+                 lm_damping=None):
+        super().__init__(num_joints, num_levels, v_max, damping, level_names, lm_damping)
         self.settle = settle
         self.set_name("joint_limited_composer")
         self.q_min, self.q_max = np.asarray(q_min, float), np.asarray(q_max, float)
@@ -129,7 +140,8 @@ class JointLimitedComposer(NullspaceComposer):
         if key != self._memo_key:
             try:
                 self._memo = limit_clamped_solve(tasks, q, self.q_min, self.q_max, self.period,
-                                                 self.v_max, self.damping, self.settle)
+                                                 self.v_max, self.damping, self.settle,
+                                                 self.lm_damping)
             except ValueError as e:
                 raise ValueError(f"{e} (levels, most superior first: {self.level_names})") from None
             self._memo_key = key

@@ -24,7 +24,13 @@ class NullspaceComposer(LeafSystem):
     (m_k) are level k's task, as a `Primitive` publishes it; ``velocity`` is the commanded joint
     velocity q̇ (`prioritized_solve`: each level solved in the nullspace of all levels above it,
     saturated at `v_max` without disturbing a superior level); ``diagnostics`` is the solve's
-    `PrioritizedResult`. `damping`: each level's singularity-robust damping, or one for all.
+    `PrioritizedResult`.
+
+    damping: each level's singularity-robust damping, or one for all; None (the default): each
+    level's own, as its `Primitive` publishes it with its Jacobian (1 for a potential field, a
+    small one for a task; `TASK_DAMPING` for a Jacobian that carries none). lm_damping: each
+    level's error-scaled damping λ_k (`prioritized_solve`), or one for all; None: each level's own
+    (0 where none is published).
 
     .. pydrake_system::
 
@@ -41,7 +47,8 @@ class NullspaceComposer(LeafSystem):
     """
 
     def __init__(self, num_joints: int, num_levels: int, v_max: float | np.ndarray | None = None,
-                 damping: float | list[float] = 1e-3, level_names: list[str] | None = None):
+                 damping: float | list[float] | None = None, level_names: list[str] | None = None,
+                 lm_damping: float | list[float] | None = None):
         super().__init__()
         if num_levels < 1:
             raise ValueError("a NullspaceComposer needs at least one level")
@@ -49,6 +56,7 @@ class NullspaceComposer(LeafSystem):
         self.num_joints = num_joints
         self.v_max = v_max
         self.damping = damping
+        self.lm_damping = lm_damping
         self.level_names = level_names or [str(k) for k in range(num_levels)]
         self._jacobian_ports = []
         self._error_ports = []
@@ -80,7 +88,8 @@ class NullspaceComposer(LeafSystem):
         key = b"".join(J.tobytes() + e.tobytes() for J, e in tasks)
         if key != self._memo_key:
             try:
-                self._memo = prioritized_solve(tasks, self.v_max, self.damping)
+                self._memo = prioritized_solve(tasks, self.v_max, self.damping,
+                                               lm_damping=self.lm_damping)
             except ValueError as e:
                 raise ValueError(f"{e} (levels, most superior first: {self.level_names})") from None
             self._memo_key = key

@@ -38,18 +38,20 @@ class PrioritizedResult:
 def prioritized_velocity(
     tasks: Sequence[tuple[np.ndarray, np.ndarray]],
     v_max: float | np.ndarray | None = None,
-    damping: float | Sequence[float] = 1e-3,
+    damping: float | Sequence[float] | None = None,
     rank_tol: float = 1e-10,
+    lm_damping: float | Sequence[float] | None = None,
 ) -> np.ndarray:
     """Joint velocity Δq (n,) for `tasks` in strict priority; see :func:`prioritized_solve`."""
-    return prioritized_solve(tasks, v_max, damping, rank_tol).velocity
+    return prioritized_solve(tasks, v_max, damping, rank_tol, lm_damping).velocity
 
 
 def prioritized_solve(
     tasks: Sequence[tuple[np.ndarray, np.ndarray]],
     v_max: float | np.ndarray | None = None,
-    damping: float | Sequence[float] = 1e-3,
+    damping: float | Sequence[float] | None = None,
     rank_tol: float = 1e-10,
+    lm_damping: float | Sequence[float] | None = None,
 ) -> PrioritizedResult:
     """Strict-priority joint velocity with per-task diagnostics.
 
@@ -64,11 +66,21 @@ def prioritized_solve(
     Thresholds are relative to each task's size, so scaling a task (J_k, e_k) → (cJ_k, ce_k) leaves
     Δq unchanged.
 
-    damping: one value for all levels or one per level. A potential-field level (J = ∇cᵀ, one row)
+    damping: one value for all levels or one per level; None: each level's own (`level_dampings`:
+    the damping its `Primitive` publishes with its Jacobian, else `TASK_DAMPING`). A potential-field level (J = ∇cᵀ, one row)
     is best given damping 1: then ε = ‖∇c‖ ≥ σ always and the level contributes
     N∇c·(e − ∇cᵀΔq_{k−1})/‖∇c‖² — the projected gradient α·N∇c — instead of inverting the tiny
     σ = ‖N∇c‖ left by large superior tasks (an algorithmic singularity: exact inversion there
     amplifies the level's correction for its superiors' motion without bound).
+
+    lm_damping: the error-scaled (Levenberg-Marquardt) damping λ_k of each level (one for all, or one
+    per level; None: each level's own, as for `damping`, else 0). Level k is then inverted as
+    min ‖J_k N δ − r_k‖² + (λ_k‖e_k‖²)‖δ‖² on top of the damping above: each singular value σ gets
+    gain σ/(max(σ², ε²) + λ_k‖e_k‖²), so the damping fades as the level's own error e_k does (pink's
+    and mink's ``lm_damping``; λ_k in the units of 1/e_k², e.g. s²/m² for a rate in m/s). Far from
+    its target a level moves less along its weak directions, which leaves the levels below it room;
+    at the target (e_k → 0) it is the plain damped inverse, so it converges exactly. The nullspace
+    projector stays exact: λ_k acts in the inversion only.
 
     v_max: joint speed limit, scalar or (n,), > 0 (inf allowed). Saturation respects priority:
     the levels' contributions δ_k (Δq = Σ δ_k) are admitted most superior first, each scaled by
@@ -82,13 +94,30 @@ def prioritized_solve(
     beyond the float range is clamped to it. A NaN or inf in any input raises ValueError
     naming the task.
     """
+    if damping is None or lm_damping is None:
+        own_damping, own_lm = level_dampings([J for J, _ in tasks])
+        damping = own_damping if damping is None else damping
+        lm_damping = own_lm if lm_damping is None else lm_damping
     jacobians, errors, n = _validated(tasks)
     v_limit = _validated_limit(v_max, n)
-    fast = _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n)
-    return fast if fast is not None else _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol)
+    fast = _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n, lm_damping)
+    return fast if fast is not None else _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol,
+                                                    lm_damping)
 
 
-def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedResult:
+ROUNDING = 1e-12  # relative: a level's contribution below it along a joint is rounding
+TASK_DAMPING = 1e-3
+"""The damping of a level whose Jacobian carries none (`level_dampings`): a task's."""
+
+
+def level_dampings(jacobians) -> tuple[list[float], list[float]]:
+    """Each level's (damping, lm_damping) as its `Primitive` publishes them on its Jacobian
+    (`LevelJacobian`): (`TASK_DAMPING`, 0) for a Jacobian that carries none."""
+    return ([float(getattr(J, "damping", TASK_DAMPING)) for J in jacobians],
+            [float(getattr(J, "lm_damping", 0.0)) for J in jacobians])
+
+
+def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol, lm_damping=0.0) -> PrioritizedResult:
     """The recursion in numpy, each level through its SVD: the reference for the compiled path,
     and the solver wherever that path declines."""
     K = len(jacobians)
@@ -111,6 +140,9 @@ def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedR
     if np.any(dampings < 0) or not np.all(np.isfinite(dampings)):
         raise ValueError(f"damping must be finite and >= 0, got {damping}")
     inv_eps2s = [1.0 / (d * d) if d > 0 else math.inf for d in dampings]
+    lms = np.broadcast_to(np.asarray(lm_damping, dtype=float), (K,))
+    if np.any(lms < 0) or not np.all(np.isfinite(lms)):
+        raise ValueError(f"lm_damping must be finite and >= 0, got {lm_damping}")
 
     # N_{k-1} = Z Zᵀ, Z an orthonormal basis of the superior tasks' nullspace. Z only shrinks, by
     # right-multiplication with orthonormal columns, so its span stays inside the previous one to
@@ -125,7 +157,10 @@ def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedR
             continue
         J_k = np.ldexp(jacobians[k], -a[k])
         size = math.sqrt(np.vdot(J_k, J_k))  # ‖Ĵ_k‖_F ≥ 1/2; the thresholds are relative to it
-        residual = np.ldexp(errors[k], -a[k] - b) - J_k @ dq
+        e_k = np.ldexp(errors[k], -a[k] - b)
+        residual = e_k - J_k @ dq
+        # λ‖e_k‖² in the normalised units (J/2^a, Δq/2^b), relative to ‖Ĵ_k‖²
+        mu = _lm_term(lms[k], e_k, b, size)
         A = J_k @ Z
         if A.shape[0] == 1:  # a scalar task (a potential field): its SVD in closed form
             s = math.sqrt(A[0] @ A[0])
@@ -133,7 +168,7 @@ def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedR
                 continue
             ranks[k] = 1
             Zv = Z @ (A[0] / s)
-            parts.append(Zv * (_damped_gain(s / size, inv_eps2) / size * float(residual[0])))
+            parts.append(Zv * (_damped_gain(s / size, inv_eps2, mu) / size * float(residual[0])))
             dq += parts[-1]
             if k < K - 1:
                 Z = _householder_complement(Z, Zv, A[0] / s)
@@ -144,7 +179,7 @@ def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedR
             continue
         ranks[k] = rank
         ZV = Z @ Vh.T
-        gain = _damped_gain(s[:rank] / size, inv_eps2) / size
+        gain = _damped_gain(s[:rank] / size, inv_eps2, mu) / size
         parts.append(ZV[:, :rank] @ (gain * (U[:, :rank].T @ residual)))
         dq += parts[-1]
         Z = ZV[:, rank:]
@@ -156,13 +191,24 @@ def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol) -> PrioritizedR
     return _result(velocity, jacobians, errors, np.array(ranks), saturation)
 
 
-def _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n) -> PrioritizedResult | None:
+def _per_level(value, K: int) -> list[float] | None:
+    """One float per level from a scalar or a sequence; None where it is invalid (the SVD path
+    then reports it)."""
+    scalar = isinstance(value, (float, int)) or np.ndim(value) == 0
+    values = [float(value)] * K if scalar else [float(d) for d in value]
+    if len(values) != K or not all(0.0 <= d < math.inf for d in values):
+        return None
+    return values
+
+
+def _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n,
+                    lm_damping=0.0) -> PrioritizedResult | None:
     """`prioritized_kernel.solve_kernel` on the stacked tasks, or None where it declines (and for
     an invalid damping, which the SVD path reports)."""
     K = len(jacobians)
-    scalar = isinstance(damping, (float, int)) or np.ndim(damping) == 0
-    dampings = [float(damping)] * K if scalar else [float(d) for d in damping]
-    if len(dampings) != K or not all(0.0 <= d < math.inf for d in dampings):
+    dampings = _per_level(damping, K)
+    lms = _per_level(lm_damping, K)
+    if dampings is None or lms is None:
         return None
     offsets = [0]
     for J_k in jacobians:
@@ -175,7 +221,7 @@ def _compiled_solve(jacobians, errors, v_limit, damping, rank_tol, n) -> Priorit
         limit = np.full(n, v_limit) if isinstance(v_limit, float) else v_limit
     status, level, velocity, residuals, ranks, saturation = solve_kernel(
         np.concatenate(jacobians), np.concatenate(errors), np.array(offsets), np.array(dampings),
-        float(rank_tol), limit, v_limit is not None)
+        float(rank_tol), limit, v_limit is not None, np.array(lms))
     if status == 2:
         raise ValueError(f"task {level}: J or e contains NaN or inf")
     if status != 0:
@@ -197,12 +243,25 @@ def _householder_complement(Z: np.ndarray, Zv: np.ndarray, v: np.ndarray) -> np.
     return Z[:, 1:] - np.outer(Zw / (1.0 + sign * v[0]), v[1:])
 
 
-def _damped_gain(s, inv_eps2: float):
-    """Singularity-robust inverse of singular values s (relative to ‖J_k‖): 1/s above ε, s/ε² below.
+def _lm_term(lm: float, e_hat: np.ndarray, b: int, size: float) -> float:
+    """λ‖e‖² relative to ‖J‖², from the normalised ê = e/2^(a+b) and ‖Ĵ‖ = ‖J‖/2^a: λ‖ê 2^b‖²/‖Ĵ‖²
+    (Δq is solved in units of 2^b)."""
+    if lm == 0.0:
+        return 0.0
+    with np.errstate(over="ignore"):
+        mu = lm * float(np.ldexp(e_hat, b) @ np.ldexp(e_hat, b)) / (size * size)
+    return min(mu, 1e300)
 
-    min(1/s, s/ε²) is exactly that, i.e. s/(s² + λ²) with λ² = max(0, ε² − s²).
+
+def _damped_gain(s, inv_eps2: float, mu: float = 0.0):
+    """Singularity-robust inverse of singular values s (relative to ‖J_k‖): 1/s above ε, s/ε² below,
+    and with an error-scaled damping mu (relative to ‖J_k‖²) s/(max(s², ε²) + mu).
+
+    min(1/s, s/ε²) is exactly the first, i.e. s/(s² + λ²) with λ² = max(0, ε² − s²).
     """
-    return np.minimum(1.0 / s, s * inv_eps2)
+    if mu == 0.0:
+        return np.minimum(1.0 / s, s * inv_eps2)
+    return s / (np.maximum(s * s, 1.0 / inv_eps2) + mu)
 
 
 def _validated(tasks) -> tuple[list[np.ndarray], list[np.ndarray], int]:
@@ -255,9 +314,12 @@ def _saturate_by_priority(
     total = np.zeros(n)
     smallest = 1.0
     for delta in parts:
+        # A component at rounding level of the level's own size (a nullspace's ulp along a joint
+        # that a superior level put at its limit) does not stop the level.
+        floor = ROUNDING * float(np.max(np.abs(delta)))
         with np.errstate(divide="ignore", invalid="ignore"):
-            room = np.where(delta > 0, (limit - total) / delta,
-                            np.where(delta < 0, (-limit - total) / delta, np.inf))
+            room = np.where(delta > floor, (limit - total) / delta,
+                            np.where(delta < -floor, (-limit - total) / delta, np.inf))
         alpha = float(np.clip(np.nanmin(room), 0.0, 1.0))
         total += alpha * delta
         smallest = min(smallest, alpha)

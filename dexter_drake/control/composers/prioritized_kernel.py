@@ -12,9 +12,12 @@ threshold — the damped inverse of the SVD formula is the exact pseudoinverse,
     Δ_k = Z Q₁ R⁻ᵀ r_k,    Z ← Z Q₂    (Q = [Q₁ Q₂], Q₁ the first m columns),
 
 the same vector and the same nullspace as the SVD gives, in a few thousand flops. Where the
-certificate fails (a level near singular or rank-deficient, more rows than free directions, or a
-scale beyond the ordinary float range), the kernel declines and the numpy implementation, with its
-SVD, solves the whole stack. The two agree to rounding (tests/test_prioritized.py).
+certificate fails (a level near singular or rank-deficient, more rows than free directions), and
+for a level with an error-scaled damping (λ_k > 0), the level is solved through the one-sided
+Jacobi SVD of (J_k Z)ᵀ (Hestenes; accurate to rounding for the small singular values too), with
+the SVD path's damped gains and rank threshold. Only a scale beyond the ordinary float range (or
+a Jacobi sweep that does not converge) makes the kernel decline; the numpy implementation, with
+its SVD, then solves the whole stack. The two agree to rounding (tests/test_prioritized.py).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from dexter_drake.control._numba import njit
 
 # σ_min must clear the thresholds by this factor before the QR form stands in for the SVD's.
 _MARGIN = 1.0 + 1e-6
+_ROUNDING = 1e-12
 
 
 @njit(cache=True)
@@ -66,13 +70,102 @@ def _reflect_rows(X, V, beta, c, first, last):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _jacobi_svd(A):  # pragma: no cover - compiled
+    """(ok, U, s, W) with A = U diag(s) Wᵀ for A (m × d): U (m × m) orthogonal, W (d × m) with
+    orthonormal columns where s > 0, s descending; one-sided Jacobi on the columns of Aᵀ."""
+    m, d = A.shape
+    B = A.T.copy()  # d × m; its columns are rotated until orthogonal: Aᵀ V = B
+    V = np.eye(m)
+    # A column below this (squared) norm counts as zero: far under any rank threshold, and more
+    # columns than dimensions (m > d) leave such a column of rounding that never turns orthogonal.
+    negligible = 1e-30 * max(np.sum(A * A), 1e-300)
+    converged = False
+    for _ in range(60):
+        rotated = False
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for i in range(d):
+                    alpha += B[i, p] * B[i, p]
+                    beta += B[i, q] * B[i, q]
+                    gamma += B[i, p] * B[i, q]
+                if (gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta)
+                        or min(alpha, beta) <= negligible):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                sn = c * t
+                for i in range(d):
+                    bp, bq = B[i, p], B[i, q]
+                    B[i, p] = c * bp - sn * bq
+                    B[i, q] = sn * bp + c * bq
+                for i in range(m):
+                    vp, vq = V[i, p], V[i, q]
+                    V[i, p] = c * vp - sn * vq
+                    V[i, q] = sn * vp + c * vq
+        if not rotated:
+            converged = True
+            break
+    s = np.zeros(m)
+    for j in range(m):
+        t = 0.0
+        for i in range(d):
+            t += B[i, j] * B[i, j]
+        s[j] = math.sqrt(t)
+    order = np.argsort(-s)
+    U = np.zeros((m, m))
+    W = np.zeros((d, m))
+    s_sorted = np.zeros(m)
+    for j in range(m):
+        c = order[j]
+        s_sorted[j] = s[c]
+        for i in range(m):
+            U[i, j] = V[i, c]
+        if s[c] > 0.0:
+            for i in range(d):
+                W[i, j] = B[i, c] / s[c]
+    return converged, U, s_sorted, W
+
+
+@njit(cache=True)
+def _householder(Bt, rows):  # pragma: no cover - compiled
+    """Reflectors (V, beta) of the Householder QR of Btᵀ's first `rows` columns (Bt is rows × d,
+    overwritten); ok is False where a column vanishes."""
+    d = Bt.shape[1]
+    V = np.zeros((d, rows))
+    beta = np.zeros(rows)
+    for c in range(rows):
+        norm_x = 0.0
+        for i in range(c, d):
+            norm_x += Bt[c, i] * Bt[c, i]
+        norm_x = math.sqrt(norm_x)
+        if norm_x == 0.0:
+            return False, V, beta
+        alpha = -norm_x if Bt[c, c] >= 0.0 else norm_x
+        ww = 0.0
+        for i in range(c, d):
+            V[i, c] = Bt[c, i]
+        V[c, c] -= alpha
+        for i in range(c, d):
+            ww += V[i, c] * V[i, c]
+        beta[c] = 2.0 / ww
+        _reflect_rows(Bt, V, beta[c], c, c, rows)  # Btᵀ ← H_c Btᵀ
+    return True, V, beta
+
+
+@njit(cache=True)
 def solve_kernel(J_all, e_all, offsets, dampings, rank_tol, v_limit,
-                 has_limit):  # pragma: no cover - compiled
+                 has_limit, lm_dampings):  # pragma: no cover - compiled
     """(status, level, velocity, residuals, ranks, saturation) for tasks stacked row-wise.
 
-    Level k is rows offsets[k]:offsets[k+1] of J_all and e_all; dampings (K,) its damping;
-    v_limit (n,) the joint limit when has_limit. status 0: solved; 1: declined (the caller
-    solves with the SVD); 2: level `level` holds a NaN or inf.
+    Level k is rows offsets[k]:offsets[k+1] of J_all and e_all; dampings (K,) its damping,
+    lm_dampings (K,) its error-scaled damping λ_k; v_limit (n,) the joint limit when has_limit.
+    status 0: solved; 1: declined (the caller solves with the SVD); 2: level `level` holds a NaN
+    or inf.
     """
     n = J_all.shape[1]
     K = offsets.size - 1
@@ -129,6 +222,12 @@ def solve_kernel(J_all, e_all, offsets, dampings, rank_tol, v_limit,
         Jk = J_all[r0:r1] * j_scale[k]
         size = math.sqrt(np.sum(Jk * Jk))
         residual = e_all[r0:r1] * e_scale[k] - _matvec(Jk, dq)
+        mu = 0.0  # λ‖e_k‖² relative to ‖J_k‖² (the SVD path's `_lm_term`)
+        if lm_dampings[k] > 0.0:
+            ee = 0.0
+            for r in range(r0, r1):
+                ee += (e_all[r] * j_scale[k]) ** 2
+            mu = min(lm_dampings[k] * ee / (size * size), 1e300)
         A = _matmul(Jk, Z[:, :d])  # m × d
         if m == 1:
             a = A[0]
@@ -139,7 +238,10 @@ def solve_kernel(J_all, e_all, offsets, dampings, rank_tol, v_limit,
             v = a / s
             Zv = _matvec(Z[:, :d], v)
             rel = s / size
-            gain = min(1.0 / rel, rel * inv_eps2[k])
+            if mu == 0.0:
+                gain = min(1.0 / rel, rel * inv_eps2[k])
+            else:
+                gain = rel / (max(rel * rel, 1.0 / inv_eps2[k]) + mu)
             parts[k] = Zv * (gain / size * residual[0])
             used[k] = True
             dq += parts[k]
@@ -150,48 +252,70 @@ def solve_kernel(J_all, e_all, offsets, dampings, rank_tol, v_limit,
                 d -= 1
                 Z[:, :d] = Znew
             continue
-        if m > d:
-            return 1, 0, velocity, residuals, ranks, 1.0
-        # Householder QR of Aᵀ (d × m), kept transposed in Bt: reflectors in V's columns.
-        Bt = A.copy()
-        V = np.zeros((d, m))
-        beta = np.zeros(m)
-        for c in range(m):
-            norm_x = 0.0
-            for i in range(c, d):
-                norm_x += Bt[c, i] * Bt[c, i]
-            norm_x = math.sqrt(norm_x)
-            if norm_x == 0.0:
+        certified = mu == 0.0 and m <= d
+        if certified:
+            # Householder QR of Aᵀ (d × m), kept transposed in Bt: reflectors in V's columns.
+            Bt = A.copy()
+            certified, V, beta = _householder(Bt, m)
+        if certified:
+            R = Bt[:m, :m].T  # upper triangular m × m
+            # Certificate: σ_min(A) = σ_min(R) ≥ 1/‖R⁻¹‖_F must clear the rank and damping
+            # thresholds.
+            Ri = np.zeros((m, m))  # R⁻¹, upper triangular
+            for j in range(m):
+                Ri[j, j] = 1.0 / R[j, j]
+                for i in range(j - 1, -1, -1):
+                    t = 0.0
+                    for c in range(i + 1, j + 1):
+                        t += R[i, c] * Ri[c, j]
+                    Ri[i, j] = -t / R[i, i]
+            frobenius2 = 0.0
+            for i in range(m):
+                for j in range(i, m):
+                    frobenius2 += Ri[i, j] * Ri[i, j]
+            sigma_floor = 1.0 / math.sqrt(frobenius2)
+            threshold = rank_tol
+            if inv_eps2[k] < np.inf:
+                threshold = max(threshold, 1.0 / math.sqrt(inv_eps2[k]))
+            certified = sigma_floor > _MARGIN * threshold * size
+        if not certified:
+            # The SVD path's damped inverse, through the Jacobi SVD of A = U diag(sv) Wᵀ.
+            ok, U, sv, W = _jacobi_svd(A)
+            if not ok:
                 return 1, 0, velocity, residuals, ranks, 1.0
-            alpha = -norm_x if Bt[c, c] >= 0.0 else norm_x
-            ww = 0.0
-            for i in range(c, d):
-                V[i, c] = Bt[c, i]
-            V[c, c] -= alpha
-            for i in range(c, d):
-                ww += V[i, c] * V[i, c]
-            beta[c] = 2.0 / ww
-            _reflect_rows(Bt, V, beta[c], c, c, m)  # Aᵀ ← H_c Aᵀ
-        R = Bt[:m, :m].T  # upper triangular m × m
-        # Certificate: σ_min(A) = σ_min(R) ≥ 1/‖R⁻¹‖_F must clear the rank and damping thresholds.
-        Ri = np.zeros((m, m))  # R⁻¹, upper triangular
-        for j in range(m):
-            Ri[j, j] = 1.0 / R[j, j]
-            for i in range(j - 1, -1, -1):
+            rank = 0
+            for i in range(m):
+                if sv[i] > rank_tol * size:
+                    rank += 1
+            if rank == 0:
+                continue
+            ranks[k] = rank
+            coefficient = np.zeros(rank)
+            for i in range(rank):
+                rel = sv[i] / size
+                if mu == 0.0:
+                    g = min(1.0 / rel, rel * inv_eps2[k])
+                else:
+                    g = rel / (max(rel * rel, 1.0 / inv_eps2[k]) + mu)
                 t = 0.0
-                for c in range(i + 1, j + 1):
-                    t += R[i, c] * Ri[c, j]
-                Ri[i, j] = -t / R[i, i]
-        frobenius2 = 0.0
-        for i in range(m):
-            for j in range(i, m):
-                frobenius2 += Ri[i, j] * Ri[i, j]
-        sigma_floor = 1.0 / math.sqrt(frobenius2)
-        threshold = rank_tol
-        if inv_eps2[k] < np.inf:
-            threshold = max(threshold, 1.0 / math.sqrt(inv_eps2[k]))
-        if not sigma_floor > _MARGIN * threshold * size:
-            return 1, 0, velocity, residuals, ranks, 1.0
+                for r in range(m):
+                    t += U[r, i] * residual[r]
+                coefficient[i] = g / size * t
+            ZW = _matmul(Z[:, :d], W[:, :rank])
+            parts[k] = _matvec(ZW, coefficient)
+            used[k] = True
+            dq += parts[k]
+            # Z ← Z times a basis of the complement of W's first `rank` columns (their QR).
+            Bt = W[:, :rank].T.copy()
+            ok, V, beta = _householder(Bt, rank)
+            if not ok:
+                return 1, 0, velocity, residuals, ranks, 1.0
+            ZQ = Z[:, :d].copy()
+            for c in range(rank):
+                _reflect_rows(ZQ, V, beta[c], c, 0, n)  # ZQ ← ZQ H_c
+            d -= rank
+            Z[:, :d] = ZQ[:, rank:rank + d]
+            continue
         ranks[k] = m
         y = _matvec(Ri.T, residual)  # R⁻ᵀ r
         # ZQ = Z H_1 ⋯ H_m: its first m columns span the level's row space, the rest its nullspace.
@@ -217,10 +341,11 @@ def solve_kernel(J_all, e_all, offsets, dampings, rank_tol, v_limit,
                 continue
             delta = parts[k]
             alpha = np.inf
+            floor = _ROUNDING * np.max(np.abs(delta))  # the SVD path's ROUNDING
             for i in range(n):
-                if delta[i] > 0.0:
+                if delta[i] > floor:
                     alpha = min(alpha, (limit[i] - total[i]) / delta[i])
-                elif delta[i] < 0.0:
+                elif delta[i] < -floor:
                     alpha = min(alpha, (-limit[i] - total[i]) / delta[i])
             alpha = min(max(alpha, 0.0), 1.0)
             total += alpha * delta

@@ -78,6 +78,21 @@ def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float
     return Task(gradient[None, :], np.array([rate if ascend else -rate]), value)
 
 
+class LevelJacobian(np.ndarray):
+    """A level's Jacobian J (m × n) carrying the damping its composer inverts it with: `damping`
+    and `lm_damping` (`prioritized_solve`). A `Primitive`'s ``jacobian`` port publishes one, so a
+    composer wired by hand damps each level as its primitive says unless told otherwise."""
+
+    def __new__(cls, jacobian, damping: float, lm_damping: float = 0.0):
+        out = np.asarray(jacobian, dtype=float).view(cls)
+        out.damping, out.lm_damping = float(damping), float(lm_damping)
+        return out
+
+    def __array_finalize__(self, obj) -> None:
+        self.damping = getattr(obj, "damping", 1e-3)
+        self.lm_damping = getattr(obj, "lm_damping", 0.0)
+
+
 class Primitive(LeafSystem):
     """Base class: subclasses implement `compute_task(plant_context) -> Task`.
 
@@ -87,6 +102,8 @@ class Primitive(LeafSystem):
     `damping` is the singularity-robust damping the composer uses to invert this level
     (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
     potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
+    `lm_damping` (λ ≥ 0, default 0) adds the error-scaled damping λ‖e‖² of the level's published
+    error e. Both travel with the ``jacobian`` port's value (a `LevelJacobian`).
 
     `weights` (None, or one positive number per task row): per-axis weights within the level,
     W = diag(w) applied as (W·J, W·e) before the composer damps and inverts it. Where the level
@@ -106,6 +123,7 @@ class Primitive(LeafSystem):
     """
 
     damping: float = 1e-3
+    lm_damping: float = 0.0
     weights: np.ndarray | None = None
 
     def __init__(self, plant: MultibodyPlant, joints, name: str):
@@ -238,7 +256,8 @@ class Primitive(LeafSystem):
         value.set_value(self.task(context))
 
     def _calc_jacobian(self, context, output) -> None:
-        output.set_value(self._task_entry.Eval(context).jacobian)
+        output.set_value(LevelJacobian(self._task_entry.Eval(context).jacobian, self.damping,
+                                       self.lm_damping))
 
     def _calc_error(self, context, output) -> None:
         output.set_value(self._task_entry.Eval(context).error)
