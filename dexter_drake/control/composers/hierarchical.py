@@ -99,8 +99,9 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] | None
     or a `Bounds`. damping: each task level's (one value for all, or one per level; a bounds
     level's entry is ignored; None: each task's own, `level_dampings`). lm_damping: each task
     level's error-scaled damping λ_k (`prioritized_solve`; None: each task's own): the level's
-    curvature is max(σ_i², ε²) + λ_k‖e_k‖² along its directions. rank_tol: singular values of J_k Z below rank_tol·‖J_k‖_F leave
-    their directions free for the levels below (as in `prioritized_solve`).
+    curvature is max(σ_i², ε²) + λ_k‖e_k‖² along its directions. rank_tol: singular values of
+    J_k Z below rank_tol·‖J_k‖_F leave their directions free for the levels below (as in
+    `prioritized_solve`).
     Raises ValueError naming the level for mismatched shapes, NaN, or a bound with lower > upper.
     """
     own_damping, own_lm = level_dampings([lv if isinstance(lv, Bounds) else lv[0] for lv in levels])

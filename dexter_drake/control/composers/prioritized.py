@@ -67,7 +67,8 @@ def prioritized_solve(
     Δq unchanged.
 
     damping: one value for all levels or one per level; None: each level's own (`level_dampings`:
-    the damping its `Primitive` publishes with its Jacobian, else `TASK_DAMPING`). A potential-field level (J = ∇cᵀ, one row)
+    the damping its `Primitive` publishes with its Jacobian, else `TASK_DAMPING`). A
+    potential-field level (J = ∇cᵀ, one row)
     is best given damping 1: then ε = ‖∇c‖ ≥ σ always and the level contributes
     N∇c·(e − ∇cᵀΔq_{k−1})/‖∇c‖² — the projected gradient α·N∇c — instead of inverting the tiny
     σ = ‖N∇c‖ left by large superior tasks (an algorithmic singularity: exact inversion there
