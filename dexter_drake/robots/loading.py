@@ -14,7 +14,7 @@ each child joint) if it has none.
 
 The `example-robot-data` PyPI package (the optional extra ``[robots]``) ships the Franka Panda,
 the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/benchmarks/reach.py``:
-`example_robot(name)` gives the path, the package map and the end frames of each.
+(and the UR10 of the reach benchmark); `example_robot(name)` gives the path, the package map and the end frames of each.
 """
 
 from __future__ import annotations
@@ -67,6 +67,8 @@ EXAMPLE_ROBOTS = {
                           "Franka Emika Panda, 7 arm joints (+2 fingers)"),
     "ur5": ExampleRobot("robots/ur_description/urdf/ur5_robot.urdf", ("tool0",),
                         "Universal Robots UR5, 6 joints"),
+    "ur10": ExampleRobot("robots/ur_description/urdf/ur10_robot.urdf", ("tool0",),
+                         "Universal Robots UR10, 6 joints"),
     "baxter": ExampleRobot("robots/baxter_description/urdf/baxter.urdf",
                            ("left_gripper", "right_gripper"),
                            "Rethink Baxter, two 7-joint arms (+ head pan, grippers)"),
@@ -91,7 +93,7 @@ def example_robot_data_dir() -> Path | None:
 
 
 def example_robot(name: str) -> tuple[Path, dict[str, Path], ExampleRobot]:
-    """(model path, package map, description) of example-robot-data's `name` (panda, ur5, baxter)."""
+    """(model path, package map, description) of example-robot-data's `name` (`EXAMPLE_ROBOTS`)."""
     if name not in EXAMPLE_ROBOTS:
         raise RobotModelError(f"unknown example robot '{name}' (known: {', '.join(EXAMPLE_ROBOTS)})")
     root = example_robot_data_dir()
@@ -343,13 +345,17 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
                     return None
 
             text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent, resolve)
+            if suffix == "urdf":
+                text = drop_fixed_mimics(text)
             mimics = mimic_elements(text)
             models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
         else:
             mimics = []
             models = parser.AddModels(str(path))
     except (RuntimeError, UnicodeDecodeError) as e:
-        raise RobotModelError(f"cannot parse {path.name}: {str(e).splitlines()[0]}") from None
+        # Drake names a model parsed from text "<literal-string>.urdf": name the file instead.
+        first = str(e).splitlines()[0].replace(f"<literal-string>.{suffix}", path.name)
+        raise RobotModelError(f"cannot parse {path}: {first}") from None
     if len(models) != 1:
         raise RobotModelError(f"{path.name} holds {len(models)} models; expected one robot")
     model = models[0]
@@ -362,6 +368,33 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
         raise RobotModelError(f"cannot model {path.name}: {str(e).splitlines()[0]}") from None
     couplers = _couplers(plant, model, mimics)
     return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers)
+
+
+def drop_fixed_mimics(text: str) -> str:
+    """A URDF's text without the couplings Drake's parser rejects though they move nothing: the
+    ``<mimic>`` of a fixed joint or of a joint mimicking a fixed one ("which has 0 DOF cannot
+    mimic"; Talos's grippers), and a ``<transmission>`` naming a joint the model does not have
+    (Talos's single-arm model). Unchanged where there is none, or where the text does not parse
+    (Drake then says why).
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return text
+    joints = root.findall("joint")
+    fixed = {j.get("name") for j in joints if j.get("type") == "fixed"}
+    names = {j.get("name") for j in joints}
+    changed = False
+    for joint in joints:
+        for mimic in joint.findall("mimic"):
+            if joint.get("name") in fixed or mimic.get("joint") in fixed:
+                joint.remove(mimic)
+                changed = True
+    for transmission in root.findall("transmission"):
+        if any(j.get("name") not in names for j in transmission.findall("joint")):
+            root.remove(transmission)
+            changed = True
+    return ET.tostring(root, encoding="unicode") if changed else text
 
 
 def mimic_elements(text: str) -> list[tuple[str, str, float, float]]:

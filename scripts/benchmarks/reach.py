@@ -86,6 +86,8 @@ ROBOTS = {  # name → (example robot, end frame, commanded joints)
                              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]),
     "Baxter left": ("baxter", "left_gripper",
                     [f"left_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]),
+    "UR10": ("ur10", "tool0", ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]),
 }
 
 
