@@ -48,11 +48,15 @@ included). With --pose also the median final orientation error (mrad). Prints a 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import tempfile
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -187,9 +191,9 @@ def run(arm: Arm, problem: Problem, step, max_steps: int) -> Outcome:
         converged = error < TOLERANCE and not angle >= TOLERANCE_RAD  # NaN angle: position only
         if converged or k == max_steps:
             break
-        start = time.perf_counter()
+        start = time.process_time()
         q_c = step(q_c)
-        times.append(1e6 * (time.perf_counter() - start))
+        times.append(1e6 * (time.process_time() - start))
     return Outcome(converged, k, error, kappa, margin, angle, times)
 
 
@@ -199,6 +203,7 @@ def ours(arm: Arm, problem: Problem):
     plant, joints = arm.plant, arm.joints
     pos = PositionController(plant, joints, [PointTarget(arm.frame)], kp=KP, max_speed=np.inf)
     pos.damping = ReachConfig.pos_damping
+    pos.lm_damping = ReachConfig.lm_damping / KP**2  # reach's φ_pos (`_reach_pos`)
     levels = [pos]  # most superior first
     if problem.rotation is not None:
         orient = OrientationController(plant, joints, arm.frame, gain=KP)
@@ -208,6 +213,7 @@ def ours(arm: Arm, problem: Problem):
     levels += [ManipulabilityController(plant, joints, [arm.frame], gain=ReachConfig.kc_gain),
                RangeOfMotionController(plant, joints)]
     damping = [p.damping for p in levels]
+    lm_damping = [p.lm_damping for p in levels]
     pos.set_references([RigidTransform(problem.target)])
     context, q = plant.CreateDefaultContext(), problem.q0.copy()
 
@@ -215,7 +221,8 @@ def ours(arm: Arm, problem: Problem):
         q[joints.q] = q_c
         plant.SetPositions(context, q)
         tasks = [(t.jacobian, t.error) for t in (p.compute_task(context) for p in levels)]
-        v = limit_clamped_solve(tasks, q_c, arm.lo, arm.hi, DT, arm.v_max, damping).velocity
+        v = limit_clamped_solve(tasks, q_c, arm.lo, arm.hi, DT, arm.v_max, damping,
+                                lm_damping=lm_damping).velocity
         return q_c + DT * v
 
     return step
@@ -256,8 +263,9 @@ def diffik(arm: Arm, problem: Problem):
     return step
 
 
-def pink_solver(arm: Arm, problem: Problem, weight: float):
-    """pink 4.4: FrameTask + ManipulabilityTask(cost=weight) + PostureTask, weighted QP (daqp)."""
+def pink_solver(arm: Arm, problem: Problem, weight: float | None):
+    """pink 4.4: FrameTask + ManipulabilityTask(cost=weight) + PostureTask, weighted QP (daqp);
+    weight None: the examples' settings, the FrameTask alone with lm_damping 1."""
     import pink
     import pinocchio as pin
     from pink.tasks import FrameTask, ManipulabilityTask, PostureTask
@@ -273,13 +281,16 @@ def pink_solver(arm: Arm, problem: Problem, weight: float):
     frame_name = arm.frame.name()
     oriented = problem.rotation is not None
     frame_task = FrameTask(frame_name, position_cost=1.0,  # gain 1: pink's default
-                           orientation_cost=1.0 if oriented else 0.0)
-    manip = ManipulabilityTask(frame_name, model, cost=weight)
-    posture = PostureTask(cost=1e-3)
-    q_mid = np.empty(model.nq)
-    q_mid[:] = arm.mid[order]
-    posture.set_target(q_mid)
-    tasks = [frame_task, manip, posture]
+                           orientation_cost=1.0 if oriented else 0.0,
+                           lm_damping=1.0 if weight is None else 0.0)
+    tasks = [frame_task]
+    if weight is not None:
+        manip = ManipulabilityTask(frame_name, model, cost=weight)
+        posture = PostureTask(cost=1e-3)
+        q_mid = np.empty(model.nq)
+        q_mid[:] = arm.mid[order]
+        posture.set_target(q_mid)
+        tasks += [manip, posture]
 
     def step(q_c):
         configuration = pink.Configuration(model, data, q_c[order])
@@ -320,22 +331,26 @@ def mujoco_model(arm: Arm):
     return mujoco.MjModel.from_xml_path(f.name)
 
 
-def mink_solver(arm: Arm, problem: Problem, model):
-    """mink 1.3: FrameTask + PostureTask, `mink.solve_ik` (daqp), configuration and velocity limits."""
+def mink_solver(arm: Arm, problem: Problem, model, examples: bool = False):
+    """mink 1.3: FrameTask + PostureTask, `mink.solve_ik` (daqp), configuration and velocity limits;
+    examples: the examples' settings, the FrameTask alone with lm_damping 1."""
     import mink
 
     order = [int(model.joint(n).qposadr[0]) for n in arm.joints.names]  # ours → mink's qpos
     oriented = problem.rotation is not None
     frame_task = mink.FrameTask(arm.frame.name(), "body", position_cost=1.0,
-                                orientation_cost=1.0 if oriented else 0.0)  # gain 1 (default)
+                                orientation_cost=1.0 if oriented else 0.0,  # gain 1 (default)
+                                lm_damping=1.0 if examples else 0.0)
     R = problem.rotation.matrix() if oriented else np.eye(3)  # cost 0: any rotation
     frame_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(R),
                                                                  problem.target))
-    posture = mink.PostureTask(model, cost=1e-3)
-    q_mid = np.zeros(model.nq)
-    q_mid[order] = arm.mid
-    posture.set_target(q_mid)
-    tasks = [frame_task, posture]
+    tasks = [frame_task]
+    if not examples:
+        posture = mink.PostureTask(model, cost=1e-3)
+        q_mid = np.zeros(model.nq)
+        q_mid[order] = arm.mid
+        posture.set_target(q_mid)
+        tasks.append(posture)
     limits = [mink.ConfigurationLimit(model),
               mink.VelocityLimit(model, dict(zip(arm.joints.names, arm.v_max, strict=True)))]
     configuration = mink.Configuration(model)
@@ -377,6 +392,89 @@ def diagram_us_per_tick(arm: Arm, problem: Problem, steps: int) -> float:
     return run_reach(reach)["us_per_tick"]
 
 
+SOLVERS_OURS = "ours: {law} (strict priority)"
+
+
+def solvers_for(arm: Arm, law: str, peers: str) -> dict:
+    """Solver name → factory(arm, problem) → step, for the peers' settings asked for."""
+    solvers = {SOLVERS_OURS.format(law=law): ours,
+               "Drake DiffIK (nominal posture, centering 1/s)": diffik}
+    try:
+        import pink  # noqa: F401
+
+        has_pink = True
+    except ImportError:
+        has_pink = False
+        print("pink not installed (pip install pin-pink daqp): its rows are left out")
+    try:
+        import mink  # noqa: F401
+
+        model = mujoco_model(arm)
+    except ImportError:
+        model = None
+        print("mink not installed (pip install mink daqp): its rows are left out")
+    if peers in ("examples", "both"):
+        if has_pink:
+            solvers["pink 4.4, examples' settings (lm_damping 1, no posture)"] = (
+                lambda arm, problem: pink_solver(arm, problem, None))
+        if model is not None:
+            solvers["mink 1.3, examples' settings (lm_damping 1, no posture)"] = (
+                lambda arm, problem: mink_solver(arm, problem, model, examples=True))
+    if peers in ("developers", "both"):
+        for w in (0.01, 0.1) if has_pink else ():
+            solvers[f"pink 4.4 (manipulability cost {w}, posture 1e-3)"] = (
+                lambda arm, problem, w=w: pink_solver(arm, problem, w))
+        if model is not None:
+            solvers["mink 1.3 (posture cost 1e-3, no manipulability task)"] = (
+                lambda arm, problem: mink_solver(arm, problem, model))
+    return solvers
+
+
+def table(rows: list, pose: bool) -> list[str]:
+    """The Markdown table of `rows` [(robot, solver, summary)]."""
+    angle_head, angle_rule = (" final orientation error mrad (median) |", "---|") if pose else ("", "")
+    lines = [f"| robot | solver | converged | steps (median) | final error mm (median) |{angle_head} "
+             "final κ_m (median) | min limit margin rad | CPU µs/step (median) |",
+             f"|---|---|---|---|---|{angle_rule}---|---|---|"]
+    for label, name, r in rows:
+        if "converged" not in r:
+            lines.append(f"| {label} | {name} | | | |{' |' if pose else ''} | | {r['us']:.0f} |")
+            continue
+        failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
+        angle = f" {r['angle_mrad']:.4f} |" if pose else ""
+        lines.append(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
+                     f"| {r['error_mm']:.4f} |{angle} {r['kappa']:.4f} | {r['margin']:.3f} "
+                     f"| {r['us']:.0f} |")
+    return lines
+
+
+REPORT_BEGIN = "<!-- reach benchmark: generated by scripts/benchmarks/reach.py --report -->"
+REPORT_END = "<!-- reach benchmark: end -->"
+
+
+def report(data_dir: Path, page: Path) -> None:
+    """Write the tables of every run in `data_dir` (*.json, `main --json`) into `page` between
+    REPORT_BEGIN and REPORT_END (replacing what was there; appended where there is none)."""
+    runs = [json.loads(f.read_text()) for f in sorted(data_dir.glob("*.json"))]
+    if not runs:
+        raise SystemExit(f"no runs in {data_dir}: run with --json first")
+    out = [REPORT_BEGIN]
+    for run in sorted(runs, key=lambda r: (r["pose"], r["seed"])):
+        kind = "Pose targets (`--pose`)" if run["pose"] else "Position targets"
+        out += ["", f"{kind}, seed {run['seed']}, {run['problems']} problems per robot "
+                f"({run['date']}, commit {run['commit']}, load {run['load']}; peers: {run['peers']}):", ""]
+        out += table([tuple(row) for row in run["rows"]], run["pose"])
+    out.append(REPORT_END)
+    text = page.read_text()
+    if REPORT_BEGIN in text and REPORT_END in text:
+        head, rest = text.split(REPORT_BEGIN, 1)
+        text = head + "\n".join(out) + rest.split(REPORT_END, 1)[1]
+    else:
+        text = text.rstrip("\n") + "\n\n" + "\n".join(out) + "\n"
+    page.write_text(text)
+    print(f"wrote {len(runs)} runs' tables into {page}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=10)
@@ -384,59 +482,44 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=1000)
     parser.add_argument("--pose", action="store_true",
                         help="pose targets (position and orientation) at 93–95 %% of the reach")
+    parser.add_argument("--robots", nargs="+", choices=list(ROBOTS), default=list(ROBOTS))
+    parser.add_argument("--peers", choices=("examples", "developers", "both"), default="both",
+                        help="the peers at their examples' settings, the developers' or both")
+    parser.add_argument("--json", type=Path, help="also write the rows to this file")
+    parser.add_argument("--report", type=Path, metavar="DIR",
+                        help="write the tables of DIR/*.json into docs/benchmarks.md, run nothing")
     args = parser.parse_args()
-    try:
-        import pink  # noqa: F401
-
-        weights = (0.01, 0.1)
-    except ImportError:
-        weights = ()
-        print("pink not installed (pip install pin-pink daqp): its rows are left out")
-    try:
-        import mink  # noqa: F401
-
-        has_mink = True
-    except ImportError:
-        has_mink = False
-        print("mink not installed (pip install mink daqp): its rows are left out")
+    if args.report is not None:
+        report(args.report, Path(__file__).resolve().parents[2] / "docs" / "benchmarks.md")
+        return
     law = "rom ◁ kc ◁ orient[F] ◁ pos[F]" if args.pose else "rom ◁ kc ◁ pos"
     rows = []
-    for label in ROBOTS:
+    load = os.getloadavg()[0]
+    for label in args.robots:
         arm = Arm(label, args.problems, args.seed, pose=args.pose)
         if args.pose:
             print(f"  {label}: reach {arm.reach:.3f} m, targets at "
                   f"{REACH_FRACTION[0]:.0%}–{REACH_FRACTION[1]:.0%} of it", flush=True)
-        solvers = {f"ours: {law} (strict priority)": ours,
-                   "Drake DiffIK (nominal posture, centering 1/s)": diffik}
-        for w in weights:
-            solvers[f"pink 4.4 (manipulability cost {w})"] = (
-                lambda arm, problem, w=w: pink_solver(arm, problem, w))
-        if has_mink:
-            model = mujoco_model(arm)
-            solvers["mink 1.3 (posture cost 1e-3, no manipulability task)"] = (
-                lambda arm, problem, model=model: mink_solver(arm, problem, model))
-        for name, make in solvers.items():
+        for name, make in solvers_for(arm, law, args.peers).items():
             outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
             rows.append((label, name, summarize(outcomes)))
             r = rows[-1][2]
             reached = [k for k, o in enumerate(outcomes) if o.converged]
             print(f"  {label:12s} {name:56s} {r['converged']}/{r['of']} converged, "
-                  f"{r['us']:.0f} us/step; problems reached: {reached}", flush=True)
+                  f"{r['us']:.0f} CPU us/step; problems reached: {reached}", flush=True)
         rows.append((label, "ours, the reach diagram (µs per tick only)",
                      {"us": diagram_us_per_tick(arm, arm.problems[0], 200)}))
     print()
-    angle_head, angle_rule = (" final orientation error mrad (median) |", "---|") if args.pose else ("", "")
-    print(f"| robot | solver | converged | steps (median) | final error mm (median) |{angle_head} "
-          "final κ_m (median) | min limit margin rad | µs/step (median) |")
-    print(f"|---|---|---|---|---|{angle_rule}---|---|---|")
-    for label, name, r in rows:
-        if "converged" not in r:
-            print(f"| {label} | {name} | | | |{' |' if args.pose else ''} | | {r['us']:.0f} |")
-            continue
-        failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
-        angle = f" {r['angle_mrad']:.4f} |" if args.pose else ""
-        print(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
-              f"| {r['error_mm']:.4f} |{angle} {r['kappa']:.4f} | {r['margin']:.3f} | {r['us']:.0f} |")
+    print("\n".join(table(rows, args.pose)))
+    if args.json is not None:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=Path(__file__).parent).stdout.strip() or "unknown"
+        run_data = {"pose": args.pose, "seed": args.seed, "problems": args.problems,
+                    "max_steps": args.max_steps, "peers": args.peers,
+                    "date": time.strftime("%Y-%m-%d"), "commit": commit,
+                    "load": f"{load:.1f}–{os.getloadavg()[0]:.1f}", "rows": rows}
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(run_data, indent=1) + "\n")
 
 
 if __name__ == "__main__":

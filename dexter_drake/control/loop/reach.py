@@ -93,11 +93,16 @@ class ReachConfig:
     tolerance_rad: float = 1e-3  # and, with an orientation, below this final angle
     kp: float = 4.0  # 1/s, φ_pos position gain
     max_speed: float = 0.5  # m/s, φ_pos speed cap per frame
-    # φ_pos's singularity-robust damping (relative, `prioritized_solve`): singular values below
-    # pos_damping·‖J‖_F are damped. Dexter's 1e-3 lets an outstretched arm reaching for an
-    # unreachable target command ~100× its velocity limit along the singular direction, and the
-    # saturation that keeps the command's direction then slows every other direction alike.
-    pos_damping: float = 0.05
+    # φ_pos's and φ_orient's singularity-robust damping (relative, `prioritized_solve`): singular
+    # values below pos_damping·‖J‖_F are damped.
+    pos_damping: float = 1e-3
+    # φ_pos's error-scaled damping λ (1/m², pink's and mink's ``lm_damping``): its level is inverted
+    # with μ = λ‖p_T − p‖² added to every σ² (the primitive's lm_damping is λ/k_p², its error being
+    # k_p(p_T − p)). Far from the target the position leaves the levels below it (φ_orient) room,
+    # instead of taking the whole velocity budget; at the target it is exact. It also bounds the
+    # command of an outstretched arm at an unreachable target (the large error damps it), which
+    # a fixed damping of 0.05 did before (docs/benchmarks.md).
+    lm_damping: float = 1.0
     # φ_kc: q̇ = α ∇κ_m in its level. 20 (Dexter: 5): at 5 the conditioning moved κ_m by under 1 %
     # on some 6- and 7-joint arms in 6 s (docs/benchmarks.md, scripts/benchmarks/kc_margin.py).
     kc_gain: float = 20.0
@@ -302,6 +307,7 @@ def _reach_pos(robot: LoadedRobot, joints: CommandedJoints, tasks, config: Reach
                              max_speed=config.max_speed,
                              length=config.pose_length if orientation else 1.0)
     pos.damping = config.pos_damping
+    pos.lm_damping = config.lm_damping / config.kp**2
     return pos
 
 
@@ -359,7 +365,8 @@ REACH_PRIMITIVES = PrimitiveRegistry({
 (``instance=FRAME``; a relative task's FRAME is ``A/B``)."""
 
 # The parameters a law may give each primitive in reach: law name → ReachConfig field. Every
-# primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`) and ``damping``.
+# primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`), ``damping`` and
+# ``lm_damping`` (the level's own, in the units of its error: `prioritized_solve`).
 REACH_PARAMETERS = {
     "pos": {"gain": "kp", "max_speed": "max_speed"},
     "pose": {"gain": "kp", "max_speed": "max_speed", "kr": "kr", "length": "pose_length"},
@@ -368,7 +375,7 @@ REACH_PARAMETERS = {
     "rom": {"gain": "rom_gain"},
     "obs": {},
 }
-GENERIC_PARAMETERS = ("weight", "damping")
+GENERIC_PARAMETERS = ("weight", "damping", "lm_damping")
 
 
 def _configured(name: str, parameters: dict, config: ReachConfig) -> ReachConfig:
@@ -391,12 +398,14 @@ def _configured(name: str, parameters: dict, config: ReachConfig) -> ReachConfig
 
 def _parametrized(primitive: Primitive, name: str, parameters: dict) -> Primitive:
     """The primitive with the law's ``weight`` and ``damping`` of level `name` applied."""
-    if "damping" in parameters:
-        damping = parameters["damping"]
-        if isinstance(damping, tuple) or not (math.isfinite(damping) and damping >= 0):
-            raise ReachError(f"law controller {name}: parameter 'damping' must be one number ≥ 0, "
-                             f"got {damping}")
-        primitive.damping = float(damping)
+    for key in ("damping", "lm_damping"):
+        if key not in parameters:
+            continue
+        value = parameters[key]
+        if isinstance(value, tuple) or not (math.isfinite(value) and value >= 0):
+            raise ReachError(f"law controller {name}: parameter '{key}' must be one number ≥ 0, "
+                             f"got {value}")
+        setattr(primitive, key, float(value))
     if "weight" in parameters:
         weight = parameters["weight"]
         weight = weight if isinstance(weight, tuple) else (weight,)
