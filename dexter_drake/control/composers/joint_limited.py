@@ -12,6 +12,14 @@ tasks then get from the remaining joints what they still can, in the same strict
 joint moving back into its range is free again at the next tick. An infinite limit (a continuous
 revolute joint, an unbounded prismatic one) never clamps: no finite q + T·q̇ leaves (−∞, ∞).
 
+Speed limits are treated the same way for the most superior level (saturation in the nullspace,
+Flacco, De Luca & Khatib 2012): where that level alone would exceed v_max, the joints that bind it
+are held at ±v_max — their motion moved to every task's right-hand side — and the stack is solved
+again over the other joints. A slow joint (PR2's torso lift, 13 mm/s) then no longer scales the
+whole arm's command down to its own speed; the others make up the rest. Without it the
+priority-respecting saturation of `prioritized_solve` keeps the direction of the level's command
+and slows every joint alike.
+
 With ``settle=True`` the subordinate levels are damped by how much of its desired rate the most
 superior task gets. With δ_0 the most superior level's own solution (over the free joints) and
 q̇_full the whole stack's,
@@ -75,7 +83,9 @@ def limit_clamped_solve(tasks, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarr
     q: the commanded joints' positions (rad or m); q_min, q_max: their limits, ±inf for none (such
     a joint is never clamped); period T (s): the step q → q + T·q̇ the command is held for.
     settle: damp the subordinate levels by the most superior level's achieved fraction
-    (module docstring); the result's residuals are then the plain stack's. damping, lm_damping:
+    (module docstring); the result's residuals are then the plain stack's. v_max: the joints'
+    speed limits; the most superior level's binding joints are held at them (module docstring).
+    damping, lm_damping:
     `prioritized_solve`'s (None: each level's own).
     """
     if damping is None or lm_damping is None:
@@ -84,16 +94,37 @@ def limit_clamped_solve(tasks, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarr
         lm_damping = own_lm if lm_damping is None else lm_damping
     n = len(q)
     free = np.ones(n, dtype=bool)
+    held = np.zeros(n)  # the velocity of a joint held at its speed limit (0 for the others)
+    limit = None if v_max is None else np.broadcast_to(np.asarray(v_max, dtype=float), (n,))
+    first = lambda value: value[0] if np.ndim(value) else value  # noqa: E731
     while True:
-        masked = tasks if free.all() else [(np.atleast_2d(J) * free, e) for J, e in tasks]
-        result = prioritized_solve(masked, v_max, damping, lm_damping=lm_damping)
+        if free.all():
+            masked = tasks
+        else:
+            masked = [(np.atleast_2d(J) * free, e - np.atleast_2d(J) @ held) for J, e in tasks]
+        if limit is not None and free.any():
+            # The most superior level alone beyond the speed limits: hold the joints that bind it
+            # at their limit and solve again over the others (module docstring).
+            top = prioritized_solve(masked[:1], limit, first(damping),
+                                    lm_damping=first(lm_damping))
+            binding = free & np.isfinite(limit) & (np.abs(top.velocity) >= limit * (1 - 1e-9))
+            if top.saturation < 1.0 - 1e-12 and binding.any() and not binding.all():
+                held[binding] = np.sign(top.velocity[binding]) * limit[binding]
+                free &= ~binding
+                continue
+        result = prioritized_solve(masked, limit, damping, lm_damping=lm_damping)
         if settle:
-            result = _settled(masked, result, v_max, damping, lm_damping)
+            result = _settled(masked, result, limit, damping, lm_damping)
+        if held.any():
+            result = PrioritizedResult(result.velocity + held, result.residuals, result.ranks,
+                                       result.saturation)
         q_next = q + period * result.velocity
-        leaving = free & ((q_next < q_min) | (q_next > q_max))
+        leaving = (q_next < q_min) | (q_next > q_max)
+        leaving &= free | (held != 0)
         if not leaving.any():
             return ClampedResult(result, ~free)
         free &= ~leaving
+        held[leaving] = 0.0
 
 
 class JointLimitedComposer(NullspaceComposer):
