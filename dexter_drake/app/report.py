@@ -200,6 +200,8 @@ def print_reach(data: dict, duration: float, period: float) -> None:
     c_rom, the joint-limit margin (rad) and the time per control tick (us)."""
     print(f"reach on {data['model']}: law {data['law']}, {len(data['joints'])} joints "
           f"({', '.join(data['joints'])}), {duration:g} s at {1e3 * period:g} ms")
+    for note in data.get("notes", []):
+        print(f"  note: {note}")
     for task in data["tasks"]:
         turn = f", {task['error_rad']:.2e} rad" if "error_rad" in task else ""
         print(f"  {task['frame']}: target {task['target']}"

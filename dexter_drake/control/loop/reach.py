@@ -637,7 +637,9 @@ def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
         angles.append([math.nan if R is None else
                        float(np.linalg.norm(orientation_error(R, X.rotation())))
                        for X, R in zip(poses, rotations, strict=True)])
-        mom.append(float(np.mean([manipulability(c.jacobian(context)) for c in chains])))
+        # κ_m of the rows the chain can span: the translational ones below six joints (φ_kc's)
+        mom.append(float(np.mean([manipulability(J if J.shape[1] >= 6 else J[3:])
+                                  for J in (c.jacobian(context) for c in chains)])))
         c_rom.append(float(rom_potential(q[finite], lo[finite], hi[finite])) if finite.any() else 0.0)
     margin = np.minimum(q_samples - lo[:, None], hi[:, None] - q_samples)
     return {"errors": np.array(errors), "angles": np.array(angles), "mom": mom, "c_rom": c_rom,
@@ -653,7 +655,8 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
     joint_speed (‖q̇‖ of the commanded joints per sample, rad/s), mom (mean κ_m of the task frames per
     sample), c_rom, min_limit_margin_rad (the smallest distance of any commanded joint to a limit
     over the run; metres for a prismatic joint), us_per_tick (wall time of the closed loop per
-    control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m.
+    control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m,
+    notes (lines on what a primitive chose, e.g. φ_kc's translational κ_m on a 5-joint arm).
     """
     config = reach.config
     context = reach.context = reach.diagram.CreateDefaultContext()
@@ -697,4 +700,6 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
         "q_final": [float(x) for x in q[:, -1]],
         "ticks": ticks,
         "tolerance_m": config.tolerance_m,
+        # what a primitive chose that the law does not say (φ_kc's rows on a short arm)
+        "notes": [note for p in reach.primitives.values() for note in getattr(p, "notes", [])],
     }

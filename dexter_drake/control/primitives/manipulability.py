@@ -33,9 +33,11 @@ from dexter_drake.control.primitives.primitive import PotentialField, Task, pote
 class ManipulabilityController(PotentialField):
     """φ_kc: a 1 × n potential task ascending the mean κ_m of `frames` (Eq. 4).
 
-    frames: the end frames (e.g. one flange, or both of a bimanual robot); each must be moved by
-    at least six commanded joints (κ_m of a 6 × k Jacobian with k < 6 is identically 0). gain α
-    sets e = α‖∇κ‖² (so J⁺e = α∇κ).
+    frames: the end frames (e.g. one flange, or both of a bimanual robot). κ_m of a 6 × k
+    Jacobian with k < 6 joints is identically 0, so a frame moved by 3 to 5 commanded joints (a
+    5-joint arm such as the SO-100) is conditioned on the rows those joints can span: κ_m of its
+    3 × k translational Jacobian J_v, sqrt(det(J_v J_vᵀ)) (`measured_rows`; `notes` says so).
+    Fewer than 3 joints raise ValueError. gain α sets e = α‖∇κ‖² (so J⁺e = α∇κ).
 
     .. pydrake_system::
 
@@ -56,12 +58,22 @@ class ManipulabilityController(PotentialField):
         self.gain = gain
         self.frames = list(frames)
         self._chains, self._columns, self._maps = [], [], []
+        self.measured_rows: list[str] = []  # per frame: "spatial" (6 × k) or "translational" (3 × k)
+        self.notes: list[str] = []
         for frame in self.frames:
             chain, columns, mapping = self._coupled_chain(frame)
-            if len(columns) < 6:
+            if len(columns) < 3:
                 raise ValueError(
-                    f"φ_kc: only {len(chain)} commanded joints move frame '{frame.name()}'; κ_m of its "
-                    "6 × n spatial Jacobian is identically 0 below n = 6")
+                    f"φ_kc: only {len(columns)} commanded joints move frame '{frame.name()}'; κ_m "
+                    "needs at least 3 (the translational rows) or 6 (the spatial Jacobian)")
+            if len(columns) < 6:
+                self.measured_rows.append("translational")
+                self.notes.append(
+                    f"kc: {len(columns)} commanded joints move frame '{frame.name()}', too few for "
+                    f"the 6 × n spatial κ_m (identically 0 below 6); conditioning κ_m of its "
+                    f"3 × {len(columns)} translational Jacobian instead")
+            else:
+                self.measured_rows.append("spatial")
             self._chains.append(ChainKinematics(plant, frame, chain))
             self._columns.append(columns)
             self._maps.append(mapping)
@@ -92,19 +104,23 @@ class ManipulabilityController(PotentialField):
     def _value_and_gradient(self, k: int, plant_context) -> tuple[float, np.ndarray]:
         """κ_m of frame k and its gradient over the frame's commanded columns."""
         J, M = self._chains[k].jacobian(plant_context), self._maps[k]
-        if M is None:
+        rows = slice(0, 6) if self.measured_rows[k] == "spatial" else slice(3, 6)  # J = [ω; v]
+        if M is None and rows.start == 0:
             return manipulability_and_gradient(J)
-        J_c = J @ M
         H = revolute_chain_hessian(J)
-        W = kappa_weight(J_c)
-        chain_gradient = np.einsum("ab,jab->j", W, H @ M)
-        return kappa(J_c), M.T @ chain_gradient
+        if M is not None:
+            J, H = J @ M, H @ M
+        W = kappa_weight(J[rows])
+        gradient = np.einsum("ab,jab->j", W, H[:, rows, :])
+        return kappa(J[rows]), gradient if M is None else M.T @ gradient
 
     def frame_manipulability(self, plant_context) -> list[float]:
         """κ_m of each frame, in the order of `frames`."""
-        return [manipulability(c.jacobian(plant_context)) if M is None
-                else kappa(c.jacobian(plant_context) @ M)
-                for c, M in zip(self._chains, self._maps, strict=True)]
+        out = []
+        for c, M, rows in zip(self._chains, self._maps, self.measured_rows, strict=True):
+            J = c.jacobian(plant_context) if M is None else c.jacobian(plant_context) @ M
+            out.append(manipulability(J) if rows == "spatial" else kappa(J[3:]))
+        return out
 
     arm_manipulability = frame_manipulability
 
