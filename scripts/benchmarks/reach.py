@@ -366,6 +366,30 @@ def mink_solver(arm: Arm, problem: Problem, model, examples: bool = False):
     return step
 
 
+def same_state_cost(arm: Arm, solvers: dict, problems: int = 3, steps: int = 200) -> dict:
+    """Median CPU µs per step of each solver on the same states, interleaved: along ours'
+    trajectory (the first solver's) each solver steps from the same q, in a rotating order, so
+    that every solver meets the same load. Returns solver name → µs."""
+    names = list(solvers)
+    times = {name: [] for name in names}
+    for problem in arm.problems[:problems]:
+        steppers = [solvers[name](arm, problem) for name in names]
+        q_c = problem.q0[arm.joints.q].copy()
+        for k in range(steps):
+            advanced = None
+            for i in range(len(names)):
+                j = (i + k) % len(names)
+                start = time.process_time()
+                q_next = steppers[j](q_c)
+                times[names[j]].append(1e6 * (time.process_time() - start))
+                if j == 0:
+                    advanced = q_next
+            if not np.isfinite(advanced).all():
+                break
+            q_c = advanced
+    return {name: statistics.median(ts) for name, ts in times.items()}
+
+
 def summarize(outcomes: list[Outcome]) -> dict:
     done = [o for o in outcomes if o.converged]
     times = [t for o in outcomes for t in o.us_per_step]
@@ -434,17 +458,18 @@ def table(rows: list, pose: bool) -> list[str]:
     """The Markdown table of `rows` [(robot, solver, summary)]."""
     angle_head, angle_rule = (" final orientation error mrad (median) |", "---|") if pose else ("", "")
     lines = [f"| robot | solver | converged | steps (median) | final error mm (median) |{angle_head} "
-             "final κ_m (median) | min limit margin rad | CPU µs/step (median) |",
-             f"|---|---|---|---|---|{angle_rule}---|---|---|"]
+             "final κ_m (median) | min limit margin rad | CPU µs/step (median) | "
+             "CPU µs/step, same states |",
+             f"|---|---|---|---|---|{angle_rule}---|---|---|---|"]
     for label, name, r in rows:
         if "converged" not in r:
-            lines.append(f"| {label} | {name} | | | |{' |' if pose else ''} | | {r['us']:.0f} |")
+            lines.append(f"| {label} | {name} | | | |{' |' if pose else ''} | | {r['us']:.0f} | |")
             continue
         failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
         angle = f" {r['angle_mrad']:.4f} |" if pose else ""
         lines.append(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
                      f"| {r['error_mm']:.4f} |{angle} {r['kappa']:.4f} | {r['margin']:.3f} "
-                     f"| {r['us']:.0f} |")
+                     f"| {r['us']:.0f} | {r.get('us_same_state', float('nan')):.0f} |")
     return lines
 
 
@@ -500,14 +525,16 @@ def main() -> None:
         if args.pose:
             print(f"  {label}: reach {arm.reach:.3f} m, targets at "
                   f"{REACH_FRACTION[0]:.0%}–{REACH_FRACTION[1]:.0%} of it", flush=True)
-        for name, make in solvers_for(arm, law, args.peers).items():
+        solvers = solvers_for(arm, law, args.peers)
+        same_state = same_state_cost(arm, solvers)
+        for name, make in solvers.items():
             outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
-            rows.append((label, name, summarize(outcomes)))
+            rows.append((label, name, {**summarize(outcomes), "us_same_state": same_state[name]}))
             r = rows[-1][2]
             reached = [k for k, o in enumerate(outcomes) if o.converged]
             print(f"  {label:12s} {name:56s} {r['converged']}/{r['of']} converged, "
                   f"{r['us']:.0f} CPU us/step; problems reached: {reached}", flush=True)
-        rows.append((label, "ours, the reach diagram (µs per tick only)",
+        rows.append((label, "ours, the reach diagram (wall µs per tick only)",
                      {"us": diagram_us_per_tick(arm, arm.problems[0], 200)}))
     print()
     print("\n".join(table(rows, args.pose)))

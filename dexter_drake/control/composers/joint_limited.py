@@ -95,36 +95,46 @@ def limit_clamped_solve(tasks, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarr
     n = len(q)
     free = np.ones(n, dtype=bool)
     held = np.zeros(n)  # the velocity of a joint held at its speed limit (0 for the others)
-    limit = None if v_max is None else np.broadcast_to(np.asarray(v_max, dtype=float), (n,))
+    if v_max is None or (type(v_max) is np.ndarray and v_max.shape == (n,)):
+        limit = v_max
+    else:
+        limit = np.broadcast_to(np.asarray(v_max, dtype=float), (n,))
     first = lambda value: value[0] if np.ndim(value) else value  # noqa: E731
+    masked = tasks
     while True:
-        if free.all():
-            masked = tasks
-        else:
-            masked = [(np.atleast_2d(J) * free, e - np.atleast_2d(J) @ held) for J, e in tasks]
-        if limit is not None and free.any():
-            # The most superior level alone beyond the speed limits: hold the joints that bind it
-            # at their limit and solve again over the others (module docstring).
-            top = prioritized_solve(masked[:1], limit, first(damping),
-                                    lm_damping=first(lm_damping))
-            binding = free & np.isfinite(limit) & (np.abs(top.velocity) >= limit * (1 - 1e-9))
-            if top.saturation < 1.0 - 1e-12 and binding.any() and not binding.all():
-                held[binding] = np.sign(top.velocity[binding]) * limit[binding]
-                free &= ~binding
-                continue
         result = prioritized_solve(masked, limit, damping, lm_damping=lm_damping)
+        if limit is not None and result.saturation < 1.0 - 1e-12:
+            # The most superior level alone beyond the speed limits: hold the joints that bind it
+            # at their limit and solve again over the others (module docstring). (Unsaturated,
+            # the stack's first level is that level alone, which then fits.)
+            top = result if len(masked) == 1 else prioritized_solve(
+                masked[:1], limit, first(damping), lm_damping=first(lm_damping))
+            if top.saturation < 1.0 - 1e-12:
+                binding = free & (np.abs(top.velocity) >= limit * (1 - 1e-9)) & np.isfinite(limit)
+                if binding.any() and not binding.all():
+                    held[binding] = np.sign(top.velocity[binding]) * limit[binding]
+                    free &= ~binding
+                    masked = _masked(tasks, free, held)
+                    continue
         if settle:
             result = _settled(masked, result, limit, damping, lm_damping)
-        if held.any():
-            result = PrioritizedResult(result.velocity + held, result.residuals, result.ranks,
-                                       result.saturation)
-        q_next = q + period * result.velocity
+        velocity = result.velocity + held
+        q_next = q + period * velocity
         leaving = (q_next < q_min) | (q_next > q_max)
-        leaving &= free | (held != 0)
+        if leaving.any():
+            leaving &= free | (held != 0)
         if not leaving.any():
+            if masked is not tasks:
+                result = PrioritizedResult(velocity, result.residuals, result.ranks, result.saturation)
             return ClampedResult(result, ~free)
         free &= ~leaving
         held[leaving] = 0.0
+        masked = _masked(tasks, free, held)
+
+
+def _masked(tasks, free: np.ndarray, held: np.ndarray) -> list:
+    """The tasks over the free joints, the held joints' motion moved to their right-hand sides."""
+    return [(np.atleast_2d(J) * free, e - np.atleast_2d(J) @ held) for J, e in tasks]
 
 
 class JointLimitedComposer(NullspaceComposer):

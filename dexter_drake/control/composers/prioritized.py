@@ -195,9 +195,11 @@ def _svd_solve(jacobians, errors, n, v_limit, damping, rank_tol, lm_damping=0.0)
 def _per_level(value, K: int) -> list[float] | None:
     """One float per level from a scalar or a sequence; None where it is invalid (the SVD path
     then reports it)."""
-    scalar = isinstance(value, (float, int)) or np.ndim(value) == 0
-    values = [float(value)] * K if scalar else [float(d) for d in value]
-    if len(values) != K or not all(0.0 <= d < math.inf for d in values):
+    if type(value) is float or type(value) is int or np.ndim(value) == 0:
+        values = [float(value)] * K
+    else:
+        values = [float(d) for d in value]
+    if len(values) != K or not (min(values) >= 0.0 and max(values) < math.inf):  # NaN fails too
         return None
     return values
 
