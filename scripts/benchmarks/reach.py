@@ -487,7 +487,9 @@ def report(data_dir: Path, page: Path) -> None:
     for run in sorted(runs, key=lambda r: (r["pose"], r["seed"])):
         kind = "Pose targets (`--pose`)" if run["pose"] else "Position targets"
         out += ["", f"{kind}, seed {run['seed']}, {run['problems']} problems per robot "
-                f"({run['date']}, commit {run['commit']}, load {run['load']}; peers: {run['peers']}):", ""]
+                f"({run['date']}, commit {run['commit']}, load {run['load']}; peers: {run['peers']}"
+                + (f", their convergence rows from the run at {run['peers_from']}"
+                   if run.get("peers_from") else "") + "):", ""]
         out += table([tuple(row) for row in run["rows"]], run["pose"])
     out.append(REPORT_END)
     text = page.read_text()
@@ -511,6 +513,9 @@ def main() -> None:
     parser.add_argument("--peers", choices=("examples", "developers", "both"), default="both",
                         help="the peers at their examples' settings, the developers' or both")
     parser.add_argument("--json", type=Path, help="also write the rows to this file")
+    parser.add_argument("--reuse-peers", type=Path, metavar="JSON",
+                        help="take the peers' convergence rows from this earlier --json run of the "
+                             "same problems (the peers' code is not ours; its cost is re-measured)")
     parser.add_argument("--report", type=Path, metavar="DIR",
                         help="write the tables of DIR/*.json into docs/benchmarks.md, run nothing")
     args = parser.parse_args()
@@ -518,6 +523,15 @@ def main() -> None:
         report(args.report, Path(__file__).resolve().parents[2] / "docs" / "benchmarks.md")
         return
     law = "rom ◁ kc ◁ orient[F] ◁ pos[F]" if args.pose else "rom ◁ kc ◁ pos"
+    reused = {}  # (robot, solver) → summary: the peers' rows of an earlier run of the same problems
+    if args.reuse_peers is not None:
+        earlier = json.loads(args.reuse_peers.read_text())
+        same = all(earlier[k] == getattr(args, k) for k in ("pose", "seed", "problems", "max_steps"))
+        if not same:
+            raise SystemExit(f"{args.reuse_peers}: another set of problems (pose, seed, problems, "
+                             "max_steps differ)")
+        reused = {(label, name): r for label, name, r in earlier["rows"]
+                  if not name.startswith("ours") and "converged" in r}
     rows = []
     load = os.getloadavg()[0]
     for label in args.robots:
@@ -528,8 +542,12 @@ def main() -> None:
         solvers = solvers_for(arm, law, args.peers)
         same_state = same_state_cost(arm, solvers)
         for name, make in solvers.items():
-            outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
-            rows.append((label, name, {**summarize(outcomes), "us_same_state": same_state[name]}))
+            if (label, name) in reused:
+                summary = reused[label, name]
+            else:
+                outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
+                summary = summarize(outcomes)
+            rows.append((label, name, {**summary, "us_same_state": same_state[name]}))
             r = rows[-1][2]
             reached = [k for k, o in enumerate(outcomes) if o.converged]
             print(f"  {label:12s} {name:56s} {r['converged']}/{r['of']} converged, "
@@ -544,7 +562,9 @@ def main() -> None:
         run_data = {"pose": args.pose, "seed": args.seed, "problems": args.problems,
                     "max_steps": args.max_steps, "peers": args.peers,
                     "date": time.strftime("%Y-%m-%d"), "commit": commit,
-                    "load": f"{load:.1f}–{os.getloadavg()[0]:.1f}", "rows": rows}
+                    "load": f"{load:.1f}–{os.getloadavg()[0]:.1f}", "rows": rows,
+                    "peers_from": None if args.reuse_peers is None else
+                    json.loads(args.reuse_peers.read_text())["commit"]}
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(run_data, indent=1) + "\n")
 
