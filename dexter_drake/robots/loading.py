@@ -13,8 +13,9 @@ collision shapes (the converted meshes), or as a stick figure (a sphere at its o
 each child joint) if it has none.
 
 The `example-robot-data` PyPI package (the optional extra ``[robots]``) ships the Franka Panda,
-the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/benchmarks/reach.py``:
-(and the UR10 of the reach benchmark); `example_robot(name)` gives the path, the package map and the end frames of each.
+the UR5 and Baxter used by the tests, the ``reach`` command and ``scripts/benchmarks/reach.py``
+(and the UR10 of that benchmark): `example_robot(name)` gives the path, the package map and the
+end frames of each.
 """
 
 from __future__ import annotations

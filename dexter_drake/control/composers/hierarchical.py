@@ -38,6 +38,7 @@ import numpy as np
 
 from dexter_drake.control.composers.prioritized import level_dampings, prioritized_solve
 from dexter_drake.control.limits.bounds import Bounds
+from dexter_drake.errors import DexterDrakeError
 
 DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
 FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
@@ -50,6 +51,15 @@ VIOLATION_REGULARIZATION = 1e-3
 NULL_REGULARIZATION = 0.0
 # DAQP's proximal-point weights, tried in turn where a solve stalls.
 PROXIMAL = (1e-5, 1e-3, 1e-7)
+
+
+class QPFailedError(DexterDrakeError, ValueError):
+    """DAQP found no solution of one level's QP; `level` is its index (most superior first) and
+    `exitflag` DAQP's (−1: infeasible, as DAQP judges the problem to its tolerances)."""
+
+    def __init__(self, message: str, level: int | None = None, exitflag: int | None = None):
+        super().__init__(message)
+        self.level, self.exitflag = level, exitflag
 
 
 class HierarchicalResult:
@@ -129,23 +139,33 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] | None
     C_lo = C_hi = np.zeros(0)
     qps = 0
     for k, level in enumerate(levels):
-        if level[0] == "bounds":
-            _, A, lo, hi, _ = level
-            x, solved = _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi)
-            qps += solved
-            Ax = A @ x
-            C = np.vstack([C, A])
-            C_lo = np.concatenate([C_lo, np.minimum(lo, Ax)])
-            C_hi = np.concatenate([C_hi, np.maximum(hi, Ax)])
-            continue
-        _, J, e = level
-        size = math.sqrt(float(np.vdot(J, J)))
-        if size > 0 and Z.shape[1] > 0:
-            mu = lms[k] * float(e @ e)
-            x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi,
-                                       mu)
-            qps += solved
+        try:
+            x, Z, C, C_lo, C_hi, solved = _level(k, level, x, Z, C, C_lo, C_hi, dampings, lms,
+                                                 rank_tol)
+        except QPFailedError as e:
+            raise QPFailedError(f"level {k}: {e}", k, e.exitflag) from None
+        qps += solved
     return _result(x, levels, qps)
+
+
+def _level(k, level, x, Z, C, C_lo, C_hi, dampings, lms, rank_tol):
+    """Level k of the hierarchy: (q̇, Z, C, C_lo, C_hi, QPs solved) after it."""
+    if level[0] == "bounds":
+        _, A, lo, hi, _ = level
+        x, solved = _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi)
+        Ax = A @ x
+        C = np.vstack([C, A])
+        C_lo = np.concatenate([C_lo, np.minimum(lo, Ax)])
+        C_hi = np.concatenate([C_hi, np.maximum(hi, Ax)])
+        return x, Z, C, C_lo, C_hi, solved
+    _, J, e = level
+    size = math.sqrt(float(np.vdot(J, J)))
+    solved = 0
+    if size > 0 and Z.shape[1] > 0:
+        mu = lms[k] * float(e @ e)
+        x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi,
+                                   mu)
+    return x, Z, C, C_lo, C_hi, solved
 
 
 def _result(x, levels, qps) -> HierarchicalResult:
@@ -241,7 +261,8 @@ def _qp(H, f, rows, lower, upper, infeasible_ok: bool = False) -> np.ndarray | N
     else:
         if infeasible_ok and exitflag == -1:
             return None
-        raise ValueError(f"the hierarchical QP failed (DAQP exit flag {exitflag})")
+        raise QPFailedError(f"the hierarchical QP failed (DAQP exit flag {exitflag})",
+                            exitflag=exitflag)
     return _polished(H, f, rows, lower, upper, np.asarray(y))
 
 

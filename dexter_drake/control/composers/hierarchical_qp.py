@@ -23,7 +23,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from dexter_drake.control.composers.hierarchical import HierarchicalResult, hierarchical_solve
+from dexter_drake.control.composers.hierarchical import (
+    HierarchicalResult,
+    QPFailedError,
+    hierarchical_solve,
+)
 from dexter_drake.control.limits.bounds import Bounds
 
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
@@ -115,6 +119,13 @@ class HierarchicalQPComposer(LeafSystem):
             else:
                 try:
                     self._memo = self._solved(_nonempty(levels, self.num_joints))
+                except QPFailedError as e:
+                    name = self.level_names[e.level] if e.level is not None else "?"
+                    raise QPFailedError(
+                        f"the hierarchical QP failed at level '{name}' at t = "
+                        f"{context.get_time():.3f} s "
+                        f"(DAQP exit flag {e.exitflag}; levels, most superior first: "
+                        f"{self.level_names})", e.level, e.exitflag) from None
                 except ValueError as e:
                     raise ValueError(f"{e} (levels, most superior first: {self.level_names})") from None
             self._memo_key = key

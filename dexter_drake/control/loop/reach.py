@@ -48,6 +48,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput, VectorLogSink
 
+from dexter_drake.control.composers.hierarchical import QPFailedError
 from dexter_drake.control.composers.joint_limited import JointLimitedComposer
 from dexter_drake.control.drivers.integrator import CommandIntegrator
 from dexter_drake.control.fields.joints import CommandedJoints
@@ -665,7 +666,10 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
         reach.visualizer.StartRecording(set_transforms_while_recording=False)
     ticks = int(round(config.duration / config.period))
     start = time.perf_counter()
-    simulator.AdvanceTo(ticks * config.period)
+    try:
+        simulator.AdvanceTo(ticks * config.period)
+    except QPFailedError as e:  # one line: which level failed, and when
+        raise ReachError(str(e)) from None
     wall = time.perf_counter() - start
     log = reach.logger.FindLog(context)
     t, q = log.sample_times(), log.data()
