@@ -16,7 +16,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from dexter_drake.app.cli import main
-from dexter_drake.control import CommandedJoints, ManipulabilityController
+from dexter_drake.control import CommandedJoints, ManipulabilityController, prioritized_solve
 from dexter_drake.control.fields.kinematics import ChainKinematics
 from dexter_drake.control.fields.manipulability import manipulability, manipulability_gradient_from_jacobian
 from dexter_drake.control.loop.reach import (
@@ -115,7 +115,8 @@ def test_hessian_and_manipulability_gradient_match_central_differences(kinematic
 
 def step_and_check_priority(reach) -> tuple[int, int, float]:
     """Run tick by tick; at each tick where φ_pos has full rank and nothing saturates or is
-    clamped, ‖J q̇ − e‖ / ‖e‖ of φ_pos. Returns (ticks checked, ticks, worst relative residual)."""
+    clamped, ‖J q̇ − J q̇_pos‖ / ‖e‖ of φ_pos, q̇_pos its own (damped) solution alone: the levels
+    below it do not disturb it. Returns (ticks checked, ticks, worst relative residual)."""
     context = reach.diagram.CreateDefaultContext()
     simulator = Simulator(reach.diagram, context)
     pos, composer = reach.primitives["pos"], reach.composer
@@ -131,19 +132,21 @@ def step_and_check_priority(reach) -> tuple[int, int, float]:
         clamped = composer.GetOutputPort("clamped").Eval(sub)
         if result.ranks[0] == J.shape[0] and result.saturation == 1.0 and not clamped.any():
             checked += 1
-            worst = max(worst, float(np.linalg.norm(J @ v - e) / np.linalg.norm(e)))
+            alone = prioritized_solve([(J, e)]).velocity  # J carries φ_pos's own damping
+            worst = max(worst, float(np.linalg.norm(J @ (v - alone)) / np.linalg.norm(e)))
     return checked, ticks, worst
 
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_strict_priority_on_every_model(kinematic, name):
-    """Under rom ◁ kc ◁ pos, J q̇ = e of φ_pos to 1e-9 at every full-rank unsaturated tick; the
+    """Under rom ◁ kc ◁ pos, J q̇ of φ_pos is φ_pos's own to 1e-9 at every full-rank unsaturated tick; the
     errors follow pos alone's course to the Euler integrator's O(T) (< 0.5 mm at T = 10 ms, and
     about half that at 5 ms on the Panda); κ_m ends higher on the redundant arms (Panda, Baxter)."""
     tasks = reachable_tasks(*kinematic[name], seed=5)
     # φ_kc at Dexter's gain 5: the O(T) course difference grows with the nullspace speed (on
     # Baxter 0.73 mm at reach's default 20; measured 2026-12-20).
-    config = ReachConfig(duration=4.0, kc_gain=5.0)
+    # φ_pos undamped by its error (lm_damping 0), so that its course is the plain one.
+    config = ReachConfig(duration=4.0, kc_gain=5.0, lm_damping=0.0)
     law = build_reach(load(name)[0], tasks, "rom <| kc <| pos", config=config)
     checked, ticks, worst = step_and_check_priority(law)
     assert checked >= 0.9 * ticks
@@ -158,7 +161,7 @@ def test_strict_priority_on_every_model(kinematic, name):
     if name == "panda":
         def course_difference(period):
             runs = [run_reach(build_reach(load(name)[0], tasks, law,
-                                          config=ReachConfig(duration=4.0, period=period)))
+                                          config=ReachConfig(duration=4.0, period=period, lm_damping=0.0)))
                     for law in ("rom <| kc <| pos", "pos")]
             return np.max(np.abs(np.subtract(runs[0]["tasks"][0]["errors_m"],
                                              runs[1]["tasks"][0]["errors_m"])))
@@ -414,7 +417,7 @@ def test_the_conditioning_acts_where_the_nullspace_allows(kinematic, name):
     assert len(ratios) >= 2 and min(ratios) >= 1.01, ratios
 
 
-def conflict_run(seed: int, composer: str, duration: float = 8.0):
+def conflict_run(seed: int, composer: str, duration: float = 8.0, lm_damping: float | None = None):
     """Baxter's left gripper held on its target (its start) above its elbow asked 1 m away (a
     seeded direction), from a seeded start in the middle 60 % of the joint ranges: per sample the
     gripper's error (m), ‖q̇‖ (rad/s) and the step-to-step cosine of q̇."""
@@ -432,7 +435,9 @@ def conflict_run(seed: int, composer: str, duration: float = 8.0):
              ReachTask("left_lower_elbow", tuple(elbow.CalcPoseInWorld(context).translation()
                                                  + away / np.linalg.norm(away)))]
     reach = build_reach(robot, tasks, "pos[left_lower_elbow] <| pos[left_gripper]", joints=joints.names,
-                        q0=q0, config=ReachConfig(duration=duration, composer=composer))
+                        q0=q0, config=ReachConfig(duration=duration, composer=composer,
+                                                  lm_damping=ReachConfig.lm_damping
+                                                  if lm_damping is None else lm_damping))
     diagram_context = reach.diagram.CreateDefaultContext()
     Simulator(reach.diagram, diagram_context).AdvanceTo(duration)
     v = reach.velocity_logger.FindLog(diagram_context).data()
@@ -449,10 +454,23 @@ def test_conflict_the_lower_task_stops_without_chatter_and_the_higher_holds(seed
     limits as inequality levels): the velocity dies out without reversing (step-to-step cosine
     > −0.5 at every tick; ‖q̇‖ < 0.01 rad/s over the last second) and the gripper's error over
     the last second stays below 1e-6 m. The transient drift while the elbow moves (Euler's
-    O(T²‖q̇‖²), corrected at φ_pos's gain) is measured in docs/benchmarks.md, not bounded here."""
-    error, speed, cosine = conflict_run(seed, "qp")
+    O(T²‖q̇‖²), corrected at φ_pos's gain) is measured in docs/benchmarks.md, not bounded here.
+    φ_pos undamped by its error (lm_damping 0): with it (reach's default, λ = 1) the elbow's level,
+    its error never small, creeps toward its closest point (below)."""
+    error, speed, cosine = conflict_run(seed, "qp", lm_damping=0.0)
     last = slice(-100, None)
     assert error[last].max() < 1e-6
     assert speed[last].max() < 0.01
     assert cosine.min() > -0.5
+
+
+def test_conflict_with_the_error_scaled_damping_decays_without_chatter():
+    """reach's default λ = 1 in the conflict of seed 0: the unreachable elbow's level is damped by
+    its own large error, so the arm creeps (‖q̇‖ falls by ≈ 22 % a second, measured 2026-12-25)
+    instead of stopping within 8 s; it never reverses and the gripper holds."""
+    error, speed, cosine = conflict_run(0, "qp")
+    assert error[-100:].max() < 1e-6
+    assert cosine.min() > -0.5
+    per_second = speed[100::100]
+    assert np.all(np.diff(per_second[2:]) < 0) and per_second[-1] < 0.1 * per_second[0]
 

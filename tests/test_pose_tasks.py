@@ -91,7 +91,9 @@ def test_weights_scale_the_rows_and_favour_the_heavy_ones(panda):
     residual falls by orders of magnitude."""
     plant = panda.plant
     frame = plant.GetFrameByName("panda_hand_tcp")
-    joints = CommandedJoints.of(plant, ["panda_joint2", "panda_joint4"])
+    # joints 1 and 2: the three rows conflict (with 2 and 4 the y row is 0 and x, z are met
+    # exactly, weights or not)
+    joints = CommandedJoints.of(plant, ["panda_joint1", "panda_joint2"])
     pos = PositionController(plant, joints, [PointTarget(frame)])
     q = plant.GetPositions(plant.CreateDefaultContext())
     q[plant.GetJointByName("panda_joint4").position_start()] = -1.5

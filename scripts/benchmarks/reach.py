@@ -207,7 +207,7 @@ def ours(arm: Arm, problem: Problem):
     levels = [pos]  # most superior first
     if problem.rotation is not None:
         orient = OrientationController(plant, joints, arm.frame, gain=KP)
-        orient.damping = ReachConfig.pos_damping
+        orient.damping = ReachConfig.orient_damping
         orient.R_WT = problem.rotation
         levels.append(orient)
     levels += [ManipulabilityController(plant, joints, [arm.frame], gain=ReachConfig.kc_gain),

@@ -94,9 +94,14 @@ class ReachConfig:
     tolerance_rad: float = 1e-3  # and, with an orientation, below this final angle
     kp: float = 4.0  # 1/s, φ_pos position gain
     max_speed: float = 0.5  # m/s, φ_pos speed cap per frame
-    # φ_pos's and φ_orient's singularity-robust damping (relative, `prioritized_solve`): singular
-    # values below pos_damping·‖J‖_F are damped.
-    pos_damping: float = 1e-3
+    # φ_pos's singularity-robust damping (relative, `prioritized_solve`): singular values below
+    # pos_damping·‖J‖_F are damped. Dexter's 1e-3 lets an outstretched arm reaching for an
+    # unreachable target command ~100× its velocity limit along the singular direction, and the
+    # saturation that keeps the command's direction then slows every other direction alike.
+    pos_damping: float = 0.05
+    # φ_orient's (below φ_pos): 1e-3. With 0.05 its weak directions in φ_pos's nullspace were
+    # damped enough to leave Baxter's wrist at its limit (docs/benchmarks.md).
+    orient_damping: float = 1e-3
     # φ_pos's error-scaled damping λ (1/m², pink's and mink's ``lm_damping``): its level is inverted
     # with μ = λ‖p_T − p‖² added to every σ² (the primitive's lm_damping is λ/k_p², its error being
     # k_p(p_T − p)). Far from the target the position leaves the levels below it (φ_orient) room,
@@ -329,7 +334,7 @@ def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, tasks, config: Re
                          f"name one per level, orient[FRAME]")
     orient = OrientationController(robot.plant, joints, task.frame, gain=config.kr,
                                    max_rate=config.max_rate, relative_to=task.base)
-    orient.damping = config.pos_damping
+    orient.damping = config.orient_damping
     return orient
 
 
