@@ -2,9 +2,12 @@
 
     pip install -e ".[robots,bench]"   # example-robot-data; pin-pink 4.4, mink 1.3, daqp (optional)
     python scripts/benchmarks/reach.py [--pose] [--problems 10] [--seed 0] [--max-steps 1000]
+        [--peers examples|developers|both] [--json FILE] [--reuse-peers FILE]
+    python scripts/benchmarks/reach.py --report docs/reach_benchmark   # the tables → docs/benchmarks.md
 
 Problems (per robot, seeded): Franka Panda (7 arm joints, fingers held), UR5 (6), Baxter's left
-arm (7; the rest held). Position only, orientation free; start at the middle of each joint's
+arm (7; the rest held), UR10 (6). Seed 0 gives the developers' 10 problems per robot; another
+seed held-out ones. Position only, orientation free; start at the middle of each joint's
 range; target = the end frame's position at a random configuration inside the middle 60 % of each
 joint's range; Euler steps of dt = 10 ms; converged when the error is below 0.1 mm, else stopped
 at --max-steps. Ours and DiffIK are asked for the same task rate, v = k_p (p_target − p),
@@ -34,15 +37,22 @@ random configuration drawn uniformly from the middle 90 % of each joint's range 
 the frame's origin lies between 93 % and 95 % of the arm's reach from the first commanded
 joint's origin (the reach: the largest such distance over 20 000 seeded draws from the same
 range), so every target is reachable and near the reach boundary. Ours runs
-φ_rom ◁ φ_kc ◁ φ_orient[F] ◁ φ_pos[F] (φ_orient: ω = k_p θa, no turn-rate cap, the same
-damping as φ_pos); DiffIK a full 6-D V_WE = [k_p θa; k_p (p_T − p)], flags all true; pink's and
-mink's FrameTasks position and orientation cost 1 (gain 1). Converged: position error below
-0.1 mm and orientation error below 1 mrad.
+φ_rom ◁ φ_kc ◁ φ_orient[F] ◁ φ_pos[F] (φ_orient: ω = k_p θa, no turn-rate cap, `reach`'s
+dampings: φ_pos 0.05 with the error-scaled λ = 1, φ_orient 1e-3); DiffIK a full 6-D
+V_WE = [k_p θa; k_p (p_T − p)], flags all true; pink's and mink's FrameTasks position and
+orientation cost 1 (gain 1). Converged: position error below 0.1 mm and orientation error below
+1 mrad.
+
+The peers run at two settings: their examples' (pink's and mink's FrameTask with lm_damping 1,
+no posture task) and the developers' (below: a posture task, pink's manipulability task).
 
 Columns: converged problems, median steps to convergence, median final error, median final κ_m
 (sqrt(det(J Jᵀ)) of the 6 × n spatial Jacobian, measured by Drake for every solver), the minimum
-joint-limit margin over all problems and steps, median µs per step (each solver's own kinematics
-included). With --pose also the median final orientation error (mrad). Prints a Markdown table.
+joint-limit margin over all problems and steps, median CPU µs per step over the solver's own run
+(each solver's own kinematics included), and the median CPU µs per step on the same states: along
+ours' trajectory over the first 200 steps of 3 problems every solver steps from the same q, in a
+rotating order, so that all meet the same load (`same_state_cost`). With --pose also the median
+final orientation error (mrad). Prints a Markdown table.
 """
 
 from __future__ import annotations
