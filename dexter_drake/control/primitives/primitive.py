@@ -92,6 +92,9 @@ class LevelJacobian(np.ndarray):
         self.damping = getattr(obj, "damping", 1e-3)
         self.lm_damping = getattr(obj, "lm_damping", 0.0)
 
+    def __reduce__(self):  # a pickled copy keeps its dampings
+        return LevelJacobian, (np.asarray(self), self.damping, self.lm_damping)
+
 
 class Primitive(LeafSystem):
     """Base class: subclasses implement `compute_task(plant_context) -> Task`.
@@ -103,7 +106,8 @@ class Primitive(LeafSystem):
     (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
     potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
     `lm_damping` (λ ≥ 0, default 0) adds the error-scaled damping λ‖e‖² of the level's published
-    error e. Both travel with the ``jacobian`` port's value (a `LevelJacobian`).
+    error e. Both travel with the ``jacobian`` port's value (a `LevelJacobian`); set them before
+    the primitive runs (a task already computed keeps the dampings it was computed with).
 
     `weights` (None, or one positive number per task row): per-axis weights within the level,
     W = diag(w) applied as (W·J, W·e) before the composer damps and inverts it. Where the level
@@ -169,12 +173,14 @@ class Primitive(LeafSystem):
         self.forget()
 
     def _weighted(self, task: Task) -> Task:
+        """The task as the ports publish it: weighted, its Jacobian a `LevelJacobian`."""
         w = self.weights
-        if w is None:
-            return task
-        if w.size != task.error.size:
-            raise ValueError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
-        return Task(task.jacobian * w[:, None], task.error * w, task.value)
+        if w is not None:
+            if w.size != task.error.size:
+                raise ValueError(f"{self.get_name()}: {w.size} weights for its {task.error.size} "
+                                 "task rows")
+            task = Task(task.jacobian * w[:, None], task.error * w, task.value)
+        return Task(LevelJacobian(task.jacobian, self.damping, self.lm_damping), task.error, task.value)
 
     # Subclasses -------------------------------------------------------------------------------
     def compute_task(self, plant_context: Context) -> Task:  # pragma: no cover - abstract
@@ -256,8 +262,7 @@ class Primitive(LeafSystem):
         value.set_value(self.task(context))
 
     def _calc_jacobian(self, context, output) -> None:
-        output.set_value(LevelJacobian(self._task_entry.Eval(context).jacobian, self.damping,
-                                       self.lm_damping))
+        output.set_value(self._task_entry.Eval(context).jacobian)
 
     def _calc_error(self, context, output) -> None:
         output.set_value(self._task_entry.Eval(context).error)
