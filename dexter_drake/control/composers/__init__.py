@@ -5,6 +5,7 @@ hierarchical QP composer with inequality levels.
 
 from dexter_drake.control.composers.hierarchical import (
     HierarchicalResult,
+    QPFailedError,
     hierarchical_solve,
 )
 from dexter_drake.control.composers.hierarchical_qp import (
@@ -19,7 +20,9 @@ from dexter_drake.control.composers.nullspace import (
     NullspaceComposer,
 )
 from dexter_drake.control.composers.prioritized import (
+    TASK_DAMPING,
     PrioritizedResult,
+    level_dampings,
     prioritized_solve,
     prioritized_velocity,
 )
@@ -31,7 +34,10 @@ __all__ = [
     "JointLimitedComposer",
     "NullspaceComposer",
     "PrioritizedResult",
+    "QPFailedError",
+    "TASK_DAMPING",
     "hierarchical_solve",
+    "level_dampings",
     "limit_clamped_solve",
     "prioritized_solve",
     "prioritized_velocity",

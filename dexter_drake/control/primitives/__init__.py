@@ -26,6 +26,7 @@ from dexter_drake.control.primitives.position import (
     orientation_error,
 )
 from dexter_drake.control.primitives.primitive import (
+    LevelJacobian,
     PotentialField,
     Primitive,
     ScratchContext,
@@ -47,6 +48,7 @@ __all__ = [
     "GazeController",
     "GraspState",
     "HandPreshapes",
+    "LevelJacobian",
     "ManipulabilityController",
     "MonitoredPair",
     "OrientationController",
