@@ -44,7 +44,8 @@ def one_line(error: BaseException) -> str:
 # ---- impossible scenarios: any YAML field, any value ---------------------------------------------
 
 SCENARIO_FIELDS = ("box_position", "box_yaw", "small_object_position", "box_mass_kg", "seed", "barcode",
-                   "table_friction_scale", "plant_config", "left_arm_q", "head_q", "time_step", "box")
+                   "table_friction_scale", "plant_config", "left_arm_q", "head_q", "time_step", "box",
+                   "barcode_candidates", "small_object", "small_object_yaw", "cameras")
 yaml_scalars = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers().map(str),
                          st.sampled_from([".inf", "-.inf", ".nan", "true", "null", "~", "''", "[]", "{}",
                                           "ROBOT", "[1, 2]", "[0.65, 0.0, 0.8]", "{time_step: 0}"]))
@@ -98,7 +99,8 @@ def test_a_bounded_option_takes_only_values_within_its_limit(option, data, value
 @FUZZ
 @given(width=st.integers(1, 2**31 - 1), height=st.integers(1, 2**31 - 1))
 def test_an_image_is_refused_from_its_header_exactly_above_the_pixel_limit(width, height, tmp_path):
-    from dexter_drake.app.commands.read import MAX_IMAGE_PIXELS, image_size, load_image
+    from dexter_drake.app.image_files import image_size, load_image
+    from dexter_drake.files import MAX_IMAGE_PIXELS
 
     path = tmp_path / "i.png"
     path.write_bytes(png_header(width, height))
@@ -111,7 +113,7 @@ def test_an_image_is_refused_from_its_header_exactly_above_the_pixel_limit(width
 @FUZZ
 @given(data=st.binary(max_size=64))
 def test_any_bytes_as_an_image_are_read_or_refused_in_one_line(data, tmp_path):
-    from dexter_drake.app.commands.read import load_image
+    from dexter_drake.app.image_files import load_image
 
     path = tmp_path / "i.png"
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + data if data[:1] == b"\0" else data)
@@ -331,7 +333,7 @@ def test_a_stop_signal_at_a_seeded_moment_keeps_the_finished_trials(tmp_path):
     """`fusion --out` with two fast trials and four slow ones, stopped by SIGTERM or SIGHUP to the
     whole process group (workers included) a seeded moment after the fast ones are saved: one line,
     128 + the signal, the two trials kept (read back as this code's), no temporary file, no worker
-    left, the stop within a second or two of the signal on this shared machine."""
+    left, the stop within a second of the signal (docs/benchmarks.md, "Stopping a run")."""
     import signal
     import subprocess
     import sys
@@ -362,7 +364,7 @@ def test_a_stop_signal_at_a_seeded_moment_keeps_the_finished_trials(tmp_path):
     lines = err.strip().splitlines()
     assert process.returncode == 128 + stop, err
     assert len(lines) == 1 and f"by {stop.name}" in lines[0] and "2 of 6 trials finished" in lines[0], err
-    assert elapsed < 2.0, elapsed
+    assert elapsed < 1.0, elapsed
     from dexter_drake.experiments.fusion import read_checkpoint
 
     assert sorted(p.name for p in saved.iterdir()) == ["trial_100.json", "trial_101.json"]
@@ -375,3 +377,58 @@ def test_a_stop_signal_at_a_seeded_moment_keeps_the_finished_trials(tmp_path):
             break
         time.sleep(0.1)
     assert not left or all(" Z" in line for line in left.splitlines()), left
+
+
+# ---- partial sweep files, law files and law parameters: anything is taken or refused -------------
+
+@FUZZ
+@given(lines=st.lists(st.one_of(json_values.map(json.dumps), st.text(max_size=30)), max_size=5),
+       cut=st.booleans())
+def test_any_partial_sweep_file_is_read_or_refused_naming_a_line(lines, cut, tmp_path):
+    """A header line then anything: rows that pass every field's check, or one line naming the
+    line number; never another error."""
+    from dexter_drake.app.commands.sweep import read_partial
+    from dexter_drake.experiments.sweep import check_row
+
+    path = tmp_path / "sweep.partial.jsonl"
+    text = "\n".join([json.dumps({"sweep": {"seed": 0}}), *lines]) + ("" if cut else "\n")
+    path.write_text(text)
+    try:
+        header, rows = read_partial(path)
+    except CommandError as e:
+        assert "line " in one_line(e)
+        return
+    assert header is not None and all(check_row(row) is row for row in rows)
+
+
+@FUZZ
+@given(data=st.one_of(st.binary(max_size=120), st.text(max_size=120).map(str.encode)))
+def test_any_bytes_as_a_law_file_are_loaded_or_refused_in_one_line(data, tmp_path):
+    from dexter_drake.control.law.file import LawFileError, load_law_file
+
+    path = tmp_path / "law.yaml"
+    path.write_bytes(data)
+    try:
+        load_law_file(path)
+    except LawFileError as e:
+        one_line(e)
+
+
+@FUZZ
+@given(key=st.sampled_from(["gain", "max_speed", "kr", "length", "max_rate", "weight", "damping"]),
+       level=st.sampled_from(["pos", "pose", "orient", "kc", "rom"]),
+       value=st.one_of(st.floats(), st.floats(-10, 1e7), st.tuples(st.floats())))
+def test_any_law_parameter_is_taken_in_range_or_refused_in_one_line(key, level, value):
+    """A parameter a reach level takes is taken only finite, positive (damping: not negative) and
+    at most `MAX_PARAMETER` (so no product overflows); anything else is one line naming it."""
+    from dexter_drake.control.law.language import LawError
+    from dexter_drake.control.law.registry import MAX_PARAMETER
+    from dexter_drake.control.loop.reach import REACH_PRIMITIVES
+
+    try:
+        REACH_PRIMITIVES.check_parameters(level, {key: value})
+    except LawError as e:
+        assert key in one_line(e)
+        return
+    values = value if isinstance(value, tuple) else (value,)
+    assert all(0 <= v <= MAX_PARAMETER and (v > 0 or key == "damping") for v in values)

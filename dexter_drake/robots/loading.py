@@ -21,6 +21,7 @@ end frames of each.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import copy
 import functools
 import hashlib
@@ -44,6 +45,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from dexter_drake.cache import writable_cache_dir
 from dexter_drake.control.fields.joints import Coupler
 from dexter_drake.errors import DexterDrakeError
+from dexter_drake.files import FileRefusedError, read_bytes
 
 USABLE_MESH_SUFFIXES = (".obj", ".gltf", ".glb", ".vtk")
 SKELETON_RADIUS = 0.02  # m
@@ -117,6 +119,9 @@ class LoadedRobot:
     # The mimic joints of the model (URDF <mimic>, SDFormat <drake:mimic>), which Drake makes
     # coupler constraints but does not list in Python; pass them to `CommandedJoints.of`.
     couplers: tuple[Coupler, ...] = ()
+    # What Drake's parser warned of while reading the model (one message each, its location
+    # dropped): `parse_warning_summary` says it in one line.
+    parse_warnings: list[str] = field(default_factory=list)
 
     def frame_names(self) -> list[str]:
         """The model's link (body) frames, the frames a task names."""
@@ -167,11 +172,27 @@ def mesh_cache_dir() -> Path:
     return folder
 
 
+# The largest model or mesh file read: the largest robot description or STL mesh of
+# example-robot-data is a few MB; a file larger (or a FIFO, a link to /dev/zero) is refused.
+MAX_MODEL_BYTES = 256 << 20
+
+
+def model_bytes(path: Path, what: str) -> bytes:
+    """The contents of the model or mesh file at `path` (a regular file of at most
+    `MAX_MODEL_BYTES`), or RobotModelError in one line."""
+    try:
+        return read_bytes(path, limit=MAX_MODEL_BYTES, what=what)
+    except FileRefusedError as e:
+        raise RobotModelError(str(e)) from None
+    except OSError as e:
+        raise RobotModelError(f"cannot read {what} {path}: {e.strerror or e}") from None
+
+
 def _verified(obj: Path) -> bool:
     """Whether the converted mesh `obj` is whole and unaltered: its first line names
     `MESH_FORMAT` and the sha256 of the rest of the file, which must match."""
     try:
-        data = obj.read_bytes()
+        data = read_bytes(obj, limit=MAX_MODEL_BYTES, what="converted mesh")
     except OSError:
         return False
     header, _, body = data.partition(b"\n")
@@ -182,7 +203,7 @@ def stl_as_obj(path: Path) -> Path:
     """An .obj with the STL's triangles, in `mesh_cache_dir()`, named by the sha256 of the STL's
     content; used from there only when `_verified` (else converted again), written atomically (a
     temporary file renamed), so parallel processes never read half a file."""
-    data = path.read_bytes()
+    data = model_bytes(path, "mesh")
     folder = mesh_cache_dir()
     obj = folder / f"{hashlib.sha256(data).hexdigest()}.obj"
     if not _verified(obj):
@@ -319,9 +340,13 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     packages: package name → directory for ``package://`` URIs. scene_graph: register the plant's
     geometry there (for φ_obs and Meshcat); without it the plant is kinematics only. Raises
     RobotModelError (one line) for a missing or unparsable file, or joints that form a loop.
+    Drake's parse warnings are kept in `LoadedRobot.parse_warnings` and logged (the "drake"
+    logger) as one line, `parse_warning_summary`.
     """
     path = Path(path)
     if not path.is_file():
+        if path.exists():
+            model_bytes(path, "model file")  # a FIFO, a device, a directory: refused as such
         raise RobotModelError(f"model file not found: {path}")
     plant = MultibodyPlant(time_step)
     if scene_graph is not None:
@@ -332,27 +357,10 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
             raise RobotModelError(f"package '{name}': no directory {directory}")
         parser.package_map().Add(name, str(directory))
     suffix = path.suffix.lower().lstrip(".")
-    dropped, bare = 0, set()
+    warned: list[str] = []
     try:
-        if suffix in ("urdf", "sdf", "xml"):
-            package_map = parser.package_map()
-
-            def resolve(uri: str) -> Path | None:
-                try:
-                    if uri.startswith("file://"):
-                        return Path(uri[len("file://"):])
-                    return Path(package_map.ResolveUrl(uri))
-                except RuntimeError:
-                    return None
-
-            text, dropped, bare = strip_unusable_meshes(path.read_text(), path.parent, resolve)
-            if suffix == "urdf":
-                text = drop_fixed_mimics(text)
-            mimics = mimic_elements(text)
-            models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
-        else:
-            mimics = []
-            models = parser.AddModels(str(path))
+        with _drake_warnings(warned):
+            models, mimics, dropped, bare = _parse(parser, path, suffix)
     except (RuntimeError, UnicodeDecodeError) as e:
         # Drake names a model parsed from text "<literal-string>.urdf": name the file instead.
         first = str(e).splitlines()[0].replace(f"<literal-string>.{suffix}", path.name)
@@ -368,7 +376,73 @@ def load_robot(path, packages: dict[str, Path] | None = None, scene_graph: Scene
     except RuntimeError as e:
         raise RobotModelError(f"cannot model {path.name}: {str(e).splitlines()[0]}") from None
     couplers = _couplers(plant, model, mimics)
-    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers)
+    if warned:  # one line where Drake would have printed one per warning
+        import logging
+
+        logging.getLogger("drake").warning(parse_warning_summary(warned, path.name))
+    return LoadedRobot(plant, scene_graph, model, path, dropped, skeleton, couplers, warned)
+
+
+def _parse(parser: Parser, path: Path, suffix: str) -> tuple[list, list, int, set]:
+    """The model instances parsed from `path`, its mimic elements, the meshes dropped and the
+    bodies left bare (`strip_unusable_meshes`)."""
+    if suffix not in ("urdf", "sdf", "xml"):
+        return parser.AddModels(str(path)), [], 0, set()
+    package_map = parser.package_map()
+
+    def resolve(uri: str) -> Path | None:
+        try:
+            if uri.startswith("file://"):
+                return Path(uri[len("file://"):])
+            return Path(package_map.ResolveUrl(uri))
+        except RuntimeError:
+            return None
+
+    try:
+        text = model_bytes(path, "model file").decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise RobotModelError(f"model file {path} is not UTF-8 text (byte {e.start})") from None
+    text, dropped, bare = strip_unusable_meshes(text, path.parent, resolve)
+    if suffix == "urdf":
+        text = drop_fixed_mimics(text)
+    models = parser.AddModelsFromString(text, "xml" if suffix == "xml" else suffix)
+    return models, mimic_elements(text), dropped, bare
+
+
+@contextlib.contextmanager
+def _drake_warnings(messages: list[str]):
+    """While the block runs, the warnings Drake logs (the parser's: unused tags, inertias it
+    corrects, transmissions it ignores) go to `messages`, their first line without the file
+    location, instead of stderr (`load_robot` then logs them as one line)."""
+    import logging
+
+    class Collect(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            lines = record.getMessage().strip().splitlines() or [""]
+            messages.append(lines[0].split(" warning: ", 1)[-1])
+
+    log = logging.getLogger("drake")
+    saved = log.level, log.propagate, log.handlers
+    log.handlers = [Collect(logging.WARNING)]  # the only one: no other handler sees them one by one
+    log.setLevel(logging.WARNING)
+    log.propagate = False
+    try:
+        yield
+    finally:
+        log.setLevel(saved[0])
+        log.propagate, log.handlers = saved[1], saved[2]
+
+
+def parse_warning_summary(warnings: list[str], name: str, kinds: int = 2) -> str:
+    """One line for Drake's parser's `warnings` about the model `name`: how many, and the
+    `kinds` most frequent (each its text to the first full stop or colon) with their counts."""
+    from collections import Counter
+
+    counted = Counter(w.split(". ")[0].split(": ")[0].rstrip(".") for w in warnings)
+    shown = "; ".join(f"{n} x {text}" for text, n in counted.most_common(kinds))
+    more = f"; {len(counted) - kinds} other kinds" if len(counted) > kinds else ""
+    return (f"Drake's parser warned {len(warnings)} times about {name} ({shown}{more}); the model is "
+            f"used as Drake reads it")
 
 
 def drop_fixed_mimics(text: str) -> str:

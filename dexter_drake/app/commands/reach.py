@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import sys
 from pathlib import Path
 
 from dexter_drake.app.commands.common import (
@@ -20,6 +21,8 @@ from dexter_drake.app.commands.common import (
     write_all,
     write_json_atomically,
 )
+
+REACH_FILES = ("reach.json", "playback.html", "reach.png")  # what --out receives
 
 
 def reach_tasks(specs: list[str]):
@@ -57,8 +60,8 @@ def run(args) -> None:
     from pydrake.geometry import SceneGraph
 
     from dexter_drake.app.report import print_reach
-    from dexter_drake.control.loop.reach import ReachConfig, build_reach, run_reach
-    from dexter_drake.robots.loading import load_robot
+    from dexter_drake.control.loop.reach import MAX_MIN_DISTANCE_M, ReachConfig, build_reach, run_reach
+    from dexter_drake.robots.loading import load_robot, parse_warning_summary
 
     positive(args, "duration")
     qp_only = [flag for flag, value in (("--accel-limit", args.accel_limit),
@@ -68,8 +71,11 @@ def run(args) -> None:
     for flag, value in (("--accel-limit", args.accel_limit), ("--min-distance", args.min_distance)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise CommandError(f"{flag} must be positive, got {value}")
+    if args.min_distance is not None and args.min_distance > MAX_MIN_DISTANCE_M:
+        raise CommandError(f"--min-distance must be at most {MAX_MIN_DISTANCE_M:g} m, got "
+                           f"{args.min_distance:g}")
     if args.out:
-        check_output_dir(args.out)  # before the run, which can take minutes
+        check_output_dir(args.out, REACH_FILES)  # before the run, which can take minutes
     tasks = reach_tasks(args.task)
     law = args.law
     if law is not None and law.strip().lower().endswith((".yaml", ".yml")):
@@ -86,10 +92,12 @@ def run(args) -> None:
     package_dirs = packages(args.package)
     drake_log = logging.getLogger("drake")
     level = drake_log.level
-    drake_log.setLevel(logging.ERROR)  # the URDF parser's warnings (unused tags, .dae meshes)
+    drake_log.setLevel(logging.ERROR)  # the parser's warnings are summarised in one line (above)
+    loaded = []
     try:
         def build(meshcat=None):
             robot = load_robot(args.model, package_dirs, SceneGraph())
+            loaded.append(robot)
             return build_reach(robot, tasks, law=law, joints=joints, q0=q0,
                                config=ReachConfig(duration=args.duration, composer=args.composer,
                                                   accel_limit=args.accel_limit,
@@ -97,6 +105,9 @@ def run(args) -> None:
                                meshcat=meshcat)
 
         reach = build()  # every input checked before anything starts or is written
+        if loaded[0].parse_warnings:  # dozens of lines on some models (Tiago, Romeo, PR2): one
+            print(f"[reach] {parse_warning_summary(loaded[0].parse_warnings, Path(args.model).name)}",
+                  file=sys.stderr, flush=True)
         meshcat = None
         if args.out:
             from dexter_drake.app.playback import start_meshcat
@@ -113,7 +124,7 @@ def run(args) -> None:
         from dexter_drake.app.plots import reach_figure, save_atomically
 
         existed = Path(args.out).is_dir()
-        out = output_dir(args.out)
+        out = output_dir(args.out, REACH_FILES)
         figure = reach_figure(data)
         written = write_all(out, {
             "reach.json": lambda path: write_json_atomically(data, path),

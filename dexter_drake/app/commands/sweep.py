@@ -51,7 +51,13 @@ def write_sweep(data: dict, out: Path) -> list[Path]:
         "failure_reasons.md": lambda path: path.write_text(failure_table(summary))})
 
 
+SWEEP_FILES = ("sweep.json", "sweep_map.png", "failure_reasons.md")  # what `write_sweep` writes
+
+
 PARTIAL_NAME = "sweep.partial.jsonl"
+# The largest partial file `--resume` reads: a row is about a kilobyte, and MAX_TRIALS rows are ten
+# megabytes; a larger file is not a sweep's.
+PARTIAL_LIMIT = 64 << 20
 
 
 def partial_header(seed: int, trials: int, region: str) -> dict:
@@ -62,14 +68,19 @@ def partial_header(seed: int, trials: int, region: str) -> dict:
 
 
 def read_partial(path: Path) -> tuple[dict | None, list[dict]]:
-    """The header (None when the first line is not one) and the rows of the partial file `path`.
+    """The header (None when the first line is not one) and the rows of the partial file `path`,
+    row k on line k + 2.
 
-    A last line cut short (the run was killed while writing it) is dropped; a damaged line before
-    the last is a CommandError."""
+    A last line cut short (the run was killed while writing it) is dropped; any other line that
+    is not a sweep row, every field checked (`experiments.sweep.check_row`), is a CommandError
+    naming its line number and field."""
+    from dexter_drake.experiments.sweep import check_row
+    from dexter_drake.files import read_text
+
     try:
-        lines = path.read_text().splitlines(keepends=True)
-    except (OSError, UnicodeDecodeError) as e:
-        raise CommandError(f"cannot read {path}: {getattr(e, 'strerror', None) or e}") from None
+        lines = read_text(path, limit=PARTIAL_LIMIT, what="partial file").splitlines(keepends=True)
+    except OSError as e:
+        raise CommandError(f"cannot read {path}: {e.strerror or e}") from None
     if not lines:
         return None, []
     try:
@@ -81,15 +92,31 @@ def read_partial(path: Path) -> tuple[dict | None, list[dict]]:
     for k, line in enumerate(lines[1:], start=2):
         try:
             row = json.loads(line)
-            if not isinstance(row, dict) or not isinstance(row.get("seed"), int):
-                raise ValueError
         except ValueError:
             if k == len(lines) and not line.endswith("\n"):
                 break  # a write cut short
-            raise CommandError(f"{path} is damaged at line {k}; delete it to start the sweep again"
-                               ) from None
-        rows.append(row)
+            raise CommandError(f"{path} is damaged at line {k} (not JSON); delete it to start the "
+                               f"sweep again") from None
+        try:
+            rows.append(check_row(row))
+        except ValueError as e:
+            raise CommandError(f"{path} is damaged at line {k} ({e}); delete it to start the sweep "
+                               f"again") from None
     return header, rows
+
+
+def resumed_rows(rows: list[dict], seed: int, trials: int, path: Path) -> dict[int, dict]:
+    """The rows of the partial file `path` by trial index, or CommandError naming the line of
+    one whose seed is no trial of this sweep or that repeats a trial."""
+    done: dict[int, dict] = {}
+    for k, row in enumerate(rows, start=2):
+        i = row["seed"] - 1000 * seed
+        if not 0 <= i < trials or i in done:
+            what = "repeats trial" if i in done else "is no trial of this sweep: seed"
+            raise CommandError(f"{path} is damaged at line {k} (it {what} {row['seed']}); delete it to "
+                               f"start the sweep again")
+        done[i] = row
+    return done
 
 
 def _describe(header: dict | None) -> str:
@@ -135,7 +162,7 @@ def run(args) -> int | None:
         raise CommandError("--resume needs --out DIR, the folder of the interrupted sweep")
     if not args.out:
         return _run(args, None)
-    out = output_dir(args.out)
+    out = output_dir(args.out, (*SWEEP_FILES, PARTIAL_NAME))
     with out_lock(out, "sweep"):
         return _run(args, out)
 
@@ -162,7 +189,7 @@ def _run(args, out: Path | None) -> int | None:
                                    f"delete the file")
             if difference is not None:
                 raise CommandError(f"cannot resume from {partial}: {difference}")
-            done = {row["seed"] - 1000 * seed: row for row in rows}
+            done = resumed_rows(rows, seed, args.trials, partial)
         elif args.resume:
             raise CommandError(f"nothing to resume: no {partial} (a finished sweep leaves sweep.json "
                                f"and no partial file)")
@@ -178,8 +205,7 @@ def _run(args, out: Path | None) -> int | None:
             try:
                 if not finished[0]:  # the first row: a run that fails before any leaves no file
                     write_lines(partial, [header])
-                with open(partial, "a") as f:
-                    f.write(json.dumps(row, allow_nan=False) + "\n")
+                append_line(partial, row)
             except OSError as e:  # a full disk: the rows kept so far stay resumable
                 raise CommandError(f"cannot write to --out {out}: {e.strerror or e}; {finished[0]} "
                                    f"finished trials kept in {partial} (--resume continues)") from None
@@ -212,8 +238,23 @@ def _run(args, out: Path | None) -> int | None:
 
 
 def write_lines(path: Path, items: list) -> None:
-    """`items` as JSON lines in `path`, written atomically (a temporary file, then a rename)."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    with open(temporary, "w") as f:
-        f.writelines(json.dumps(item, allow_nan=False) + "\n" for item in items)
-    os.replace(temporary, path)
+    """`items` as JSON lines in `path`, written atomically (a fresh temporary file, then a rename
+    that replaces a link at `path`, never writing through it); ValueError, and nothing written,
+    for an item JSON cannot hold (NaN)."""
+    from dexter_drake.files import write_atomically
+
+    text = "".join(json.dumps(item, allow_nan=False) + "\n" for item in items)
+    write_atomically(path, text.encode())
+
+
+def append_line(path: Path, item) -> None:
+    """`item` as one more JSON line at the end of the existing regular file `path`, opened without
+    following a link (`files.open_existing`)."""
+    from dexter_drake.files import open_existing
+
+    line = (json.dumps(item, allow_nan=False) + "\n").encode()
+    fd = open_existing(path, os.O_WRONLY | os.O_APPEND)
+    try:
+        os.write(fd, line)
+    finally:
+        os.close(fd)

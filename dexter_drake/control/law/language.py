@@ -35,7 +35,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from dexter_drake.errors import DexterDrakeError
+from dexter_drake.control.errors import ControlError
 
 # The primitive names a law may use, and what they are (Sec. V).
 PRIMITIVE_NAMES = {
@@ -50,6 +50,9 @@ PRIMITIVE_NAMES = {
     "pose": "φ_pos with orientation: a frame's position and orientation in one level (6 rows)",
 }
 
+# The names a law may use: the built-in ones, and those declared since (`declare_primitive`).
+_VOCABULARY: dict[str, str] = dict(PRIMITIVE_NAMES)
+
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
 _TOKEN = re.compile(r"[a-z][a-z0-9_]*")
 # name[ARG]: ARG is anything a frame may be called, except brackets, whitespace and the operator.
@@ -62,13 +65,21 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 ParameterValue = float | tuple[float, ...]
 
 
-class LawError(DexterDrakeError, ValueError):
+class LawError(ControlError):
     """A malformed control-law string or an unknown controller name."""
 
 
 def split_instance(key: str) -> tuple[str, str | None]:
-    """A law's controller key as (primitive name, instance argument or None):
-    "pos[panda_hand_tcp]" → ("pos", "panda_hand_tcp"), "pos" → ("pos", None)."""
+    """A law's controller key as (primitive name, instance argument or None).
+
+    "pos[panda_hand_tcp]" → ("pos", "panda_hand_tcp"), "pos" → ("pos", None).
+
+    Args:
+        key: A controller key as a law writes it.
+
+    Returns:
+        (name, argument); the key itself and None where it is not an instance.
+    """
     match = _INSTANCE.fullmatch(key)
     if match:
         return match["name"], match["arg"]
@@ -88,8 +99,19 @@ def _parameter_value(text: str, where: str) -> ParameterValue:
 
 
 def parse_parameters(text: str, key: str) -> tuple[tuple[str, ParameterValue], ...]:
-    """"gain=2, weight=[1, 1, 0.5]" → (("gain", 2.0), ("weight", (1.0, 1.0, 0.5))); errors name
-    the bad parameter and the level `key`."""
+    """"gain=2, weight=[1, 1, 0.5]" → (("gain", 2.0), ("weight", (1.0, 1.0, 0.5))).
+
+    Args:
+        text: The text between a level's parentheses.
+        key: The level's key, for the errors.
+
+    Returns:
+        The (name, value) pairs in the order written; empty for an empty text.
+
+    Raises:
+        LawError: Naming the bad parameter and the level `key`: unbalanced brackets, a part that is
+            not name=value, a name given twice, or a value that is not a number or a list of numbers.
+    """
     parts, depth, start = [], 0, 0
     for i, c in enumerate(text):
         depth += (c == "[") - (c == "]")
@@ -124,9 +146,18 @@ def _format_value(value: ParameterValue) -> str:
 
 @dataclass(frozen=True)
 class Law:
-    """A control law: controller keys as written ("pos", "pos[panda_hand_tcp]"), most
-    subordinate first; `parameters`: each level's (name, value) pairs, as written (empty where
-    it has none; may be left out altogether)."""
+    """A control law: controller keys as written ("pos", "pos[panda_hand_tcp]"), most subordinate
+    first.
+
+    Attributes:
+        names: The controller keys, most subordinate first.
+        parameters: Each level's (name, value) pairs, as written (empty where it has none; may be
+            left out altogether).
+
+    Raises:
+        LawError: No controller, a parameter set per level missing, an unknown controller, or a key
+            repeated.
+    """
 
     names: tuple[str, ...]
     parameters: tuple[tuple[tuple[str, ParameterValue], ...], ...] = ()
@@ -140,10 +171,10 @@ class Law:
             raise LawError("a control law needs at least one controller")
         for key in self.names:
             name, _ = split_instance(key)
-            if name not in PRIMITIVE_NAMES:
+            if name not in _VOCABULARY:
                 where = "" if name == key else f" in '{key}'"
                 raise LawError(f"unknown controller '{name}'{where} "
-                               f"(known: {', '.join(PRIMITIVE_NAMES)})")
+                               f"(known: {', '.join(_VOCABULARY)})")
         if len(set(self.names)) != len(self.names):
             repeated = sorted({k for k in self.names if self.names.count(k) > 1})
             raise LawError(f"controller repeated in law '{self}': {', '.join(repeated)}")
@@ -154,7 +185,17 @@ class Law:
         return tuple(split_instance(k)[0] for k in self.names)
 
     def parameters_of(self, key: str) -> dict[str, ParameterValue]:
-        """The parameters of the level `key` ("pos[F]"), as a dict (empty if none)."""
+        """The parameters of the level `key` ("pos[F]").
+
+        Args:
+            key: One of `names`.
+
+        Returns:
+            A dict name → value (empty if none).
+
+        Raises:
+            ValueError: `key` is not a level of this law.
+        """
         return dict(self.parameters[self.names.index(key)])
 
     def __lshift__(self, superior: Law) -> Law:
@@ -173,9 +214,52 @@ class Law:
             for key, parameters in zip(self.names, self.parameters, strict=True))
 
 
+def declare_primitive(name: str, description: str = "") -> None:
+    """Make `name` a controller that laws parsed from now on may use (an open vocabulary).
+
+    `PrimitiveRegistry` declares the name of every factory it is given, so a primitive a user
+    registers can be named in a law string and a law file. Declaring a built-in name again keeps
+    its description (the first non-empty description given stays).
+
+    Args:
+        name: the controller's name as a law writes it: a lowercase letter, then lowercase
+            letters, digits or ``_`` (e.g. ``"reach_wall"``).
+        description: one line saying what the controller does (listed by `known_primitives`).
+
+    Raises:
+        LawError: `name` is not a valid controller name.
+    """
+    if not isinstance(name, str) or not _TOKEN.fullmatch(name):
+        raise LawError(f"bad controller name {name!r}: a lowercase letter, then lowercase letters, "
+                       f"digits or '_'")
+    if not _VOCABULARY.get(name):
+        _VOCABULARY[name] = description
+
+
+def known_primitives() -> dict[str, str]:
+    """The controller names a law may use now, each with its description (built-in first).
+
+    Returns:
+        A new dict name → description.
+    """
+    return dict(_VOCABULARY)
+
+
 def parse_law(text: str) -> Law:
-    """Parse ``"rom <| kc <| pos <| obs"`` (or with ◁, with instances ``"pos[FRAME]"``, with
-    parameters ``"pos[FRAME](gain=2)"``) into a Law; errors name the bad token."""
+    """Parse ``"rom <| kc <| pos <| obs"`` into a Law.
+
+    Also with ◁, with instances ``"pos[FRAME]"``, with parameters ``"pos[FRAME](gain=2)"``.
+
+    Args:
+        text: The law string, most subordinate first.
+
+    Returns:
+        The law.
+
+    Raises:
+        LawError: Naming the bad token: an empty law, a missing controller around ``<|``, a bad
+            token, bad parameters or an unknown or repeated controller.
+    """
     if not isinstance(text, str) or not text.strip():
         raise LawError("empty control law")
     tokens = _OPERATOR.split(text.strip())

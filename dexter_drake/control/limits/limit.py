@@ -26,6 +26,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
+from dexter_drake.control._names import default_system_name
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.joints import CommandedJoints
 from dexter_drake.control.limits.bounds import Bounds
 from dexter_drake.control.primitives.primitive import ScratchContext
@@ -35,18 +37,31 @@ class Limit(LeafSystem):
     """Base class: a system with output ``bounds`` (a `Bounds` over the n commanded joints).
 
     Subclasses implement `compute_bounds(context) -> Bounds`; it is computed once per distinct
-    input (`_key`). `num_joints`: n.
+    input (`_key`).
 
     .. pydrake_system::
 
         name: Limit
         output_ports:
         - bounds
+
+    Ports:
+        - ``bounds`` (output): abstract, a `Bounds` over the n commanded joints.
+
+    Args:
+        num_joints: n, the number of commanded joints.
+        name: The system's name; default a unique name from `default_name`.
+        state_only: The bounds depend on the discrete state alone (no direct feedthrough).
+
+    Attributes:
+        num_joints: n.
     """
 
-    def __init__(self, num_joints: int, name: str, state_only: bool = False):
+    default_name = "limit"
+
+    def __init__(self, num_joints: int, *, name: str | None = None, state_only: bool = False):
         super().__init__()
-        self.set_name(name)
+        self.set_name(default_system_name(self.default_name) if name is None else name)
         self.num_joints = num_joints
         n = num_joints
         # state_only: the bounds depend on the discrete state alone (no feedthrough, no loop).
@@ -57,9 +72,28 @@ class Limit(LeafSystem):
         self._memo: Bounds | None = None
 
     def compute_bounds(self, context: Context) -> Bounds:  # pragma: no cover - abstract
+        """The bounds at `context`, computed afresh; subclasses implement it.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇.
+
+        Raises:
+            NotImplementedError: In the base class.
+        """
         raise NotImplementedError
 
     def bounds(self, context: Context) -> Bounds:
+        """The bounds at `context`, recomputed only when the inputs they depend on change.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            The bounds on q̇ (the object the ``bounds`` port outputs).
+        """
         key = self._key(context)
         if key is None or key != self._memo_key:
             self._memo = self.compute_bounds(context)
@@ -77,10 +111,10 @@ class Limit(LeafSystem):
 class _StateLimit(Limit):
     """A limit that reads the plant's state [q; v] (input ``state``)."""
 
-    def __init__(self, plant: MultibodyPlant, joints, name: str):
+    def __init__(self, plant: MultibodyPlant, joints, *, name: str | None):
         self.plant = plant
         self.joints = CommandedJoints.of(plant, joints)
-        super().__init__(len(self.joints), name)
+        super().__init__(len(self.joints), name=name)
         self.scratch = ScratchContext(plant)
         self._state_port = self.DeclareVectorInputPort("state", plant.num_multibody_states())
 
@@ -90,6 +124,6 @@ class _StateLimit(Limit):
 
 def _check_period_and_gain(period: float, gain: float) -> None:
     if not period > 0:
-        raise ValueError(f"the control period must be positive, got {period}")
+        raise ControlError(f"the control period must be positive, got {period}")
     if not 0 < gain <= 1:
-        raise ValueError(f"gain must be in (0, 1], got {gain}")
+        raise ControlError(f"gain must be in (0, 1], got {gain}")

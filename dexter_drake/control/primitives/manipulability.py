@@ -24,6 +24,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 
+from dexter_drake.control.errors import ControlError
 from dexter_drake.control.fields.conditioning import kappa, kappa_weight
 from dexter_drake.control.fields.kinematics import ChainKinematics, inboard_joints, revolute_chain_hessian
 from dexter_drake.control.fields.manipulability import manipulability, manipulability_and_gradient
@@ -33,11 +34,10 @@ from dexter_drake.control.primitives.primitive import PotentialField, Task, pote
 class ManipulabilityController(PotentialField):
     """φ_kc: a 1 × n potential task ascending the mean κ_m of `frames` (Eq. 4).
 
-    frames: the end frames (e.g. one flange, or both of a bimanual robot). κ_m of a 6 × k
-    Jacobian with k < 6 joints is identically 0, so a frame moved by 3 to 5 commanded joints (a
-    5-joint arm such as the SO-100) is conditioned on the rows those joints can span: κ_m of its
-    3 × k translational Jacobian J_v, sqrt(det(J_v J_vᵀ)) (`measured_rows`; `notes` says so).
-    Fewer than 3 joints raise ValueError. gain α sets e = α‖∇κ‖² (so J⁺e = α∇κ).
+    κ_m of a 6 × k Jacobian with k < 6 joints is identically 0, so a frame moved by 3 to 5
+    commanded joints (a 5-joint arm such as the SO-100) is conditioned on the rows those joints
+    can span: κ_m of its 3 × k translational Jacobian J_v, sqrt(det(J_v J_vᵀ)) (`measured_rows`;
+    `notes` says so).
 
     .. pydrake_system::
 
@@ -48,13 +48,34 @@ class ManipulabilityController(PotentialField):
         - jacobian
         - error
         - value
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``jacobian`` (output): abstract, a 1 × n ndarray, ∂κ̄_m/∂qᵀ (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 1, α‖∇κ̄_m‖².
+        - ``value`` (output): vector of 1, the mean κ_m of the frames.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        frames: The end frames (e.g. one flange, or both of a bimanual robot); each moved by at
+            least three commanded joints (below six, its translational κ_m; class docstring).
+        gain: α, which sets e = α‖∇κ‖² (so J⁺e = α∇κ), 1/s.
+        name: The system's name; default a unique name from `default_name`.
+
+    Raises:
+        ControlError: No frame, a frame moved by fewer than three commanded joints, or a bad
+            joint (`CommandedJoints.of`).
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], gain: float = 5.0,
-                 name: str = "kc"):
-        super().__init__(plant, joints, name)
+    default_name = "kc"
+
+    def __init__(self, plant: MultibodyPlant, joints, frames: Sequence[Frame], *, gain: float = 5.0,
+                 name: str | None = None):
+        super().__init__(plant, joints, name=name)
         if not frames:
-            raise ValueError("φ_kc needs at least one frame")
+            raise ControlError("φ_kc needs at least one frame")
         self.gain = gain
         self.frames = list(frames)
         self._chains, self._columns, self._maps = [], [], []
@@ -63,7 +84,7 @@ class ManipulabilityController(PotentialField):
         for frame in self.frames:
             chain, columns, mapping = self._coupled_chain(frame)
             if len(columns) < 3:
-                raise ValueError(
+                raise ControlError(
                     f"φ_kc: only {len(columns)} commanded joints move frame '{frame.name()}'; κ_m "
                     "needs at least 3 (the translational rows) or 6 (the spatial Jacobian)")
             if len(columns) < 6:
@@ -115,7 +136,15 @@ class ManipulabilityController(PotentialField):
         return kappa(J[rows]), gradient if M is None else M.T @ gradient
 
     def frame_manipulability(self, plant_context) -> list[float]:
-        """κ_m of each frame, in the order of `frames`."""
+        """κ_m of each frame, in the order of `frames` (alias: ``arm_manipulability``): of its
+        translational rows where fewer than six joints move it.
+
+        Args:
+            plant_context: A plant context at the configuration.
+
+        Returns:
+            One κ_m per frame.
+        """
         out = []
         for c, M, rows in zip(self._chains, self._maps, self.measured_rows, strict=True):
             J = c.jacobian(plant_context) if M is None else c.jacobian(plant_context) @ M
@@ -125,6 +154,14 @@ class ManipulabilityController(PotentialField):
     arm_manipulability = frame_manipulability
 
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: J = ∂κ̄_m/∂qᵀ, e = α‖∇κ̄_m‖², κ̄_m the frames' mean κ_m.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is κ̄_m.
+        """
         gradient = np.zeros(self.num_joints)
         values = []
         for k, columns in enumerate(self._columns):
