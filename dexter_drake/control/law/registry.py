@@ -23,8 +23,9 @@ A factory declares the parameters a law may give its primitive as keyword-only a
 and every primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`), ``damping``
 and ``lm_damping`` (`Primitive.damping`), applied after it is built. `build` refuses a parameter
 the factory does not declare, naming those it does, and a value out of range
-(`check_parameters`) before it builds anything. Registering a factory declares its name in the law vocabulary (`declare_primitive`), so
-a user's own primitive can be named in a law string and a law file.
+(`check_parameters`) before it builds anything. Registering a factory declares its name in the law
+vocabulary (`declare_primitive`), so a user's own primitive can be named in a law string and a law
+file.
 
 A registry is callable as ``registry(name, *args)``, the `make_primitive(name, station)` that
 `dexter.controlled_station.build_controlled_station` takes.
