@@ -360,7 +360,7 @@ def test_dexter_takes_law_parameters_through_the_registry_reach_uses():
     from dexter_drake.dexter.control import STANDARD_PRIMITIVES
     from dexter_drake.dexter.controlled_station import build_controlled_station
 
-    unknown = "unknown parameter 'gian' (kc takes: gain, weight, damping)"
+    unknown = "unknown parameter 'gian' (kc takes: gain, weight, damping, lm_damping)"
     with pytest.raises(LawError, match=re.escape(unknown)):
         build_controlled_station({"reach": parse_law("rom <| kc(gian=3) <| pos")}, STANDARD_PRIMITIVES)
     law = parse_law("rom(gain=3) <| kc(gain=20, damping=0.5) <| pos")
