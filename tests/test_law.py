@@ -153,14 +153,16 @@ def test_the_factory_declares_the_law_parameters_and_their_values_are_checked():
         return _Built(gain=gain, max_speed=max_speed)
 
     registry = PrimitiveRegistry({"pos": pos, "rom": lambda robot: _Built()})
-    assert registry.parameters("pos") == ("gain", "max_speed", "weight", "damping", "lm_damping")
-    assert registry.parameters("rom[x]") == ("weight", "damping", "lm_damping")
+    generic = ("weight", "damping", "lm_damping")
+    assert registry.parameters("pos") == ("gain", "max_speed", *generic)
+    assert registry.parameters("rom[x]") == generic
     built = registry.build("pos[tcp]", "r", parameters={"gain": 2.0, "damping": 0.5,
                                                         "weight": (1.0, 1.0, 2.0)})
     assert built.parameters == {"gain": 2.0, "max_speed": None}
     assert (built.damping, built.weights) == (0.5, (1.0, 1.0, 2.0))
     for parameters, message in (
-            ({"gian": 3.0}, "unknown parameter 'gian' (pos takes: gain, max_speed, weight, damping, lm_damping)"),
+            ({"gian": 3.0}, "unknown parameter 'gian' (pos takes: gain, max_speed, "
+                 "weight, damping, lm_damping)"),
             ({"gain": 1e300}, f"parameter 'gain' must be one positive number ≤ {MAX_PARAMETER:g}"),
             ({"gain": float("nan")}, "parameter 'gain' must be one positive number"),
             ({"gain": 0.0}, "parameter 'gain' must be one positive number"),
@@ -171,7 +173,7 @@ def test_the_factory_declares_the_law_parameters_and_their_values_are_checked():
         with pytest.raises(LawError) as raised:
             registry.build("pos", "r", parameters=parameters)
         assert message in str(raised.value), (parameters, str(raised.value))
-    with pytest.raises(LawError, match="unknown parameter 'gain' \\(rom takes: weight, damping, lm_damping\\)"):
+    with pytest.raises(LawError, match=r"unknown parameter .gain. \(rom takes: weight, damping, lm_"):
         registry.check_parameters("rom", {"gain": 1.0})
 
 
