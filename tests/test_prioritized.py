@@ -389,3 +389,16 @@ def test_an_active_bound_ranks_above_a_task_and_a_subordinate_bound_yields():
         hierarchical_solve([task, Bounds(np.eye(3), np.ones(3), np.zeros(3))])
     with pytest.raises(ValueError, match="level 0: J or e contains NaN"):
         hierarchical_solve([(np.ones((1, 3)), np.array([np.nan]))])
+
+
+def test_a_potential_field_level_keeps_its_direction_where_a_bound_binds_it():
+    """A one-row level with damping 1 (a field's projected gradient) under x0 ≤ 0.5: its step is
+    the unconstrained one shortened to the bound, not any step that raises the field (the QP of
+    a task level, which the same row at damping 1e-3 still gets)."""
+    cap = Bounds(np.array([[1.0, 0.0, 0.0]]), np.array([-np.inf]), np.array([0.5]))
+    field = (np.array([[2.0, 1.0, 0.0]]), np.array([5.0]))
+    free = hierarchical_solve([field], damping=1.0).velocity
+    bound = hierarchical_solve([cap, field], damping=[1.0, 1.0]).velocity
+    np.testing.assert_allclose(bound, free * (0.5 / free[0]), rtol=1e-12)
+    task = hierarchical_solve([cap, field], damping=[1.0, 1e-3]).velocity
+    assert task[0] == pytest.approx(0.5, abs=1e-7) and field[0] @ task == pytest.approx(5.0, rel=1e-6)

@@ -25,7 +25,13 @@ from dexter_drake.control.composers.hierarchical import QPFailedError
 from dexter_drake.control.composers.hierarchical_qp import HierarchicalQPComposer
 from dexter_drake.control.composers.joint_limited import limit_clamped_solve
 from dexter_drake.control.limits.bounds import Bounds
-from dexter_drake.control.loop.reach import ReachTask, build_reach, default_joints, run_reach
+from dexter_drake.control.loop.reach import (
+    ReachConfig,
+    ReachTask,
+    build_reach,
+    default_joints,
+    run_reach,
+)
 from dexter_drake.robots.loading import (
     RobotModelError,
     drop_fixed_mimics,
@@ -130,6 +136,18 @@ def test_pr2_reaches_with_both_wrists():
     tasks = reachable_targets(loaded, ["l_wrist_roll_link", "r_wrist_roll_link"], seed=0)
     out = run_reach(build_reach(loaded, tasks))
     assert out["converged"], [t["error_m"] for t in out["tasks"]]
+
+
+@needs_robots
+def test_the_qp_composer_converges_on_tiago_dual_where_the_nullspace_composer_does():
+    """Both arms of Tiago-dual under the default law: φ_kc's level keeps its direction at the
+    speed bounds (it reversed every tick there, 2.4 mm short, before)."""
+    loaded = robot("robots/tiago_description/robots/tiago_dual.urdf")
+    tasks = [ReachTask("arm_left_tool_link", (0.5, 0.3, 0.9)),
+             ReachTask("arm_right_tool_link", (0.5, -0.3, 0.9))]
+    for composer in ("nullspace", "qp"):
+        out = run_reach(build_reach(loaded, tasks, config=ReachConfig(composer=composer)))
+        assert out["converged"], (composer, [t["error_m"] for t in out["tasks"]])
 
 
 def test_a_joint_at_its_speed_limit_is_held_and_the_others_make_up_the_rest():

@@ -11,7 +11,11 @@ as a hierarchical QP (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber 
   a feasible level is a hard constraint for all below it);
 * a task level minimises ½‖J_k q̇ − e_k‖² over the room the levels above leave: q̇ = q̇_{k−1} + Z δ,
   Z an orthonormal basis of the nullspace of the tasks above (as in `prioritized_solve`), δ
-  subject to every bound above; the rows of J_k Z it uses are then fixed for all below.
+  subject to every bound above; the rows of J_k Z it uses are then fixed for all below;
+* a potential field's level (one row, damping ≥ 1: its step is the projected gradient) keeps
+  its direction where a bound above binds it, shortened to the room left (the nullspace
+  composer's saturation): a QP there would take any step that raises the field, up to the
+  bounds, and on Tiago's two arms φ_kc's step then reversed every tick.
 
 The damping of a task level is `prioritized_solve`'s: with ε = damping·‖J_k‖_F and J_k Z = U S Vᵀ,
 the level's objective is ½ δᵀ H δ − rᵀ J_k Z δ, H = V diag(max(σ_i², ε²)) Vᵀ over the level's
@@ -192,7 +196,13 @@ def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi, mu=0.0):
         gain = (s / (np.maximum(s * s, floor * floor) + mu))[:rank]
     delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
     solved = 0
-    if C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
+    if C.shape[0] and J.shape[0] == 1 and eps >= size and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
+        # A potential field's level (one row, damping ≥ 1: its projected gradient) keeps its
+        # direction and is shortened to the room the bounds above leave, as the nullspace
+        # composer's saturation does. Its QP would take any step that raises the field, up to
+        # a bound, and the step reverses tick to tick (φ_kc on Tiago's two arms).
+        delta = delta * _room_along(C @ (Z @ delta), *_room(C, C_lo, C_hi, x))
+    elif C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
         # The level's own directions damped as in the closed form; the directions it does not
         # use (an active bound may move along them) only regularised (NULL_REGULARIZATION).
         curvature = np.full(Z.shape[1], (NULL_REGULARIZATION * size) ** 2)
@@ -202,6 +212,13 @@ def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi, mu=0.0):
         solved = 1
     x = x + Z @ delta
     return x, Z @ Vh[rank:].T, solved
+
+
+def _room_along(step: np.ndarray, room_lo: np.ndarray, room_hi: np.ndarray) -> float:
+    """The largest α ∈ [0, 1] with room_lo ≤ α·step ≤ room_hi (room_lo ≤ 0 ≤ room_hi)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        limits = np.where(step > 0, room_hi / step, np.where(step < 0, room_lo / step, np.inf))
+    return float(np.clip(np.min(limits, initial=1.0), 0.0, 1.0))
 
 
 def _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi):
