@@ -486,8 +486,8 @@ def table(rows: list, pose: bool) -> list[str]:
 def summary(runs: list) -> list[str]:
     """One Markdown row per run and robot: ours' converged count beside the best peer's, and ours'
     cost per step over mink's (examples' settings)."""
-    lines = ["| targets | seed | robot | ours | best peer | ours ÷ mink, own runs | "
-             "ours ÷ mink, same states |", "|---|---|---|---|---|---|---|"]
+    lines = ["| targets | seed | robot | ours | best peer | ours ÷ mink, own runs (a reused "
+             "peer's from its run) | ours ÷ mink, same states |", "|---|---|---|---|---|---|---|"]
     for run in sorted(runs, key=lambda r: (-r["pose"], r["seed"])):
         robots = dict.fromkeys(label for label, _, _ in run["rows"])
         for label in robots:
