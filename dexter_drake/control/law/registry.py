@@ -20,11 +20,12 @@ A factory declares the parameters a law may give its primitive as keyword-only a
 
     def make_kc(station, *, gain=None): ...                  # "kc(gain=20)" → make_kc(station, gain=20.0)
 
-and every primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`) and ``damping``
-(`Primitive.damping`), applied after it is built. `build` refuses a parameter the factory does not
-declare, naming those it does, and a value out of range (`check_parameters`) before it builds
-anything. Registering a factory declares its name in the law vocabulary (`declare_primitive`), so
-a user's own primitive can be named in a law string and a law file.
+and every primitive also takes ``weight`` (per-row weights, `Primitive.set_weights`), ``damping``
+and ``lm_damping`` (`Primitive.damping`), applied after it is built. `build` refuses a parameter
+the factory does not declare, naming those it does, and a value out of range
+(`check_parameters`) before it builds anything. Registering a factory declares its name in the law
+vocabulary (`declare_primitive`), so a user's own primitive can be named in a law string and a law
+file.
 
 A registry is callable as ``registry(name, *args)``, the `make_primitive(name, station)` that
 `dexter.controlled_station.build_controlled_station` takes.
@@ -42,7 +43,7 @@ from dexter_drake.control.primitives.primitive import Primitive
 PrimitiveFactory = Callable[..., Primitive]
 
 # Parameters every primitive takes, whatever its factory declares.
-GENERIC_PARAMETERS = ("weight", "damping")
+GENERIC_PARAMETERS = ("weight", "damping", "lm_damping")
 # The largest value a law parameter may have: beyond it a gain overflows a rate (1e300·e is inf).
 MAX_PARAMETER = 1e6
 
@@ -121,7 +122,8 @@ class PrimitiveRegistry:
         """Refuse, before anything is built, a parameter `name` does not take or a bad value.
 
         A declared parameter is one number in (0, `MAX_PARAMETER`] (a list of them where the
-        factory's default is a tuple); ``damping`` one number in [0, `MAX_PARAMETER`];
+        factory's default is a tuple); ``damping`` and ``lm_damping`` one number in
+        [0, `MAX_PARAMETER`];
         ``weight`` one number or a list, each in (0, `MAX_PARAMETER`].
 
         Args:
@@ -140,11 +142,11 @@ class PrimitiveRegistry:
                                f"{', '.join([*declared, *GENERIC_PARAMETERS])})")
             values = value if isinstance(value, tuple) else (value,)
             lists = key == "weight" or isinstance(declared.get(key), tuple)
-            lowest = 0.0 if key == "damping" else None
+            lowest = 0.0 if key in ("damping", "lm_damping") else None
             if (isinstance(value, tuple) and not lists) or not all(
                     math.isfinite(v) and v <= MAX_PARAMETER and (v >= 0.0 if lowest == 0.0 else v > 0.0)
                     for v in values):
-                what = ("one number ≥ 0" if key == "damping" else
+                what = ("one number ≥ 0" if lowest == 0.0 else
                         "positive numbers" if lists else "one positive number")
                 raise LawError(f"parameter '{key}' must be {what} ≤ {MAX_PARAMETER:g}, got "
                                f"{list(value) if isinstance(value, tuple) else value}")
@@ -193,8 +195,9 @@ class PrimitiveRegistry:
 
 def _with_generic(primitive: Primitive, parameters: Mapping[str, ParameterValue]) -> Primitive:
     """`primitive` with the law's ``damping`` and ``weight`` applied."""
-    if "damping" in parameters:
-        primitive.damping = float(parameters["damping"])
+    for key in ("damping", "lm_damping"):  # the level's dampings (`Primitive.damping`)
+        if key in parameters:
+            setattr(primitive, key, float(parameters[key]))
     if "weight" in parameters:
         weight = parameters["weight"]
         weight = weight if isinstance(weight, tuple) else (weight,)

@@ -49,6 +49,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, LogVectorOutput, VectorLogSink
 
+from dexter_drake.control.composers.hierarchical import QPFailedError
 from dexter_drake.control.composers.joint_limited import JointLimitedComposer
 from dexter_drake.control.drivers.integrator import CommandIntegrator
 from dexter_drake.control.fields.joints import CommandedJoints
@@ -99,6 +100,16 @@ class ReachConfig:
     # unreachable target command ~100× its velocity limit along the singular direction, and the
     # saturation that keeps the command's direction then slows every other direction alike.
     pos_damping: float = 0.05
+    # φ_orient's (below φ_pos): 1e-3. With 0.05 its weak directions in φ_pos's nullspace were
+    # damped enough to leave Baxter's wrist at its limit (docs/benchmarks.md).
+    orient_damping: float = 1e-3
+    # φ_pos's error-scaled damping λ (1/m², pink's and mink's ``lm_damping``): its level is inverted
+    # with μ = λ‖p_T − p‖² added to every σ² (the primitive's lm_damping is λ/k_p², its error being
+    # k_p(p_T − p)). Far from the target the position leaves the levels below it (φ_orient) room,
+    # instead of taking the whole velocity budget; at the target it is exact. It also bounds the
+    # command of an outstretched arm at an unreachable target (the large error damps it), which
+    # a fixed damping of 0.05 did before (docs/benchmarks.md).
+    lm_damping: float = 1.0
     # φ_kc: q̇ = α ∇κ_m in its level. 20 (Dexter: 5): at 5 the conditioning moved κ_m by under 1 %
     # on some 6- and 7-joint arms in 6 s (docs/benchmarks.md, scripts/benchmarks/kc_margin.py).
     kc_gain: float = 20.0
@@ -308,6 +319,7 @@ def _position(robot: LoadedRobot, joints: CommandedJoints, tasks, config: ReachC
                              max_speed=config.max_speed,
                              length=config.pose_length if orientation else 1.0)
     pos.damping = config.pos_damping
+    pos.lm_damping = config.lm_damping / config.kp**2
     return pos
 
 
@@ -353,7 +365,7 @@ def _reach_orient(robot: LoadedRobot, joints: CommandedJoints, tasks, config: Re
                          f"name one per level, orient[FRAME]")
     orient = OrientationController(robot.plant, joints, task.frame, gain=config.kr,
                                    max_rate=config.max_rate, relative_to=task.base)
-    orient.damping = config.pos_damping
+    orient.damping = config.orient_damping
     return orient
 
 
@@ -393,7 +405,7 @@ REACH_PRIMITIVES = PrimitiveRegistry({
 `TaskFrame`s, config); ``pos``, ``pose``, ``orient`` and ``kc`` also as instances ``name[FRAME]``
 (``instance=FRAME``; a relative task's FRAME is ``A/B``). Each factory's keyword-only arguments
 are the law parameters it takes (``gain`` is ReachConfig's kp, kr, kc_gain or rom_gain), besides
-``weight`` and ``damping``."""
+``weight``, ``damping`` and ``lm_damping``."""
 
 
 def _make_primitive(name: str, robot: LoadedRobot, joints: CommandedJoints, tasks,
@@ -610,7 +622,9 @@ def trajectory_measures(reach: Reach, q_samples: np.ndarray) -> dict:
         angles.append([math.nan if R is None else
                        float(np.linalg.norm(orientation_error(R, X.rotation())))
                        for X, R in zip(poses, rotations, strict=True)])
-        mom.append(float(np.mean([manipulability(c.jacobian(context)) for c in chains])))
+        # κ_m of the rows the chain can span: the translational ones below six joints (φ_kc's)
+        mom.append(float(np.mean([manipulability(J if J.shape[1] >= 6 else J[3:])
+                                  for J in (c.jacobian(context) for c in chains)])))
         c_rom.append(float(rom_potential(q[finite], lo[finite], hi[finite])) if finite.any() else 0.0)
     margin = np.minimum(q_samples - lo[:, None], hi[:, None] - q_samples)
     return {"errors": np.array(errors), "angles": np.array(angles), "mom": mom, "c_rom": c_rom,
@@ -626,7 +640,8 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
     joint_speed (‖q̇‖ of the commanded joints per sample, rad/s), mom (mean κ_m of the task frames per
     sample), c_rom, min_limit_margin_rad (the smallest distance of any commanded joint to a limit
     over the run; metres for a prismatic joint), us_per_tick (wall time of the closed loop per
-    control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m.
+    control period, µs), q_final (the commanded joints' last positions), ticks, tolerance_m,
+    notes (lines on what a primitive chose, e.g. φ_kc's translational κ_m on a 5-joint arm).
     """
     config = reach.config
     context = reach.context = reach.diagram.CreateDefaultContext()
@@ -635,7 +650,10 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
         reach.visualizer.StartRecording(set_transforms_while_recording=False)
     ticks = int(round(config.duration / config.period))
     start = time.perf_counter()
-    simulator.AdvanceTo(ticks * config.period)
+    try:
+        simulator.AdvanceTo(ticks * config.period)
+    except QPFailedError as e:  # one line: which level failed, and when
+        raise ReachError(str(e)) from None
     wall = time.perf_counter() - start
     log = reach.logger.FindLog(context)
     t, q = log.sample_times(), log.data()
@@ -670,4 +688,6 @@ def run_reach(reach: Reach, record: bool = False) -> dict:
         "q_final": [float(x) for x in q[:, -1]],
         "ticks": ticks,
         "tolerance_m": config.tolerance_m,
+        # what a primitive chose that the law does not say (φ_kc's rows on a short arm)
+        "notes": [note for p in reach.primitives.values() for note in getattr(p, "notes", [])],
     }

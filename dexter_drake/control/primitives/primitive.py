@@ -115,12 +115,33 @@ def potential_task(gradient: np.ndarray, gain: float, ascend: bool, value: float
     return Task(gradient[None, :], np.array([rate if ascend else -rate]), value)
 
 
+class LevelJacobian(np.ndarray):
+    """A level's Jacobian J (m × n) carrying the damping its composer inverts it with: `damping`
+    and `lm_damping` (`prioritized_solve`). A `Primitive`'s ``jacobian`` port publishes one, so a
+    composer wired by hand damps each level as its primitive says unless told otherwise."""
+
+    def __new__(cls, jacobian, damping: float, lm_damping: float = 0.0):
+        out = np.asarray(jacobian, dtype=float).view(cls)
+        out.damping, out.lm_damping = float(damping), float(lm_damping)
+        return out
+
+    def __array_finalize__(self, obj) -> None:
+        self.damping = getattr(obj, "damping", 1e-3)
+        self.lm_damping = getattr(obj, "lm_damping", 0.0)
+
+    def __reduce__(self):  # a pickled copy keeps its dampings
+        return LevelJacobian, (np.asarray(self), self.damping, self.lm_damping)
+
+
 class Primitive(LeafSystem):
     """Base class: subclasses implement `compute_task(plant_context) -> Task`.
 
     `damping` (a class attribute) is the singularity-robust damping the composer uses to invert this
     level (`prioritized_solve`): small for tasks that must be met exactly (φ_pos, φ_wc, φ_obs), 1 for
     potential fields (φ_kc, φ_rom, φ_vc), which makes their level the projected gradient.
+    `lm_damping` (λ ≥ 0, default 0) adds the error-scaled damping λ‖e‖² of the level's published
+    error e. Both travel with the ``jacobian`` port's value (a `LevelJacobian`); set them before
+    the primitive runs (a task already computed keeps the dampings it was computed with).
 
     `weights` (None, or one positive number per task row): per-axis weights within the level,
     W = diag(w) applied as (W·J, W·e) before the composer damps and inverts it. Where the level
@@ -161,6 +182,7 @@ class Primitive(LeafSystem):
     """
 
     damping: float = 1e-3
+    lm_damping: float = 0.0
     weights: np.ndarray | None = None
     default_name = "primitive"
 
@@ -215,12 +237,14 @@ class Primitive(LeafSystem):
         self.forget()
 
     def _weighted(self, task: Task) -> Task:
+        """The task as the ports publish it: weighted, its Jacobian a `LevelJacobian`."""
         w = self.weights
-        if w is None:
-            return task
-        if w.size != task.error.size:
-            raise ControlError(f"{self.get_name()}: {w.size} weights for its {task.error.size} task rows")
-        return Task(task.jacobian * w[:, None], task.error * w, task.value)
+        if w is not None:
+            if w.size != task.error.size:
+                raise ControlError(f"{self.get_name()}: {w.size} weights for its {task.error.size} "
+                                   "task rows")
+            task = Task(task.jacobian * w[:, None], task.error * w, task.value)
+        return Task(LevelJacobian(task.jacobian, self.damping, self.lm_damping), task.error, task.value)
 
     @property
     def task_rows(self) -> int | None:
