@@ -14,6 +14,7 @@ nav:
   - Grasp map: grasp_map.md
   - Fusion: fusion.md
   - Benchmarks: benchmarks.md
+  - Reader test sets: reader_sets.md
   - Deviations: deviations.md
   - Design: design.md
   - Models: models.md

@@ -1,5 +1,5 @@
 """The API reference stays complete: every public class, method and function of the control library
-(dexter_drake/control, but composers/ and loop/) has a Google-style docstring that names each of
+(dexter_drake/control) has a Google-style docstring that names each of
 its arguments under ``Args:`` and, where it returns a value, has ``Returns:``; every dataclass
 names its fields under ``Attributes:``; every system's
 ``.. pydrake_system::`` ports are typed under ``Ports:``. Read from the source (ast), not imported."""
@@ -14,7 +14,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LIBRARY = ROOT / "dexter_drake" / "control"
-NOT_YET = ("composers", "loop")  # documented at their own merge
+NOT_YET: tuple[str, ...] = ()  # sub-folders not yet held to it (none)
 SECTION = re.compile(r"^(\w[\w ]*):\s*$")
 
 

@@ -49,6 +49,15 @@ class HierarchicalQPComposer(LeafSystem):
     and q̇_all satisfy every bounds level above that task, and so does their blend; a bounds level
     below it can be left violated by the blend where s < 1.
 
+    Ports:
+        - ``jacobian_0`` (input): abstract, the m_k × n ndarray J_k of a task level k (0 the most
+          superior), one per task level.
+        - ``error_0`` (input): abstract, the m_k ndarray e_k of a task level k.
+        - ``bounds_1`` (input): abstract, the `Bounds` of an inequality level k, one per bounds
+          level (``kinds``).
+        - ``velocity`` (output): vector of n, the commanded joint velocity q̇ (rad/s, m/s).
+        - ``diagnostics`` (output): abstract, the `HierarchicalResult` of the solve.
+
     .. pydrake_system::
 
         name: HierarchicalQPComposer

@@ -145,6 +145,15 @@ class JointLimitedComposer(NullspaceComposer):
     period: the control period T (s). settle: damp the subordinate levels where the most
     superior task cannot be met (module docstring).
 
+    Ports:
+        - ``jacobian_0`` (input): abstract, the m_k × n ndarray J_k of level k (0 the most
+          superior), one per level, ``jacobian_{L-1}`` the last.
+        - ``error_0`` (input): abstract, the m_k ndarray e_k of level k, one per level.
+        - ``positions`` (input): vector of n, the commanded joints' positions q.
+        - ``velocity`` (output): vector of n, the commanded joint velocity q̇ (rad/s, m/s).
+        - ``diagnostics`` (output): abstract, the `PrioritizedResult` of the solve.
+        - ``clamped`` (output): vector of n, 1 for each joint held at a limit, else 0.
+
     .. pydrake_system::
 
         name: JointLimitedComposer

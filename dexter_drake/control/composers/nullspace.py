@@ -32,6 +32,13 @@ class NullspaceComposer(LeafSystem):
     level's error-scaled damping λ_k (`prioritized_solve`), or one for all; None: each level's own
     (0 where none is published).
 
+    Ports:
+        - ``jacobian_0`` (input): abstract, the m_k × n ndarray J_k of level k (0 the most
+          superior), one per level, ``jacobian_{L-1}`` the last.
+        - ``error_0`` (input): abstract, the m_k ndarray e_k of level k, one per level.
+        - ``velocity`` (output): vector of n, the commanded joint velocity q̇ (rad/s, m/s).
+        - ``diagnostics`` (output): abstract, the `PrioritizedResult` of the solve.
+
     .. pydrake_system::
 
         name: NullspaceComposer
