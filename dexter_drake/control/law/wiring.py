@@ -55,7 +55,8 @@ def add_qp_law(builder: DiagramBuilder, law: str | Law, primitives: Mapping[str,
     missing = [n for n in parsed.names if n not in primitives]
     if missing:
         raise LawError(f"law '{law}' needs controller(s) {missing} that were not built")
-    order = list(reversed(tokens))  # most superior first
+    keys = iter(parsed.names)  # a controller's key without its parameters ("kc(gain=5)" → "kc")
+    order = [t if t in limits else next(keys) for t in tokens][::-1]  # most superior first
     unnamed = [key for key in limits if key not in order]
     first = primitives[parsed.priority_order[0]]
     n = first.num_joints
