@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import settings
 
 from dexter_drake.dexter.station import build_station
+
+# One seed, one report: hypothesis draws the same examples on every run (a property test that
+# fails fails every time, on every machine), and keeps no database of earlier failures.
+settings.register_profile("seeded", derandomize=True, database=None)
+settings.load_profile("seeded")
 
 
 @pytest.fixture(scope="module")
