@@ -29,6 +29,16 @@ silently bypassed (the value is computed as without it); ``DEXTER_DRAKE_NO_CACHE
 off. Values are JSON floats (``inf`` included), written atomically (a temporary file renamed), so
 parallel workers never read half a file; `disk_cached_json` keeps any JSON value the same way (the
 eyes' detector calibration).
+
+**Shipped measurements.** The package also carries measured values as data (``measured/``,
+`SHIPPED_DIR`), written when it is built by `ship_measurement` (scripts/ship_measurements.py), so
+that the first run after an install reads them instead of measuring. A shipped record is keyed
+more narrowly than the user cache's: by the function and its arguments and a fingerprint
+(`files_fingerprint`) of exactly the package's modules that the process which measured it had
+loaded (a fresh process that did nothing else: every line of code the value depends on), every
+model file and the same distributions' and Python's versions. It is read when the user cache has
+no record and only if that fingerprint, computed afresh from the files installed, equals the
+record's and its value passes the function's check; otherwise the value is measured as before.
 """
 
 from __future__ import annotations
@@ -49,6 +59,7 @@ from pathlib import Path
 from typing import Any
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+SHIPPED_DIR = PACKAGE_DIR / "measured"  # measured values shipped as data (module doc)
 CHECKOUT_MODELS = PACKAGE_DIR.parent / "models"  # a source checkout's models (a wheel ships them inside)
 DISTRIBUTIONS = ("drake", "numpy", "opencv-python-headless", "zxing-cpp", "python-barcode")
 
@@ -92,10 +103,16 @@ def code_fingerprint() -> str:
     in_wheel = (PACKAGE_DIR / "dexter" / "sdf").is_dir()  # an installed wheel ships the models inside
     roots = [PACKAGE_DIR] + ([CHECKOUT_MODELS] if not in_wheel and CHECKOUT_MODELS.is_dir() else [])
     files = [p for root in roots for p in sorted(root.rglob("*"))
-             if p.is_file() and "__pycache__" not in p.parts]
+             if p.is_file() and "__pycache__" not in p.parts and SHIPPED_DIR not in p.parents]
     for path in files:
         digest.update(str(path.relative_to(PACKAGE_DIR.parent)).encode())
         digest.update(path.read_bytes())
+    _add_versions(digest)
+    return digest.hexdigest()
+
+
+def _add_versions(digest) -> None:
+    """The versions of `DISTRIBUTIONS` and Python's, into `digest`."""
     for name in DISTRIBUTIONS:
         try:
             version = metadata.version(name)
@@ -103,7 +120,83 @@ def code_fingerprint() -> str:
             version = "absent"
         digest.update(f"{name}=={version}".encode())
     digest.update(f"{platform.python_implementation()}=={platform.python_version()}".encode())
+
+
+def _models_root() -> Path:
+    """models/sdf of a checkout, or its copy dexter/sdf inside an installed wheel."""
+    installed = PACKAGE_DIR / "dexter" / "sdf"
+    return installed if (installed / "package.xml").is_file() else CHECKOUT_MODELS / "sdf"
+
+
+def files_fingerprint(modules: list[str]) -> str:
+    """sha256 of the package files `modules` (paths relative to the package folder; a missing one
+    hashes as absent), every model file (relative to the models' folder, the same in a checkout
+    and a wheel), the versions of `DISTRIBUTIONS` and Python's."""
+    digest = hashlib.sha256()
+    for name in sorted(modules):
+        path = PACKAGE_DIR / name
+        digest.update(name.encode())
+        digest.update(path.read_bytes() if path.is_file() else b"absent")
+    root = _models_root()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    _add_versions(digest)
     return digest.hexdigest()
+
+
+def loaded_modules() -> list[str]:
+    """The package's modules this process has loaded, as paths relative to the package folder."""
+    import sys
+
+    files = []
+    for module in list(sys.modules.values()):
+        path = getattr(module, "__file__", None)
+        if path and Path(path).resolve().is_relative_to(PACKAGE_DIR):
+            files.append(str(Path(path).resolve().relative_to(PACKAGE_DIR)))
+    return sorted(set(files))
+
+
+def _call_record(func: Callable, arguments: dict) -> list:
+    return [func.__module__, func.__qualname__, sorted([k, repr(v)] for k, v in arguments.items())]
+
+
+def shipped_path(func: Callable, arguments: dict) -> Path:
+    """Where the shipped record of `func` called with `arguments` (by name, defaults included) is."""
+    text = json.dumps(_call_record(func, arguments))
+    return SHIPPED_DIR / f"{func.__name__}-{hashlib.sha256(text.encode()).hexdigest()[:32]}.json"
+
+
+def _shipped_value(func: Callable, arguments: dict) -> tuple[bool, Any]:
+    """(True, value) of a current shipped record of the call, else (False, None)."""
+    try:
+        record = json.loads(shipped_path(func, arguments).read_text())
+        if record["call"] == _call_record(func, arguments) and \
+                record["fingerprint"] == files_fingerprint(record["modules"]):
+            return True, record["value"]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass
+    return False, None
+
+
+def ship_measurement(cached: Callable, *args, **kwargs) -> Path:
+    """Measure `cached(*args, **kwargs)` (a `disk_cached_json` function) afresh and write its
+    shipped record (module doc), keyed by the modules loaded in this process once it has measured.
+
+    Returns:
+        The record's path under `SHIPPED_DIR`.
+    """
+    func = cached._measures
+    bound = inspect.signature(func).bind(*args, **kwargs)
+    bound.apply_defaults()
+    arguments = dict(bound.arguments)
+    raw = func(*args, **kwargs)
+    cached._decode(raw, arguments)  # a value out of its range is not shipped
+    modules = loaded_modules()
+    path = shipped_path(func, arguments)
+    _write_record(path, {"call": _call_record(func, arguments), "value": raw,
+                         "modules": modules, "fingerprint": files_fingerprint(modules)})
+    return path
 
 
 def key_record(func: Callable, args: tuple, kwargs: dict) -> list:
@@ -207,6 +300,12 @@ def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any, dict], Any
                 return decode(record["value"], arguments)
         except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
             pass
+        shipped, value = _shipped_value(func, arguments)
+        if shipped:
+            try:
+                return decode(value, arguments)
+            except (ValueError, KeyError, TypeError):
+                pass
         announce = _ON_MEASURE.get()
         if announce is not None:
             announce(func, arguments)
@@ -219,4 +318,5 @@ def disk_cached_json(func: Callable[..., Any], decode: Callable[[Any, dict], Any
                              "function": f"{func.__module__}.{func.__qualname__}"})
         return value
 
+    cached._measures, cached._decode = func, decode  # for `ship_measurement`
     return cached

@@ -18,6 +18,7 @@ def counted(tmp_path, monkeypatch):
     """A disk-cached function that counts its real evaluations, caching under tmp_path."""
     monkeypatch.setenv("DEXTER_DRAKE_CACHE_DIR", str(tmp_path))
     monkeypatch.delenv("DEXTER_DRAKE_NO_CACHE", raising=False)
+    monkeypatch.setattr(measurement_cache, "SHIPPED_DIR", tmp_path / "shipped")
     calls = []
 
     def measure(name: str, scale: float = 1.0) -> float:
@@ -150,6 +151,7 @@ def synthetic_calibration(monkeypatch, tmp_path, used=30):
 
     monkeypatch.setenv("DEXTER_DRAKE_CACHE_DIR", str(tmp_path))
     monkeypatch.delenv("DEXTER_DRAKE_NO_CACHE", raising=False)
+    monkeypatch.setattr(measurement_cache, "SHIPPED_DIR", tmp_path / "shipped")  # none shipped
     monkeypatch.setattr(calibration, "_FAILED", {})
     calibration.detector_calibration.cache_clear()
     calls = []
