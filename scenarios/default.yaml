@@ -7,9 +7,10 @@
 # (With `inspect --scenario`, the box pose the file leaves out is drawn from the seed; this file
 # leaves it out.)
 plant_config:
-  time_step: 0.002                       # s: the plant's and the joint-velocity integrator's period
+  time_step: 0.005                       # s: the plant's and the joint-velocity integrator's period
   discrete_contact_approximation: sap
   contact_model: hydroelastic_with_fallback
+control_period: 0.01                     # s: the controllers' (docs/plant_settings.md)
 seed: 0
 robot_model: package://dexter_models/dexter.sdf
 box: true

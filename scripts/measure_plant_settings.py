@@ -11,7 +11,8 @@ and its four largest slips among the held); `--poses N` the first N. Each trial
 finishes; a run skips the (setting, pose) pairs already there, so a stopped run resumes and a
 setting's screen rows count toward its 200. `--report` (and every run's end) writes OUT/summary.json
 and OUT/plant_settings.md, a table per pose set from what rows.jsonl holds, beside the grasp map's
-2 ms result of 3b932fa (docs/grasp_map/grasp_map.partial.jsonl) for the same poses.
+2 ms result of 3b932fa (docs/grasp_map/grasp_map.partial.jsonl) for the same poses, and puts the
+same tables into --page between its two markers (the text around them is the page's own).
 """
 
 import argparse
@@ -36,6 +37,8 @@ parser.add_argument("--out", default="docs/plant_settings")
 parser.add_argument("--grasp-map", default="docs/grasp_map/grasp_map.partial.jsonl",
                     help="3b932fa's rows at the same poses (2 ms), for the table's first row")
 parser.add_argument("--report", action="store_true", help="only write the report")
+parser.add_argument("--page", default="docs/plant_settings.md",
+                    help="the page whose tables (between its two markers) are rewritten")
 args = parser.parse_args()
 drawn = random_poses(200, args.seed)
 if args.poses == "screen":
@@ -118,4 +121,10 @@ for set_name, set_poses in pose_sets.items():
 summary["settings"] = {name: s.to_dict() for name, s in SETTINGS.items()}
 (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
 (out / "plant_settings.md").write_text("\n".join(lines))
+page = Path(args.page)
+START, END = "<!-- tables: scripts/measure_plant_settings.py -->", "<!-- /tables -->"
+if page.exists() and START in page.read_text() and END in page.read_text():
+    text = page.read_text()
+    head, rest = text.split(START, 1)
+    page.write_text(head + START + "\n" + "\n".join(lines) + "\n" + END + rest.split(END, 1)[1])
 print("\n".join(lines))

@@ -9,7 +9,7 @@ import pytest
 
 from dexter_drake.phases.grasp import LIFT_MIN, SETTLE_S, run_grasp_trial, scenario_for
 
-MOM_TOLERANCE = 1e-5  # per 5 ms sample: numerical noise of κ_m under φ_cg
+MOM_TOLERANCE = 1e-5  # per control sample: numerical noise of κ_m under φ_cg
 
 
 @pytest.fixture(scope="module")

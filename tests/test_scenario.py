@@ -36,7 +36,7 @@ def test_the_shipped_scenarios_are_the_code_s():
 
 def test_the_plant_defaults_are_the_station_s():
     config = Scenario().plant_config
-    assert config.time_step == 2e-3 and Scenario().time_step == 2e-3
+    assert config.time_step == 5e-3 and Scenario().time_step == 5e-3 and Scenario().control_period == 0.01
     assert config.discrete_contact_approximation == "sap"
     assert config.contact_model == "hydroelastic_with_fallback"
     # Every other field is MultibodyPlantConfig's own default.
@@ -55,7 +55,7 @@ def test_a_file_sets_some_plant_fields_and_keeps_the_others(tmp_path):
     assert scenario.time_step == 1e-3 and scenario.seed == 4 and fields == {"plant_config", "seed"}
     assert scenario.plant_config.contact_model == "hydroelastic_with_fallback"
     assert scenario.plant_config.discrete_contact_approximation == "sap"
-    assert scenario != Scenario() and scenario.with_time_step(2e-3) == Scenario(seed=4)
+    assert scenario != Scenario() and scenario.with_time_step(5e-3) == Scenario(seed=4)
     assert scenario.time_step == 1e-3  # with_time_step copied the config
 
 
@@ -67,6 +67,9 @@ def test_a_file_sets_some_plant_fields_and_keeps_the_others(tmp_path):
     ("plant_config: {penetration_allowance: -1.0}\n", "penetration_allowance must be a positive"),
     ("plant_config: {time_stp: 0.001}\n", "malformed scenario"),
     ("plant_config: [1\n", "malformed scenario"),
+    ("control_period: 0.5\n", "control_period 0.5 s is outside"),
+    ("control_period: .nan\n", "not finite"),
+    ("plant_config: {time_step: 0.008}\ncontrol_period: 0.005\n", "shorter than the plant's time_step"),
 ])
 def test_a_bad_scenario_is_one_line(tmp_path, text, message):
     path = tmp_path / "bad.yaml"
@@ -83,4 +86,4 @@ def test_the_station_builds_its_plant_from_the_scenario():
     assert station.plant.time_step() == 1e-3
     assert station.plant.get_discrete_contact_approximation().name == "kSap"
     assert station.integrator.time_step() == 1e-3
-    assert default_plant_config().time_step == 2e-3
+    assert default_plant_config().time_step == 5e-3

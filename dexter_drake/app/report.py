@@ -70,7 +70,7 @@ def print_fig5(data: dict) -> None:
     checked = [c for c in data["claims"] if c["checked"]]
     print(f"Claims over the {len(checked)} held trial(s) (after {data['settle_s']:g} s of settling):")
     worst = max((c["largest_decrease"] for c in checked), default=0.0)
-    print(f"  mean kappa_m never decreases (tolerance {tol:g} per 5 ms sample; largest decrease "
+    print(f"  mean kappa_m never decreases (tolerance {tol:g} per control sample; largest decrease "
           f"{worst:.2e}): {'yes' if data['all_monotonic'] else 'NO'}")
     print(f"  mean kappa_m ends higher than it starts in every held trial: "
           f"{'yes' if data['all_higher'] else 'NO'}")

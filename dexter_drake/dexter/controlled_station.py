@@ -2,8 +2,9 @@
 
 One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc); a `PortSwitch`
 selects the active law's composer, a discrete first-order filter samples its command at the control rate
-(200 Hz by default — the Python primitives are evaluated only then), and the station integrates
-the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
+(the scenario's ``control_period``, 10 ms by default — the Python primitives are evaluated only
+then), and the station integrates the velocity command under its joint control at the plant's
+step (5 ms by default). Laws share primitives by name.
 Each primitive's objective value (κ_m, MoL, c_rom, …) is logged at the control ticks by a `VectorLogSink`.
 
 The hands: if a primitive has a ``hand_command`` output (φ_wc closes the fingers), it drives the
@@ -51,7 +52,7 @@ class ControlledStation:
     switch: PortSwitch
     law_names: list[str]
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
-    control_period: float = 0.005
+    control_period: float = 0.010
 
     @property
     def plant(self):
@@ -113,14 +114,15 @@ def build_controlled_station(
     laws: Mapping[str, Law],
     make_primitive: PrimitiveFactory,
     scenario: Scenario | None = None,
-    control_period: float = 0.005,
+    control_period: float | None = None,
     command_time_constant: float = 0.05,
     meshcat: Meshcat | None = None,
     references: Mapping[str, object] | None = None,
 ) -> ControlledStation:
     """Build the station with `laws` (name → Law); `make_primitive(name, station)` builds each
     primitive the laws use. `references` gives constant values for primitives' extra abstract
-    inputs, keyed "primitive.port" (e.g. {"pos.reference": [X_WT_left, X_WT_right]})."""
+    inputs, keyed "primitive.port" (e.g. {"pos.reference": [X_WT_left, X_WT_right]});
+    `control_period` (s) defaults to the scenario's."""
     for law in laws.values():  # Dexter's primitives take their gains from its configuration
         given = [f"{k}({', '.join(dict(p))})" for k, p in zip(law.names, law.parameters, strict=True) if p]
         if given:
@@ -128,6 +130,7 @@ def build_controlled_station(
                            f"({'; '.join(given)})")
     builder = DiagramBuilder()
     station = build_station(scenario, meshcat=meshcat)
+    control_period = station.scenario.control_period if control_period is None else control_period
     station_system = builder.AddNamedSystem("station", station.diagram)
     names = sorted({n for law in laws.values() for n in law.names})
     primitives = {}

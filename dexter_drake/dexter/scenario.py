@@ -112,6 +112,9 @@ PLACEMENT_LIMITS = PlacementLimits()
 # The plant's time step range a scenario may set, s (below: slow for nothing; above: the WAMs'
 # joint PD and the grasp's contacts go unstable).
 TIME_STEP_RANGE = (1e-4, 1e-2)
+# The controllers' sample period a scenario may set, s (above: the law reacts too late to contact).
+CONTROL_PERIOD_RANGE = (1e-3, 2e-2)
+DEFAULT_CONTROL_PERIOD = 0.010  # s: docs/plant_settings.md
 CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
 DISCRETE_CONTACT_APPROXIMATIONS = ("tamsi", "sap", "similar", "lagged")
 
@@ -121,11 +124,12 @@ class ScenarioError(DexterDrakeError, ValueError):
 
 
 def default_plant_config() -> MultibodyPlantConfig:
-    """The station's plant: discrete at 2 ms, SAP contact solver, hydroelastic contact where both
+    """The station's plant: discrete at 5 ms, SAP contact solver, hydroelastic contact where both
     geometries have hydroelastic properties and point contact elsewhere; every other field is
-    MultibodyPlantConfig's default."""
+    MultibodyPlantConfig's default. (5 ms rather than 2: measured side by side on the grasp map's
+    poses, docs/plant_settings.md.)"""
     return MultibodyPlantConfig(
-        time_step=2e-3,
+        time_step=5e-3,
         discrete_contact_approximation="sap",
         contact_model="hydroelastic_with_fallback",
     )
@@ -141,6 +145,8 @@ class Scenario:
 
     # The plant's settings (time_step in s, the contact model and solver): Drake's config struct.
     plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    # The controllers' sample period, s: the primitives, the composer and the logs run at it.
+    control_period: float = DEFAULT_CONTROL_PERIOD
     seed: int = 0
     # Dexter's model: a package:// URL or a file path (relative paths are read from the cwd).
     robot_model: str = "package://dexter_models/dexter.sdf"
@@ -216,6 +222,13 @@ class Scenario:
             raise ScenarioError(f"plant_config.discrete_contact_approximation "
                                 f"{config.discrete_contact_approximation!r} is not one of "
                                 f"{', '.join(DISCRETE_CONTACT_APPROXIMATIONS)}")
+        lo, hi = CONTROL_PERIOD_RANGE
+        if isinstance(self.control_period, bool) or not isinstance(self.control_period, int | float) \
+                or not lo <= self.control_period <= hi:
+            raise ScenarioError(f"control_period {self.control_period!r} s is outside [{lo}, {hi}] s")
+        if self.control_period < config.time_step:
+            raise ScenarioError(f"control_period {self.control_period} s is shorter than the plant's "
+                                f"time_step {config.time_step} s")
         for name in ("penetration_allowance", "stiction_tolerance"):
             value = getattr(config, name)
             if not (math.isfinite(value) and value > 0):

@@ -4,12 +4,12 @@ The station hides the plumbing so that experiments read as the experiment (the H
 pattern of RussTedrake/manipulation). Inside:
 
 - a `MultibodyPlant` built from the scenario's ``plant_config`` (a `MultibodyPlantConfig`; by
-  default discrete at 2 ms, SAP, ``hydroelastic_with_fallback``) holding Dexter, the table and the
+  default discrete at 5 ms, SAP, ``hydroelastic_with_fallback``) holding Dexter, the table and the
   scenario's objects;
 - arms and head track a commanded joint velocity: a `DiscreteTimeIntegrator` turns it into a
   desired position, and the plant's implicit joint PD (``drake:controller_gains`` in the SDF)
   tracks (q_d, v_cmd), with gravity compensation from `InverseDynamics` on a robot-only plant as
-  the feed-forward — all Drake systems, no Python in the 1 kHz loop;
+  the feed-forward — all Drake systems, no Python in the plant's loop;
 - hands track commanded positions of their 4 actuated joints with the same implicit PD.
 
 Exported input ports: ``joint_velocity_command`` (16: left arm j1..j7, right arm j1..j7, head pan,

@@ -5,7 +5,7 @@ execution of the same control law. Note that the configurations of the robot's h
 arms to the object) are not shown ... Time progresses from light to dark." (Sec. VI-B.)
 
 Each trial is one of Fig. 5's (`grasp.fig5_poses`, the first `trials` of the seed); the data are
-the trial's own logs (`GraspTrial.elbows`, `box_xyz`, `box_yaw`: every 10th 5 ms sample of φ_cg),
+the trial's own logs (`GraspTrial.elbows`, `box_xyz`, `box_yaw`: every 10th control sample of φ_cg),
 projected on the table plane (x forward, y left). Each arm is the polyline shoulder (DH frame 0,
 fixed) → elbow (link3's origin, DH frame 3) → wrist (link6's origin, the wrist centre).
 """

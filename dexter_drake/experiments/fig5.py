@@ -6,7 +6,7 @@ increase" (Sec. VI-B). Each trial starts from a seeded box pose (`grasp.fig5_pos
 fails (never reached, no closure, dropped) keeps its reason and is left out of the average and of
 the claims — never counted as a result.
 
-The claims, checked per held trial on the logged series (one sample per 5 ms control period):
+The claims, checked per held trial on the logged series (one sample per control period, 10 ms by default):
 
 - monotonic: after `SETTLE_S` of contact settling, no sample of the mean κ_m is lower than the one
   before by more than `MOM_TOLERANCE` (numerical noise of the contact solve; κ_m ≈ 0.1–0.2 here);
@@ -21,7 +21,7 @@ import numpy as np
 
 from dexter_drake.phases.grasp import SETTLE_S, run_fig5
 
-MOM_TOLERANCE = 1e-5  # per 5 ms sample: the largest decrease of mean κ_m counted as noise
+MOM_TOLERANCE = 1e-5  # per control sample: the largest decrease of mean κ_m counted as noise
 
 
 def manipulability_claims(trial: dict, tolerance: float = MOM_TOLERANCE, settle_s: float = SETTLE_S) -> dict:

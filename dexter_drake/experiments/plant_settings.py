@@ -40,13 +40,15 @@ class PlantSetting:
         """The grasp map's scenario for the box at (x, y, yaw) under this setting's plant."""
         s = scenario_for(x, y, yaw).with_time_step(self.time_step)
         s.plant_config.discrete_contact_approximation = self.discrete_contact_approximation
+        s.control_period = self.control_period
         return s
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
 
-# The baseline (3b932fa's plant and loop) first; each other setting changes what its name says.
+# The baseline (3b932fa's plant and loop: 2 ms, SAP, 5 ms control) first; each other setting
+# changes what its name says.
 SETTINGS = {s.name: s for s in (
     PlantSetting(name="2ms-sap"),
     PlantSetting(name="4ms-sap", time_step=0.004),

@@ -124,7 +124,7 @@ class GraspTrial:
 
 
 def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: str = CG_LAW,
-                        kc_gain: float = KC_GAIN, control_period: float = 0.005) -> ControlledStation:
+                        kc_gain: float = KC_GAIN, control_period: float | None = None) -> ControlledStation:
     laws = {"reach": parse_law(reach_law), "wc": parse_law("wc"), "cg": parse_law(cg_law)}
     return build_controlled_station(laws, grasp_primitives(kc_gain), scenario,
                                     control_period=control_period)
@@ -187,10 +187,11 @@ def advance_until_closed(simulator, wc: WrenchClosure, timeout: float, hold_s: f
 def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration: float = 6.0,
                     box_position_source=true_box_pose, reach_law: str = REACH_LAW,
                     cg_law: str = CG_LAW, kc_gain: float = KC_GAIN,
-                    reach_timeout: float = REACH_TIMEOUT, control_period: float = 0.005,
+                    reach_timeout: float = REACH_TIMEOUT, control_period: float | None = None,
                     monitor=None) -> GraspTrial:
     """Reach, grasp and condition the grasp of the scenario's box; return the trial's record.
-    `monitor(cs, context)`, where given, is called after every simulator step (it only reads)."""
+    `control_period` (s) defaults to the scenario's. `monitor(cs, context)`, where given, is called
+    after every simulator step (it only reads)."""
     scenario = scenario or Scenario()
     wall0 = time.perf_counter()
     cs = build_grasp_station(scenario, reach_law, cg_law, kc_gain, control_period)
