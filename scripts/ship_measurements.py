@@ -13,7 +13,9 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+SHIPPED = Path(__file__).resolve().parents[1] / "dexter_drake" / "measured"
 MEASUREMENTS = (  # (module, cached function, positional arguments)
     ("dexter_drake.dexter.calibration", "_measure", ("ROBOT",)),
     ("dexter_drake.dexter.read_reliability", "rendered_reliable_px_per_period", ("low",)),
@@ -51,3 +53,5 @@ for module, name, arguments in MEASUREMENTS:
         print(f"error: {name}{tuple(arguments)}: {done.stderr.strip().splitlines()[-1]}", file=sys.stderr)
         sys.exit(1)
     print(f"{done.stdout.strip()} ({name}{tuple(arguments)}, {time.perf_counter() - start:.0f} s)")
+for path in SHIPPED.glob("*.json"):  # readable by every user of an installed copy
+    path.chmod(0o644)
