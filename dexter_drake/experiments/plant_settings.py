@@ -60,6 +60,9 @@ SETTINGS = {s.name: s for s in (
     PlantSetting(name="5ms-sap-10ms", time_step=0.005, control_period=0.010),
     PlantSetting(name="5ms-lagged-10ms", time_step=0.005, discrete_contact_approximation="lagged",
                  control_period=0.010),
+    PlantSetting(name="5ms-similar-10ms", time_step=0.005, discrete_contact_approximation="similar",
+                 control_period=0.010),
+    PlantSetting(name="10ms-sap-10ms", time_step=0.010, control_period=0.010),
 )}
 BASELINE = "2ms-sap"
 
