@@ -12,6 +12,7 @@ nav:
   - Results: results.md
   - Sweep and workspace: sweep.md
   - Grasp map: grasp_map.md
+  - Plant settings: plant_settings.md
   - Fusion: fusion.md
   - Benchmarks: benchmarks.md
   - Deviations: deviations.md
@@ -29,6 +30,7 @@ nav:
 not_in_nav: |
   failure_reasons.md
   grasp_map/grasp_map.md
+  plant_settings/plant_settings.md
 validation:
   omitted_files: warn
   absolute_links: warn

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dexter_drake.experiments.workspace import clopper_pearson, failed_stage
-from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
+from dexter_drake.estimation.binomial import clopper_pearson
+from dexter_drake.phases.grasp import failed_stage, run_grasp_trial, scenario_for
 
 
 @dataclass(frozen=True)

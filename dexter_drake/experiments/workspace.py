@@ -14,7 +14,8 @@ import numpy as np
 
 from dexter_drake.batch import make_executor, run_batch
 from dexter_drake.dexter.workspace import WORKSPACE
-from dexter_drake.phases.grasp import SLIP_MAX, run_grasp_trial, scenario_for
+from dexter_drake.estimation.binomial import clopper_pearson
+from dexter_drake.phases.grasp import SLIP_MAX, failed_stage, run_grasp_trial, scenario_for
 
 
 def _grasp_job(args) -> dict:
@@ -32,19 +33,6 @@ def _grasp_job(args) -> dict:
             "wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu}
 
 
-def failed_stage(reason: str) -> str:
-    """The stage a trial's `reason` (`grasp.run_grasp_trial`) names: "" (held), "reach" (R1 out of
-    reach, or not completed), "wc" (no wrench closure), "cg" (dropped, not lifted or slipped under
-    φ_cg) or "crashed"."""
-    if not reason:
-        return ""
-    for prefix, stage in (("out of reach", "reach"), ("reach not completed", "reach"),
-                          ("no wrench closure", "wc"), ("crashed", "crashed")):
-        if reason.startswith(prefix):
-            return stage
-    return "cg"
-
-
 def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: float = 2.0,
                       jobs: int = 2, scheduler: str | None = None, progress: bool | str = True,
                       on_pose=None) -> dict:
@@ -60,29 +48,6 @@ def measure_workspace(poses: list[tuple[float, float, float]], cg_duration: floa
             results = run_batch(_grasp_job, work, executor, label="workspace", progress=progress,
                                 on_result=each)
     return {"cg_duration_s": cg_duration, "workspace": WORKSPACE.to_dict(), "poses": results}
-
-
-def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """The exact (Clopper–Pearson) two-sided interval for a binomial proportion, k successes of n:
-    the lower end the p at which P(X ≥ k) = (1 − confidence)/2, the upper the p at which
-    P(X ≤ k) = (1 − confidence)/2 (bisection on the binomial tails)."""
-    if n < 1 or not 0 <= k <= n:
-        raise ValueError(f"need 0 <= k <= n and n >= 1, not k={k}, n={n}")
-    alpha = (1.0 - confidence) / 2.0
-
-    def cdf(j: int, p: float) -> float:  # P(X ≤ j) for X ~ Binomial(n, p)
-        return sum(math.comb(n, i) * p ** i * (1.0 - p) ** (n - i) for i in range(j + 1))
-
-    def root(decreasing) -> float:  # where a decreasing function of p in [0, 1] crosses zero
-        lo, hi = 0.0, 1.0
-        for _ in range(60):
-            mid = (lo + hi) / 2.0
-            lo, hi = (mid, hi) if decreasing(mid) > 0 else (lo, mid)
-        return (lo + hi) / 2.0
-
-    lower = 0.0 if k == 0 else root(lambda p: alpha - (1.0 - cdf(k - 1, p)))
-    upper = 1.0 if k == n else root(lambda p: cdf(k, p) - alpha)
-    return lower, upper
 
 
 def grasp_map_summary(results: list[dict], confidence: float = 0.95) -> dict:

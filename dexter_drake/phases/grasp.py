@@ -159,6 +159,19 @@ def hold_failure(in_contact: bool, lift_m: float, max_slip_m: float, phase: str 
     return ""
 
 
+def failed_stage(reason: str) -> str:
+    """The stage a trial's `reason` (`grasp.run_grasp_trial`) names: "" (held), "reach" (R1 out of
+    reach, or not completed), "wc" (no wrench closure), "cg" (dropped, not lifted or slipped under
+    φ_cg) or "crashed"."""
+    if not reason:
+        return ""
+    for prefix, stage in (("out of reach", "reach"), ("reach not completed", "reach"),
+                          ("no wrench closure", "wc"), ("crashed", "crashed")):
+        if reason.startswith(prefix):
+            return stage
+    return "cg"
+
+
 def advance_until(simulator, until, timeout, step=0.05) -> bool:
     """Advance in `step`s until until() holds (True) or `timeout` s have passed (False)."""
     end = simulator.get_context().get_time() + timeout
