@@ -95,8 +95,8 @@ for set_name, set_poses in pose_sets.items():
     if grasp_map:
         s = summarize_setting([dict(r, kappa_start=0.0, kappa_end=0.0, kappa_series=[]) for r in grasp_map])
         table["3b932fa grasp map (2 ms)"] = s
-    for name in SETTINGS:
-        if name in by_setting:
+    for name in SETTINGS:  # the 200's table: the settings measured beyond the screen
+        if name in by_setting and (set_name == "screen" or len(by_setting[name]) > len(SCREEN)):
             table[name] = summarize_setting(by_setting[name], baseline if name != BASELINE else None)
     summary["tables"][set_name] = table
     if not by_setting:
@@ -113,7 +113,7 @@ for set_name, set_poses in pose_sets.items():
                      f"{s['median_slip_mm']:.2f} | {s['max_held_slip_mm']:.2f} | {s['ascent_ratio']:.2f} | "
                      f"{s['max_kappa_diff']:.1e} | {s['closure_shift_s']:.3f} | {s['median_cpu_s']:.1f} |")
     lines.append("")
-    failed = [r for rs in by_setting.values() for r in rs if not r["held"]]
+    failed = [r for name in table if name in by_setting for r in by_setting[name] if not r["held"]]
     for r in sorted(failed, key=lambda r: (r["setting"], index.get((r["x"], r["y"], r["yaw"]), -1))):
         lines.append(f"- {r['setting']}, pose {index.get((r['x'], r['y'], r['yaw']))} "
                      f"(x {r['x']:.3f}, y {r['y']:+.3f}, yaw {r['yaw']:+.3f}): [{r['stage']}] {r['reason']}")
