@@ -8,7 +8,8 @@ Each tree runs in subprocesses of its own (PYTHONPATH = the tree, cwd = the tree
 (base, this tree, base, …) so that the machine's load falls on both alike:
 
 - **grasp trials**: the first `--poses` poses of the grasp map (`random_poses(200, 2026)`), one
-  process per tree running them in turn as the grasp map does (`experiments.workspace`'s job: the
+  worker process per tree, the two taking turns pose by pose, each running its trial as the grasp
+  map does (`experiments.workspace`'s job: the
   diagram's build, the reach R1, φ_wc, 2 s of φ_cg, at that tree's default plant and loop
   settings); per trial its CPU s, whether it held, and the grasp phase's and φ_cg's simulated s
   per CPU s;
@@ -40,15 +41,40 @@ TRIALS = """
 import json, sys, time
 from dexter_drake.dexter.workspace import random_poses
 from dexter_drake.phases.grasp import run_grasp_trial, scenario_for
-rows = []
-for x, y, yaw in random_poses(200, 2026)[:int(sys.argv[1])]:
+poses = random_poses(200, 2026)
+for line in sys.stdin:  # one pose index a line; one JSON row back for each
+    x, y, yaw = poses[int(line)]
     cpu = time.process_time()
     t = run_grasp_trial(scenario_for(x, y, yaw), cg_duration=2.0)
-    rows.append({"cpu_s": time.process_time() - cpu, "held": t.held, "slip_mm": 1e3 * t.max_slip_m,
-                 "grasp_sim_per_cpu": t.grasp_sim_s / t.grasp_cpu_s if t.grasp_cpu_s else None,
-                 "cg_sim_per_cpu": t.cg_sim_s / t.cg_cpu_s if t.cg_cpu_s else None})
-print(json.dumps(rows))
+    print(json.dumps({"cpu_s": time.process_time() - cpu, "held": t.held, "slip_mm": 1e3 * t.max_slip_m,
+                      "grasp_sim_per_cpu": t.grasp_sim_s / t.grasp_cpu_s if t.grasp_cpu_s else None,
+                      "cg_sim_per_cpu": t.cg_sim_s / t.cg_cpu_s if t.cg_cpu_s else None}), flush=True)
 """
+
+
+def alternate_trials(trees: dict[str, Path], poses: int) -> dict[str, list[dict]]:
+    """Grasp trials of the first `poses` poses, one worker process per tree, taking turns pose by
+    pose (the first trial of each worker, which also pays the process's one-time set-up, is pose
+    0 for both)."""
+    workers = {name: subprocess.Popen([sys.executable, "-c", TRIALS], cwd=tree, text=True,
+                                      env=dict(os.environ, PYTHONPATH=str(tree)),
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+               for name, tree in trees.items()}
+    rows: dict[str, list[dict]] = {name: [] for name in trees}
+    try:
+        for k in range(poses):
+            for name, worker in workers.items():
+                worker.stdin.write(f"{k}\n")
+                worker.stdin.flush()
+                line = worker.stdout.readline()
+                if not line:
+                    raise SystemExit(f"error: the {name} tree's trial worker stopped at pose {k}")
+                rows[name].append(json.loads(line))
+    finally:
+        for worker in workers.values():
+            worker.stdin.close()
+            worker.wait()
+    return rows
 
 
 def run_child(tree: Path, argv: list[str], **env_extra: str) -> tuple[str, float, float]:
@@ -73,7 +99,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--base", required=True, type=Path, help="the other commit's work tree")
     parser.add_argument("--poses", type=int, default=6)
-    parser.add_argument("--inspects", type=int, default=2)
+    parser.add_argument("--inspects", type=int, default=2, help="0: the grasp trials only")
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--first", action="store_true", help="also this tree's first inspect")
     args = parser.parse_args()
@@ -82,16 +108,15 @@ def main() -> None:
                                     capture_output=True, text=True).stdout.strip()
                for name, tree in trees.items()}
     result = {"commits": commits, "load_start": os.getloadavg(), "trials": {}, "inspect": {}}
-    for name, tree in trees.items():
-        stdout, _, _ = run_child(tree, ["-c", TRIALS, str(args.poses)])
-        result["trials"][name] = json.loads(stdout.strip().splitlines()[-1])
+    result["trials"] = alternate_trials(trees, args.poses)
     with tempfile.TemporaryDirectory() as scratch:
         if args.first:
             _, wall, cpu = run_child(trees["this"], inspect_argv(str(Path(scratch) / "first")),
                                      DEXTER_DRAKE_CACHE_DIR=str(Path(scratch) / "empty_cache"))
             result["first_inspect"] = {"wall_s": wall, "cpu_s": cpu}
         for name, tree in trees.items():  # warm: each tree's measurements cached, untimed
-            run_child(tree, inspect_argv(str(Path(scratch) / name)))
+            if args.inspects:
+                run_child(tree, inspect_argv(str(Path(scratch) / name)))
         for _ in range(args.inspects):
             for name, tree in trees.items():
                 _, wall, cpu = run_child(tree, inspect_argv(str(Path(scratch) / name)))
@@ -99,11 +124,11 @@ def main() -> None:
     result["load_end"] = os.getloadavg()
 
     def median(rows, key):
-        values = [r[key] for r in rows if r[key] is not None]
+        values = [r[key] for r in rows if r.get(key) is not None]
         return statistics.median(values) if values else float("nan")
     summary = {}
     for name in trees:
-        trials, inspects = result["trials"][name], result["inspect"][name]
+        trials, inspects = result["trials"][name], result["inspect"].get(name, [])
         summary[name] = {"trial_cpu_s": median(trials, "cpu_s"), "held": sum(r["held"] for r in trials),
                          "trials": len(trials), "grasp_sim_per_cpu": median(trials, "grasp_sim_per_cpu"),
                          "cg_sim_per_cpu": median(trials, "cg_sim_per_cpu"),
