@@ -15,6 +15,7 @@ nav:
   - Plant settings: plant_settings.md
   - Fusion: fusion.md
   - Benchmarks: benchmarks.md
+  - Reader test sets: reader_sets.md
   - Deviations: deviations.md
   - Design: design.md
   - Models: models.md
@@ -36,6 +37,7 @@ validation:
   absolute_links: warn
   unrecognized_links: warn
   not_found: warn
+  anchors: warn  # a link to a heading that does not exist fails the strict build
 plugins:
   - search
   - mkdocstrings:
@@ -43,7 +45,19 @@ plugins:
         python:
           options:
             docstring_style: google
+            docstring_options:
+              # Annotations are in the signatures where they exist; an untyped argument is fine.
+              warn_missing_types: false
+              ignore_init_summary: true
             show_source: false
             show_root_heading: true
             members_order: source
             filters: ["!^_"]
+            merge_init_into_class: true
+            show_if_no_docstring: false
+            show_signature_annotations: true
+            separate_signature: true
+            line_length: 100
+            docstring_section_style: table
+            show_labels: true
+            heading_level: 2

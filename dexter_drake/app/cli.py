@@ -94,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"dexter-drake {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     hold = sub.add_parser("hold", help="build Dexter, hold a posture, print the model and kappa_m")
-    hold.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: built-in)")
+    hold.add_argument("--scenario", metavar="FILE", help="scenario YAML, or the name of a shipped one "
+                      "(default, one_handed, yawed_box; default: built-in)")
     hold.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     hold.add_argument("--json", action="store_true", help="print the report as JSON")
 
@@ -104,7 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help="any Code 39 text of up to 8 characters, or one of the paper's nine "
                               "patterns (default: the scenario's barcode, else ROBOT)")
     inspect.add_argument("--scenario", metavar="FILE",
-                         help="scenario YAML (as for hold); --seed draws the box pose it leaves open")
+                         help="scenario YAML or a shipped one's name (as for hold); --seed draws the "
+                              "box pose it leaves open")
     inspect.add_argument("--candidates", metavar="A,B,C", type=text_list,
                          help="Code 39 texts to classify among (default: the pattern's paper class)")
     inspect.add_argument("--seed", type=int, default=None,
@@ -128,11 +130,22 @@ def build_parser() -> argparse.ArgumentParser:
                       help='also read each decoded text as extended (full-ASCII) Code 39: JSON '
                       '"decoded_full_ascii" ("+A" is "a"), "decoded" stays the symbol characters')
 
-    diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law")
+    diagram = sub.add_parser("diagram", help="write the graphviz diagram of a control law, on "
+                             "Dexter or (--model) on any robot")
     diagram.add_argument("--law", required=True,
                          help='a law such as "rom <| kc <| pos <| obs", or R1, R2, R3, cg')
     diagram.add_argument("--out", default="diagrams", metavar="DIR", help="output directory")
     diagram.add_argument("--name", help="file stem (default: the law's controller names)")
+    diagram.add_argument("--model", metavar="FILE",
+                         help="draw the law on this robot model (URDF, SDFormat, MJCF) as reach runs "
+                         "it, instead of on Dexter's station")
+    diagram.add_argument("--package", action="append", default=[], metavar="NAME=DIR",
+                         help="with --model: a package:// name and its directory (repeatable)")
+    diagram.add_argument("--task", action="append", default=[], metavar="FRAME=X,Y,Z[,R,P,Y]",
+                         help="with --model: a task frame as in reach (default: the frames the "
+                         "law's pos[FRAME], pose[FRAME], orient[FRAME] name)")
+    diagram.add_argument("--joints", metavar="J1,J2,...",
+                         help="with --model: commanded joints (default: root to the task frames)")
     table = sub.add_parser("table1", help="Table I: pixels per period on rendered images and the MoL")
     table.add_argument("--json", action="store_true", help="print the table as JSON")
     figure = sub.add_parser("fig2", help="Fig. 2: the 2-D localizability field with error ellipses (PNG)")
@@ -274,7 +287,8 @@ def _exit_now(code: int) -> None:
         with contextlib.suppress(OSError, ValueError):
             stream.flush()
     atexit._run_exitfuncs()  # the pool's threads joined, temporary folders removed
-    gc.collect()  # the pool's queues finalized: their semaphores released, not reported leaked
+    if "multiprocessing.queues" in sys.modules:  # a process pool ran: its queues finalized, their
+        gc.collect()  # semaphores released, not reported leaked (0.3-0.4 s of a big heap: not else)
     os._exit(code)
 
 

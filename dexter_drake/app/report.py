@@ -200,6 +200,8 @@ def print_reach(data: dict, duration: float, period: float) -> None:
     c_rom, the joint-limit margin (rad) and the time per control tick (us)."""
     print(f"reach on {data['model']}: law {data['law']}, {len(data['joints'])} joints "
           f"({', '.join(data['joints'])}), {duration:g} s at {1e3 * period:g} ms")
+    for note in data.get("notes", []):
+        print(f"  note: {note}")
     for task in data["tasks"]:
         turn = f", {task['error_rad']:.2e} rad" if "error_rad" in task else ""
         print(f"  {task['frame']}: target {task['target']}"
@@ -216,7 +218,8 @@ def print_reading(path, reading) -> None:
     """`read`: one block for the image at `path`, headed by the path: the barcode's corners (px,
     image coordinates, TL, TR, BR, BL), pixels per period, the class, the decoded text."""
     if not reading.found:
-        print(f"{path}: no barcode found")
+        print(f"{path}: bars too fine to resolve, no Code 39 symbol read" if reading.reason == "unresolved"
+              else f"{path}: no barcode found")
         return
     corners = ", ".join(f"({u:.2f}, {v:.2f})" for u, v in reading.corners_px)
     print(f"{path}: barcode of {reading.bars}+ bars, corners TL, TR, BR, BL {corners}")

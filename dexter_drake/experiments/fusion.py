@@ -24,9 +24,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -172,9 +170,11 @@ def read_checkpoint(path: Path, seed: int) -> dict | None:
     """The trial of `seed` saved at `path`, or None where there is none to trust: no file, a file
     cut short (a run killed while writing it, a full disk), another format, or a trial measured
     by other code or with other arguments. Such a trial is run again."""
+    from dexter_drake.files import MAX_TEXT_BYTES, read_text
+
     try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
+        record = json.loads(read_text(path, limit=MAX_TEXT_BYTES, what="saved trial"))
+    except (OSError, ValueError):  # a FIFO, a link to /dev/zero or a huge file too
         return None
     if not isinstance(record, dict) or record.get("key") != checkpoint_key(seed):
         return None
@@ -187,16 +187,11 @@ def read_checkpoint(path: Path, seed: int) -> dict | None:
 
 def write_checkpoint(path: Path, trial: dict) -> None:
     """`trial` (its images left out) with its `checkpoint_key` at `path`, atomically."""
+    from dexter_drake.files import write_atomically
+
     record = {"key": checkpoint_key(trial["seed"]),
               "trial": json_safe({k: v for k, v in trial.items() if k != "_images"})}
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as f:
-            json.dump(record, f)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
+    write_atomically(path, json.dumps(record).encode())
 
 
 def fusion(trials: int = 20, seed: int = 0, jobs: int = 2, scheduler: str | None = None,

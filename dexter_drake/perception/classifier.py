@@ -51,11 +51,21 @@ then becomes:
     `WARP_STEP_MODULES`, each character stretched by at most `WARP_STRETCH`; the first bar's start
     and the last bar's end stay put. A character keeps its own structure — only its place and
     scale move — so a wrong text gains little from the freedom.
-5d. **Accept** only when the winner's warped MSE is at most `FITTED_MAX_MSE` and the runner-up's
-    exceeds it by at least `FITTED_MIN_MARGIN` of the runner-up's (``no_match`` otherwise). Both
-    limits are read off the measured distributions of the true text's and the best distractor's
+5d. **Accept** only when the winner's warped MSE is at most `FITTED_MAX_MSE`, the runner-up's
+    exceeds it by at least `FITTED_MIN_MARGIN` of the runner-up's, and it is within
+    `FITTED_MAX_EXCESS` of the least warped MSE of *any* Code 39 text of its length
+    (`free_text_mse`: the same dynamic programme with each character's piece free among the 43
+    characters), ``no_match`` otherwise. The last is the open-set test: a candidate that is not
+    the printed text is beaten by the printed text whether or not that is among the candidates,
+    and it applies to a single candidate as well (a generalised likelihood-ratio test). The first
+    two limits are read off the measured distributions of the true text's and the best distractor's
     scores on the real and rendered sets (docs/benchmarks.md, "Classification of real prints";
-    scripts/benchmarks/below_decodability.py), placed so that no distractor that won was accepted.
+    scripts/benchmarks/below_decodability.py); the excess limit off those of the true text's and
+    a random text's excess (docs/reader_sets.md, scripts/benchmarks/reader_targets.py). A distractor
+    that differs from the printed text in one character only has a small excess (about 0.01 on
+    zxing's "MOROVIA" read as "MOROVIB"), so each character is tested as well: along the winner's
+    best stretch, its worst character's piece cost above the best character's there, in units of
+    that character's own MSE, must be at most `FITTED_MAX_CHARACTER_EXCESS`.
 """
 
 from __future__ import annotations
@@ -83,6 +93,8 @@ WARP_STRETCH = 0.1
 # largest by which a distractor beat the true text.
 FITTED_MAX_MSE = 0.30
 FITTED_MIN_MARGIN = 0.15
+FITTED_MAX_EXCESS = 0.05  # docs/reader_sets.md: true texts ≤ 0.01 (95 %), random ≥ 0.098
+FITTED_MAX_CHARACTER_EXCESS = 0.1  # docs/reader_sets.md: 4 near misses in 216 accepted, no random text
 
 
 @dataclass(frozen=True)
@@ -98,6 +110,9 @@ class Classification:
     perceived: tuple[tuple[bool, float], ...] = ()  # normalised (is_bar, width) string
     wide_narrow: float = float("nan")  # the print's estimated ratio (unknown prints only)
     bar_bias: float = float("nan")  # its estimated bar growth, narrow modules
+    # The winner's warped MSE above the best of any Code 39 text of its length (unknown prints).
+    excess: float = float("nan")
+    character_excess: float = float("nan")  # and its worst character's (`free_text_mse`)
 
 
 
@@ -221,16 +236,85 @@ def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio:
     Exact: the perceived string's bar measure up to x is piecewise linear between its edges, so a
     stretched template element's disagreement is its length less (a bar) or plus (a space) the
     perceived bar measure it covers."""
+    knots, frac, modules = _pattern_pieces(pattern, ratio, bias)
+    return _best_stretch(_piece_costs(perceived, knots, frac, modules))
+
+
+def free_text_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio: float,
+                  bias: float) -> tuple[float, float]:
+    """(the least `warped_mse` of any Code 39 text as long as `pattern`'s, the worst character of
+    `pattern`) printed at `ratio` and `bias` (module doc, 5d).
+
+    Every character is 3 wide and 6 narrow elements and a narrow gap, so all texts of one length
+    share their knots: each data character's piece is scored against all 43 characters under the
+    same stretches, and the best stretch of the best text is one dynamic programme. The worst
+    character: along `pattern`'s own best stretch, each of its data characters' piece cost above
+    the best character's at the same place and stretch, divided by the piece's share of the width
+    (in units of that character's own MSE, so one wrong character of a long text counts as much as
+    a wrong text); 0 where every character is the best there."""
+    knots, frac, modules = _pattern_pieces(pattern, ratio, bias)
+    cost = _piece_costs(perceived, knots, frac, modules)
+    inner = len(knots) - 3  # data characters
+    if inner <= 0:
+        return _best_stretch(cost), 0.0
+    table = code39_characters(ratio, bias)
+    characters = np.array([e for c, (e, _) in table.items() if c != "*"])
+    free = _piece_costs(perceived, knots[1:-1], np.repeat(characters[:, None], inner, 1), modules).min(axis=0)
+    best = cost.copy()
+    best[1:-1] = free
+    piece = np.diff(knots)
+    path = _best_path(cost)
+    worst = max(float((cost[k, s, j] - free[k - 1, s, j]) / piece[k])
+                for k, (s, j) in enumerate(path) if 0 < k < len(piece) - 1)
+    return _best_stretch(best), worst
+
+
+def _pattern_pieces(pattern: Pattern, ratio: float, bias: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """`pattern` printed at `ratio` and `bias` as pieces, one character and its gap each: the knots
+    (0 … 1), each piece's 11 element edges as fractions of it, and the width in narrow modules."""
     edges, modules = print_edges(pattern, ratio, bias)
     n = len(pattern.intervals)
+    first = np.arange(0, n, 10)  # a character is 9 elements and its gap
+    knots = np.append(edges[first], 1.0)
+    index = np.minimum(first[:, None] + np.arange(11)[None, :], n)  # the last one has no gap
+    return knots, (edges[index] - knots[:-1, None]) / np.diff(knots)[:, None], modules
+
+
+def code39_characters(ratio: float, bias: float) -> dict[str, tuple[np.ndarray, float]]:
+    """Every Code 39 character (`*` included) printed at `ratio` and `bias`: the 11 edges of its
+    9 elements and gap as fractions 0 … 1 of its piece, and the piece's width in narrow modules
+    (python-barcode's module strings; wide elements are 3 modules there)."""
+    from barcode.charsets import code39
+
+    table = {}
+    for character, modules in [*((c, m) for c, (_, m) in code39.MAP.items()), ("*", code39.EDGE)]:
+        runs = [len(r) for r in _runs(modules + "0")]  # the gap, one narrow space
+        is_bar = np.arange(10) % 2 == 0
+        widths = np.where(np.array(runs) > 2, ratio, 1.0) + np.where(is_bar, bias, -bias)
+        edges = np.concatenate([[0.0], np.cumsum(widths)])
+        table[character] = (edges / edges[-1], float(edges[-1]))
+    return table
+
+
+def _runs(modules: str) -> list[str]:
+    out: list[str] = []
+    for symbol in modules:
+        if out and out[-1][0] == symbol:
+            out[-1] += symbol
+        else:
+            out.append(symbol)
+    return out
+
+
+def _piece_costs(perceived: Sequence[tuple[bool, float]], knots: np.ndarray, frac: np.ndarray,
+                 modules: float) -> np.ndarray:
+    """The disagreement of each template piece (its 11 element edges `frac`, ... × K × 11, between
+    `knots`) with `perceived` for every start shift and stretch of `warped_mse`'s search:
+    ... × K × shifts × stretches, inf where the stretch exceeds `WARP_STRETCH`."""
     seen = np.concatenate([[0.0], np.cumsum([w for _, w in perceived])])
     seen /= seen[-1]
     bar_measure = np.concatenate([[0.0], np.cumsum([w * b for b, w in perceived])]) / seen[-1]
-    first = np.arange(0, n, 10)  # a character is 9 elements and its gap
-    knots = np.append(edges[first], 1.0)
     piece = np.diff(knots)
-    index = np.minimum(first[:, None] + np.arange(11)[None, :], n)  # the last one has no gap
-    frac = (edges[index] - knots[:-1, None]) / piece[:, None]  # K × 11 element edges in 0 … 1
     half = int(round(WARP_SHIFT_MODULES / WARP_STEP_MODULES))
     size = 2 * half + 1
     shifts = np.arange(-half, half + 1) * WARP_STEP_MODULES / modules
@@ -240,15 +324,24 @@ def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio:
     ends = np.clip(ends, 0, size - 1)
     a = knots[:-1, None, None] + shifts[None, :, None]  # K × size × 1
     length = knots[1:, None, None] + shifts[ends][None] - a  # K × size × band
-    x = a[..., None] + frac[:, None, None, :] * length[..., None]
+    x = a[..., None] + frac[..., :, None, None, :] * length[..., None]
     covered = np.diff(np.interp(x, seen, bar_measure), axis=-1)
     is_bar = np.arange(10) % 2 == 0
     cost = np.sum(np.where(is_bar, np.diff(x, axis=-1) - covered, covered), axis=-1)
     stretched = np.abs(length / piece[:, None, None] - 1.0) > WARP_STRETCH
-    cost[stretched | ~valid[None]] = np.inf
+    cost[..., stretched | ~valid[None]] = np.inf
+    return cost
+
+
+def _best_stretch(cost: np.ndarray) -> float:
+    """The least total of `_piece_costs` over the knot shifts, the first and last knots unshifted
+    (a dynamic programme over the pieces)."""
+    size = cost.shape[1]
+    band = (cost.shape[2] - 1) // 2
+    half = (size - 1) // 2
     best = np.full(size, np.inf)
     best[half] = 0.0
-    for k in range(len(piece)):
+    for k in range(cost.shape[0]):
         total = best[:, None] + cost[k]
         following = np.full(size, np.inf)
         for d in range(-band, band + 1):  # end shift = start shift + d
@@ -257,6 +350,33 @@ def warped_mse(perceived: Sequence[tuple[bool, float]], pattern: Pattern, ratio:
                        out=following[lo + d: hi + d])
         best = following
     return float(best[half])
+
+
+def _best_path(cost: np.ndarray) -> list[tuple[int, int]]:
+    """`_best_stretch`'s minimising (start shift, stretch) index of each piece."""
+    size, width = cost.shape[1], cost.shape[2]
+    band, half = (width - 1) // 2, (size - 1) // 2
+    best = np.full(size, np.inf)
+    best[half] = 0.0
+    back = []
+    for k in range(cost.shape[0]):
+        total = best[:, None] + cost[k]
+        following = np.full(size, np.inf)
+        choice = np.zeros((size, 2), int)
+        for d in range(-band, band + 1):
+            lo, hi = max(0, -d), min(size, size - d)
+            better = total[lo:hi, d + band] < following[lo + d: hi + d]
+            ends = np.arange(lo + d, hi + d)[better]
+            following[ends] = total[lo:hi, d + band][better]
+            choice[ends] = np.column_stack([ends - d, np.full(len(ends), d + band)])
+        back.append(choice)
+        best = following
+    path, end = [], half
+    for choice in reversed(back):
+        start, stretch = choice[end]
+        path.append((int(start), int(stretch)))
+        end = int(start)
+    return path[::-1]
 
 
 def _occupancy(intervals: Sequence[tuple[bool, float]], u: np.ndarray) -> np.ndarray:
@@ -357,7 +477,11 @@ def _match_unknown_print(perceived: tuple[tuple[bool, float], ...], candidates: 
     ranked = sorted(mse, key=mse.get)
     runner_up = mse[ranked[1]] if len(ranked) > 1 else float("inf")
     margin = runner_up - mse[ranked[0]]
-    accepted = mse[ranked[0]] <= FITTED_MAX_MSE and margin >= FITTED_MIN_MARGIN * runner_up
+    winner = next(p for p in candidates if p.name == ranked[0])
+    free, worst = free_text_mse(perceived, winner, ratio, bias)
+    excess = mse[ranked[0]] - free
+    accepted = (mse[ranked[0]] <= FITTED_MAX_MSE and excess <= FITTED_MAX_EXCESS
+                and worst <= FITTED_MAX_CHARACTER_EXCESS and margin >= FITTED_MIN_MARGIN * runner_up)
     return Classification(ranked[0] if accepted else UNREADABLE, accepted,
                           "" if accepted else "no_match", px_per_period, mse, margin, perceived,
-                          ratio, bias)
+                          ratio, bias, excess, worst)

@@ -2,9 +2,12 @@
 
     pip install -e ".[robots,bench]"   # example-robot-data; pin-pink 4.4, mink 1.3, daqp (optional)
     python scripts/benchmarks/reach.py [--pose] [--problems 10] [--seed 0] [--max-steps 1000]
+        [--peers examples|developers|both] [--json FILE] [--reuse-peers FILE]
+    python scripts/benchmarks/reach.py --report docs/reach_benchmark   # the tables → docs/benchmarks.md
 
 Problems (per robot, seeded): Franka Panda (7 arm joints, fingers held), UR5 (6), Baxter's left
-arm (7; the rest held). Position only, orientation free; start at the middle of each joint's
+arm (7; the rest held), UR10 (6). Seed 0 gives the developers' 10 problems per robot; another
+seed held-out ones. Position only, orientation free; start at the middle of each joint's
 range; target = the end frame's position at a random configuration inside the middle 60 % of each
 joint's range; Euler steps of dt = 10 ms; converged when the error is below 0.1 mm, else stopped
 at --max-steps. Ours and DiffIK are asked for the same task rate, v = k_p (p_target − p),
@@ -34,25 +37,36 @@ random configuration drawn uniformly from the middle 90 % of each joint's range 
 the frame's origin lies between 93 % and 95 % of the arm's reach from the first commanded
 joint's origin (the reach: the largest such distance over 20 000 seeded draws from the same
 range), so every target is reachable and near the reach boundary. Ours runs
-φ_rom ◁ φ_kc ◁ φ_orient[F] ◁ φ_pos[F] (φ_orient: ω = k_p θa, no turn-rate cap, the same
-damping as φ_pos); DiffIK a full 6-D V_WE = [k_p θa; k_p (p_T − p)], flags all true; pink's and
-mink's FrameTasks position and orientation cost 1 (gain 1). Converged: position error below
-0.1 mm and orientation error below 1 mrad.
+φ_rom ◁ φ_kc ◁ φ_orient[F] ◁ φ_pos[F] (φ_orient: ω = k_p θa, no turn-rate cap, `reach`'s
+dampings: φ_pos 0.05 with the error-scaled λ = 1, φ_orient 1e-3); DiffIK a full 6-D
+V_WE = [k_p θa; k_p (p_T − p)], flags all true; pink's and mink's FrameTasks position and
+orientation cost 1 (gain 1). Converged: position error below 0.1 mm and orientation error below
+1 mrad.
+
+The peers run at two settings: their examples' (pink's and mink's FrameTask with lm_damping 1,
+no posture task) and the developers' (below: a posture task, pink's manipulability task).
 
 Columns: converged problems, median steps to convergence, median final error, median final κ_m
 (sqrt(det(J Jᵀ)) of the 6 × n spatial Jacobian, measured by Drake for every solver), the minimum
-joint-limit margin over all problems and steps, median µs per step (each solver's own kinematics
-included). With --pose also the median final orientation error (mrad). Prints a Markdown table.
+joint-limit margin over all problems and steps, median CPU µs per step over the solver's own run
+(each solver's own kinematics included), and the median CPU µs per step on the same states: along
+ours' trajectory over the first 200 steps of 3 problems every solver steps from the same q, in a
+rotating order, so that all meet the same load (`same_state_cost`). With --pose also the median
+final orientation error (mrad). Prints a Markdown table.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import tempfile
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -86,6 +100,8 @@ ROBOTS = {  # name → (example robot, end frame, commanded joints)
                              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]),
     "Baxter left": ("baxter", "left_gripper",
                     [f"left_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]),
+    "UR10": ("ur10", "tool0", ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]),
 }
 
 
@@ -185,9 +201,9 @@ def run(arm: Arm, problem: Problem, step, max_steps: int) -> Outcome:
         converged = error < TOLERANCE and not angle >= TOLERANCE_RAD  # NaN angle: position only
         if converged or k == max_steps:
             break
-        start = time.perf_counter()
+        start = time.process_time()
         q_c = step(q_c)
-        times.append(1e6 * (time.perf_counter() - start))
+        times.append(1e6 * (time.process_time() - start))
     return Outcome(converged, k, error, kappa, margin, angle, times)
 
 
@@ -197,15 +213,17 @@ def ours(arm: Arm, problem: Problem):
     plant, joints = arm.plant, arm.joints
     pos = PositionController(plant, joints, [PointTarget(arm.frame)], kp=KP, max_speed=np.inf)
     pos.damping = ReachConfig.pos_damping
+    pos.lm_damping = ReachConfig.lm_damping / KP**2  # reach's φ_pos (`_reach_pos`)
     levels = [pos]  # most superior first
     if problem.rotation is not None:
         orient = OrientationController(plant, joints, arm.frame, gain=KP)
-        orient.damping = ReachConfig.pos_damping
+        orient.damping = ReachConfig.orient_damping
         orient.R_WT = problem.rotation
         levels.append(orient)
     levels += [ManipulabilityController(plant, joints, [arm.frame], gain=ReachConfig.kc_gain),
                RangeOfMotionController(plant, joints)]
     damping = [p.damping for p in levels]
+    lm_damping = [p.lm_damping for p in levels]
     pos.set_references([RigidTransform(problem.target)])
     context, q = plant.CreateDefaultContext(), problem.q0.copy()
 
@@ -213,7 +231,8 @@ def ours(arm: Arm, problem: Problem):
         q[joints.q] = q_c
         plant.SetPositions(context, q)
         tasks = [(t.jacobian, t.error) for t in (p.compute_task(context) for p in levels)]
-        v = limit_clamped_solve(tasks, q_c, arm.lo, arm.hi, DT, arm.v_max, damping).velocity
+        v = limit_clamped_solve(tasks, q_c, arm.lo, arm.hi, DT, arm.v_max, damping,
+                                lm_damping=lm_damping).velocity
         return q_c + DT * v
 
     return step
@@ -254,8 +273,9 @@ def diffik(arm: Arm, problem: Problem):
     return step
 
 
-def pink_solver(arm: Arm, problem: Problem, weight: float):
-    """pink 4.4: FrameTask + ManipulabilityTask(cost=weight) + PostureTask, weighted QP (daqp)."""
+def pink_solver(arm: Arm, problem: Problem, weight: float | None):
+    """pink 4.4: FrameTask + ManipulabilityTask(cost=weight) + PostureTask, weighted QP (daqp);
+    weight None: the examples' settings, the FrameTask alone with lm_damping 1."""
     import pink
     import pinocchio as pin
     from pink.tasks import FrameTask, ManipulabilityTask, PostureTask
@@ -271,13 +291,16 @@ def pink_solver(arm: Arm, problem: Problem, weight: float):
     frame_name = arm.frame.name()
     oriented = problem.rotation is not None
     frame_task = FrameTask(frame_name, position_cost=1.0,  # gain 1: pink's default
-                           orientation_cost=1.0 if oriented else 0.0)
-    manip = ManipulabilityTask(frame_name, model, cost=weight)
-    posture = PostureTask(cost=1e-3)
-    q_mid = np.empty(model.nq)
-    q_mid[:] = arm.mid[order]
-    posture.set_target(q_mid)
-    tasks = [frame_task, manip, posture]
+                           orientation_cost=1.0 if oriented else 0.0,
+                           lm_damping=1.0 if weight is None else 0.0)
+    tasks = [frame_task]
+    if weight is not None:
+        manip = ManipulabilityTask(frame_name, model, cost=weight)
+        posture = PostureTask(cost=1e-3)
+        q_mid = np.empty(model.nq)
+        q_mid[:] = arm.mid[order]
+        posture.set_target(q_mid)
+        tasks += [manip, posture]
 
     def step(q_c):
         configuration = pink.Configuration(model, data, q_c[order])
@@ -318,22 +341,26 @@ def mujoco_model(arm: Arm):
     return mujoco.MjModel.from_xml_path(f.name)
 
 
-def mink_solver(arm: Arm, problem: Problem, model):
-    """mink 1.3: FrameTask + PostureTask, `mink.solve_ik` (daqp), configuration and velocity limits."""
+def mink_solver(arm: Arm, problem: Problem, model, examples: bool = False):
+    """mink 1.3: FrameTask + PostureTask, `mink.solve_ik` (daqp), configuration and velocity limits;
+    examples: the examples' settings, the FrameTask alone with lm_damping 1."""
     import mink
 
     order = [int(model.joint(n).qposadr[0]) for n in arm.joints.names]  # ours → mink's qpos
     oriented = problem.rotation is not None
     frame_task = mink.FrameTask(arm.frame.name(), "body", position_cost=1.0,
-                                orientation_cost=1.0 if oriented else 0.0)  # gain 1 (default)
+                                orientation_cost=1.0 if oriented else 0.0,  # gain 1 (default)
+                                lm_damping=1.0 if examples else 0.0)
     R = problem.rotation.matrix() if oriented else np.eye(3)  # cost 0: any rotation
     frame_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(R),
                                                                  problem.target))
-    posture = mink.PostureTask(model, cost=1e-3)
-    q_mid = np.zeros(model.nq)
-    q_mid[order] = arm.mid
-    posture.set_target(q_mid)
-    tasks = [frame_task, posture]
+    tasks = [frame_task]
+    if not examples:
+        posture = mink.PostureTask(model, cost=1e-3)
+        q_mid = np.zeros(model.nq)
+        q_mid[order] = arm.mid
+        posture.set_target(q_mid)
+        tasks.append(posture)
     limits = [mink.ConfigurationLimit(model),
               mink.VelocityLimit(model, dict(zip(arm.joints.names, arm.v_max, strict=True)))]
     configuration = mink.Configuration(model)
@@ -347,6 +374,30 @@ def mink_solver(arm: Arm, problem: Problem, model):
         return configuration.q[order].copy()
 
     return step
+
+
+def same_state_cost(arm: Arm, solvers: dict, problems: int = 3, steps: int = 200) -> dict:
+    """Median CPU µs per step of each solver on the same states, interleaved: along ours'
+    trajectory (the first solver's) each solver steps from the same q, in a rotating order, so
+    that every solver meets the same load. Returns solver name → µs."""
+    names = list(solvers)
+    times = {name: [] for name in names}
+    for problem in arm.problems[:problems]:
+        steppers = [solvers[name](arm, problem) for name in names]
+        q_c = problem.q0[arm.joints.q].copy()
+        for k in range(steps):
+            advanced = None
+            for i in range(len(names)):
+                j = (i + k) % len(names)
+                start = time.process_time()
+                q_next = steppers[j](q_c)
+                times[names[j]].append(1e6 * (time.process_time() - start))
+                if j == 0:
+                    advanced = q_next
+            if not np.isfinite(advanced).all():
+                break
+            q_c = advanced
+    return {name: statistics.median(ts) for name, ts in times.items()}
 
 
 def summarize(outcomes: list[Outcome]) -> dict:
@@ -375,6 +426,119 @@ def diagram_us_per_tick(arm: Arm, problem: Problem, steps: int) -> float:
     return run_reach(reach)["us_per_tick"]
 
 
+SOLVERS_OURS = "ours: {law} (strict priority)"
+
+
+def solvers_for(arm: Arm, law: str, peers: str) -> dict:
+    """Solver name → factory(arm, problem) → step, for the peers' settings asked for."""
+    solvers = {SOLVERS_OURS.format(law=law): ours,
+               "Drake DiffIK (nominal posture, centering 1/s)": diffik}
+    try:
+        import pink  # noqa: F401
+
+        has_pink = True
+    except ImportError:
+        has_pink = False
+        print("pink not installed (pip install pin-pink daqp): its rows are left out")
+    try:
+        import mink  # noqa: F401
+
+        model = mujoco_model(arm)
+    except ImportError:
+        model = None
+        print("mink not installed (pip install mink daqp): its rows are left out")
+    if peers in ("examples", "both"):
+        if has_pink:
+            solvers["pink 4.4, examples' settings (lm_damping 1, no posture)"] = (
+                lambda arm, problem: pink_solver(arm, problem, None))
+        if model is not None:
+            solvers["mink 1.3, examples' settings (lm_damping 1, no posture)"] = (
+                lambda arm, problem: mink_solver(arm, problem, model, examples=True))
+    if peers in ("developers", "both"):
+        for w in (0.01, 0.1) if has_pink else ():
+            solvers[f"pink 4.4 (manipulability cost {w}, posture 1e-3)"] = (
+                lambda arm, problem, w=w: pink_solver(arm, problem, w))
+        if model is not None:
+            solvers["mink 1.3 (posture cost 1e-3, no manipulability task)"] = (
+                lambda arm, problem: mink_solver(arm, problem, model))
+    return solvers
+
+
+def table(rows: list, pose: bool) -> list[str]:
+    """The Markdown table of `rows` [(robot, solver, summary)]."""
+    angle_head, angle_rule = (" final orientation error mrad (median) |", "---|") if pose else ("", "")
+    lines = [f"| robot | solver | converged | steps (median) | final error mm (median) |{angle_head} "
+             "final κ_m (median) | min limit margin rad | CPU µs/step (median) | "
+             "CPU µs/step, same states |",
+             f"|---|---|---|---|---|{angle_rule}---|---|---|---|"]
+    for label, name, r in rows:
+        if "converged" not in r:
+            lines.append(f"| {label} | {name} | | | |{' |' if pose else ''} | | {r['us']:.0f} | |")
+            continue
+        failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
+        angle = f" {r['angle_mrad']:.4f} |" if pose else ""
+        lines.append(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
+                     f"| {r['error_mm']:.4f} |{angle} {r['kappa']:.4f} | {r['margin']:.3f} "
+                     f"| {r['us']:.0f} | {r.get('us_same_state', float('nan')):.0f} |")
+    return lines
+
+
+def summary(runs: list) -> list[str]:
+    """One Markdown row per run and robot: ours' converged count beside the best peer's, and ours'
+    cost per step over mink's (examples' settings)."""
+    lines = ["| targets | seed | robot | ours | best peer | ours ÷ mink, own runs (a reused "
+             "peer's from its run) | ours ÷ mink, same states |", "|---|---|---|---|---|---|---|"]
+    for run in sorted(runs, key=lambda r: (-r["pose"], r["seed"])):
+        robots = dict.fromkeys(label for label, _, _ in run["rows"])
+        for label in robots:
+            rows = {name: r for robot, name, r in run["rows"] if robot == label and "converged" in r}
+            ours = next(r for name, r in rows.items() if name.startswith("ours"))
+            peers = {name: r for name, r in rows.items() if not name.startswith("ours")}
+            best = max(r["converged"] for r in peers.values())
+            names = [name.split(" (")[0].split(",")[0] for name, r in peers.items()
+                     if r["converged"] == best]
+            mink = next((r for name, r in peers.items() if name.startswith("mink") and "examples" in name),
+                        None)
+            own = f"{ours['us'] / mink['us']:.2f}" if mink else ""
+            same = (f"{ours['us_same_state'] / mink['us_same_state']:.2f}"
+                    if mink and "us_same_state" in mink else "")
+            lines.append(f"| {'pose' if run['pose'] else 'position'} | {run['seed']} | {label} | "
+                         f"{ours['converged']}/{ours['of']} | {best}/{ours['of']} "
+                         f"({', '.join(dict.fromkeys(names))}) | {own} | {same} |")
+    return lines
+
+
+REPORT_BEGIN = "<!-- reach benchmark: generated by scripts/benchmarks/reach.py --report -->"
+REPORT_END = "<!-- reach benchmark: end -->"
+
+
+def report(data_dir: Path, page: Path) -> None:
+    """Write the tables of every run in `data_dir` (*.json, `main --json`) into `page` between
+    REPORT_BEGIN and REPORT_END (replacing what was there; appended where there is none)."""
+    runs = [json.loads(f.read_text()) for f in sorted(data_dir.glob("*.json"))]
+    if not runs:
+        raise SystemExit(f"no runs in {data_dir}: run with --json first")
+    out = [REPORT_BEGIN, "", "Summary (ours against the best peer on each robot; cost: ours ÷ mink's at its "
+           "examples' settings, CPU µs per step over each solver's own run and on the same states):",
+           "", *summary(runs)]
+    for run in sorted(runs, key=lambda r: (r["pose"], r["seed"])):
+        kind = "Pose targets (`--pose`)" if run["pose"] else "Position targets"
+        out += ["", f"{kind}, seed {run['seed']}, {run['problems']} problems per robot "
+                f"({run['date']}, commit {run['commit']}, load {run['load']}; peers: {run['peers']}"
+                + (f", their convergence rows from the run at {run['peers_from']}"
+                   if run.get("peers_from") else "") + "):", ""]
+        out += table([tuple(row) for row in run["rows"]], run["pose"])
+    out.append(REPORT_END)
+    text = page.read_text()
+    if REPORT_BEGIN in text and REPORT_END in text:
+        head, rest = text.split(REPORT_BEGIN, 1)
+        text = head + "\n".join(out) + rest.split(REPORT_END, 1)[1]
+    else:
+        text = text.rstrip("\n") + "\n\n" + "\n".join(out) + "\n"
+    page.write_text(text)
+    print(f"wrote {len(runs)} runs' tables into {page}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=10)
@@ -382,59 +546,64 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=1000)
     parser.add_argument("--pose", action="store_true",
                         help="pose targets (position and orientation) at 93–95 %% of the reach")
+    parser.add_argument("--robots", nargs="+", choices=list(ROBOTS), default=list(ROBOTS))
+    parser.add_argument("--peers", choices=("examples", "developers", "both"), default="both",
+                        help="the peers at their examples' settings, the developers' or both")
+    parser.add_argument("--json", type=Path, help="also write the rows to this file")
+    parser.add_argument("--reuse-peers", type=Path, metavar="JSON",
+                        help="take the peers' convergence rows from this earlier --json run of the "
+                             "same problems (the peers' code is not ours; its cost is re-measured)")
+    parser.add_argument("--report", type=Path, metavar="DIR",
+                        help="write the tables of DIR/*.json into docs/benchmarks.md, run nothing")
     args = parser.parse_args()
-    try:
-        import pink  # noqa: F401
-
-        weights = (0.01, 0.1)
-    except ImportError:
-        weights = ()
-        print("pink not installed (pip install pin-pink daqp): its rows are left out")
-    try:
-        import mink  # noqa: F401
-
-        has_mink = True
-    except ImportError:
-        has_mink = False
-        print("mink not installed (pip install mink daqp): its rows are left out")
+    if args.report is not None:
+        report(args.report, Path(__file__).resolve().parents[2] / "docs" / "benchmarks.md")
+        return
     law = "rom ◁ kc ◁ orient[F] ◁ pos[F]" if args.pose else "rom ◁ kc ◁ pos"
+    reused = {}  # (robot, solver) → summary: the peers' rows of an earlier run of the same problems
+    if args.reuse_peers is not None:
+        earlier = json.loads(args.reuse_peers.read_text())
+        same = all(earlier[k] == getattr(args, k) for k in ("pose", "seed", "problems", "max_steps"))
+        if not same:
+            raise SystemExit(f"{args.reuse_peers}: another set of problems (pose, seed, problems, "
+                             "max_steps differ)")
+        reused = {(label, name): r for label, name, r in earlier["rows"]
+                  if not name.startswith("ours") and "converged" in r}
     rows = []
-    for label in ROBOTS:
+    load = os.getloadavg()[0]
+    for label in args.robots:
         arm = Arm(label, args.problems, args.seed, pose=args.pose)
         if args.pose:
             print(f"  {label}: reach {arm.reach:.3f} m, targets at "
                   f"{REACH_FRACTION[0]:.0%}–{REACH_FRACTION[1]:.0%} of it", flush=True)
-        solvers = {f"ours: {law} (strict priority)": ours,
-                   "Drake DiffIK (nominal posture, centering 1/s)": diffik}
-        for w in weights:
-            solvers[f"pink 4.4 (manipulability cost {w})"] = (
-                lambda arm, problem, w=w: pink_solver(arm, problem, w))
-        if has_mink:
-            model = mujoco_model(arm)
-            solvers["mink 1.3 (posture cost 1e-3, no manipulability task)"] = (
-                lambda arm, problem, model=model: mink_solver(arm, problem, model))
+        solvers = solvers_for(arm, law, args.peers)
+        same_state = same_state_cost(arm, solvers)
         for name, make in solvers.items():
-            outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
-            rows.append((label, name, summarize(outcomes)))
+            if (label, name) in reused:
+                summary = reused[label, name]
+            else:
+                outcomes = [run(arm, p, make(arm, p), args.max_steps) for p in arm.problems]
+                summary = summarize(outcomes)
+            rows.append((label, name, {**summary, "us_same_state": same_state[name]}))
             r = rows[-1][2]
             reached = [k for k, o in enumerate(outcomes) if o.converged]
             print(f"  {label:12s} {name:56s} {r['converged']}/{r['of']} converged, "
-                  f"{r['us']:.0f} us/step; problems reached: {reached}", flush=True)
-        rows.append((label, "ours, the reach diagram (µs per tick only)",
+                  f"{r['us']:.0f} CPU us/step; problems reached: {reached}", flush=True)
+        rows.append((label, "ours, the reach diagram (wall µs per tick only)",
                      {"us": diagram_us_per_tick(arm, arm.problems[0], 200)}))
     print()
-    angle_head, angle_rule = (" final orientation error mrad (median) |", "---|") if args.pose else ("", "")
-    print(f"| robot | solver | converged | steps (median) | final error mm (median) |{angle_head} "
-          "final κ_m (median) | min limit margin rad | µs/step (median) |")
-    print(f"|---|---|---|---|---|{angle_rule}---|---|---|")
-    for label, name, r in rows:
-        if "converged" not in r:
-            print(f"| {label} | {name} | | | |{' |' if args.pose else ''} | | {r['us']:.0f} |")
-            continue
-        failed = f" ({r['failed']} non-finite)" if r["failed"] else ""
-        angle = f" {r['angle_mrad']:.4f} |" if args.pose else ""
-        print(f"| {label} | {name} | {r['converged']}/{r['of']}{failed} | {r['steps']:.0f} "
-              f"| {r['error_mm']:.4f} |{angle} {r['kappa']:.4f} | {r['margin']:.3f} | {r['us']:.0f} |")
+    print("\n".join(table(rows, args.pose)))
+    if args.json is not None:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=Path(__file__).parent).stdout.strip() or "unknown"
+        run_data = {"pose": args.pose, "seed": args.seed, "problems": args.problems,
+                    "max_steps": args.max_steps, "peers": args.peers,
+                    "date": time.strftime("%Y-%m-%d"), "commit": commit,
+                    "load": f"{load:.1f}–{os.getloadavg()[0]:.1f}", "rows": rows,
+                    "peers_from": None if args.reuse_peers is None else
+                    json.loads(args.reuse_peers.read_text())["commit"]}
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(run_data, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -11,24 +11,23 @@ where `$`, `%`, `/` and `+` with the character after them stand for one ASCII ch
 where nothing was decoded or the text has no full-ASCII reading; the text output adds a line
 "full ASCII: ..." where the two readings differ.
 
-Exit code 0 if a barcode was found in every image, 1 if in any it was not (the output is printed
-all the same), 2 for bad input: a missing or unreadable image file, an image of more than
-`MAX_IMAGE_PIXELS` pixels (8192 × 8192, read from the file's header before any decoding), or empty
---candidates, reported as one line before any image is read.
+Exit code 0 if something was read in every image (without --candidates a text decoded, with them
+the symbol classified as one), 1 if in any nothing was (no Code 39 symbol, one too fine to
+resolve, one not decoded, or with candidates "no_match"; the output is printed all the same), 2
+for bad input: a missing or unreadable image file, one whose header gives no size or more than
+8192 × 8192 pixels, one cut short (`app.image_files`), or empty --candidates, reported as one line
+before any image is decoded.
 """
 
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import replace
 from pathlib import Path
 
 from dexter_drake.app.commands.common import EXIT_NOT_FOUND, CommandError
+from dexter_drake.app.image_files import checked_images
 
-# The largest image `read` decodes: 8192 x 8192 pixels (200 MB as RGB, seconds to search). A
-# larger one (a 30000 x 30000 PNG is 2.7 GB decoded) is refused from its header.
-MAX_IMAGE_PIXELS = 8192 * 8192
 PLAIN_CODE39 = frozenset("0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ-. $/+%")
 
 
@@ -83,46 +82,6 @@ def candidate_patterns(text: str | None):
     return tuple(replace(p, print_known=False) if p.text else p for p in patterns)
 
 
-def image_size(path: Path) -> tuple[int, int] | None:
-    """(width, height) of the image file at `path` from its header, without decoding its pixels
-    (Pillow reads only the header on opening), or None where Pillow does not know the format."""
-    import warnings
-
-    from PIL import Image, UnidentifiedImageError
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-        saved, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # we apply our own limit
-        try:
-            with Image.open(path) as image:
-                return image.size
-        except (UnidentifiedImageError, OSError, ValueError, SyntaxError):
-            return None
-        finally:
-            Image.MAX_IMAGE_PIXELS = saved
-
-
-def load_image(path: Path):
-    """The image file at `path` as an RGB uint8 array (rows, columns, 3), or CommandError: no
-    file, not an image, or more than `MAX_IMAGE_PIXELS` pixels (checked from the header)."""
-    if not path.is_file():
-        raise CommandError(f"no such image file: {path}")
-    size = image_size(path)
-    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
-        raise CommandError(f"{path} is {size[0]} x {size[1]} pixels, more than the {MAX_IMAGE_PIXELS:,} "
-                           f"(8192 x 8192) an image may have; crop or scale it down")
-    # OpenCV applies the same limit to the formats Pillow does not know (it checks the header
-    # too; it reads the variable when it is first imported).
-    os.environ.setdefault("OPENCV_IO_MAX_IMAGE_PIXELS", str(MAX_IMAGE_PIXELS))
-    import cv2
-    import numpy as np
-
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None or image.size == 0:
-        raise CommandError(f"not an image OpenCV can read: {path}")
-    return np.ascontiguousarray(image[..., ::-1])
-
-
 def full_ascii_fields(reading) -> dict:
     """`--full-ascii`'s JSON field of one reading: {"decoded_full_ascii": the decoded symbol
     characters read as full-ASCII Code 39, or None}."""
@@ -154,27 +113,31 @@ def run(args) -> int:
 
     pool = candidate_patterns(args.candidates)
     paths = [Path(p) for p in args.image]
-    images = [load_image(path) for path in paths]  # every file checked before any is read
+    images = checked_images(paths)  # every file checked before any is decoded; one held at a time
     every = getattr(args, "all", False)
     full_ascii = getattr(args, "full_ascii", False)
-    if every:  # each image's symbols, the one read_barcode reads first
-        symbols = [read_barcodes(image, pool) for image in images]
-        none = Reading(False, classified_as=UNREADABLE if pool else None)
-        readings = [s[0] if s else none for s in symbols]
-    else:
-        readings = [read_barcode(image, pool) for image in images]
-    if args.json:
-        data = [_reading_dict(r, full_ascii) for r in readings]
-        if every:
-            data = [{**d, "symbols": [_reading_dict(r, full_ascii) for r in s]}
-                    for d, s in zip(data, symbols, strict=True)]
-        if len(paths) == 1:
-            print(json.dumps(data[0], indent=2))
+    none = Reading(False, classified_as=UNREADABLE if pool else None)
+    data, read_all = [], True
+    for path, image in zip(paths, images, strict=True):
+        symbols = read_barcodes(image, pool) if every else [read_barcode(image, pool)]
+        del image
+        reading = symbols[0] if symbols else none
+        read_all &= was_read(reading)
+        if args.json:
+            entry = _reading_dict(reading, full_ascii)
+            if every:
+                entry["symbols"] = [_reading_dict(r, full_ascii) for r in symbols]
+            data.append(entry if len(paths) == 1 else {"path": str(path), **entry})
         else:
-            print(json.dumps([{"path": str(p), **d} for p, d in zip(paths, data, strict=True)], indent=2))
-    else:
-        for k, (path, reading) in enumerate(zip(paths, readings, strict=True)):
             _print_block(path, reading, full_ascii)
-            for n, other in enumerate(symbols[k][1:] if every else (), start=2):
+            for n, other in enumerate(symbols[1:] if every else (), start=2):
                 _print_block(f"{path} (symbol {n})", other, full_ascii)
-    return 0 if all(r.found for r in readings) else EXIT_NOT_FOUND
+    if args.json:
+        print(json.dumps(data[0] if len(paths) == 1 else data, indent=2))
+    return 0 if read_all else EXIT_NOT_FOUND
+
+
+def was_read(reading) -> bool:
+    """Something was read: without candidates a text decoded, with them the symbol classified as
+    one (a decoded text that is none of them is "no_match", as grep finds no line)."""
+    return bool(reading.found and reading.readable)

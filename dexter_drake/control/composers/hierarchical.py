@@ -11,7 +11,11 @@ as a hierarchical QP (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber 
   a feasible level is a hard constraint for all below it);
 * a task level minimises ½‖J_k q̇ − e_k‖² over the room the levels above leave: q̇ = q̇_{k−1} + Z δ,
   Z an orthonormal basis of the nullspace of the tasks above (as in `prioritized_solve`), δ
-  subject to every bound above; the rows of J_k Z it uses are then fixed for all below.
+  subject to every bound above; the rows of J_k Z it uses are then fixed for all below;
+* a potential field's level (one row, damping ≥ 1: its step is the projected gradient) keeps
+  its direction where a bound above binds it, shortened to the room left (the nullspace
+  composer's saturation): a QP there would take any step that raises the field, up to the
+  bounds, and on Tiago's two arms φ_kc's step then reversed every tick.
 
 The damping of a task level is `prioritized_solve`'s: with ε = damping·‖J_k‖_F and J_k Z = U S Vᵀ,
 the level's objective is ½ δᵀ H δ − rᵀ J_k Z δ, H = V diag(max(σ_i², ε²)) Vᵀ over the level's
@@ -36,8 +40,9 @@ from collections.abc import Sequence
 import daqp
 import numpy as np
 
-from dexter_drake.control.composers.prioritized import prioritized_solve
+from dexter_drake.control.composers.prioritized import level_dampings, prioritized_solve
 from dexter_drake.control.limits.bounds import Bounds
+from dexter_drake.errors import DexterDrakeError
 
 DAQP_INFINITY = 1e30  # DAQP reads a bound beyond ±1e30 as none
 FEASIBILITY_TOL = 1e-9  # rows normalised to unit norm: q̇'s units (rad/s, m/s)
@@ -50,6 +55,15 @@ VIOLATION_REGULARIZATION = 1e-3
 NULL_REGULARIZATION = 0.0
 # DAQP's proximal-point weights, tried in turn where a solve stalls.
 PROXIMAL = (1e-5, 1e-3, 1e-7)
+
+
+class QPFailedError(DexterDrakeError, ValueError):
+    """DAQP found no solution of one level's QP; `level` is its index (most superior first) and
+    `exitflag` DAQP's (−1: infeasible, as DAQP judges the problem to its tolerances)."""
+
+    def __init__(self, message: str, level: int | None = None, exitflag: int | None = None):
+        super().__init__(message)
+        self.level, self.exitflag = level, exitflag
 
 
 class HierarchicalResult:
@@ -90,29 +104,34 @@ class HierarchicalResult:
         return HierarchicalResult(velocity, self.qps, self._levels)
 
 
-def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3,
-                       rank_tol: float = 1e-10) -> HierarchicalResult:
+def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] | None = None,
+                       rank_tol: float = 1e-10,
+                       lm_damping: float | Sequence[float] | None = None) -> HierarchicalResult:
     """The joint velocity q̇ (n,) of `levels` in strict priority (module docstring).
 
     levels: MOST SUPERIOR FIRST, each a task (J_k, e_k) — J_k m_k × n (1-D: one row), e_k (m_k) —
     or a `Bounds`. damping: each task level's (one value for all, or one per level; a bounds
-    level's entry is ignored). rank_tol: singular values of J_k Z below rank_tol·‖J_k‖_F leave
-    their directions free for the levels below (as in `prioritized_solve`).
+    level's entry is ignored; None: each task's own, `level_dampings`). lm_damping: each task
+    level's error-scaled damping λ_k (`prioritized_solve`; None: each task's own): the level's
+    curvature is max(σ_i², ε²) + λ_k‖e_k‖² along its directions. rank_tol: singular values of
+    J_k Z below rank_tol·‖J_k‖_F leave their directions free for the levels below (as in
+    `prioritized_solve`).
     Raises ValueError naming the level for mismatched shapes, NaN, or a bound with lower > upper.
     """
+    own_damping, own_lm = level_dampings([lv if isinstance(lv, Bounds) else lv[0] for lv in levels])
     levels = _validated(levels)
     n = levels[0][1].shape[1]
     K = len(levels)
-    dampings = [float(damping)] * K if np.ndim(damping) == 0 else [float(d) for d in damping]
-    if len(dampings) != K or not all(0.0 <= d < math.inf for d in dampings):
-        raise ValueError(f"damping must be finite and >= 0, one or one per level, got {damping}")
+    dampings = _per_level(own_damping if damping is None else damping, K, "damping")
+    lms = _per_level(own_lm if lm_damping is None else lm_damping, K, "lm_damping")
     tasks = [(level[1], level[2]) for level in levels if level[0] == "task"]
     # Where no bound is active at the plain stack's solution, that solution is the hierarchy's:
     # every bounds level is met (violation 0) and every task level at its unconstrained optimum.
     x = np.zeros(n)
     if tasks:
         task_damping = [d for d, level in zip(dampings, levels, strict=True) if level[0] == "task"]
-        x = prioritized_solve(tasks, None, task_damping, rank_tol).velocity
+        task_lm = [d for d, level in zip(lms, levels, strict=True) if level[0] == "task"]
+        x = prioritized_solve(tasks, None, task_damping, rank_tol, task_lm).velocity
     if all(_feasible(x if level[4] else level[1] @ x, level[2], level[3])
            for level in levels if level[0] == "bounds"):
         return _result(x, levels, 0)
@@ -124,47 +143,82 @@ def hierarchical_solve(levels: Sequence, damping: float | Sequence[float] = 1e-3
     C_lo = C_hi = np.zeros(0)
     qps = 0
     for k, level in enumerate(levels):
-        if level[0] == "bounds":
-            _, A, lo, hi, _ = level
-            x, solved = _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi)
-            qps += solved
-            Ax = A @ x
-            C = np.vstack([C, A])
-            C_lo = np.concatenate([C_lo, np.minimum(lo, Ax)])
-            C_hi = np.concatenate([C_hi, np.maximum(hi, Ax)])
-            continue
-        _, J, e = level
-        size = math.sqrt(float(np.vdot(J, J)))
-        if size > 0 and Z.shape[1] > 0:
-            x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi)
-            qps += solved
+        try:
+            x, Z, C, C_lo, C_hi, solved = _level(k, level, x, Z, C, C_lo, C_hi, dampings, lms,
+                                                 rank_tol)
+        except QPFailedError as e:
+            raise QPFailedError(f"level {k}: {e}", k, e.exitflag) from None
+        qps += solved
     return _result(x, levels, qps)
+
+
+def _level(k, level, x, Z, C, C_lo, C_hi, dampings, lms, rank_tol):
+    """Level k of the hierarchy: (q̇, Z, C, C_lo, C_hi, QPs solved) after it."""
+    if level[0] == "bounds":
+        _, A, lo, hi, _ = level
+        x, solved = _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi)
+        Ax = A @ x
+        C = np.vstack([C, A])
+        C_lo = np.concatenate([C_lo, np.minimum(lo, Ax)])
+        C_hi = np.concatenate([C_hi, np.maximum(hi, Ax)])
+        return x, Z, C, C_lo, C_hi, solved
+    _, J, e = level
+    size = math.sqrt(float(np.vdot(J, J)))
+    solved = 0
+    if size > 0 and Z.shape[1] > 0:
+        mu = lms[k] * float(e @ e)
+        x, Z, solved = _task_level(J, e, size, dampings[k] * size, rank_tol, x, Z, C, C_lo, C_hi,
+                                   mu)
+    return x, Z, C, C_lo, C_hi, solved
 
 
 def _result(x, levels, qps) -> HierarchicalResult:
     return HierarchicalResult(x, qps, levels)
 
 
-def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi):
-    """One task level: (q̇, the new nullspace basis, QPs solved)."""
+def _per_level(value, K: int, what: str) -> list[float]:
+    values = [float(value)] * K if np.ndim(value) == 0 else [float(d) for d in value]
+    if len(values) != K or not all(0.0 <= d < math.inf for d in values):
+        raise ValueError(f"{what} must be finite and >= 0, one or one per level, got {value}")
+    return values
+
+
+def _task_level(J, e, size, eps, rank_tol, x, Z, C, C_lo, C_hi, mu=0.0):
+    """One task level: (q̇, the new nullspace basis, QPs solved); mu: its λ‖e‖²."""
     A = J @ Z
     r = e - J @ x
     U, s, Vh = np.linalg.svd(A, full_matrices=True)
     rank = int(np.count_nonzero(s > rank_tol * size))
     floor = max(eps, 1e-12 * size)  # damping 0 still leaves a bounded gain
-    gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
+    if mu == 0.0:
+        gain = np.minimum(1.0 / np.maximum(s, 1e-300), s / (floor * floor))[:rank]
+    else:
+        gain = (s / (np.maximum(s * s, floor * floor) + mu))[:rank]
     delta = Vh[:rank].T @ (gain * (U[:, :rank].T @ r))
     solved = 0
-    if C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
+    if C.shape[0] and J.shape[0] == 1 and eps >= size and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
+        # A potential field's level (one row, damping ≥ 1: its projected gradient) keeps its
+        # direction and is shortened to the room the bounds above leave, as the nullspace
+        # composer's saturation does. Its QP would take any step that raises the field, up to
+        # a bound, and the step reverses tick to tick (φ_kc on Tiago's two arms).
+        delta = delta * _room_along(C @ (Z @ delta), *_room(C, C_lo, C_hi, x))
+    elif C.shape[0] and not _feasible(C @ (x + Z @ delta), C_lo, C_hi):
         # The level's own directions damped as in the closed form; the directions it does not
         # use (an active bound may move along them) only regularised (NULL_REGULARIZATION).
         curvature = np.full(Z.shape[1], (NULL_REGULARIZATION * size) ** 2)
-        curvature[:rank] = np.maximum(s[:rank] ** 2, floor * floor)
+        curvature[:rank] = np.maximum(s[:rank] ** 2, floor * floor) + mu
         H = (Vh.T * curvature) @ Vh
         delta = _qp(H, -(A.T @ r), C @ Z, *_room(C, C_lo, C_hi, x))
         solved = 1
     x = x + Z @ delta
     return x, Z @ Vh[rank:].T, solved
+
+
+def _room_along(step: np.ndarray, room_lo: np.ndarray, room_hi: np.ndarray) -> float:
+    """The largest α ∈ [0, 1] with room_lo ≤ α·step ≤ room_hi (room_lo ≤ 0 ≤ room_hi)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        limits = np.where(step > 0, room_hi / step, np.where(step < 0, room_lo / step, np.inf))
+    return float(np.clip(np.min(limits, initial=1.0), 0.0, 1.0))
 
 
 def _bounds_level(A, lo, hi, x, Z, C, C_lo, C_hi):
@@ -224,7 +278,8 @@ def _qp(H, f, rows, lower, upper, infeasible_ok: bool = False) -> np.ndarray | N
     else:
         if infeasible_ok and exitflag == -1:
             return None
-        raise ValueError(f"the hierarchical QP failed (DAQP exit flag {exitflag})")
+        raise QPFailedError(f"the hierarchical QP failed (DAQP exit flag {exitflag})",
+                            exitflag=exitflag)
     return _polished(H, f, rows, lower, upper, np.asarray(y))
 
 

@@ -23,7 +23,11 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from dexter_drake.control.composers.hierarchical import HierarchicalResult, hierarchical_solve
+from dexter_drake.control.composers.hierarchical import (
+    HierarchicalResult,
+    QPFailedError,
+    hierarchical_solve,
+)
 from dexter_drake.control.limits.bounds import Bounds
 
 _OPERATOR = re.compile(r"\s*(?:<\||◁)\s*")
@@ -34,7 +38,9 @@ class HierarchicalQPComposer(LeafSystem):
 
     kinds: per level "task" (inputs ``jacobian_k``, ``error_k``, as a `Primitive` publishes them)
     or "bounds" (input ``bounds_k``, as a `Limit` publishes it). damping: each task level's
-    singularity-robust damping (one for all, or one per level; ignored for bounds levels).
+    singularity-robust damping (one for all, or one per level; ignored for bounds levels); None:
+    each level's own, as its `Primitive` publishes it (`NullspaceComposer`). lm_damping: each task
+    level's error-scaled damping (`hierarchical_solve`); None: each level's own.
     Outputs ``velocity`` (n) and ``diagnostics`` (a `HierarchicalResult`).
 
     settle: damp the levels below the most superior task level by the fraction s of its desired
@@ -42,6 +48,15 @@ class HierarchicalQPComposer(LeafSystem):
     (q̇_0 the hierarchy solved down to that level; s = clip(e_0ᵀJ_0 q̇_0/‖e_0‖², 0, 1)). Both q̇_0
     and q̇_all satisfy every bounds level above that task, and so does their blend; a bounds level
     below it can be left violated by the blend where s < 1.
+
+    Ports:
+        - ``jacobian_0`` (input): abstract, the m_k × n ndarray J_k of a task level k (0 the most
+          superior), one per task level.
+        - ``error_0`` (input): abstract, the m_k ndarray e_k of a task level k.
+        - ``bounds_1`` (input): abstract, the `Bounds` of an inequality level k, one per bounds
+          level (``kinds``).
+        - ``velocity`` (output): vector of n, the commanded joint velocity q̇ (rad/s, m/s).
+        - ``diagnostics`` (output): abstract, the `HierarchicalResult` of the solve.
 
     .. pydrake_system::
 
@@ -56,8 +71,10 @@ class HierarchicalQPComposer(LeafSystem):
         - diagnostics
     """
 
-    def __init__(self, num_joints: int, kinds: Sequence[str], damping: float | Sequence[float] = 1e-3,
-                 level_names: Sequence[str] | None = None, settle: bool = False):
+    def __init__(self, num_joints: int, kinds: Sequence[str],
+                 damping: float | Sequence[float] | None = None,
+                 level_names: Sequence[str] | None = None, settle: bool = False,
+                 lm_damping: float | Sequence[float] | None = None):
         super().__init__()
         self.settle = settle
         if not kinds:
@@ -67,6 +84,7 @@ class HierarchicalQPComposer(LeafSystem):
             raise ValueError(f"level kinds are 'task' or 'bounds', got {unknown}")
         self.set_name("hierarchical_qp_composer")
         self.num_joints, self.kinds, self.damping = num_joints, list(kinds), damping
+        self.lm_damping = lm_damping
         self.level_names = list(level_names or [str(k) for k in range(len(kinds))])
         n = num_joints
         self._ports = []
@@ -110,19 +128,27 @@ class HierarchicalQPComposer(LeafSystem):
             else:
                 try:
                     self._memo = self._solved(_nonempty(levels, self.num_joints))
+                except QPFailedError as e:
+                    name = self.level_names[e.level] if e.level is not None else "?"
+                    raise QPFailedError(
+                        f"the hierarchical QP failed at level '{name}' at t = "
+                        f"{context.get_time():.3f} s "
+                        f"(DAQP exit flag {e.exitflag}; levels, most superior first: "
+                        f"{self.level_names})", e.level, e.exitflag) from None
                 except ValueError as e:
                     raise ValueError(f"{e} (levels, most superior first: {self.level_names})") from None
             self._memo_key = key
         return self._memo
 
     def _solved(self, levels) -> HierarchicalResult:
-        result = hierarchical_solve(levels, self.damping)
+        result = hierarchical_solve(levels, self.damping, lm_damping=self.lm_damping)
         first = self.kinds.index("task") if "task" in self.kinds else len(levels)
         if not self.settle or first >= len(levels) - 1:
             return result
         J0, e0 = levels[first]
-        damping = self.damping if np.ndim(self.damping) == 0 else list(self.damping)[: first + 1]
-        top = hierarchical_solve(levels[: first + 1], damping).velocity
+        head = lambda value: value if np.ndim(value) == 0 else list(value)[: first + 1]  # noqa: E731
+        top = hierarchical_solve(levels[: first + 1], head(self.damping),
+                                 lm_damping=head(self.lm_damping)).velocity
         ee = float(e0 @ e0)
         s = 1.0 if ee == 0.0 else min(1.0, max(0.0, float(e0 @ (J0 @ top)) / ee))
         if s >= 1.0 - 1e-12:  # the task is met (to rounding): the plain hierarchy's command

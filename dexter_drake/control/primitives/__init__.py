@@ -26,6 +26,7 @@ from dexter_drake.control.primitives.position import (
     orientation_error,
 )
 from dexter_drake.control.primitives.primitive import (
+    LevelJacobian,
     PotentialField,
     Primitive,
     ScratchContext,
@@ -40,6 +41,7 @@ from dexter_drake.control.primitives.wrench_closure import (
     GraspState,
     HandPreshapes,
     WrenchClosure,
+    WrenchClosureParameters,
 )
 
 __all__ = [
@@ -47,6 +49,7 @@ __all__ = [
     "GazeController",
     "GraspState",
     "HandPreshapes",
+    "LevelJacobian",
     "ManipulabilityController",
     "MonitoredPair",
     "OrientationController",
@@ -59,6 +62,7 @@ __all__ = [
     "Task",
     "VisualConditioningController",
     "WrenchClosure",
+    "WrenchClosureParameters",
     "has_collision_geometry",
     "orientation_error",
     "potential_task",

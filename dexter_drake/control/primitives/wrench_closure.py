@@ -30,7 +30,7 @@ The task has 7 rows:
 While φ_wc is superior, subordinates move only in the nullspace of these rows: the relative pose
 of the hands is held (to first order) and they cannot pull the hands apart.
 
-One hand (``hands="left"`` or ``"right"``): the three fingers close around the object (spread 0,
+One hand (``hands`` one side, e.g. ``"left"``): the three fingers close around the object (spread 0,
 F1/F2 opposing F3) under the hand's position PD saturated at its joint effort; the arm is left
 free, so the task is one zero row (it constrains nothing; φ_pos or a conditioning law moves the
 arm).
@@ -44,9 +44,11 @@ distal link's closing direction) applied at the force-weighted contact centroid 
 The tangential (friction) forces that carry the object's weight are not part of the residual.
 ``closed`` is wrench closure reached: every hand in contact, ρ_f ≤ `residual_bound_N`,
 ρ_m ≤ `residual_bound_Nm`, and (bimanual) the mean squeeze within `squeeze_tolerance` of
-F_target. Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (the hands' actuated
-joints' position commands from `HandPreshapes`, left hand then right) and ``grasp`` (5: squeeze of
-the left and right hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
+F_target (the gains and bounds: `WrenchClosureParameters`). The hands are named by side, in the
+order of the ``palms`` mapping (Dexter's: "left", then "right"; L is the first, R the second).
+Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (the hands' actuated joints'
+position commands from `HandPreshapes`, one hand after the other in the sides' order) and
+``grasp`` (5: squeeze of the first and second hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
 
 The numeric parameter ``closing`` (0/1, default 1) switches the one-hand fingers between the open
 preshape and closing; set it with `set_closing`.
@@ -54,13 +56,16 @@ preshape and closing; set it with `set_closing`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import SceneGraphInspector
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, RigidBody
+from pydrake.multibody.tree import Frame, JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import BasicVector, Context, NumericParameterIndex
 
 from dexter_drake.control.primitives.primitive import Primitive, Task
@@ -68,14 +73,22 @@ from dexter_drake.control.primitives.primitive import Primitive, Task
 
 @dataclass(frozen=True)
 class HandPreshapes:
-    """What φ_wc needs to know of a hand model: the position commands of its actuated joints (rad,
-    in the order of the hand's command input) for each phase, and the links that press along the
-    palm's normal.
+    """What φ_wc needs to know of a hand model.
 
-    open: the fingers open; paddle: the bimanual palm-opposition preshape (fingers out of the
-    way of the palm); closed: one hand's fingers commanded past contact (the finger PD saturating
-    at its effort is the squeeze); palm_normal_links: the hand's links whose contact normal is the
-    palm's (the palm and the knuckles), where the other links press along their own +y."""
+    The position commands of its actuated joints (rad, in the order of the hand's command input)
+    for each phase, and the links that press along the palm's normal.
+
+    Attributes:
+        open: The fingers open.
+        paddle: The bimanual palm-opposition preshape (fingers out of the way of the palm).
+        closed: One hand's fingers commanded past contact (the finger PD saturating at its effort is
+            the squeeze).
+        palm_normal_links: The hand's links whose contact normal is the palm's (the palm and the
+            knuckles), where the other links press along their own +y.
+
+    Raises:
+        ValueError: `open`, `paddle` and `closed` are not of one, non-zero length.
+    """
 
     open: tuple[float, ...]
     paddle: tuple[float, ...]
@@ -87,20 +100,80 @@ class HandPreshapes:
             raise ValueError("a hand's open, paddle and closed commands need the same, non-zero length")
 
 
+@dataclass(frozen=True)
+class WrenchClosureParameters:
+    """φ_wc's gains and closure bounds (SI units), as `DifferentialInverseKinematicsParameters`
+    gathers DiffIK's.
+
+    Attributes:
+        squeeze_target: F_target, the squeeze each palm applies (N).
+        k_f: The force loop's gain on the gap between the palms (m/s per N).
+        k_c: The compliance gain on the imbalance of the hands' normal forces (m/s per N).
+        k_a: The gain that aligns the palms and centres them across the squeeze axis (1/s).
+        max_speed: The force and compliance rows' rate at most (m/s).
+        approach_speed: The closing rate before any contact (m/s).
+        residual_bound_N: ρ_f at most for ``closed`` (N).
+        residual_bound_Nm: ρ_m at most for ``closed`` (N·m).
+        squeeze_tolerance: The mean squeeze's relative distance from F_target at most (bimanual).
+
+    Raises:
+        ValueError: A field not positive and finite.
+    """
+
+    squeeze_target: float = 15.0
+    k_f: float = 0.001
+    k_c: float = 0.0005
+    k_a: float = 1.0
+    max_speed: float = 0.05
+    approach_speed: float = 0.03
+    residual_bound_N: float = 1.5
+    residual_bound_Nm: float = 0.6
+    squeeze_tolerance: float = 0.2
+
+    def __post_init__(self):
+        bad = [f.name for f in dataclasses.fields(self)
+               if not (math.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0)]
+        if bad:
+            raise ValueError(f"φ_wc parameters must be positive and finite: {', '.join(bad)}")
+
+
 def cross(a, b) -> np.ndarray:
     """a × b of two 3-vectors: np.cross's arithmetic (bit for bit) without its per-call overhead
-    (17 µs against 1 µs here; φ_wc takes one per contact per tick)."""
+    (17 µs against 1 µs here; φ_wc takes one per contact per tick).
+
+    Args:
+        a: A 3-vector.
+        b: A 3-vector.
+
+    Returns:
+        a × b (3,).
+    """
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def norm(a) -> float:
-    """‖a‖ of a vector: np.linalg.norm's value (the square root of a·a) for a tenth of its cost."""
+    """‖a‖ of a vector: np.linalg.norm's value (the square root of a·a) for a tenth of its cost.
+
+    Args:
+        a: A 1-D ndarray.
+
+    Returns:
+        ‖a‖.
+    """
     return math.sqrt(a.dot(a))  # x.dot(x), as np.linalg.norm computes it
 
 
 @dataclass(frozen=True)
 class GraspState:
-    """What φ_wc measures: per-hand squeeze (N), net wrench residual (N, N·m), closure."""
+    """What φ_wc measures: per-hand squeeze, net wrench residual, closure.
+
+    Attributes:
+        squeeze_N: Side → the hand's squeeze Σ f·n, N (positive when pressing).
+        residual_N: ρ_f, N.
+        residual_Nm: ρ_m, N·m.
+        closed: Wrench closure reached (module docstring).
+        in_contact: Side → whether the hand presses on the object.
+    """
 
     squeeze_N: dict[str, float]
     residual_N: float
@@ -120,11 +193,6 @@ class _HandForces:
 class WrenchClosure(Primitive):
     """φ_wc over both hands (palm opposition) or one hand (three fingers), see the module doc.
 
-    palms: side ("left"/"right") → the hand's palm-surface frame (z: the palm normal);
-    hand_bodies: side → the hand's bodies (their contacts with `object_body` are the grasp);
-    hand: the hand model's preshapes and palm-normal links (both hands are the same model);
-    hands: "both" or one side (a key of both mappings).
-
     .. pydrake_system::
 
         name: WrenchClosure
@@ -137,26 +205,74 @@ class WrenchClosure(Primitive):
         - value
         - hand_command
         - grasp
+
+    Ports:
+        - ``state`` (input): vector, the plant's [q; v] (n_q + n_v).
+        - ``contact_results`` (input): abstract, the plant's `ContactResults`.
+        - ``jacobian`` (output): abstract, a 7 × n ndarray bimanually (module docstring), one zero row for
+          one hand (n the commanded joints).
+        - ``error`` (output): abstract, an ndarray of 7 (or 1).
+        - ``value`` (output): vector of 1, ρ_f, N.
+        - ``hand_command`` (output): vector, the hands' actuated joints' position commands (rad) from
+          `HandPreshapes`, one hand after the other in the sides' order (sides × len(open)); it
+          depends on the ``closing`` parameter only.
+        - ``grasp`` (output): vector of 5: the squeeze of the first and second hand (N), ρ_f (N),
+          ρ_m (N·m), closed ∈ {0, 1}.
+
+    Args:
+        plant: The plant, finalized.
+        joints: The commanded joints (a `CommandedJoints`, Joint objects or names), the columns of
+            every J.
+        scene_graph_inspector: The scene graph's inspector (contact geometry → body).
+        object_body: The grasped body.
+        palms: Side → the hand's palm-surface frame (z: the palm normal), two sides in order
+            (L first, R second; Dexter's "left", "right").
+        hand_bodies: Side → the hand's body indices (their contacts with `object_body` are the
+            grasp).
+        hand: The hand model's preshapes and palm-normal links (both hands are the same model).
+        hands: "both" (palm opposition with the two sides) or one side (a key of `palms`).
+        parameters: Gains and closure bounds (default `WrenchClosureParameters()`).
+        name: The system's name (default: unique, "wc" first).
+        **overrides: Keyword overrides of `parameters`' fields (``residual_bound_N=...``).
+
+    Raises:
+        ValueError: `hands` is not "both" or a side; "both" with other than two sides; a side
+            without bodies; a parameter not positive and finite.
+        ControlError: A bad joint (`CommandedJoints.of`).
+        TypeError: An override that is not a field of `WrenchClosureParameters`.
     """
 
-    def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector, object_body: RigidBody,
-                 palms, hand_bodies, hand: HandPreshapes, hands: str = "both",
-                 squeeze_target: float = 15.0, k_f: float = 0.001,
-                 k_c: float = 0.0005, k_a: float = 1.0, max_speed: float = 0.05,
-                 approach_speed: float = 0.03,
-                 residual_bound_N: float = 1.5, residual_bound_Nm: float = 0.6,
-                 squeeze_tolerance: float = 0.2, name: str = "wc"):
-        super().__init__(plant, joints, name)
-        if hands not in ("both", "left", "right"):
-            raise ValueError(f"hands must be 'both', 'left' or 'right', got {hands!r}")
-        self.sides = ("left", "right") if hands == "both" else (hands,)
+    default_name = "wc"
+
+    def __init__(self, plant: MultibodyPlant, joints, scene_graph_inspector: SceneGraphInspector,
+                 object_body: RigidBody,
+                 *, palms: Mapping[str, Frame], hand_bodies: Mapping[str, Sequence],
+                 hand: HandPreshapes, hands: str = "both",
+                 parameters: WrenchClosureParameters | None = None, name: str | None = None,
+                 **overrides: float):
+        super().__init__(plant, joints, name=name)
+        all_sides = tuple(palms)
+        if hands == "both":
+            if len(all_sides) != 2:
+                raise ValueError(f"hands='both' needs two palms, got {list(all_sides)}")
+            self.sides = all_sides
+        elif hands in all_sides:
+            self.sides = (hands,)
+        else:
+            raise ValueError(f"hands must be 'both' or one of {list(all_sides)}, got {hands!r}")
+        missing = [s for s in all_sides if s not in hand_bodies]
+        if missing:
+            raise ValueError(f"no hand bodies for side(s) {missing}")
+        self.all_sides = all_sides
         self.bimanual = hands == "both"
         self.object_body = object_body
         self.hand = hand
-        self.squeeze_target, self.k_f, self.k_c, self.k_a = squeeze_target, k_f, k_c, k_a
-        self.max_speed, self.approach_speed = max_speed, approach_speed
-        self.residual_bound_N, self.residual_bound_Nm = residual_bound_N, residual_bound_Nm
-        self.squeeze_tolerance = squeeze_tolerance
+        self.parameters = dataclasses.replace(parameters or WrenchClosureParameters(), **overrides)
+        p = self.parameters
+        self.squeeze_target, self.k_f, self.k_c, self.k_a = p.squeeze_target, p.k_f, p.k_c, p.k_a
+        self.max_speed, self.approach_speed = p.max_speed, p.approach_speed
+        self.residual_bound_N, self.residual_bound_Nm = p.residual_bound_N, p.residual_bound_Nm
+        self.squeeze_tolerance = p.squeeze_tolerance
         self._inspector = scene_graph_inspector
         self._hand_of_body = {}
         self.palms = {}
@@ -171,7 +287,7 @@ class WrenchClosure(Primitive):
         # Depends on the parameter only: no feedthrough from contact_results, whose plant output
         # in turn depends on the hand command (the discrete plant's contact solve).
         self.DeclareVectorOutputPort(
-            "hand_command", 2 * len(hand.open), self._calc_hand_command,
+            "hand_command", len(all_sides) * len(hand.open), self._calc_hand_command,
             prerequisites_of_calc={self.numeric_parameter_ticket(NumericParameterIndex(self._closing_index))})
         self.DeclareVectorOutputPort("grasp", 5, self._calc_grasp)
         self._contacts: ContactResults | None = None
@@ -180,11 +296,21 @@ class WrenchClosure(Primitive):
 
     # Parameters and extra inputs ----------------------------------------------------------------
     def set_closing(self, root_context: Context, closing: bool) -> None:
-        """One hand: open preshape (False) or close the fingers (True). No effect bimanually."""
+        """One hand: open preshape (False) or close the fingers (True). No effect bimanually.
+
+        Args:
+            root_context: The diagram's root context (or this system's).
+            closing: Close the fingers.
+        """
         context = self.GetMyMutableContextFromRoot(root_context)
         context.get_mutable_numeric_parameter(self._closing_index).SetAtIndex(0, float(closing))
 
     def prepare(self, context) -> None:
+        """Read the ``contact_results`` input for `compute_task`.
+
+        Args:
+            context: This system's context.
+        """
         self._contacts = self._contacts_port.Eval(context)
 
     # Contact forces -----------------------------------------------------------------------------
@@ -233,6 +359,16 @@ class WrenchClosure(Primitive):
         return self.plant.EvalBodyPoseInWorld(plant_context, body).rotation().matrix()[:, 1].copy()
 
     def hand_forces(self, plant_context, contacts: ContactResults) -> dict[str, _HandForces]:
+        """Per hand, the forces it applies on the object, summed over its contacts.
+
+        Args:
+            plant_context: A plant context at the configuration of `contacts`.
+            contacts: The plant's contact results.
+
+        Returns:
+            Side → the hand's total force f_W and its normal part (N, in W), the moment Σ (c − p_WO) ×
+            f^n (N·m) and the squeeze Σ f·n (N).
+        """
         p_WO = self.plant.EvalBodyPoseInWorld(plant_context, self.object_body).translation()
         acc = {s: [np.zeros(3), np.zeros(3), np.zeros(3), 0.0] for s in self.sides}
         normals = {}  # one per hand body: its several contact patches share it
@@ -250,6 +386,14 @@ class WrenchClosure(Primitive):
         return {s: _HandForces(*a) for s, a in acc.items()}
 
     def grasp_state_from(self, forces: dict[str, _HandForces]) -> GraspState:
+        """The grasp diagnostics from the hands' forces.
+
+        Args:
+            forces: `hand_forces`' result.
+
+        Returns:
+            The squeeze per hand, ρ_f, ρ_m, contact per hand and closure.
+        """
         residual_N = norm(sum(f.f_normal_W for f in forces.values()))
         residual_Nm = norm(sum(f.moment_W for f in forces.values()))
         squeeze = {s: f.squeeze for s, f in forces.items()}
@@ -264,7 +408,14 @@ class WrenchClosure(Primitive):
         return GraspState(squeeze, residual_N, residual_Nm, bool(closed), in_contact)
 
     def grasp_state(self, context: Context) -> GraspState:
-        """The grasp diagnostics at `context` (this system's context or the root one)."""
+        """The grasp diagnostics at `context`.
+
+        Args:
+            context: This system's context or the root one.
+
+        Returns:
+            The grasp state, as the ``grasp`` port reports it.
+        """
         return self._grasp_at(self._own_context(context))[1]
 
     def _grasp_at(self, context: Context) -> tuple[dict, GraspState]:
@@ -285,7 +436,14 @@ class WrenchClosure(Primitive):
         return self._grasp_memo
 
     def compute_value(self, plant_context) -> float:
-        """ρ_f, the task's value, from the contact forces alone (no Jacobians)."""
+        """ρ_f, the task's value, from the contact forces alone (no Jacobians).
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            ρ_f, N.
+        """
         return self._grasp(plant_context)[1].residual_N
 
     def _own_context(self, context: Context) -> Context:
@@ -296,11 +454,20 @@ class WrenchClosure(Primitive):
 
     # The task -----------------------------------------------------------------------------------
     def compute_task(self, plant_context) -> Task:
+        """The task at `plant_context`: bimanually the seven rows of the module docstring, one zero row for
+        one hand.
+
+        Args:
+            plant_context: The scratch plant context at the state input.
+
+        Returns:
+            The task; its value is ρ_f, N.
+        """
         forces, state = self._grasp(plant_context)
         if not self.bimanual:
             return Task(np.zeros((1, self.num_joints)), np.zeros(1), state.residual_N)
         W = self.plant.world_frame()
-        L, R = self.palms["left"], self.palms["right"]
+        L, R = (self.palms[s] for s in self.sides)
         X_WL = self.plant.CalcRelativeTransform(plant_context, W, L)
         X_WR = self.plant.CalcRelativeTransform(plant_context, W, R)
         z_L, z_R = X_WL.rotation().matrix()[:, 2], X_WR.rotation().matrix()[:, 2]
@@ -339,12 +506,11 @@ class WrenchClosure(Primitive):
         closing = context.get_numeric_parameter(self._closing_index).GetAtIndex(0) > 0.5
         hand = self.hand
         grasping = hand.paddle if self.bimanual else (hand.closed if closing else hand.open)
-        command = {s: hand.open for s in ("left", "right")}
-        for side in self.sides:
-            command[side] = grasping
-        output.SetFromVector(np.array([*command["left"], *command["right"]]))
+        output.SetFromVector(np.concatenate([grasping if side in self.sides else hand.open
+                                             for side in self.all_sides]))
 
     def _calc_grasp(self, context, output) -> None:
         s = self._grasp_at(context)[1]
-        output.SetFromVector([s.squeeze_N.get("left", 0.0), s.squeeze_N.get("right", 0.0),
+        first, second = (self.all_sides + (None,))[:2]
+        output.SetFromVector([s.squeeze_N.get(first, 0.0), s.squeeze_N.get(second, 0.0),
                               s.residual_N, s.residual_Nm, float(s.closed)])
