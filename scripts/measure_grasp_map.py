@@ -5,9 +5,10 @@
 
 N poses drawn uniformly from `dexter.workspace.WORKSPACE` by one generator seeded with --seed
 (`random_poses`), one grasp trial each (reach R1, phi_wc, 2 s of phi_cg; the true pose), as
-scripts/measure_workspace.py. Each result is appended to OUT/grasp_map.partial.jsonl as it
-finishes; a second run with the same arguments skips the poses already there (resumes). When every
-pose is measured, or with --report, OUT/grasp_map.json and OUT/grasp_map.png are written from what
+scripts/measure_workspace.py, in the scenario --scenario (default: the shipped
+scenarios/default.yaml, so the plant's settings are the file's; the report names them). Each result
+is appended to OUT/grasp_map.partial.jsonl as it finishes; a second run with the same arguments
+skips the poses already there (resumes). When every pose is measured, or with --report, OUT/grasp_map.json and OUT/grasp_map.png are written from what
 the partial file holds (a report of the poses measured so far says how many of N). With --causes
 each failed pose is run again with its contact forces read (`experiments.grasp_contacts`), into
 OUT/grasp_map_causes.json (kept: a pose already there is not run again) and drawn in
@@ -19,6 +20,7 @@ import json
 import sys
 from pathlib import Path
 
+from dexter_drake.dexter.scenario import ScenarioError, load_scenario, shipped_scenarios
 from dexter_drake.dexter.workspace import random_poses
 from dexter_drake.experiments.workspace import measure_workspace
 
@@ -28,6 +30,8 @@ parser.add_argument("--seed", type=int, default=2026)
 parser.add_argument("--jobs", type=int, default=1)
 parser.add_argument("--cg-duration", type=float, default=2.0)
 parser.add_argument("--out", default="docs/grasp_map")
+parser.add_argument("--scenario", default=None,
+                    help="scenario YAML (its plant settings; default: the shipped default.yaml)")
 parser.add_argument("--report", action="store_true", help="only write the report from what is measured")
 parser.add_argument("--causes", action="store_true",
                     help="re-run each failed pose with the contact results read (grasp_contacts)")
@@ -35,6 +39,14 @@ args = parser.parse_args()
 if args.random < 1:
     print(f"error: --random must be at least 1, not {args.random}", file=sys.stderr)
     sys.exit(2)
+scenario_path = str(args.scenario or shipped_scenarios()["default"])
+try:
+    plant_config = load_scenario(scenario_path).plant_config
+except ScenarioError as e:
+    print(f"error: {e}", file=sys.stderr)
+    sys.exit(2)
+plant = {"time_step": plant_config.time_step, "contact_model": plant_config.contact_model,
+         "discrete_contact_approximation": plant_config.discrete_contact_approximation}
 out = Path(args.out)
 out.mkdir(parents=True, exist_ok=True)
 partial = out / "grasp_map.partial.jsonl"
@@ -58,7 +70,8 @@ if not args.report:
     todo = [p for p in poses if p not in done]
     print(f"{len(done)} of {len(poses)} poses already measured; {len(todo)} to go", flush=True)
     if todo:
-        measure_workspace(todo, cg_duration=args.cg_duration, jobs=args.jobs, on_pose=save)
+        measure_workspace(todo, cg_duration=args.cg_duration, jobs=args.jobs, on_pose=save,
+                          scenario_path=scenario_path)
 
 from dexter_drake.app.plots import grasp_contacts_figure, grasp_map_figure, save_atomically  # noqa: E402
 from dexter_drake.dexter.workspace import WORKSPACE  # noqa: E402
@@ -78,14 +91,15 @@ if args.causes:
     for p in results:
         key = f"{p['x']!r},{p['y']!r},{p['yaw']!r}"
         if not p["held"] and key not in causes:
-            trace = contact_trace(p["x"], p["y"], p["yaw"], cg_duration=args.cg_duration)
+            trace = contact_trace(p["x"], p["y"], p["yaw"], cg_duration=args.cg_duration,
+                                  scenario_path=scenario_path)
             causes[key] = json_safe({"cause": failure_cause(trace), **trace})
             causes_path.write_text(json.dumps(causes) + "\n")
 for p in results:
     key = f"{p['x']!r},{p['y']!r},{p['yaw']!r}"
     if key in causes:
         p["cause"] = causes[key]["cause"]
-data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duration,
+data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duration, "plant": plant,
         "workspace": WORKSPACE.to_dict(), "poses": results, "summary": grasp_map_summary(results)}
 (out / "grasp_map.json").write_text(json.dumps(json_safe(data), indent=1) + "\n")
 save_atomically(grasp_map_figure(data), out / "grasp_map.png")
@@ -125,8 +139,12 @@ low, high = s["ci95"]
     f"{s['held']}/{s['trials']} held ({100 * s['rate']:.1f} %; 95 % Clopper–Pearson interval "
     f"{100 * low:.1f}–{100 * high:.1f} %) of the {s['trials']} measured of {len(poses)} drawn (seed "
     f"{args.seed}); failures by stage {s['failures_by_stage']}; largest slip of a held trial "
-    f"{1e3 * s['max_held_slip_m']:.1f} mm; median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} "
-    f"wall s a trial.\n\n| x (m) | y (m) | yaw (rad) | stage | reason | measured cause |\n"
+    f"{1e3 * s['max_held_slip_m']:.1f} mm; least squeeze under φ_cg of a held trial "
+    f"{s['least_held_squeeze_N']:.1f} N ({s['held_below_squeeze_floor']} held trials below "
+    f"{s['squeeze_floor_N']:.1f} N); median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} "
+    f"wall s a trial; plant: {plant['time_step'] * 1e3:g} ms step, "
+    f"{plant['discrete_contact_approximation']}, {plant['contact_model']}.\n\n"
+    "| x (m) | y (m) | yaw (rad) | stage | reason | measured cause |\n"
     "|---|---|---|---|---|---|\n" + "".join(r + "\n" for r in rows))
 print(f"{s['held']}/{s['trials']} held of {len(poses)} drawn (95 % CI {100 * s['ci95'][0]:.1f}-"
       f"{100 * s['ci95'][1]:.1f} %); median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} wall s "

@@ -1,10 +1,11 @@
 """The station under a control law: primitives, composers, a law switch and a zero-order hold.
 
-One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc); a `PortSwitch`
-selects the active law's composer, a discrete first-order filter samples its command at the control rate
-(200 Hz by default — the Python primitives are evaluated only then), and the station integrates
-the velocity command under its joint control at the plant's 1 kHz. Laws share primitives by name.
-Each primitive's objective value (κ_m, MoL, c_rom, …) is logged at the control ticks by a `VectorLogSink`.
+One diagram holds every law an experiment needs (e.g. R1, φ_cg, φ_R3 ◁ φ_wc); a `LawSwitch`
+selects the active law's composer (or ramps one law's command into the next's), a discrete
+first-order filter samples its command at the control rate (200 Hz by default — the Python
+primitives are evaluated only then), and the station integrates the velocity command under its
+joint control at the plant's 1 kHz. Laws share primitives by name. Each primitive's objective value
+(κ_m, MoL, c_rom, …) is logged at the control ticks by a `VectorLogSink`.
 
 The hands: if a primitive has a ``hand_command`` output (φ_wc closes the fingers), it drives the
 station's ``hand_position_command``; otherwise that input is exported and held at zero (open) by
@@ -19,19 +20,19 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue, Value
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPortIndex
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantValueSource,
     LinearSystem,
     LogVectorOutput,
-    PortSwitch,
     VectorLogSink,
     ZeroOrderHold,
 )
 
 from dexter_drake.control.composers.nullspace import NullspaceComposer
+from dexter_drake.control.drivers.law_switch import LawSwitch
 from dexter_drake.control.law.language import Law, LawError
 from dexter_drake.control.law.registry import PrimitiveRegistry
 from dexter_drake.control.law.wiring import add_law, connect_primitive
@@ -50,7 +51,7 @@ class ControlledStation:
     station_system: Diagram
     primitives: dict[str, Primitive]
     composers: dict[str, NullspaceComposer]
-    switch: PortSwitch
+    switch: LawSwitch
     law_names: list[str]
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
     control_period: float = 0.005
@@ -67,12 +68,10 @@ class ControlledStation:
             self.diagram.GetInputPort("hand_position_command").FixValue(context, np.zeros(8))
         return context
 
-    def select(self, context: Context, law_name: str) -> None:
-        """Make `law_name` the active law from now on."""
-        # The switch's input port 0 is the selector; law k is on port k + 1.
-        k = self.law_names.index(law_name) + 1
-        self.switch.get_port_selector_input_port().FixValue(
-            self.switch.GetMyMutableContextFromRoot(context), Value[InputPortIndex](InputPortIndex(k)))
+    def select(self, context: Context, law_name: str, ramp_s: float = 0.0) -> None:
+        """Make `law_name` the active law from now on, its command ramped in from the previous
+        law's over `ramp_s` s (`LawSwitch.select`; 0: at once)."""
+        self.switch.select(self.switch.GetMyMutableContextFromRoot(context), law_name, ramp_s)
 
     def plant_context(self, context: Context) -> Context:
         return self.plant.GetMyContextFromRoot(context)
@@ -164,11 +163,11 @@ def build_controlled_station(
         builder.Connect(source.get_output_port(), primitives[prim].GetInputPort(port))
     v_max = commanded_velocity_limits(station.plant)
     n_cmd = len(station.indices.commanded_v)
-    switch = builder.AddNamedSystem("law_switch", PortSwitch(n_cmd))
+    switch = builder.AddNamedSystem("law_switch", LawSwitch(n_cmd, list(laws)))
     composers = {}
     for law_name, law in laws.items():
         composer = add_law(builder, law, primitives, v_max=v_max, name=f"composer[{law_name}]")
-        builder.Connect(composer.GetOutputPort("velocity"), switch.DeclareInputPort(law_name))
+        builder.Connect(composer.GetOutputPort("velocity"), switch.GetInputPort(law_name))
         composers[law_name] = composer
     # Sampled at the control rate and smoothed by a first-order lag (time constant τ): the joint
     # servos' acceleration limit. A law switch then ramps the command in instead of stepping it,

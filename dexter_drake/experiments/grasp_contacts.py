@@ -45,12 +45,14 @@ def link_forces(plant, inspector, contacts, box_index, side_of_instance) -> dict
     return out
 
 
-def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, period: float = 0.02) -> dict:
+def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, period: float = 0.02,
+                  scenario_path: str | None = None) -> dict:
     """The grasp trial at (x, y, yaw) (`run_grasp_trial`, the true pose) with a sample every
-    `period` s: plain data {"trial": held, reason, reach_time, closure_time, max_slip_m, lift_m;
-    "samples": [{t, squeeze_N {side}, residual_N, residual_Nm, closed and in_contact (both hands;
-    φ_wc's), links_N {"side/link"},
-    lift_m, p_PO {side}}]}, "bounds": φ_wc's residual bounds (N, N·m)}."""
+    `period` s, in the scenario read from `scenario_path` (None: the built-in one): plain data
+    {"trial": held, reason, reach_time, closure_time, max_slip_m, lift_m; "samples": [{t,
+    squeeze_N {side}, residual_N, residual_Nm, moment_bound_Nm, closed and in_contact (both
+    hands; φ_wc's), links_N {"side/link"}, lift_m, p_PO {side}}]}, "bounds": φ_wc's ρ_f bound and
+    its one-hand ρ_m bound (N, N·m)}."""
     samples: list[dict] = []
     cache: dict = {}
 
@@ -73,13 +75,15 @@ def contact_trace(x: float, y: float, yaw: float, cg_duration: float = 2.0, peri
         p_PO = {s: (P.CalcPoseInWorld(plant_context).inverse() @ X_WO).translation().tolist()
                 for s, P in cache["palms"].items()}
         samples.append({"t": t, "squeeze_N": dict(g.squeeze_N), "residual_N": g.residual_N,
-                        "residual_Nm": g.residual_Nm, "closed": bool(g.closed),
+                        "residual_Nm": g.residual_Nm, "moment_bound_Nm": g.moment_bound_Nm,
+                        "closed": bool(g.closed),
                         "in_contact": bool(all(g.in_contact.values())),
                         "links_N": link_forces(plant, cache["inspector"], contacts, station.box.index(),
                                                cache["sides"]),
                         "lift_m": float(X_WO.translation()[2] - cache["rest_z"]), "p_PO": p_PO})
 
-    trial = run_grasp_trial(scenario_for(x, y, yaw), cg_duration=cg_duration, monitor=monitor)
+    trial = run_grasp_trial(scenario_for(x, y, yaw, scenario_path), cg_duration=cg_duration,
+                            monitor=monitor)
     keep = ("held", "reason", "reach_time", "closure_time", "max_slip_m", "lift_m", "min_squeeze_N")
     return {"pose": [x, y, yaw], "trial": {k: getattr(trial, k) for k in keep}, "samples": samples,
             "bounds": cache.get("bounds")}
@@ -101,18 +105,20 @@ def failure_cause(trace: dict, touching_N: float = 0.5) -> dict:
         last = samples[-1]
         reach = trial["reach_time"]
         under_wc = [s for s in samples if reach is not None and math.isfinite(reach) and s["t"] >= reach]
-        pressing = [s["residual_Nm"] for s in under_wc if s.get("in_contact")]
+        bound_N, fixed_Nm = trace.get("bounds") or (math.nan, math.nan)
+        pressing = [s for s in under_wc if s.get("in_contact")]
+        excess = [s["residual_Nm"] - s.get("moment_bound_Nm", fixed_Nm) for s in pressing]
         longest = run = 0.0
         for before, s in zip(under_wc, under_wc[1:], strict=False):
             run = run + s["t"] - before["t"] if s.get("closed") and before.get("closed") else 0.0
             longest = max(longest, run)
         return {"stage": "wc" if under_wc else "reach", "t_s": last["t"], "squeeze_N": last["squeeze_N"],
                 "residual_N": last.get("residual_N"), "residual_Nm": last.get("residual_Nm"),
-                "bounds": trace.get("bounds"),
-                "least_residual_Nm": min(pressing, default=None),
-                "median_residual_Nm": float(np.median(pressing)) if pressing else None,
-                "above_bound": (float(np.mean(np.array(pressing) > trace["bounds"][1]))
-                                if pressing and trace.get("bounds") else None),
+                "bounds": [bound_N, last.get("moment_bound_Nm", fixed_Nm)],
+                "least_residual_Nm": min((s["residual_Nm"] for s in pressing), default=None),
+                "median_residual_Nm": (float(np.median([s["residual_Nm"] for s in pressing]))
+                                       if pressing else None),
+                "above_bound": float(np.mean(np.array(excess) > 0)) if pressing else None,
                 "longest_closed_s": longest,
                 "touching": sorted(k for k, f in last["links_N"].items() if f > touching_N)}
     after = [s for s in samples if s["t"] >= closure - 1e-9]

@@ -28,6 +28,17 @@ The laws are the paper's: the reach is R1 = φ_rom ◁ φ_kc ◁ φ_pos ◁ φ_o
 φ_cg = φ_rom ◁ φ_kc ◁ φ_obs ◁ φ_wc. No upward bias is added: the box leaves the table because
 the conditioning levels (κ_m, the joints' range of motion) improve as the hands rise — a finding,
 not a tuning. The reach brings the palms into place and φ_wc alone closes the grasp before φ_cg.
+
+**Keeping the squeeze under φ_cg.** φ_wc holds the palms' gap and relative pose to first order in
+the commanded velocity: a command from φ_cg moves the arms only in the nullspace of φ_wc's rows at
+the state it was computed for. A first-order lag on the command (the station's default smoothing,
+τ = 50 ms) breaks that while the arms move: it applies a mixture of the commands of the last ~τ,
+each in the nullspace of an earlier Jacobian, and the difference opened the gap faster than φ_wc's
+force loop closed it — the squeeze fell to about half its target during the lift, one bar per hand
+was left, and the box slid (docs/grasp_map.md). So the grasp station passes the command through
+unfiltered (`COMMAND_TIME_CONSTANT`) and the switch to φ_cg ramps φ_cg's command in over
+`CG_RAMP_S` from φ_wc's (`LawSwitch`): both meet φ_wc's rows at the current state, so each blend
+does, and the arms' start is smooth (the step of the old switch unloaded a bar within 4 ms).
 """
 
 from __future__ import annotations
@@ -60,6 +71,11 @@ KC_GAIN = 5.0  # φ_kc's α (its level is the projected gradient α·N∇κ_m)
 LIFT_MIN = 0.02  # m above the resting height that counts as lifted
 SLIP_MAX = 0.005  # m: a held box moved less than this in the palms since the grasp closed
 SETTLE_S = 0.5  # s after φ_cg starts before κ_m's monotonicity is checked (contact settling)
+# The switch to φ_cg ramps its command in over CG_RAMP_S (`LawSwitch`) instead of a first-order lag
+# on every command (COMMAND_TIME_CONSTANT = 0): the lag applies commands made for the Jacobians of
+# 50 ms before, which opens the palms' gap while the arms move (module doc, "Keeping the squeeze").
+CG_RAMP_S = 0.3  # s
+COMMAND_TIME_CONSTANT = 0.0  # s
 
 
 
@@ -127,7 +143,8 @@ def build_grasp_station(scenario: Scenario, reach_law: str = REACH_LAW, cg_law: 
                         kc_gain: float = KC_GAIN, control_period: float = 0.005) -> ControlledStation:
     laws = {"reach": parse_law(reach_law), "wc": parse_law("wc"), "cg": parse_law(cg_law)}
     return build_controlled_station(laws, grasp_primitives(kc_gain), scenario,
-                                    control_period=control_period)
+                                    control_period=control_period,
+                                    command_time_constant=COMMAND_TIME_CONSTANT)
 
 
 def palm_error(pos, plant_context, targets: list[RigidTransform]) -> float:
@@ -142,9 +159,11 @@ def reach_failure(distance_m: float, timeout: float) -> str:
 
 
 def closure_failure(g, timeout: float = CLOSE_TIMEOUT) -> str:
-    """The `reason` of a grasp that did not reach wrench closure (`g`: φ_wc's GraspState)."""
+    """The `reason` of a grasp that did not reach wrench closure (`g`: φ_wc's GraspState), with
+    the residual moment the grasp resists (`WrenchClosure.moment_bound`) where known."""
+    bound = f" (the grasp resists {g.moment_bound_Nm:.3f})" if math.isfinite(g.moment_bound_Nm) else ""
     return (f"no wrench closure in {timeout:.0f} s: squeeze {g.squeeze_N['left']:.1f}/"
-            f"{g.squeeze_N['right']:.1f} N, residual {g.residual_N:.2f} N, {g.residual_Nm:.3f} N·m")
+            f"{g.squeeze_N['right']:.1f} N, residual {g.residual_N:.2f} N, {g.residual_Nm:.3f} N·m{bound}")
 
 
 def hold_failure(in_contact: bool, lift_m: float, max_slip_m: float, phase: str = "φ_cg") -> str:
@@ -241,7 +260,7 @@ def run_grasp_trial(scenario: Scenario | None = None, seed: int = 0, cg_duration
 
     # 5. φ_cg.
     t0 = context.get_time()
-    cs.select(context, "cg")
+    cs.select(context, "cg", ramp_s=CG_RAMP_S)
     cg_wall, cg_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(t0 + cg_duration)
     trial.cg_wall_s = time.perf_counter() - cg_wall
@@ -319,8 +338,12 @@ def fig5_poses(trials: int, seed: int) -> list[tuple[int, float, float, float]]:
     return [(seed * 1000 + i, *region.draw(rng)) for i in range(trials)]
 
 
-def scenario_for(x: float, y: float, yaw: float) -> Scenario:
-    s = Scenario()
+def scenario_for(x: float, y: float, yaw: float, scenario_path: str | None = None) -> Scenario:
+    """The box at (x, y, yaw) in the scenario read from `scenario_path` (None: `Scenario()`), its
+    plant settings and everything else kept."""
+    from dexter_drake.dexter.scenario import load_scenario
+
+    s = Scenario() if scenario_path is None else load_scenario(scenario_path)
     s.box_position = [x, y, s.box_position[2]]
     s.box_yaw = yaw
     return s

@@ -42,13 +42,30 @@ distal link's closing direction) applied at the force-weighted contact centroid 
     ρ_f = ‖Σ_i f_i^n‖ (N),   ρ_m = ‖Σ_i (c_i − p_WO) × f_i^n‖ (N·m),  p_WO the object's origin.
 
 The tangential (friction) forces that carry the object's weight are not part of the residual.
+
+The moment bound. A residual moment of the normal forces is balanced, once the object is off its
+support, by the friction forces at the hands: a couple of opposite tangential forces ±ρ_m/d at the
+two hands, d = nᵀ(c_R − c_L) the distance between the hands' contact centroids along the squeeze
+axis, on top of the object's weight m·g shared by the two. Hand i's friction is at most μ·F_i (μ
+the contact pair's Coulomb coefficient, read from the object's and the hands' proximity
+properties, Drake's combination of the two; F_i its squeeze), so with the weight and the couple
+aligned (the worst case) the grasp resists ρ_m while m·g/2 + ρ_m/d ≤ μ·F_min. Bimanually the
+bound on ρ_m is that capacity with a safety factor s (`friction_safety`) on the friction:
+
+    ρ_m ≤ ρ_max = d·(μ·F_min/s − m·g/2),   F_min = min_i F_i,
+
+so that a full squeeze on a wide object admits a larger residual than a light squeeze does, and a
+squeeze that cannot carry the weight admits none (ρ_max ≤ 0: no closure). One hand: ρ_m ≤
+`residual_bound_Nm`.
+
 ``closed`` is wrench closure reached: every hand in contact, ρ_f ≤ `residual_bound_N`,
-ρ_m ≤ `residual_bound_Nm`, and (bimanual) the mean squeeze within `squeeze_tolerance` of
+ρ_m ≤ the moment bound, and (bimanual) the mean squeeze within `squeeze_tolerance` of
 F_target (the gains and bounds: `WrenchClosureParameters`). The hands are named by side, in the
 order of the ``palms`` mapping (Dexter's: "left", then "right"; L is the first, R the second).
 Outputs besides (jacobian, error, value = ρ_f): ``hand_command`` (the hands' actuated joints'
 position commands from `HandPreshapes`, one hand after the other in the sides' order) and
-``grasp`` (5: squeeze of the first and second hand (N), ρ_f, ρ_m, closed ∈ {0, 1}).
+``grasp`` (6: squeeze of the first and second hand (N), ρ_f, ρ_m, closed ∈ {0, 1}, the moment
+bound (N·m)).
 
 The numeric parameter ``closing`` (0/1, default 1) switches the one-hand fingers between the open
 preshape and closing; set it with `set_closing`.
@@ -63,7 +80,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import ContactResults, MultibodyPlant
+from pydrake.multibody.plant import (
+    CalcContactFrictionFromSurfaceProperties,
+    ContactResults,
+    MultibodyPlant,
+)
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, RigidBody
 from pydrake.systems.framework import BasicVector, Context, NumericParameterIndex
 
@@ -104,7 +125,9 @@ class WrenchClosureParameters:
         max_speed: the force and compliance rows' rate at most (m/s).
         approach_speed: the closing rate before any contact (m/s).
         residual_bound_N: ρ_f at most for ``closed`` (N).
-        residual_bound_Nm: ρ_m at most for ``closed`` (N·m).
+        residual_bound_Nm: ρ_m at most for ``closed`` with one hand (N·m).
+        friction_safety: s, the factor by which the friction the weight and the residual moment
+            need stays below μ·F_min (bimanual: the moment bound, module doc).
         squeeze_tolerance: the mean squeeze's relative distance from F_target at most (bimanual).
     """
 
@@ -116,6 +139,7 @@ class WrenchClosureParameters:
     approach_speed: float = 0.03
     residual_bound_N: float = 1.5
     residual_bound_Nm: float = 0.6
+    friction_safety: float = 2.0
     squeeze_tolerance: float = 0.2
 
     def __post_init__(self):
@@ -123,6 +147,26 @@ class WrenchClosureParameters:
                if not (math.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0)]
         if bad:
             raise ValueError(f"φ_wc parameters must be positive and finite: {', '.join(bad)}")
+
+
+def contact_friction(plant: MultibodyPlant, inspector, object_body: RigidBody, hand_bodies) -> float:
+    """μ of the grasp: the least dynamic Coulomb coefficient, Drake's combination of the two
+    surfaces', between the object's collision geometries and the hands' that have one.
+
+    Raises:
+        ValueError: no pair of the object's and the hands' geometries has friction properties.
+    """
+    def frictions(body):
+        for g in plant.GetCollisionGeometriesForBody(body):
+            props = inspector.GetProximityProperties(g)
+            if props is not None and props.HasProperty("material", "coulomb_friction"):
+                yield props.GetProperty("material", "coulomb_friction")
+    hands = [f for b in hand_bodies for f in frictions(plant.get_body(b))]
+    mu = [CalcContactFrictionFromSurfaceProperties(a, b).dynamic_friction()
+          for a in frictions(object_body) for b in hands]
+    if not mu:
+        raise ValueError(f"no friction coefficient between {object_body.name()} and the hands' geometries")
+    return min(mu)
 
 
 def cross(a, b) -> np.ndarray:
@@ -145,6 +189,7 @@ class GraspState:
     residual_Nm: float
     closed: bool
     in_contact: dict[str, bool]
+    moment_bound_Nm: float = math.nan  # ρ_m at most for closure (module doc)
 
 
 @dataclass(frozen=True)
@@ -153,6 +198,7 @@ class _HandForces:
     f_normal_W: np.ndarray  # its normal part, Σ (f·n) n over the contacts (N)
     moment_W: np.ndarray  # Σ (c − p_WO) × f^n (N·m)
     squeeze: float  # Σ f·n (N), positive when pressing
+    centroid_W: np.ndarray  # Σ (f·n) c / Σ f·n, the normal forces' centroid (m; NaN: none)
 
 
 class WrenchClosure(Primitive):
@@ -220,6 +266,7 @@ class WrenchClosure(Primitive):
         self.max_speed, self.approach_speed = p.max_speed, p.approach_speed
         self.residual_bound_N, self.residual_bound_Nm = p.residual_bound_N, p.residual_bound_Nm
         self.squeeze_tolerance = p.squeeze_tolerance
+        self.friction_safety = p.friction_safety
         self._inspector = scene_graph_inspector
         self._hand_of_body = {}
         self.palms = {}
@@ -228,6 +275,10 @@ class WrenchClosure(Primitive):
             for b in hand_bodies[side]:
                 self._hand_of_body[b] = side
         self._body_of_geometry: dict = {}
+        self.friction = contact_friction(plant, scene_graph_inspector, object_body,
+                                         [b for s in self.sides for b in hand_bodies[s]])
+        self.object_weight_N = object_body.default_mass() * float(
+            np.linalg.norm(plant.gravity_field().gravity_vector()))
         self._contacts_port = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._closing_index = self.DeclareNumericParameter(BasicVector([1.0]))
@@ -236,7 +287,7 @@ class WrenchClosure(Primitive):
         self.DeclareVectorOutputPort(
             "hand_command", len(all_sides) * len(hand.open), self._calc_hand_command,
             prerequisites_of_calc={self.numeric_parameter_ticket(NumericParameterIndex(self._closing_index))})
-        self.DeclareVectorOutputPort("grasp", 5, self._calc_grasp)
+        self.DeclareVectorOutputPort("grasp", 6, self._calc_grasp)
         self._contacts: ContactResults | None = None
         self._grasp_key: bytes | None = None  # the input `_grasp_memo` was computed at
         self._grasp_memo: tuple[dict, GraspState] | None = None
@@ -297,7 +348,7 @@ class WrenchClosure(Primitive):
 
     def hand_forces(self, plant_context, contacts: ContactResults) -> dict[str, _HandForces]:
         p_WO = self.plant.EvalBodyPoseInWorld(plant_context, self.object_body).translation()
-        acc = {s: [np.zeros(3), np.zeros(3), np.zeros(3), 0.0] for s in self.sides}
+        acc = {s: [np.zeros(3), np.zeros(3), np.zeros(3), 0.0, np.zeros(3)] for s in self.sides}
         normals = {}  # one per hand body: its several contact patches share it
         for side, body, f, p_WC in self._contact_list(contacts):
             n = normals.get(body)
@@ -310,7 +361,24 @@ class WrenchClosure(Primitive):
             a[1] += f_n
             a[2] += cross(p_WC - p_WO, f_n)
             a[3] += f_dot_n
-        return {s: _HandForces(*a) for s, a in acc.items()}
+            a[4] += f_dot_n * p_WC
+        return {s: _HandForces(*a[:4], a[4] / a[3] if a[3] > 0 else np.full(3, math.nan))
+                for s, a in acc.items()}
+
+    def moment_bound(self, forces: dict[str, _HandForces]) -> float:
+        """The residual moment the grasp resists (N·m, module doc): bimanually
+        d·(μ·F_min/s − m·g/2) from the contacts (0 where a hand does not press), one hand the
+        fixed `residual_bound_Nm`."""
+        if not self.bimanual:
+            return self.residual_bound_Nm
+        left, right = (forces[s] for s in self.sides)
+        if not (left.squeeze > 0 and right.squeeze > 0):
+            return 0.0
+        axis = left.f_normal_W / left.squeeze  # the first hand's normal force, unit, toward R
+        d = float(axis @ (right.centroid_W - left.centroid_W))
+        capacity = self.friction * min(left.squeeze, right.squeeze) / self.friction_safety \
+            - 0.5 * self.object_weight_N
+        return max(0.0, d * capacity)
 
     def grasp_state_from(self, forces: dict[str, _HandForces]) -> GraspState:
         residual_N = norm(sum(f.f_normal_W for f in forces.values()))
@@ -318,13 +386,14 @@ class WrenchClosure(Primitive):
         squeeze = {s: f.squeeze for s, f in forces.items()}
         in_contact = {s: f.squeeze > 0.25 * self.squeeze_target if self.bimanual else f.squeeze > 0.5
                       for s, f in forces.items()}
+        bound = self.moment_bound(forces)
         closed = all(in_contact.values()) and residual_N <= self.residual_bound_N \
-            and residual_Nm <= self.residual_bound_Nm
+            and residual_Nm <= bound
         if self.bimanual:
             mean = sum(squeeze.values()) / len(squeeze)
             closed = closed and abs(mean - self.squeeze_target) <= \
                 self.squeeze_tolerance * self.squeeze_target
-        return GraspState(squeeze, residual_N, residual_Nm, bool(closed), in_contact)
+        return GraspState(squeeze, residual_N, residual_Nm, bool(closed), in_contact, bound)
 
     def grasp_state(self, context: Context) -> GraspState:
         """The grasp diagnostics at `context` (this system's context or the root one)."""
@@ -409,4 +478,4 @@ class WrenchClosure(Primitive):
         s = self._grasp_at(context)[1]
         first, second = (self.all_sides + (None,))[:2]
         output.SetFromVector([s.squeeze_N.get(first, 0.0), s.squeeze_N.get(second, 0.0),
-                              s.residual_N, s.residual_Nm, float(s.closed)])
+                              s.residual_N, s.residual_Nm, float(s.closed), s.moment_bound_Nm])
