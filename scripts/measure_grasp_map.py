@@ -9,10 +9,10 @@ scripts/measure_workspace.py, in the scenario --scenario (default: the shipped
 scenarios/default.yaml, so the plant's settings are the file's; the report names them). Each result
 is appended to OUT/grasp_map.partial.jsonl as it finishes; a second run with the same arguments
 skips the poses already there (resumes). When every pose is measured, or with --report,
-OUT/grasp_map.json and OUT/grasp_map.png are written from what the partial file holds (a report of the poses measured so far says how many of N). With --causes
-each failed pose is run again with its contact forces read (`experiments.grasp_contacts`), into
-OUT/grasp_map_causes.json (kept: a pose already there is not run again) and drawn in
-OUT/grasp_map_causes.png.
+OUT/grasp_map.json and OUT/grasp_map.png are written from what the partial file holds (a report of
+the poses measured so far says how many of N). With --causes each failed pose is run again with its
+contact forces read (`experiments.grasp_contacts`), into OUT/grasp_map_causes.json (kept: a pose
+already there is not run again) and drawn in OUT/grasp_map_causes.png.
 """
 
 import argparse
