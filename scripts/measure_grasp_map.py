@@ -1,7 +1,7 @@
 """Measure grasp-only trials at seeded random poses of the stated workspace, and draw the map.
 
-    .venv/bin/python scripts/measure_grasp_map.py --random 200 --seed 2026 --jobs 1 --out docs/grasp_map/
-    .venv/bin/python scripts/measure_grasp_map.py --random 200 --seed 2026 --out docs/grasp_map/ --report
+    .venv/bin/python scripts/measure_grasp_map.py --random 200 --seed 2026 --jobs 1
+    .venv/bin/python scripts/measure_grasp_map.py --random 200 --seed 2026 --report --causes
 
 N poses drawn uniformly from `dexter.workspace.WORKSPACE` by one generator seeded with --seed
 (`random_poses`), one grasp trial each (reach R1, phi_wc, 2 s of phi_cg; the true pose), as
@@ -29,9 +29,11 @@ parser.add_argument("--random", type=int, default=200, help="how many poses to d
 parser.add_argument("--seed", type=int, default=2026)
 parser.add_argument("--jobs", type=int, default=1)
 parser.add_argument("--cg-duration", type=float, default=2.0)
-parser.add_argument("--out", default="docs/grasp_map")
+parser.add_argument("--out", default=None, help="the run's folder (default: docs/grasp_map/seed<SEED>)")
 parser.add_argument("--scenario", default=None,
                     help="scenario YAML (its plant settings; default: the shipped default.yaml)")
+parser.add_argument("--pose", type=float, nargs=3, action="append", metavar=("X", "Y", "YAW"),
+                    help="measure this pose (m, m, rad; repeatable) instead of random draws")
 parser.add_argument("--report", action="store_true", help="only write the report from what is measured")
 parser.add_argument("--causes", action="store_true",
                     help="re-run each failed pose with the contact results read (grasp_contacts)")
@@ -47,10 +49,11 @@ except ScenarioError as e:
     sys.exit(2)
 plant = {"time_step": plant_config.time_step, "contact_model": plant_config.contact_model,
          "discrete_contact_approximation": plant_config.discrete_contact_approximation}
-out = Path(args.out)
+out = Path(args.out or ("docs/grasp_map/given" if args.pose else f"docs/grasp_map/seed{args.seed}"))
 out.mkdir(parents=True, exist_ok=True)
 partial = out / "grasp_map.partial.jsonl"
-poses = random_poses(args.random, args.seed)
+poses = [tuple(p) for p in args.pose] if args.pose else random_poses(args.random, args.seed)
+source = "given" if args.pose else f"drawn (seed {args.seed})"
 
 
 def measured() -> dict[tuple[float, float, float], dict]:
@@ -99,7 +102,8 @@ for p in results:
     key = f"{p['x']!r},{p['y']!r},{p['yaw']!r}"
     if key in causes:
         p["cause"] = causes[key]["cause"]
-data = {"seed": args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duration, "plant": plant,
+data = {"seed": None if args.pose else args.seed, "drawn": len(poses), "cg_duration_s": args.cg_duration,
+        "plant": plant,
         "workspace": WORKSPACE.to_dict(), "poses": results, "summary": grasp_map_summary(results)}
 (out / "grasp_map.json").write_text(json.dumps(json_safe(data), indent=1) + "\n")
 save_atomically(grasp_map_figure(data), out / "grasp_map.png")
@@ -137,8 +141,8 @@ rows = [f"| {p['x']:.3f} | {p['y']:+.3f} | {p['yaw']:+.3f} | {p['stage']} | {p['
 low, high = s["ci95"]
 (out / "grasp_map.md").write_text(
     f"{s['held']}/{s['trials']} held ({100 * s['rate']:.1f} %; 95 % Clopper–Pearson interval "
-    f"{100 * low:.1f}–{100 * high:.1f} %) of the {s['trials']} measured of {len(poses)} drawn (seed "
-    f"{args.seed}); failures by stage {s['failures_by_stage']}; largest slip of a held trial "
+    f"{100 * low:.1f}–{100 * high:.1f} %) of the {s['trials']} measured of {len(poses)} {source}; "
+    f"failures by stage {s['failures_by_stage']}; largest slip of a held trial "
     f"{1e3 * s['max_held_slip_m']:.1f} mm; least squeeze under φ_cg of a held trial "
     f"{s['least_held_squeeze_N']:.1f} N ({s['held_below_squeeze_floor']} held trials below "
     f"{s['squeeze_floor_N']:.1f} N); median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} "
@@ -146,7 +150,7 @@ low, high = s["ci95"]
     f"{plant['discrete_contact_approximation']}, {plant['contact_model']}.\n\n"
     "| x (m) | y (m) | yaw (rad) | stage | reason | measured cause |\n"
     "|---|---|---|---|---|---|\n" + "".join(r + "\n" for r in rows))
-print(f"{s['held']}/{s['trials']} held of {len(poses)} drawn (95 % CI {100 * s['ci95'][0]:.1f}-"
+print(f"{s['held']}/{s['trials']} held of {len(poses)} {source} (95 % CI {100 * s['ci95'][0]:.1f}-"
       f"{100 * s['ci95'][1]:.1f} %); median {s['median_cpu_s']:.1f} CPU s, {s['median_wall_s']:.1f} wall s "
       f"a trial; wrote {out / 'grasp_map.png'}")
 for p in results:

@@ -56,6 +56,11 @@ def test_the_summary_counts_the_held_and_the_failures_by_stage():
     assert s["ci95"] == pytest.approx(list(clopper_pearson(2, 3)))
     assert s["failures_by_stage"] == {"cg": 1}
     assert s["median_cpu_s"] == 20 and s["median_wall_s"] == 40 and s["max_held_slip_m"] == 0.003
+    assert math.isnan(s["least_held_squeeze_N"]) and s["held_below_squeeze_floor"] == 0  # none logged
+    results[0]["min_squeeze_N"], results[1]["min_squeeze_N"], results[2]["min_squeeze_N"] = 12.0, 9.0, 1.0
+    s = grasp_map_summary(results)  # the failed trial's squeeze does not count
+    assert s["least_held_squeeze_N"] == 9.0 and s["squeeze_floor_N"] == pytest.approx(0.7 * 15.0)
+    assert s["held_below_squeeze_floor"] == 1
     assert math.isnan(grasp_map_summary([])["rate"])
 
 
@@ -66,6 +71,7 @@ def test_the_figure_draws_held_and_failed_poses():
     figure = grasp_map_figure(data)
     assert "1/2 held" in figure.texts[0].get_text() and "2 of 5" in figure.texts[0].get_text()
     assert [t.get_text() for t in figure.axes[0].texts] == ["reach"]
+    assert "given poses" in grasp_map_figure({**data, "seed": None}).texts[0].get_text()
 
 
 def _sample(t: float, left_y: float, squeeze: float, links: dict) -> dict:

@@ -310,8 +310,9 @@ def grasp_map_figure(data: dict):
     slip.grid(alpha=0.3)
     slip.legend(loc="upper right", fontsize=8)
     low, high = summary["ci95"]
-    figure.suptitle(f"grasp and lift at {summary['trials']} of {data['drawn']} seeded poses "
-                    f"(seed {data['seed']}, {data['cg_duration_s']:g} s of phi_cg): "
+    poses = "given poses (" if data["seed"] is None else f"seeded poses (seed {data['seed']}, "
+    figure.suptitle(f"grasp and lift at {summary['trials']} of {data['drawn']} {poses}"
+                    f"{data['cg_duration_s']:g} s of phi_cg): "
                     f"{summary['held']}/{summary['trials']} held, 95 % CI {100 * low:.1f}-{100 * high:.1f} %",
                     fontsize=10)
     figure.tight_layout()
