@@ -1,0 +1,140 @@
+"""Write docs/grasp_map.md from the grasp-map runs under docs/grasp_map/ (their grasp_map.json and
+grasp_map.md, written by scripts/measure_grasp_map.py --report): every number on the page is read
+from those files.
+
+    .venv/bin/python scripts/write_grasp_map_page.py [--out docs/grasp_map.md]
+"""
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from dexter_drake.control.primitives.wrench_closure import WrenchClosureParameters
+from dexter_drake.experiments.workspace import SQUEEZE_KEPT, clopper_pearson
+from dexter_drake.phases.grasp import CG_RAMP_S, LIFT_MIN, SLIP_MAX
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+# (folder under docs/grasp_map, heading, the target: held at least K of N, or None)
+RUNS = (
+    ("given", "The poses issue 27 names, measured again", None),
+    ("seed2718", "Random poses of a fresh seed (2718)", (398, 400)),
+    ("seed2026", "The 200 random poses of seed 2026", (199, 200)),
+    ("3b932fa", "Before: the 200 poses of seed 2026 measured at 3b932fa", None),
+)
+COMMANDS = {
+    "given": "--pose 0.6093 0.0749 0.2082 --pose ... --jobs 1   (the poses below, in full precision)",
+    "seed2718": "--random 400 --seed 2718 --jobs 1",
+    "seed2026": "--random 200 --seed 2026 --jobs 1",
+}
+
+parser = argparse.ArgumentParser()
+parser.add_argument("--out", default=str(DOCS / "grasp_map.md"))
+args = parser.parse_args()
+
+
+def target_text(summary: dict, drawn: int, target) -> str:
+    if target is None:
+        return ""
+    need, of = target
+    held, n = summary["held"], summary["trials"]
+    failed = n - held
+    if n >= of:
+        verdict = "met" if held >= need else "not met"
+        return f"**Target ≥ {need} of {of} held: {verdict}** ({held} of {n})."
+    if of - failed < need:
+        return f"**Target ≥ {need} of {of} held: not met** ({failed} failed of the {n} measured so far)."
+    return (f"**Target ≥ {need} of {of} held: open** — {n} of {of} measured so far, {failed} failed "
+            f"(at most {of - failed} of {of} can still be held).")
+
+
+def run_section(folder: str, heading: str, target) -> list[str]:
+    run = DOCS / "grasp_map" / folder
+    data_path = run / "grasp_map.json"
+    if not data_path.exists():
+        return [f"## {heading}", "", f"Not measured yet (no {data_path.relative_to(DOCS)}).", ""]
+    data = json.loads(data_path.read_text())
+    s, drawn = data["summary"], data["drawn"]
+    low, high = s["ci95"]
+    lines = [f"## {heading}: {s['held']} of {s['trials']} held", ""]
+    if folder in COMMANDS:
+        lines += ["```", f"python scripts/measure_grasp_map.py {COMMANDS[folder]}",
+                  f"python scripts/measure_grasp_map.py {COMMANDS[folder].split(' --jobs')[0]} --report --causes",
+                  "```", ""]
+    plant = data.get("plant")
+    plant_text = (f"plant {plant['time_step'] * 1e3:g} ms, {plant['discrete_contact_approximation']}, "
+                  f"{plant['contact_model']}" if plant else "plant: the default of the time (2 ms, sap, "
+                  "hydroelastic_with_fallback)")
+    lines.append(f"- **Held**: {s['held']}/{s['trials']} ({100 * s['rate']:.1f} %; exact 95 % interval "
+                 f"{100 * low:.1f}–{100 * high:.1f} %) of {drawn} poses; failures by stage "
+                 f"{s['failures_by_stage'] or 'none'}; {plant_text}.")
+    if s.get("least_held_squeeze_N") is not None and math.isfinite(s.get("least_held_squeeze_N", math.nan)):
+        lines.append(f"- **The squeeze under φ_cg**: least of a held trial {s['least_held_squeeze_N']:.1f} N; "
+                     f"{s['held_below_squeeze_floor']} held trial(s) below {s['squeeze_floor_N']:.1f} N "
+                     f"({100 * SQUEEZE_KEPT:.0f} % of the target).")
+    elif "least_held_squeeze_N" not in s:
+        squeezes = [p["min_squeeze_N"] for p in data["poses"] if p["held"] and p.get("min_squeeze_N") is not None]
+        floor = SQUEEZE_KEPT * WrenchClosureParameters().squeeze_target
+        if squeezes:
+            lines.append(f"- **The squeeze under φ_cg**: least of a held trial {min(squeezes):.1f} N; "
+                         f"{sum(q < floor for q in squeezes)} held trial(s) below {floor:.1f} N.")
+    lines.append(f"- **Slip**: largest of a held trial {1e3 * s['max_held_slip_m']:.1f} mm; median "
+                 f"{s['median_cpu_s']:.1f} CPU s a trial.")
+    text = target_text(s, drawn, target)
+    if text:
+        lines += ["", text]
+    lines += ["", f"![The poses of this run, held and failed, and each trial's slip](grasp_map/{folder}/grasp_map.png)", ""]
+    if folder == "given":
+        lines += ["| x (m) | y (m) | yaw (rad) | held | least squeeze under φ_cg (N) | slip (mm) | reason |",
+                  "|---|---|---|---|---|---|---|"]
+        for p in data["poses"]:
+            lines.append(f"| {p['x']:.4f} | {p['y']:+.4f} | {p['yaw']:+.4f} | {'yes' if p['held'] else 'no'} | "
+                         f"{p['min_squeeze_N']:.1f} | {1e3 * p['max_slip_m']:.1f} | {p['reason'] or '—'} |")
+        lines.append("")
+    table = [line for line in (run / "grasp_map.md").read_text().splitlines() if line.startswith("|")]
+    if len(table) > 2:
+        lines += ["Each failure, with its measured cause (the run's [grasp_map.md]"
+                  f"(grasp_map/{folder}/grasp_map.md)):", "", *table, ""]
+    elif folder != "given":
+        lines += ["No failure.", ""]
+    return lines
+
+
+page = [
+    "# The grasp at seeded random poses: the grasp map",
+    "",
+    "<!-- Generated by scripts/write_grasp_map_page.py from docs/grasp_map/*/grasp_map.json; do not edit. -->",
+    "",
+    "How often does Dexter's grasp hold across the stated workspace? Each run below measures one grasp",
+    "trial per pose (`experiments.workspace.measure_workspace`): the true box pose, the reach R1, φ_wc",
+    "until wrench closure has held 0.3 s (4 s at most), then 2 s of φ_cg = φ_R2 ◁ φ_wc. **Held** means",
+    f"lifted at least {1e3 * LIFT_MIN:.0f} mm, both hands pressing, and the box moved less than "
+    f"{1e3 * SLIP_MAX:.0f} mm in either",
+    "palm since the grasp closed (`phases.grasp.hold_failure`). Random poses are drawn in turn from",
+    "`dexter.workspace.WORKSPACE` by one generator seeded with the run's seed (a shorter run measures the",
+    "first poses of a longer one); every result is appended to the run's `grasp_map.partial.jsonl` as it",
+    "finishes and a second run resumes; `--causes` runs each failure again with the contact results read",
+    "(`experiments.grasp_contacts`). The interval is the exact (Clopper–Pearson) 95 % interval.",
+    "",
+    "Since issue 27 (each mechanism measured at the poses below, `phases.grasp` and",
+    "`control.primitives.wrench_closure` say why):",
+    "",
+    "- **φ_cg keeps the squeeze.** The station's first-order lag on the command (τ = 50 ms) applied",
+    "  commands made for the Jacobians of the last ~τ, which left φ_wc's nullspace while the arms moved:",
+    "  the palms' gap opened during the lift, the squeeze fell to about half its target and the box slid",
+    "  on one bar per hand. The grasp station now passes the command through unfiltered, and the switch",
+    f"  to φ_cg ramps φ_cg's command in from φ_wc's over {CG_RAMP_S:g} s (`LawSwitch`; both meet φ_wc's",
+    "  rows, so every blend does).",
+    "- **φ_wc's moment bound is what friction resists**: ρ_m ≤ d·(μ·F_min/s − m·g/2), d the distance",
+    "  between the hands' contact centroids along the squeeze, μ the pads' and the box's combined",
+    f"  Coulomb coefficient, F_min the lesser squeeze, m·g the box's weight, s = "
+    f"{WrenchClosureParameters().friction_safety:g} (`friction_safety`),",
+    "  instead of a fixed 0.6 N·m: a full squeeze with a small residual closes; a grasp whose squeeze",
+    "  cannot carry the weight and the moment does not, and its reason gives both numbers.",
+    "",
+]
+for folder, heading, target in RUNS:
+    page += run_section(folder, heading, target)
+Path(args.out).write_text("\n".join(page).rstrip() + "\n")
+print(f"wrote {args.out}", file=sys.stderr)
