@@ -19,7 +19,7 @@ from dexter_drake.control.composers import (
     prioritized_solve,
     prioritized_velocity,
 )
-from dexter_drake.control.drivers import CommandIntegrator, VelocityDriver, add_velocity_driver
+from dexter_drake.control.drivers import CommandIntegrator, LawSwitch, VelocityDriver, add_velocity_driver
 from dexter_drake.control.fields import (
     ChainKinematics,
     CommandedJoints,
@@ -84,6 +84,7 @@ __all__ = [
     "JointPositionLimit",
     "Law",
     "LawError",
+    "LawSwitch",
     "Limit",
     "ManipulabilityController",
     "NullspaceComposer",
