@@ -85,8 +85,9 @@ def test_wrench_closure_takes_its_gains_as_one_dataclass_and_its_hands_by_side(s
 
 
 def test_wrench_closures_moment_bound_is_what_friction_resists(station):
-    """Bimanually ρ_m's bound is d·(μ·F_min/s − m·g/2): μ from the box's and the pads' proximity
-    properties, d the hands' contact centroids' distance along the squeeze; one hand, the fixed bound."""
+    """Bimanually ρ_m's bound is d·a, a the couple's force at which friction (μ·F_min/s) carries
+    it and half the weight: μ from the box's and the pads' proximity properties, d the hands'
+    contact centroids' distance along the squeeze; one hand, the fixed bound."""
     import pytest
 
     from dexter_drake.control.primitives.wrench_closure import _HandForces
@@ -98,11 +99,16 @@ def test_wrench_closures_moment_bound_is_what_friction_resists(station):
     assert wc.friction == pytest.approx(2 * 0.8 * 1.0 / (0.8 + 1.0))  # box.sdf's 0.8, the pads' 1.0
     assert wc.object_weight_N == pytest.approx(0.6 * 9.81)
 
-    def hand(squeeze, y):  # pressing along +y (left) or −y (right) at (0, y, 0)
+    def hand(squeeze, y, moment=(0.0, 0.0, 0.0)):  # pressing along +y (left) or −y (right) at (0, y, 0)
         n = np.array([0.0, 1.0 if y < 0 else -1.0, 0.0])
-        return _HandForces(squeeze * n, squeeze * n, np.zeros(3), squeeze, np.array([0.0, y, 0.0]))
-    forces = {"left": hand(15.0, -0.1), "right": hand(12.0, 0.1)}
-    assert wc.moment_bound(forces) == pytest.approx(0.2 * (wc.friction * 12.0 / 2.0 - 0.3 * 9.81))
+        return _HandForces(squeeze * n, squeeze * n, np.array(moment), squeeze, np.array([0.0, y, 0.0]))
+    friction, half_weight = wc.friction * 12.0 / wc.friction_safety, 0.3 * 9.81
+    forces = {"left": hand(15.0, -0.1), "right": hand(12.0, 0.1)}  # no moment: the worst direction
+    assert wc.moment_bound(forces) == pytest.approx(0.2 * (friction - half_weight))
+    about_x = {"left": hand(15.0, -0.1, (0.3, 0.0, 0.0)), "right": hand(12.0, 0.1)}  # the couple along z
+    assert wc.moment_bound(about_x) == pytest.approx(0.2 * (friction - half_weight))
+    about_z = {"left": hand(15.0, -0.1, (0.0, 0.0, 0.3)), "right": hand(12.0, 0.1)}  # the couple along x
+    assert wc.moment_bound(about_z) == pytest.approx(0.2 * np.sqrt(friction ** 2 - half_weight ** 2))
     assert wc.moment_bound({"left": hand(3.0, -0.1), "right": hand(3.0, 0.1)}) == 0.0  # cannot carry it
     assert wc.moment_bound({"left": hand(15.0, -0.1), "right": hand(0.0, 0.1)}) == 0.0
     one = dexter.wc(inspector, station.box, hands="right", residual_bound_Nm=0.7)

@@ -46,17 +46,17 @@ The tangential (friction) forces that carry the object's weight are not part of 
 The moment bound. A residual moment of the normal forces is balanced, once the object is off its
 support, by the friction forces at the hands: a couple of opposite tangential forces ±ρ_m/d at the
 two hands, d = nᵀ(c_R − c_L) the distance between the hands' contact centroids along the squeeze
-axis, on top of the object's weight m·g shared by the two. Hand i's friction is at most μ·F_i (μ
-the contact pair's Coulomb coefficient, read from the object's and the hands' proximity
-properties, Drake's combination of the two; F_i its squeeze), so with the weight and the couple
-aligned (the worst case) the grasp resists ρ_m while m·g/2 + ρ_m/d ≤ μ·F_min. Bimanually the
-bound on ρ_m is that capacity with a safety factor s (`friction_safety`) on the friction:
+axis, along t = (ρ_m × n)/‖ρ_m × n‖, on top of half the object's weight m·g each. Hand i's
+friction is at most μ·F_i (μ the contact pair's Coulomb coefficient, read from the object's and
+the hands' proximity properties, Drake's combination of the two; F_i its squeeze). With a
+safety factor s (`friction_safety`) on the friction, the couple's force a = ρ_m/d may grow until
+the more loaded hand's friction ‖(m·g/2)·up ± a·t‖ reaches μ·F_min/s; with c = |upᵀt|,
 
-    ρ_m ≤ ρ_max = d·(μ·F_min/s − m·g/2),   F_min = min_i F_i,
+    ρ_m ≤ ρ_max = d·a_max,   a_max = −(m·g/2)·c + √((m·g/2)²(c² − 1) + (μ·F_min/s)²),
 
-so that a full squeeze on a wide object admits a larger residual than a light squeeze does, and a
-squeeze that cannot carry the weight admits none (ρ_max ≤ 0: no closure). One hand: ρ_m ≤
-`residual_bound_Nm`.
+which is d·(μ·F_min/s − m·g/2) for a couple along the weight (c = 1, the worst case). A full
+squeeze on a wide object admits a larger residual than a light squeeze does, and a squeeze that
+cannot carry the weight admits none (ρ_max = 0: no closure). One hand: ρ_m ≤ `residual_bound_Nm`.
 
 ``closed`` is wrench closure reached: every hand in contact, ρ_f ≤ `residual_bound_N`,
 ρ_m ≤ the moment bound, and (bimanual) the mean squeeze within `squeeze_tolerance` of
@@ -139,7 +139,7 @@ class WrenchClosureParameters:
     approach_speed: float = 0.03
     residual_bound_N: float = 1.5
     residual_bound_Nm: float = 0.6
-    friction_safety: float = 2.0
+    friction_safety: float = 1.5
     squeeze_tolerance: float = 0.2
 
     def __post_init__(self):
@@ -277,8 +277,9 @@ class WrenchClosure(Primitive):
         self._body_of_geometry: dict = {}
         self.friction = contact_friction(plant, scene_graph_inspector, object_body,
                                          [b for s in self.sides for b in hand_bodies[s]])
-        self.object_weight_N = object_body.default_mass() * float(
-            np.linalg.norm(plant.gravity_field().gravity_vector()))
+        g_W = np.asarray(plant.gravity_field().gravity_vector(), float)
+        self.object_weight_N = object_body.default_mass() * float(np.linalg.norm(g_W))
+        self._up_W = -g_W / np.linalg.norm(g_W) if np.linalg.norm(g_W) > 0 else np.array([0.0, 0.0, 1.0])
         self._contacts_port = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._closing_index = self.DeclareNumericParameter(BasicVector([1.0]))
@@ -366,19 +367,27 @@ class WrenchClosure(Primitive):
                 for s, a in acc.items()}
 
     def moment_bound(self, forces: dict[str, _HandForces]) -> float:
-        """The residual moment the grasp resists (N·m, module doc): bimanually
-        d·(μ·F_min/s − m·g/2) from the contacts (0 where a hand does not press), one hand the
-        fixed `residual_bound_Nm`."""
+        """The residual moment the grasp resists (N·m, module doc): bimanually d·a from the
+        contacts, a the couple's force at which a hand's friction reaches μ·F_min/s (0 where a hand
+        does not press or the squeeze cannot carry the weight); one hand the fixed
+        `residual_bound_Nm`."""
         if not self.bimanual:
             return self.residual_bound_Nm
         left, right = (forces[s] for s in self.sides)
         if not (left.squeeze > 0 and right.squeeze > 0):
             return 0.0
-        axis = left.f_normal_W / left.squeeze  # the first hand's normal force, unit, toward R
-        d = float(axis @ (right.centroid_W - left.centroid_W))
-        capacity = self.friction * min(left.squeeze, right.squeeze) / self.friction_safety \
-            - 0.5 * self.object_weight_N
-        return max(0.0, d * capacity)
+        n = left.f_normal_W / left.squeeze  # the first hand's normal force, unit, toward R
+        d = float(n @ (right.centroid_W - left.centroid_W))
+        friction = self.friction * min(left.squeeze, right.squeeze) / self.friction_safety
+        half_weight = 0.5 * self.object_weight_N
+        if not (d > 0 and friction > half_weight):
+            return 0.0
+        moment = left.moment_W + right.moment_W
+        size = norm(moment)
+        # c: how far the couple's forces, along (ρ_m × n)/d, lie along the weight (1: the worst).
+        c = abs(float(self._up_W @ cross(moment / size, n))) if size > 0 else 1.0
+        a = -half_weight * c + math.sqrt(half_weight ** 2 * (c * c - 1.0) + friction ** 2)
+        return d * a
 
     def grasp_state_from(self, forces: dict[str, _HandForces]) -> GraspState:
         residual_N = norm(sum(f.f_normal_W for f in forces.values()))
