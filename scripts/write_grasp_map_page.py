@@ -24,7 +24,6 @@ RUNS = (
     ("3b932fa", "Before: the 200 poses of seed 2026 measured at 3b932fa", None),
 )
 COMMANDS = {
-    "given": "--pose 0.6093 0.0749 0.2082 --pose ... --jobs 1   (the poses below, in full precision)",
     "seed2718": "--random 400 --seed 2718 --jobs 1",
     "seed2026": "--random 200 --seed 2026 --jobs 1",
 }
@@ -58,11 +57,11 @@ def run_section(folder: str, heading: str, target) -> list[str]:
     s, drawn = data["summary"], data["drawn"]
     low, high = s["ci95"]
     lines = [f"## {heading}: {s['held']} of {s['trials']} held", ""]
-    if folder in COMMANDS:
-        lines += ["```", f"python scripts/measure_grasp_map.py {COMMANDS[folder]}",
-                  f"python scripts/measure_grasp_map.py {COMMANDS[folder].split(' --jobs')[0]} "
-                  "--report --causes",
-                  "```", ""]
+    command = COMMANDS.get(folder) or (" \\\n    ".join(
+        f"--pose {p['x']!r} {p['y']!r} {p['yaw']!r}" for p in data["poses"]) + " --jobs 1")
+    lines += ["```", f"python scripts/measure_grasp_map.py {command}",
+              f"python scripts/measure_grasp_map.py {command.split(' --jobs')[0]} --report --causes",
+              "```", ""] if folder != "3b932fa" else []
     plant = data.get("plant")
     plant_text = (f"plant {plant['time_step'] * 1e3:g} ms, {plant['discrete_contact_approximation']}, "
                   f"{plant['contact_model']}" if plant else "plant: the default of the time (2 ms, sap, "
@@ -90,7 +89,10 @@ def run_section(folder: str, heading: str, target) -> list[str]:
     lines += ["", f"![The poses of this run, held and failed, and each trial's slip]"
               f"(grasp_map/{folder}/grasp_map.png)", ""]
     if folder == "given":
-        lines += ["| x (m) | y (m) | yaw (rad) | held | least squeeze under φ_cg (N) | slip (mm) "
+        lines += ["The two φ_wc non-closures and the φ_cg slip of the 3b932fa map (below, in full precision), "
+                  "and the Fig. 5 seed slip at the pose issue 27 gives (x 0.6025, y −0.0069, yaw 0.0008, "
+                  "rounded as the issue gives it).", "",
+                  "| x (m) | y (m) | yaw (rad) | held | least squeeze under φ_cg (N) | slip (mm) "
                   "| reason |",
                   "|---|---|---|---|---|---|---|"]
         for p in data["poses"]:
