@@ -89,7 +89,8 @@ def run_section(folder: str, heading: str, target) -> list[str]:
     lines += ["", f"![The poses of this run, held and failed, and each trial's slip]"
               f"(grasp_map/{folder}/grasp_map.png)", ""]
     if folder == "given":
-        lines += ["The two φ_wc non-closures and the φ_cg slip of the 3b932fa map (below, in full precision), "
+        lines += ["The two φ_wc non-closures and the φ_cg slip of the 3b932fa map (below, in full "
+                  "precision), "
                   "and the Fig. 5 seed slip at the pose issue 27 gives (x 0.6025, y −0.0069, yaw 0.0008, "
                   "rounded as the issue gives it).", "",
                   "| x (m) | y (m) | yaw (rad) | held | least squeeze under φ_cg (N) | slip (mm) "
