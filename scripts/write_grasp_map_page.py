@@ -67,7 +67,8 @@ def run_section(folder: str, heading: str, target) -> list[str]:
                   f"{plant['contact_model']}" if plant else "plant: the default of the time (2 ms, sap, "
                   "hydroelastic_with_fallback)")
     lines.append(f"- **Held**: {s['held']}/{s['trials']} ({100 * s['rate']:.1f} %; exact 95 % interval "
-                 f"{100 * low:.1f}–{100 * high:.1f} %) of {drawn} poses; failures by stage "
+                 f"{100 * low:.1f}–{100 * high:.1f} %), {s['trials']} measured of {drawn} poses; "
+                 f"failures by stage "
                  f"{s['failures_by_stage'] or 'none'}; {plant_text}.")
     least = s.get("least_held_squeeze_N")
     if least is not None and math.isfinite(least):
@@ -136,10 +137,13 @@ page = [
     "  on one bar per hand. The grasp station now passes the command through unfiltered, and the switch",
     f"  to φ_cg ramps φ_cg's command in from φ_wc's over {CG_RAMP_S:g} s (`LawSwitch`; both meet φ_wc's",
     "  rows, so every blend does).",
-    "- **φ_wc's moment bound is what friction resists**: ρ_m ≤ d·(μ·F_min/s − m·g/2), d the distance",
-    "  between the hands' contact centroids along the squeeze, μ the pads' and the box's combined",
-    f"  Coulomb coefficient, F_min the lesser squeeze, m·g the box's weight, s = "
-    f"{WrenchClosureParameters().friction_safety:g} (`friction_safety`),",
+    "- **φ_wc's moment bound is what friction resists**: the residual moment ρ_m of the normal forces",
+    "  is carried by a couple of friction forces ρ_m/d at the two hands, on top of half the box's",
+    "  weight m·g each; closure needs the more loaded hand's friction within μ·F_min/s, which gives",
+    "  ρ_m ≤ d·(μ·F_min/s − m·g/2) for a couple along the weight and more for one across it (d the",
+    "  distance between the hands' contact centroids along the squeeze, μ the pads' and the box's",
+    "  combined Coulomb coefficient, F_min the lesser squeeze, s = "
+    f"{WrenchClosureParameters().friction_safety:g}, `friction_safety`),",
     "  instead of a fixed 0.6 N·m: a full squeeze with a small residual closes; a grasp whose squeeze",
     "  cannot carry the weight and the moment does not, and its reason gives both numbers.",
     "",
