@@ -220,7 +220,8 @@ class WrenchClosure(Primitive):
 
     Raises:
         ValueError: `hands` is not "both" or a side; "both" with other than two sides; a side
-            without bodies; a parameter not positive and finite.
+            without bodies; a parameter not positive and finite; "both" where no geometry of the
+            object and the hands has a friction coefficient.
 
     .. pydrake_system::
 
@@ -275,8 +276,9 @@ class WrenchClosure(Primitive):
             for b in hand_bodies[side]:
                 self._hand_of_body[b] = side
         self._body_of_geometry: dict = {}
-        self.friction = contact_friction(plant, scene_graph_inspector, object_body,
-                                         [b for s in self.sides for b in hand_bodies[s]])
+        # μ bounds the bimanual residual moment only (one hand: the fixed bound).
+        self.friction = contact_friction(plant, scene_graph_inspector, object_body, [
+            b for s in self.sides for b in hand_bodies[s]]) if self.bimanual else math.nan
         g_W = np.asarray(plant.gravity_field().gravity_vector(), float)
         self.object_weight_N = object_body.default_mass() * float(np.linalg.norm(g_W))
         self._up_W = -g_W / np.linalg.norm(g_W) if np.linalg.norm(g_W) > 0 else np.array([0.0, 0.0, 1.0])
