@@ -9,6 +9,7 @@ import argparse
 import json
 import math
 import sys
+from statistics import median
 from pathlib import Path
 
 from dexter_drake.control.primitives.wrench_closure import WrenchClosureParameters
@@ -148,7 +149,36 @@ page = [
     "  cannot carry the weight and the moment does not, and its reason gives both numbers.",
     "",
 ]
+
+
+def paired_section(before: str, after: str) -> list[str]:
+    """The poses both runs measured, before and after: held, slip and least squeeze side by side."""
+    def rows(folder):
+        path = DOCS / "grasp_map" / folder / "grasp_map.partial.jsonl"
+        lines = path.read_text().splitlines() if path.exists() else []
+        return {(r["x"], r["y"], r["yaw"]): r for r in map(json.loads, filter(None, lines))}
+    old, new = rows(before), rows(after)
+    both = [k for k in new if k in old]
+    if not both:
+        return []
+
+    def stats(table):
+        held = [table[k] for k in both if table[k]["held"]]
+        slip = sorted(r["max_slip_m"] for r in held)
+        squeeze = sorted(r["min_squeeze_N"] for r in held)
+        floor = SQUEEZE_KEPT * WrenchClosureParameters().squeeze_target
+        return (f"{len(held)}/{len(both)} | {1e3 * median(slip):.2f} / {1e3 * slip[-1]:.2f} | "
+                f"{median(squeeze):.1f} / {squeeze[0]:.1f} | {sum(q < floor for q in squeeze)}")
+    return [f"## The same {len(both)} poses of seed 2026, before and after", "",
+            "| run | held | slip of a held trial, median / largest (mm) | least squeeze under φ_cg of a "
+            "held trial, median / least (N) | held trials below 70 % of the target |",
+            "|---|---|---|---|---|",
+            f"| {before} | {stats(old)} |", f"| {after} (this code) | {stats(new)} |", ""]
+
+
 for folder, heading, target in RUNS:
     page += run_section(folder, heading, target)
+    if folder == "seed2026":
+        page += paired_section("3b932fa", "seed2026")
 Path(args.out).write_text("\n".join(page).rstrip() + "\n")
 print(f"wrote {args.out}", file=sys.stderr)
