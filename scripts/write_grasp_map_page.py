@@ -9,8 +9,8 @@ import argparse
 import json
 import math
 import sys
-from statistics import median
 from pathlib import Path
+from statistics import median
 
 from dexter_drake.control.primitives.wrench_closure import WrenchClosureParameters
 from dexter_drake.experiments.workspace import SQUEEZE_KEPT
