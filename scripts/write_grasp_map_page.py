@@ -176,9 +176,49 @@ def paired_section(before: str, after: str) -> list[str]:
             f"| {before} | {stats(old)} |", f"| {after} (this code) | {stats(new)} |", ""]
 
 
+FIG5 = DOCS / "fig5_seeds"
+FIG5_SEEDS = tuple(range(3101, 3111))  # `fig5 --trials 6 --seed S --jobs 1 --out docs/fig5_seeds/seedS`
+FIG5_KEEP = ("seed", "box_xy_yaw", "held", "reason", "max_slip_m", "min_squeeze_N", "residual_Nm", "lift_m")
+
+
+def fig5_section() -> list[str]:
+    """Fig. 5 on fresh seeds: each run's fig5.json (not committed: its time series are 1.3 MB a seed)
+    condensed into docs/fig5_seeds/summary.json (committed), which the section is written from."""
+    summary_path = FIG5 / "summary.json"
+    runs = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    for seed in FIG5_SEEDS:
+        path = FIG5 / f"seed{seed}" / "fig5.json"
+        if path.exists():
+            d = json.loads(path.read_text())
+            runs[str(seed)] = {"cg_duration_s": d["cg_duration_s"], "all_held": d["all_held"],
+                               "all_monotonic": d["all_monotonic"], "all_higher": d["all_higher"],
+                               "largest_decrease": max(c["largest_decrease"] for c in d["claims"]),
+                               "trials": [{k: t[k] for k in FIG5_KEEP} for t in d["trials"]]}
+    if not runs:
+        return []
+    FIG5.mkdir(exist_ok=True)
+    summary_path.write_text(json.dumps(runs, indent=1) + "\n")
+    trials = [t for r in runs.values() for t in r["trials"]]
+    held = [t for t in trials if t["held"]]
+    lines = [f"## Fig. 5 on fresh seeds: {len(held)} of {len(trials)} held, {len(runs)} of "
+             f"{len(FIG5_SEEDS)} seeds run", "",
+             "```", "dexter-drake fig5 --trials 6 --seed S --jobs 1 --out docs/fig5_seeds/seedS   "
+             f"# S = {FIG5_SEEDS[0]} … {FIG5_SEEDS[-1]}", "```", "",
+             "| seed | held | κ_m never decreases after settling (largest decrease) | ends higher | "
+             "largest slip (mm) | least squeeze under φ_cg (N) |", "|---|---|---|---|---|---|"]
+    for seed, r in sorted(runs.items()):
+        n_held = sum(t["held"] for t in r["trials"])
+        lines.append(f"| {seed} | {n_held}/{len(r['trials'])} | {'yes' if r['all_monotonic'] else 'no'} "
+                     f"({r['largest_decrease']:.1e}) | {'yes' if r['all_higher'] else 'no'} | "
+                     f"{1e3 * max(t['max_slip_m'] for t in r['trials']):.2f} | "
+                     f"{min(t['min_squeeze_N'] for t in r['trials']):.1f} |")
+    return [*lines, ""]
+
+
 for folder, heading, target in RUNS:
     page += run_section(folder, heading, target)
     if folder == "seed2026":
         page += paired_section("3b932fa", "seed2026")
+page += fig5_section()
 Path(args.out).write_text("\n".join(page).rstrip() + "\n")
 print(f"wrote {args.out}", file=sys.stderr)
