@@ -11,7 +11,7 @@ and its four largest slips among the held); `--poses N` the first N. Each trial
 finishes; a run skips the (setting, pose) pairs already there, so a stopped run resumes and a
 setting's screen rows count toward its 200. `--report` (and every run's end) writes OUT/summary.json
 and OUT/plant_settings.md, a table per pose set from what rows.jsonl holds, beside the grasp map's
-2 ms result of 3b932fa (docs/grasp_map/grasp_map.partial.jsonl) for the same poses, and puts the
+2 ms result of 3b932fa (docs/grasp_map/3b932fa/grasp_map.partial.jsonl) for the same poses, and puts the
 same tables into --page between its two markers (the text around them is the page's own).
 """
 
@@ -34,7 +34,7 @@ parser.add_argument("--seed", type=int, default=2026)
 parser.add_argument("--settings", nargs="+", default=[BASELINE], choices=sorted(SETTINGS))
 parser.add_argument("--cg-duration", type=float, default=2.0)
 parser.add_argument("--out", default="docs/plant_settings")
-parser.add_argument("--grasp-map", default="docs/grasp_map/grasp_map.partial.jsonl",
+parser.add_argument("--grasp-map", default="docs/grasp_map/3b932fa/grasp_map.partial.jsonl",
                     help="3b932fa's rows at the same poses (2 ms), for the table's first row")
 parser.add_argument("--report", action="store_true", help="only write the report")
 parser.add_argument("--page", default="docs/plant_settings.md",

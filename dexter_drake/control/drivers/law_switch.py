@@ -26,6 +26,10 @@ class LawSwitch(LeafSystem):
         size: the command's size (the commanded joints).
         names: the laws' names, one input port each, in this order.
 
+    Ports:
+        - ``<names[k]>`` (input): vector of `size`, law k's joint-velocity command (one per law).
+        - ``velocity`` (output): vector of `size`, the selected command, or the blend of two.
+
     .. pydrake_system::
 
         name: LawSwitch
@@ -48,7 +52,12 @@ class LawSwitch(LeafSystem):
 
     def select(self, context: Context, name: str, ramp_s: float = 0.0) -> None:
         """Make law `name` the output from `context`'s time on, ramped in from the law selected
-        until now over `ramp_s` s (0: at once). `context` is this system's context.
+        until now over `ramp_s` s (0: at once).
+
+        Args:
+            context: This system's context.
+            name: The law to select (one of `names`).
+            ramp_s: The ramp's duration, s (0: at once).
 
         Raises:
             ValueError: an unknown law or a negative ramp.
@@ -63,8 +72,15 @@ class LawSwitch(LeafSystem):
                                  context.get_time(), ramp_s])
 
     def blend(self, context: Context) -> tuple[int, int, float, float]:
-        """(to, from, s, t_0): the selected law's index, the law ramped from (−1: none), the blend
-        weight s ∈ [0, 1] of `to` at `context`'s time, and when the ramp began."""
+        """Where the switch stands at `context`'s time.
+
+        Args:
+            context: This system's context.
+
+        Returns:
+            (to, from, s, t_0): the selected law's index, the law ramped from (−1: none), the
+            blend weight s ∈ [0, 1] of `to` at `context`'s time, and when the ramp began.
+        """
         to, source, t0, ramp = context.get_numeric_parameter(self._selection).get_value()
         to, source = int(to), int(source)
         if source < 0 or source == to or ramp <= 0.0:

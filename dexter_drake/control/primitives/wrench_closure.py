@@ -165,6 +165,15 @@ def contact_friction(plant: MultibodyPlant, inspector, object_body: RigidBody, h
     """μ of the grasp: the least dynamic Coulomb coefficient, Drake's combination of the two
     surfaces', between the object's collision geometries and the hands' that have one.
 
+    Args:
+        plant: The plant that holds the object and the hands.
+        inspector: The scene graph's inspector (the geometries' proximity properties).
+        object_body: The grasped body.
+        hand_bodies: The hands' body indices.
+
+    Returns:
+        μ, the least dynamic friction coefficient over the object–hand geometry pairs.
+
     Raises:
         ValueError: no pair of the object's and the hands' geometries has friction properties.
     """
@@ -217,6 +226,7 @@ class GraspState:
         residual_Nm: ρ_m, N·m.
         closed: Wrench closure reached (module docstring).
         in_contact: Side → whether the hand presses on the object.
+        moment_bound_Nm: ρ_m at most for closure, N·m (`WrenchClosure.moment_bound`).
     """
 
     squeeze_N: dict[str, float]
@@ -442,10 +452,16 @@ class WrenchClosure(Primitive):
                 for s, a in acc.items()}
 
     def moment_bound(self, forces: dict[str, _HandForces]) -> float:
-        """The residual moment the grasp resists (N·m, module doc): bimanually d·a from the
-        contacts, a the couple's force at which a hand's friction reaches μ·F_min/s (0 where a hand
-        does not press or the squeeze cannot carry the weight); one hand the fixed
-        `residual_bound_Nm`."""
+        """The residual moment the grasp resists (N·m, module doc).
+
+        Args:
+            forces: Side → the hand's forces on the object (`hand_forces`).
+
+        Returns:
+            Bimanually d·a from the contacts, a the couple's force at which a hand's friction
+            reaches μ·F_min/s (0 where a hand does not press or the squeeze cannot carry the
+            weight); one hand the fixed `residual_bound_Nm`.
+        """
         if not self.bimanual:
             return self.residual_bound_Nm
         left, right = (forces[s] for s in self.sides)
