@@ -31,6 +31,7 @@ nav:
 not_in_nav: |
   failure_reasons.md
   grasp_map/grasp_map.md
+  grasp_map/*/grasp_map.md
   plant_settings/plant_settings.md
 validation:
   omitted_files: warn
