@@ -205,20 +205,8 @@ def test_add_qp_law_places_named_limits_and_refuses_unknown_ones():
     assert composer.kinds == ["bounds", "task", "bounds", "task"]
     with pytest.raises(LawError, match="unknown controller 'walls'"):
         add_qp_law(DiagramBuilder(), "rom <| walls <| pos", {"pos": pos, "rom": rom})
+    # a level's parameters do not change its key: "rom(gain=3)" is the primitive "rom"
+    with_parameters = add_qp_law(builder, "rom(gain=3) <| joints <| pos(gain=2)",
+                                 {"pos": pos, "rom": rom}, {"joints": limit}, name="with_parameters")
+    assert with_parameters.level_names == ["pos", "joints", "rom"]
 
-
-@panda
-def test_add_qp_law_reads_a_law_with_parameters():
-    """A level's parameters do not change its key: "rom(gain=3)" is the primitive "rom"."""
-    from dexter_drake.control import PointTarget, PositionController, RangeOfMotionController
-
-    plant = load_panda().plant
-    joints = CommandedJoints.of(plant, [f"panda_joint{i}" for i in range(1, 8)])
-    builder = DiagramBuilder()
-    hand = PointTarget(plant.GetFrameByName("panda_hand_tcp"))
-    pos = builder.AddSystem(PositionController(plant, joints, [hand]))
-    rom = builder.AddSystem(RangeOfMotionController(plant, joints))
-    limit = builder.AddSystem(JointPositionLimit(plant, joints, 0.01))
-    composer = add_qp_law(builder, "rom(gain=3) <| joints <| pos(gain=2)", {"pos": pos, "rom": rom},
-                          {"joints": limit})
-    assert composer.level_names == ["pos", "joints", "rom"]

@@ -51,8 +51,8 @@ class LawSwitch(LeafSystem):
         self.DeclareVectorOutputPort("velocity", size, self._calc_velocity)
 
     def select(self, context: Context, name: str, ramp_s: float = 0.0) -> None:
-        """Make law `name` the output from `context`'s time on, ramped in from the law selected
-        until now over `ramp_s` s (0: at once).
+        """Make law `name` the output from `context`'s time on, ramped in over `ramp_s` s (0: at
+        once) from the law selected before.
 
         Args:
             context: This system's context.
